@@ -1,0 +1,33 @@
+# The library: every core/<concern>/*.cc except tests (*_test.cc), benchmarks (*_bench.cc)
+# and the CLI. Each concern folder holds foo.h / foo.cc / foo_test.cc side by side.
+file(GLOB SBMPD_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
+list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "(_test|_bench)\\.cc$")
+list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/cli/")
+add_library(sbmpd_core STATIC ${SBMPD_CORE_SOURCES})
+target_include_directories(sbmpd_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_options(sbmpd_core PRIVATE -Wall -Wextra)
+target_compile_definitions(sbmpd_core PUBLIC SBMPD_VERSION="${PROJECT_VERSION}")
+target_link_libraries(sbmpd_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  tomlplusplus::tomlplusplus simdjson::simdjson TinyGLTF::TinyGLTF Threads::Threads)
+
+# The executable: a thin CLI, one file per subcommand (self-registering, see cli/command.h).
+file(GLOB SBMPD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
+add_executable(sbmpd ${SBMPD_CLI_SOURCES})
+target_link_libraries(sbmpd PRIVATE sbmpd_core CLI11::CLI11)
+set_target_properties(sbmpd PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# Unit tests beside the code they test.
+file(GLOB SBMPD_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cc)
+add_executable(sbmpd_core_tests ${SBMPD_CORE_TESTS})
+target_link_libraries(sbmpd_core_tests PRIVATE sbmpd_core GTest::gtest GTest::gtest_main)
+set_target_properties(sbmpd_core_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+include(GoogleTest)
+gtest_discover_tests(sbmpd_core_tests DISCOVERY_TIMEOUT 60)
+
+# Google Benchmark targets (run by hand or by harness/bench; never timed in tests).
+file(GLOB SBMPD_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_bench.cc)
+if(SBMPD_BENCHES)
+  add_executable(sbmpd_bench ${SBMPD_BENCHES})
+  target_link_libraries(sbmpd_bench PRIVATE sbmpd_core benchmark::benchmark benchmark::benchmark_main)
+  set_target_properties(sbmpd_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()

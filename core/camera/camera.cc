@@ -1,0 +1,67 @@
+#include "core/camera/camera.h"
+
+#include <cmath>
+
+namespace sbmpd {
+
+bool Camera::HasDistortion() const {
+  for (double d : dist) if (d != 0.0) return true;
+  return false;
+}
+
+Eigen::Vector2d Distort(const std::array<double, 5>& d, const Eigen::Vector2d& n) {
+  const double x = n.x(), y = n.y();
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
+  const double xd = x * radial + 2.0 * d[2] * x * y + d[3] * (r2 + 2.0 * x * x);
+  const double yd = y * radial + d[2] * (r2 + 2.0 * y * y) + 2.0 * d[3] * x * y;
+  return {xd, yd};
+}
+
+Eigen::Vector2d Undistort(const std::array<double, 5>& d, const Eigen::Vector2d& distorted) {
+  Eigen::Vector2d n = distorted;
+  for (int it = 0; it < 100; ++it) {
+    const double x = n.x(), y = n.y();
+    const double r2 = x * x + y * y;
+    const double radial = 1.0 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
+    const double dx = 2.0 * d[2] * x * y + d[3] * (r2 + 2.0 * x * x);
+    const double dy = d[2] * (r2 + 2.0 * y * y) + 2.0 * d[3] * x * y;
+    const Eigen::Vector2d next((distorted.x() - dx) / radial, (distorted.y() - dy) / radial);
+    const double step = (next - n).squaredNorm();
+    n = next;
+    if (step < 1e-30) break;
+  }
+  return n;
+}
+
+bool ProjectToPixel(const Camera& cam, const Eigen::Vector3d& X, Eigen::Vector2d* pixel) {
+  const Eigen::Vector3d c = cam.cam_from_world_R * X + cam.cam_from_world_t;
+  if (c.z() <= 1e-9) return false;
+  Eigen::Vector2d n(c.x() / c.z(), c.y() / c.z());
+  if (cam.HasDistortion()) n = Distort(cam.dist, n);
+  const Eigen::Matrix3d& K = cam.K;
+  *pixel = Eigen::Vector2d(K(0, 0) * n.x() + K(0, 1) * n.y() + K(0, 2), K(1, 1) * n.y() + K(1, 2));
+  return true;
+}
+
+Eigen::Vector3d PixelRayInWorld(const Camera& cam, const Eigen::Vector2d& pixel) {
+  const Eigen::Matrix3d& K = cam.K;
+  const double yn = (pixel.y() - K(1, 2)) / K(1, 1);
+  const double xn = (pixel.x() - K(0, 2) - K(0, 1) * yn) / K(0, 0);
+  Eigen::Vector2d n(xn, yn);
+  if (cam.HasDistortion()) n = Undistort(cam.dist, n);
+  return (cam.cam_from_world_R.transpose() * Eigen::Vector3d(n.x(), n.y(), 1.0)).normalized();
+}
+
+Eigen::Matrix3d RotationFromRodrigues(const Eigen::Vector3d& rvec) {
+  const double angle = rvec.norm();
+  if (angle < 1e-300) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, rvec / angle).toRotationMatrix();
+}
+
+Eigen::Vector3d RodriguesFromRotation(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.axis() * aa.angle();
+}
+
+}  // namespace sbmpd

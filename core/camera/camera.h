@@ -1,0 +1,46 @@
+// Pinhole camera with OpenCV's radial-tangential distortion (k1, k2, p1, p2, k3).
+// Convention (method.md): x_cam = R * X_world + t (cam_from_world), camera looks down +Z,
+// +Y down; pixel origin top-left, pixel centres at integer coordinates.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace sbmpd {
+
+struct Camera {
+  std::string name;
+  int width = 0, height = 0;
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();      // [fx s cx; 0 fy cy; 0 0 1]
+  std::array<double, 5> dist = {0, 0, 0, 0, 0};          // k1 k2 p1 p2 k3
+  Eigen::Matrix3d cam_from_world_R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d cam_from_world_t = Eigen::Vector3d::Zero();
+
+  // Camera centre in world coordinates, o = -R^T t.
+  Eigen::Vector3d CenterInWorld() const { return -cam_from_world_R.transpose() * cam_from_world_t; }
+  bool HasDistortion() const;
+};
+
+// Applies the distortion model to normalised coordinates (x/z, y/z).
+Eigen::Vector2d Distort(const std::array<double, 5>& dist, const Eigen::Vector2d& normalised);
+
+// Inverts Distort by fixed-point iteration (OpenCV's undistortPoints scheme) run to convergence
+// (|step| < 1e-15 or 100 iterations), so round trips are exact to ~1e-12 for realistic lenses.
+Eigen::Vector2d Undistort(const std::array<double, 5>& dist, const Eigen::Vector2d& distorted);
+
+// Projects a world point to pixels. Returns false (and leaves `pixel` untouched) when the point
+// is not in front of the camera (z <= 1e-9).
+bool ProjectToPixel(const Camera& cam, const Eigen::Vector3d& point_in_world, Eigen::Vector2d* pixel);
+
+// The unit viewing ray through a (distorted) pixel, in world coordinates: d = normalise(R^T [xn, yn, 1]).
+Eigen::Vector3d PixelRayInWorld(const Camera& cam, const Eigen::Vector2d& pixel);
+
+// Rodrigues vector <-> rotation matrix.
+Eigen::Matrix3d RotationFromRodrigues(const Eigen::Vector3d& rvec);
+Eigen::Vector3d RodriguesFromRotation(const Eigen::Matrix3d& R);
+
+}  // namespace sbmpd

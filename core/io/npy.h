@@ -1,0 +1,41 @@
+// NumPy .npy files (format version 1.0/2.0/3.0), little-endian float32 or float64, C order:
+// the matrix format between stages (docs/formats.md). Readable by numpy.load.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace sbmpd {
+
+// Row-major dense matrix of doubles; NaN marks an undefined entry.
+using MatrixRM = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// An n-dimensional array as read from a .npy file, values widened to double.
+struct NpyArray {
+  std::vector<int64_t> shape;
+  std::vector<double> values;  // C order
+  bool was_float32 = false;
+};
+
+// Reads a .npy file. Throws sbmpd::Error("<path>: <problem>") on anything it cannot read exactly
+// (not .npy, big-endian, Fortran order, integer dtype, truncated data).
+NpyArray ReadNpy(const std::filesystem::path& path);
+
+// Reads a 2-D .npy file as a matrix (throws unless ndim == 2).
+MatrixRM ReadNpyMatrix(const std::filesystem::path& path);
+
+// Writes `values` (C order, product(shape) entries) atomically as float64 or float32.
+void WriteNpy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
+              const double* values, bool as_float32 = false);
+void WriteNpy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
+              const float* values);
+void WriteNpyMatrix(const std::filesystem::path& path, const MatrixRM& m, bool as_float32 = false);
+
+// The bytes of a .npy file (header + data), for in-memory use and tests.
+std::string EncodeNpy(const std::vector<int64_t>& shape, const double* values, bool as_float32);
+
+}  // namespace sbmpd

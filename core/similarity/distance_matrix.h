@@ -1,0 +1,29 @@
+// The frame-to-frame distance matrix S(a, b) of two skeleton sequences (method.md section 4),
+// computed multithreaded with a vectorised float kernel for frame pairs whose 25 joints are all
+// present (the common case) and the exact double-precision AlignedDistance otherwise.
+#pragma once
+
+#include <vector>
+
+#include "core/io/npy.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+struct DistanceOptions {
+  bool align = true;  // false: the "no alignment" ablation (raw world distances)
+  int min_common_joints = 10;
+  int threads = 0;    // 0 = DefaultThreadCount()
+};
+
+// Rows = frames of a, columns = frames of b; NaN where undefined (< min_common_joints common).
+// When `b` is the same object as `a`, computes the upper triangle and mirrors it, so the result
+// is exactly symmetric.
+MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b,
+                        const DistanceOptions& options = {});
+
+// Single-threaded reference built on AlignedDistance only (benchmarks and tests compare to it).
+MatrixRM DistanceMatrixReference(const std::vector<Pose>& a, const std::vector<Pose>& b,
+                                 const DistanceOptions& options = {});
+
+}  // namespace sbmpd

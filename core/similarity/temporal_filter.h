@@ -1,0 +1,24 @@
+// Video Textures' diagonal filter (method.md section 5, Schödl et al. 2000):
+//   S'(i, j) = sum_{k=-m}^{m-1} w_k S(i+k, j+k),  w_k = C(2m-1, k+m) / 2^(2m-1),
+// so a match must also agree over the m frames before and after. m = 2 gives 1,3,3,1 / 8.
+// Where the window leaves the matrix, or S is undefined (NaN), the remaining taps are used,
+// renormalised; with no taps left S' is NaN. S' is symmetric when S is. m = 0 is the identity
+// (the "no temporal filter" ablation).
+#pragma once
+
+#include <vector>
+
+#include "core/io/npy.h"
+
+namespace sbmpd {
+
+// The 2m binomial weights w_{-m} .. w_{m-1} (summing to 1). Empty for m = 0.
+std::vector<double> TemporalFilterWeights(int m);
+
+MatrixRM TemporalFilter(const MatrixRM& S, int m);
+
+// Divides by the maximum finite entry (the "matrix under study"), giving [0, 1]; NaN stays NaN.
+// Returns the maximum through `max_out` (0 leaves the matrix unchanged).
+MatrixRM NormalizeByMax(const MatrixRM& S, double* max_out = nullptr);
+
+}  // namespace sbmpd

@@ -1,0 +1,139 @@
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+#include "core/io/atomic_file.h"
+#include "core/io/error.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+namespace {
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> cells;
+  std::string cell;
+  for (char c : line) {
+    if (c == ',') {
+      cells.push_back(cell);
+      cell.clear();
+    } else if (c != '\r') {
+      cell += c;
+    }
+  }
+  cells.push_back(cell);
+  return cells;
+}
+
+std::string Trim(const std::string& s) {
+  size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+void AppendNumber(std::string& out, double v) {
+  if (!std::isfinite(v)) return;  // empty cell
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  out += buf;
+}
+
+}  // namespace
+
+SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
+  const std::string p = path.string();
+  std::istringstream in(ReadFile(path));
+  std::string line;
+  if (!std::getline(in, line)) throw Error(p, "empty file (expected a skeleton CSV header)");
+  std::vector<std::string> header = SplitCsvLine(line);
+  for (auto& h : header) h = Trim(h);
+  const auto& names = Body25JointNames();
+  if (header.size() < 1 + 3 * kNumJoints || header[0] != "frame") {
+    throw Error(p, "line 1: header must be 'frame' followed by the 75 BODY_25 columns Nose_x..RHeel_z");
+  }
+  static const char* axes[3] = {"_x", "_y", "_z"};
+  for (int j = 0; j < kNumJoints; ++j) {
+    for (int a = 0; a < 3; ++a) {
+      const std::string want = names[j] + axes[a];
+      if (header[1 + 3 * j + a] != want) {
+        throw Error(p, "line 1: column " + std::to_string(2 + 3 * j + a) + " is '" +
+                           header[1 + 3 * j + a] + "', expected '" + want + "'");
+      }
+    }
+  }
+  SkeletonSequence seq;
+  for (size_t c = 1 + 3 * kNumJoints; c < header.size(); ++c) seq.extras.push_back({header[c], {}});
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (Trim(line).empty()) continue;
+    std::vector<std::string> cells = SplitCsvLine(line);
+    if (cells.size() != header.size()) {
+      throw Error(p, "line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
+                         " cells, header has " + std::to_string(header.size()));
+    }
+    auto parse = [&](const std::string& raw, size_t col, bool allow_empty) {
+      const std::string s = Trim(raw);
+      if (s.empty()) {
+        if (!allow_empty) throw Error(p, "line " + std::to_string(line_no) + ": empty frame number");
+        return std::nan("");
+      }
+      char* end = nullptr;
+      const double v = std::strtod(s.c_str(), &end);
+      if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) {
+        throw Error(p, "line " + std::to_string(line_no) + ", column '" + header[col] +
+                           "': not a finite number: '" + s + "'");
+      }
+      return v;
+    };
+    const double frame = parse(cells[0], 0, false);
+    seq.frame_numbers.push_back(static_cast<long long>(std::llround(frame)));
+    Pose pose;
+    for (int j = 0; j < kNumJoints; ++j) {
+      double xyz[3];
+      int present = 0;
+      for (int a = 0; a < 3; ++a) {
+        xyz[a] = parse(cells[1 + 3 * j + a], 1 + 3 * j + a, true);
+        present += std::isfinite(xyz[a]) ? 1 : 0;
+      }
+      if (present != 0 && present != 3) {
+        throw Error(p, "line " + std::to_string(line_no) + ": joint " + names[j] +
+                           " has only some of x, y, z");
+      }
+      pose[j] = present ? Eigen::Vector3d(xyz[0], xyz[1], xyz[2]) : Eigen::Vector3d::Constant(std::nan(""));
+    }
+    seq.poses.push_back(pose);
+    for (size_t e = 0; e < seq.extras.size(); ++e) {
+      const std::string s = Trim(cells[1 + 3 * kNumJoints + e]);
+      char* end = nullptr;
+      const double v = s.empty() ? std::nan("") : std::strtod(s.c_str(), &end);
+      seq.extras[e].values.push_back((s.empty() || (end && *end != '\0')) ? std::nan("") : v);
+    }
+  }
+  if (seq.poses.empty()) throw Error(p, "no frames (header only)");
+  return seq;
+}
+
+void WriteSkeletonCsv(const std::filesystem::path& path, const SkeletonSequence& seq) {
+  std::string out = "frame";
+  const auto& names = Body25JointNames();
+  for (int j = 0; j < kNumJoints; ++j) out += "," + names[j] + "_x," + names[j] + "_y," + names[j] + "_z";
+  for (const auto& e : seq.extras) out += "," + e.name;
+  out += "\n";
+  for (size_t f = 0; f < seq.poses.size(); ++f) {
+    out += std::to_string(f < seq.frame_numbers.size() ? seq.frame_numbers[f] : static_cast<long long>(f));
+    for (int j = 0; j < kNumJoints; ++j) {
+      for (int a = 0; a < 3; ++a) {
+        out += ',';
+        AppendNumber(out, seq.poses[f][j][a]);
+      }
+    }
+    for (const auto& e : seq.extras) {
+      out += ',';
+      if (f < e.values.size()) AppendNumber(out, e.values[f]);
+    }
+    out += '\n';
+  }
+  WriteFileAtomic(path, out);
+}
+
+}  // namespace sbmpd

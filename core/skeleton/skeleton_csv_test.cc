@@ -1,0 +1,78 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "core/io/atomic_file.h"
+#include "core/io/error.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+namespace {
+
+std::filesystem::path TempDir() {
+  auto d = std::filesystem::temp_directory_path() / ("sbmpd_csv_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+std::string Header() {
+  std::string h = "frame";
+  for (const auto& n : Body25JointNames()) h += "," + n + "_x," + n + "_y," + n + "_z";
+  return h;
+}
+
+TEST(SkeletonCsv, RoundTripWithMissingAndExtras) {
+  SkeletonSequence s;
+  for (int f = 0; f < 3; ++f) {
+    Pose p;
+    for (int j = 0; j < kNumJoints; ++j) p[j] = Eigen::Vector3d(0.1 * j + f, -0.25 * j, 1.0 + 0.01 * j);
+    if (f == 1) p[4] = Eigen::Vector3d::Constant(std::nan(""));
+    s.poses.push_back(p);
+    s.frame_numbers.push_back(10 + f);
+  }
+  s.extras.push_back({"views", {3, 4, std::nan("")}});
+  const auto path = TempDir() / "s.csv";
+  WriteSkeletonCsv(path, s);
+  const std::string text = ReadFile(path);
+  EXPECT_EQ(text.substr(0, Header().size()), Header());
+  SkeletonSequence r = ReadSkeletonCsv(path);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r.frame_numbers[2], 12);
+  EXPECT_FALSE(JointPresent(r.poses[1], 4));
+  EXPECT_TRUE(JointPresent(r.poses[0], 4));
+  EXPECT_NEAR(r.poses[2][24].x(), 0.1 * 24 + 2, 1e-9);
+  ASSERT_EQ(r.extras.size(), 1u);
+  EXPECT_EQ(r.extras[0].values[1], 4);
+  EXPECT_TRUE(std::isnan(r.extras[0].values[2]));
+}
+
+TEST(SkeletonCsv, MalformedInputsNameTheFileAndLine) {
+  const auto d = TempDir();
+  auto expect_error = [&](const std::string& name, const std::string& content, const std::string& needle) {
+    WriteFileAtomic(d / name, content);
+    try {
+      ReadSkeletonCsv(d / name);
+      ADD_FAILURE() << name << " parsed";
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(name), std::string::npos) << msg;
+      EXPECT_NE(msg.find(needle), std::string::npos) << msg;
+    }
+  };
+  std::string row = "0";
+  for (int i = 0; i < 75; ++i) row += ",1.5";
+  expect_error("empty.csv", "", "empty file");
+  expect_error("badheader.csv", "frame,a,b\n", "header");
+  expect_error("short.csv", Header() + "\n0,1,2\n", "line 2");
+  std::string nan_row = row;
+  nan_row.replace(nan_row.find("1.5"), 3, "nan");
+  expect_error("nan.csv", Header() + "\n" + nan_row + "\n", "not a finite number");
+  expect_error("headeronly.csv", Header() + "\n", "no frames");
+  std::string partial = "0,,1.5,1.5";
+  for (int i = 3; i < 75; ++i) partial += ",1.5";
+  expect_error("partial.csv", Header() + "\n" + partial + "\n", "only some of x, y, z");
+}
+
+}  // namespace
+}  // namespace sbmpd

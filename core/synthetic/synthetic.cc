@@ -1,0 +1,186 @@
+#include "core/synthetic/synthetic.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/camera/calibration.h"
+#include "core/io/atomic_file.h"
+#include "core/io/error.h"
+#include "core/io/parallel.h"
+
+namespace sbmpd {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// SplitMix64: a tiny, portable, seedable generator (byte-identical outputs on every platform).
+struct SplitMix64 {
+  uint64_t state;
+  uint64_t Next() {
+    uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  double Uniform() { return (Next() >> 11) * (1.0 / 9007199254740992.0); }
+  double Gaussian() {  // Box-Muller
+    const double u1 = 1.0 - Uniform(), u2 = Uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+  }
+};
+
+Camera LookAt(const std::string& name, const Eigen::Vector3d& eye, const Eigen::Vector3d& target, double f) {
+  Camera c;
+  c.name = name;
+  c.width = c.height = 2048;
+  c.K << f, 0, 1023.5, 0, f, 1023.5, 0, 0, 1;
+  const Eigen::Vector3d z = (target - eye).normalized();  // camera +Z: viewing direction
+  Eigen::Vector3d up(0, 0, 1);
+  if (std::abs(z.dot(up)) > 0.99) up = Eigen::Vector3d(0, 1, 0);  // looking straight down
+  const Eigen::Vector3d x = z.cross(up).normalized();           // camera +X: image right
+  const Eigen::Vector3d y = z.cross(x);                          // camera +Y: image down
+  Eigen::Matrix3d R;
+  R.row(0) = x.transpose();
+  R.row(1) = y.transpose();
+  R.row(2) = z.transpose();
+  c.cam_from_world_R = R;
+  c.cam_from_world_t = -R * eye;
+  return c;
+}
+
+}  // namespace
+
+std::vector<Camera> MakeStudioRig(bool distorted, int num_cameras) {
+  std::vector<Camera> cams;
+  const double radius = 3.2;
+  const double heights[6] = {0.3, 0.72, 1.14, 1.56, 1.98, 2.4};
+  for (int t = 0; t < 8; ++t) {
+    const double a = 2 * kPi * t / 8;
+    for (int h = 0; h < 6; ++h) {
+      const Eigen::Vector3d eye(radius * std::cos(a), radius * std::sin(a), heights[h]);
+      char name[16];
+      std::snprintf(name, sizeof name, "cam_%02d", t * 6 + h);
+      cams.push_back(LookAt(name, eye, Eigen::Vector3d(0, 0, 1.0), 1500.0));
+    }
+  }
+  for (int o = 0; o < 5; ++o) {
+    Eigen::Vector3d eye(0, 0, 3.5);
+    if (o > 0) {
+      const double a = 2 * kPi * (o - 1) / 4 + kPi / 4;
+      eye += Eigen::Vector3d(1.0 * std::cos(a), 1.0 * std::sin(a), 0);
+    }
+    char name[16];
+    std::snprintf(name, sizeof name, "cam_%02d", 48 + o);
+    cams.push_back(LookAt(name, eye, Eigen::Vector3d(0, 0, 0.0), 900.0));
+  }
+  if (distorted) {
+    SplitMix64 rng{12345};
+    for (auto& c : cams) {
+      c.dist = {-0.08 + 0.04 * rng.Uniform(), 0.02 * rng.Uniform(), 0.001 * (rng.Uniform() - 0.5),
+                0.001 * (rng.Uniform() - 0.5), 0.002 * rng.Uniform()};
+    }
+  }
+  if (num_cameras < static_cast<int>(cams.size())) {
+    std::vector<Camera> subset;
+    for (int i = 0; i < num_cameras; ++i) subset.push_back(cams[static_cast<size_t>(i * 53 / num_cameras)]);
+    cams = subset;
+  }
+  return cams;
+}
+
+std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames, double yaw) {
+  std::vector<Pose> poses;
+  const double fps = 30.0, speed = 1.1, path_r = 0.8, stride_hz = 0.9;
+  double phase_time = 0;
+  for (int f = 0; f < frames; ++f) {
+    const bool walking = f >= stand_frames;
+    const double t = walking ? (f - stand_frames) / fps : 0.0;
+    phase_time = t;
+    const double ang = speed * t / path_r + yaw;
+    const Eigen::Vector3d root(path_r * std::cos(ang), path_r * std::sin(ang), 0);
+    const Eigen::Vector3d fwd(-std::sin(ang), std::cos(ang), 0);
+    const Eigen::Vector3d up(0, 0, 1);
+    const Eigen::Vector3d left = up.cross(fwd);
+    const double ph = 2 * kPi * stride_hz * phase_time;
+    const double amp = walking ? 1.0 : 0.0;
+    const double swing = 0.45 * amp * std::sin(ph);      // leg swing (rad)
+    const double knee = 0.35 * amp * std::max(0.0, std::sin(ph + 1.2));
+    const double arm = 0.35 * amp * std::sin(ph);
+    const double pelvis_h = 0.95 + 0.02 * amp * std::cos(2 * ph);
+    auto P = [&](double f_, double l_, double u_) { return Eigen::Vector3d(root + f_ * fwd + l_ * left + u_ * up); };
+    Pose p;
+    const double thigh = 0.45, shin = 0.43, upper = 0.30, fore = 0.27;
+    auto leg = [&](double side, double sw, double kn, int hip_i, int knee_i, int ankle_i, int big, int small, int heel) {
+      const double hx = 0.0, hl = side * 0.10, hz = pelvis_h - 0.03;
+      const Eigen::Vector3d hip = P(hx, hl, hz);
+      const Eigen::Vector3d k = hip + thigh * (std::sin(sw) * fwd - std::cos(sw) * up);
+      const double sa = sw - kn;
+      const Eigen::Vector3d a = k + shin * (std::sin(sa) * fwd - std::cos(sa) * up);
+      p[hip_i] = hip; p[knee_i] = k; p[ankle_i] = a;
+      p[big] = a + 0.16 * fwd + side * 0.03 * left - 0.06 * up;
+      p[small] = a + 0.14 * fwd + side * 0.07 * left - 0.06 * up;
+      p[heel] = a - 0.05 * fwd - 0.07 * up;
+    };
+    leg(-1, swing, knee, 9, 10, 11, 22, 23, 24);    // right
+    leg(+1, -swing, 0.35 * amp * std::max(0.0, std::sin(ph + kPi + 1.2)), 12, 13, 14, 19, 20, 21);  // left
+    p[8] = 0.5 * (p[9] + p[12]);
+    const double neck_h = pelvis_h + 0.52;
+    p[1] = P(0.02, 0, neck_h);
+    auto armf = [&](double side, double sw, int sh, int el, int wr) {
+      const Eigen::Vector3d s = P(0.0, side * 0.19, neck_h - 0.02);
+      const Eigen::Vector3d e = s + upper * (std::sin(sw) * fwd - std::cos(sw) * up);
+      const double fa = sw + 0.25;
+      p[sh] = s; p[el] = e; p[wr] = e + fore * (std::sin(fa) * fwd - std::cos(fa) * up);
+    };
+    armf(-1, -arm, 2, 3, 4);
+    armf(+1, arm, 5, 6, 7);
+    p[0] = P(0.10, 0, neck_h + 0.17);
+    p[15] = P(0.08, -0.035, neck_h + 0.21);
+    p[16] = P(0.08, 0.035, neck_h + 0.21);
+    p[17] = P(0.0, -0.075, neck_h + 0.19);
+    p[18] = P(0.0, 0.075, neck_h + 0.19);
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+std::vector<PersonKeypoints> ProjectPose(const std::vector<Camera>& cameras, const Pose& pose,
+                                         double sigma_px, uint64_t seed, int64_t frame) {
+  std::vector<PersonKeypoints> out(cameras.size(), PersonKeypoints(kNumJoints));
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    SplitMix64 rng{seed * 0x100000001b3ULL ^ (c + 1) * 0x9e3779b97f4a7c15ULL ^ static_cast<uint64_t>(frame) * 0xc2b2ae3d27d4eb4fULL};
+    for (int j = 0; j < kNumJoints; ++j) {
+      Keypoint2D& k = out[c][static_cast<size_t>(j)];
+      Eigen::Vector2d px;
+      const double nx = rng.Gaussian(), ny = rng.Gaussian();
+      if (!JointPresent(pose, j) || !ProjectToPixel(cameras[c], pose[j], &px)) continue;
+      px += sigma_px * Eigen::Vector2d(nx, ny);
+      if (px.x() < 0 || px.y() < 0 || px.x() > cameras[c].width - 1 || px.y() > cameras[c].height - 1) continue;
+      k.pixel = px;
+      k.confidence = 0.9;
+    }
+  }
+  return out;
+}
+
+void WriteSyntheticCapture(const std::filesystem::path& dir, const std::vector<Camera>& cameras,
+                           const std::vector<Pose>& poses, double sigma_px, uint64_t seed) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir / "keypoints");
+  WriteCalibrationToml(dir / "calibration.toml", cameras);
+  for (const auto& c : cameras) fs::create_directories(dir / "keypoints" / c.name);
+  ParallelFor(0, static_cast<int64_t>(poses.size()), [&](int64_t f) {
+    const auto views = ProjectPose(cameras, poses[static_cast<size_t>(f)], sigma_px, seed, f);
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      char name[64];
+      std::snprintf(name, sizeof name, "_%012lld_keypoints.json", static_cast<long long>(f));
+      WriteFileAtomic(dir / "keypoints" / cameras[c].name / (cameras[c].name + name), EncodeOpenPoseJson({views[c]}));
+    }
+  }, 4);
+  SkeletonSequence truth;
+  truth.poses = poses;
+  for (size_t f = 0; f < poses.size(); ++f) truth.frame_numbers.push_back(static_cast<long long>(f));
+  WriteSkeletonCsv(dir / "landmarks.csv", truth);
+}
+
+}  // namespace sbmpd

@@ -1,0 +1,37 @@
+// A self-contained synthetic capture, made without Blender: a 53-camera rig (8 towers x 6 +
+// 5 overhead, 2048x2048, method.md section 1), a procedural walking BODY_25 skeleton, and its
+// projections as OpenPose JSON with seeded Gaussian pixel noise. No occlusion model: that is the
+// Blender export's job (blender_scripts/). Used by the main job on a fresh clone, the end-to-end
+// tests and the benchmarks.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "core/camera/camera.h"
+#include "core/keypoints/openpose_json.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+// The studio rig: 8 towers on a circle of radius 3.2 m, 6 cameras each at 0.3-2.4 m, aimed at
+// the volume axis (1.0 m high); 5 overhead cameras at 3.5 m looking down. Distortion zero unless
+// `distorted` (then small, realistic k1, k2, p1, p2, k3 per camera). Names cam_00 .. cam_52.
+std::vector<Camera> MakeStudioRig(bool distorted = false, int num_cameras = 53);
+
+// A walk on a circle of radius 0.8 m at ~1.1 m/s (30 fps), with a standing phase of
+// `stand_frames` at the start; joint positions in world metres, Z up.
+std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames = 0, double yaw = 0.0);
+
+// Projects a pose into every camera: confidence 0.9 inside the image, 0 (and 0,0) outside or
+// behind. Pixel noise N(0, sigma_px) from one seeded generator per camera (deterministic).
+std::vector<PersonKeypoints> ProjectPose(const std::vector<Camera>& cameras, const Pose& pose,
+                                         double sigma_px, uint64_t seed, int64_t frame);
+
+// Writes DIR/calibration.toml, DIR/keypoints/<cam>/<cam>_<frame:012d>_keypoints.json and
+// DIR/landmarks.csv (the true skeleton), each file atomically.
+void WriteSyntheticCapture(const std::filesystem::path& dir, const std::vector<Camera>& cameras,
+                           const std::vector<Pose>& poses, double sigma_px, uint64_t seed);
+
+}  // namespace sbmpd

@@ -1,0 +1,129 @@
+#include "core/triangulation/triangulation.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+namespace sbmpd {
+
+bool IntersectRays(const std::vector<RayObservation>& rays, const std::vector<double>& weights,
+                   double min_eigen_ratio, Eigen::Vector3d* point_in_world) {
+  if (rays.size() < 2) return false;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Eigen::Vector3d& d = rays[i].direction;
+    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - d * d.transpose();
+    const double w = weights.empty() ? 1.0 : weights[i];
+    A += w * P;
+    b += w * (P * rays[i].origin);
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(A);
+  const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+  if (!(lambda(2) > 0) || lambda(0) < min_eigen_ratio * lambda(2)) return false;
+  // Solve with the eigen-decomposition (A is symmetric positive definite here).
+  const Eigen::Matrix3d& V = eig.eigenvectors();
+  const Eigen::Vector3d x = V * ((V.transpose() * b).array() / lambda.array()).matrix();
+  if (!x.allFinite()) return false;
+  *point_in_world = x;
+  return true;
+}
+
+RayObservation MakeRay(const std::vector<Camera>& cameras, int camera, const Keypoint2D& keypoint) {
+  RayObservation r;
+  const Camera& cam = cameras[static_cast<size_t>(camera)];
+  r.camera = camera;
+  r.pixel = keypoint.pixel;
+  r.confidence = keypoint.confidence;
+  r.origin = cam.CenterInWorld();
+  r.direction = PixelRayInWorld(cam, keypoint.pixel);
+  return r;
+}
+
+namespace {
+
+double ReprojectionError(const Camera& cam, const Eigen::Vector3d& X, const Eigen::Vector2d& observed) {
+  Eigen::Vector2d px;
+  if (!ProjectToPixel(cam, X, &px)) return std::numeric_limits<double>::infinity();  // behind the camera
+  return (px - observed).norm();
+}
+
+}  // namespace
+
+JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vector<RayObservation> rays,
+                                    const TriangulationOptions& options) {
+  JointTriangulation out;
+  rays.erase(std::remove_if(rays.begin(), rays.end(),
+                            [&](const RayObservation& r) { return !(r.confidence >= options.min_confidence) || r.confidence <= 0.0; }),
+             rays.end());
+  const int min_views = std::max(2, options.min_views);
+  if (static_cast<int>(rays.size()) < min_views) {
+    out.status = JointStatus::kTooFewViews;
+    out.views_used = static_cast<int>(rays.size());
+    return out;
+  }
+  std::vector<double> weights;
+  auto fill_weights = [&]() {
+    weights.clear();
+    if (options.weight_by_confidence) for (const auto& r : rays) weights.push_back(r.confidence);
+  };
+  std::vector<double> errors(rays.size());
+  Eigen::Vector3d X;
+  for (;;) {
+    fill_weights();
+    if (!IntersectRays(rays, weights, options.min_eigen_ratio, &X)) {
+      out.status = JointStatus::kDegenerate;
+      out.views_used = static_cast<int>(rays.size());
+      return out;
+    }
+    errors.resize(rays.size());
+    size_t worst = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      errors[i] = ReprojectionError(cameras[static_cast<size_t>(rays[i].camera)], X, rays[i].pixel);
+      if (errors[i] > errors[worst]) worst = i;
+    }
+    const bool robust = options.max_reprojection_px > 0;
+    if (robust && errors[worst] > options.max_reprojection_px && static_cast<int>(rays.size()) > min_views) {
+      out.rejected_cameras.push_back(rays[worst].camera);
+      rays.erase(rays.begin() + static_cast<std::ptrdiff_t>(worst));
+      continue;
+    }
+    break;
+  }
+  out.status = JointStatus::kOk;
+  out.point_in_world = X;
+  out.views_used = static_cast<int>(rays.size());
+  double sum2 = 0;
+  out.residuals_px.reserve(rays.size());
+  for (size_t i = 0; i < rays.size(); ++i) {
+    sum2 += errors[i] * errors[i];
+    out.residuals_px.emplace_back(rays[i].camera, errors[i]);
+  }
+  out.rms_reprojection_px = std::sqrt(sum2 / rays.size());
+  return out;
+}
+
+FrameTriangulation TriangulateFrame(const std::vector<Camera>& cameras,
+                                    const std::vector<PersonKeypoints>& detections,
+                                    const TriangulationOptions& options) {
+  FrameTriangulation out;
+  std::vector<RayObservation> rays;
+  rays.reserve(detections.size());
+  for (int j = 0; j < kNumJoints; ++j) {
+    rays.clear();
+    for (size_t c = 0; c < detections.size() && c < cameras.size(); ++c) {
+      const PersonKeypoints& person = detections[c];
+      if (person.size() <= static_cast<size_t>(j)) continue;
+      const Keypoint2D& kp = person[static_cast<size_t>(j)];
+      if (kp.confidence <= 0.0 || kp.confidence < options.min_confidence) continue;
+      rays.push_back(MakeRay(cameras, static_cast<int>(c), kp));
+    }
+    out.joints[j] = TriangulateJoint(cameras, rays, options);
+    if (out.joints[j].status == JointStatus::kOk) out.pose[j] = out.joints[j].point_in_world;
+  }
+  return out;
+}
+
+}  // namespace sbmpd

@@ -1,0 +1,76 @@
+// Multi-view triangulation of 2D joints (method.md section 3): each observation is a ray through
+// its calibrated camera; the 3D joint is the point with the least (weighted) sum of squared
+// distances to the rays,
+//   [ sum_c w_c (I - d_c d_c^T) ] X = sum_c w_c (I - d_c d_c^T) o_c,
+// with optional greedy rejection of the worst view while its reprojection error exceeds a bound.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/camera/camera.h"
+#include "core/keypoints/openpose_json.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+struct TriangulationOptions {
+  double min_confidence = 0.3;  // observations below are dropped
+  int min_views = 2;            // fewer usable rays -> joint missing
+  // Robust rejection: while the worst view's reprojection error (px) exceeds this and more than
+  // min_views remain, drop that view and solve again. 0 = plain least squares (the poster's).
+  // Default 20 px: ~4x the visible-joint noise of the openpose-like profile on the 53-camera rig
+  // (sigma = 0.5% of a ~900 px tall person = ~4.5 px), well below the error of a left/right label
+  // swap (the shoulder/hip width, >= 60 px there) or of an occluded guess (sigma 3% = ~27 px).
+  double max_reprojection_px = 20.0;
+  bool weight_by_confidence = false;  // w_c = c_c instead of 1
+  // Degenerate when lambda_min / lambda_max of the 3x3 normal matrix is below this: two rays
+  // closer than ~0.16 degrees, or all rays (nearly) parallel.
+  double min_eigen_ratio = 1e-6;
+};
+
+// One camera's 2D observation of one joint, already turned into a world ray.
+struct RayObservation {
+  int camera = -1;                 // index into the camera list
+  Eigen::Vector2d pixel{0, 0};     // observed (distorted) pixel
+  double confidence = 1.0;
+  Eigen::Vector3d origin{0, 0, 0};     // camera centre in world
+  Eigen::Vector3d direction{0, 0, 1};  // unit ray direction in world
+};
+
+enum class JointStatus { kOk, kTooFewViews, kDegenerate };
+
+struct JointTriangulation {
+  JointStatus status = JointStatus::kTooFewViews;
+  Eigen::Vector3d point_in_world = Eigen::Vector3d::Constant(std::nan(""));
+  int views_used = 0;
+  double rms_reprojection_px = std::nan("");
+  std::vector<int> rejected_cameras;            // dropped by the robust step, in order
+  std::vector<std::pair<int, double>> residuals_px;  // (camera, reprojection error) of the views used
+};
+
+// Solves the least-squares ray intersection for the given rays (all used, no rejection).
+// Returns false for fewer than 2 rays or a degenerate (near-parallel) configuration.
+bool IntersectRays(const std::vector<RayObservation>& rays, const std::vector<double>& weights,
+                   double min_eigen_ratio, Eigen::Vector3d* point_in_world);
+
+// Triangulates one joint from its observations (those below min_confidence are ignored).
+JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vector<RayObservation> rays,
+                                    const TriangulationOptions& options);
+
+// Builds the ray of one observation.
+RayObservation MakeRay(const std::vector<Camera>& cameras, int camera, const Keypoint2D& keypoint);
+
+struct FrameTriangulation {
+  Pose pose = MissingPose();
+  std::array<JointTriangulation, kNumJoints> joints;
+};
+
+// Triangulates all 25 joints of one frame from per-camera detections (indexed like `cameras`;
+// an empty PersonKeypoints = no detection in that view; keypoints with confidence 0 are absent).
+FrameTriangulation TriangulateFrame(const std::vector<Camera>& cameras,
+                                    const std::vector<PersonKeypoints>& detections,
+                                    const TriangulationOptions& options);
+
+}  // namespace sbmpd
