@@ -1,0 +1,16 @@
+# Tests of the built-in motions (harness/make_motions), the BVH forward kinematics
+# (harness/bvh_fk.py) and the batch exporter's skip / hash / cancel logic (harness/export_batch,
+# with a fake exporter, no Blender). Plain Python: Debian's /usr/bin/python3 with numpy.
+set(SBMPD_MOTIONS_PYTHON /usr/bin/python3)
+set(SBMPD_MOTIONS_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
+
+add_test(NAME motions_make_motions
+  COMMAND ${SBMPD_MOTIONS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_make_motions.py
+          ${SBMPD_SOURCE_DIR} ${SBMPD_MOTIONS_WORK}/make_motions)
+add_test(NAME motions_bvh_fk
+  COMMAND ${SBMPD_MOTIONS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_bvh_fk.py ${SBMPD_SOURCE_DIR})
+add_test(NAME motions_shared_mocap
+  COMMAND ${SBMPD_MOTIONS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_shared_mocap.py
+          ${SBMPD_SOURCE_DIR} ${SBMPD_SHARED_DIR} ${SBMPD_MOTIONS_WORK}/shared_mocap)
+set_tests_properties(motions_shared_mocap PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(motions_make_motions motions_bvh_fk motions_shared_mocap PROPERTIES TIMEOUT 120)
