@@ -1,0 +1,50 @@
+// A clip set: the captured clips a studio composes from, each a skeleton CSV with a frame rate and
+// optional labels naming frame ranges ("walk", "stop"). The input of `sbmpd graph`, `loops`,
+// `compose`; as a bare layout (names and frame counts) the `--clips` option of `matchpoints`.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+// Inclusive range of 0-based frame indices (rows of the clip's skeleton CSV).
+struct FrameRange {
+  int64_t first = 0, last = 0;
+  int64_t size() const { return last - first + 1; }
+  bool operator==(const FrameRange& o) const { return first == o.first && last == o.last; }
+};
+
+struct Clip {
+  std::string name;
+  std::filesystem::path skeleton_path;  // empty for a bare layout
+  SkeletonSequence skeleton;            // loaded when the set was read with skeletons
+  int64_t frames = 0;
+  double fps = 30.0;
+  std::map<std::string, std::vector<FrameRange>> labels;
+};
+
+struct ClipSet {
+  std::vector<Clip> clips;
+  int Find(const std::string& name) const;  // index or -1
+  int64_t TotalFrames() const;
+};
+
+// Reads a clip set JSON (docs/formats.md "Clip set"):
+//   {"fps": 30, "clips": [{"name": "131_01", "skeleton": "131_01.csv", "fps": 30,
+//                          "frames": 248, "labels": {"walk": [[60, 180]]}}, ...]}
+// `skeleton` paths are relative to the JSON file. With `load_skeletons` each CSV is read and its
+// row count must match `frames` when both are given; without, `frames` (or the CSV) gives the
+// count. Throws sbmpd::Error naming the file and the clip on any problem (duplicate names,
+// ranges outside the clip, unknown keys' types).
+ClipSet ReadClipSet(const std::filesystem::path& path, bool load_skeletons);
+
+// A clip set from skeleton CSVs given on the command line: names are the file stems.
+ClipSet ClipSetFromCsvs(const std::vector<std::filesystem::path>& csvs, double fps);
+
+}  // namespace sbmpd

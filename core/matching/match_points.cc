@@ -1,0 +1,214 @@
+#include "core/matching/match_points.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <numeric>
+#include <unordered_map>
+
+#include "core/io/error.h"
+#include "core/similarity/temporal_filter.h"
+
+namespace sbmpd {
+namespace {
+
+// Union-find over a small set of indices (path halving, union by index: deterministic).
+struct DisjointSets {
+  std::vector<int> parent;
+  explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int Find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void Unite(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+double FiniteMax(const MatrixRM& m) {
+  double best = 0;
+  for (int64_t k = 0; k < m.size(); ++k) {
+    const double v = m.data()[k];
+    if (std::isfinite(v)) best = std::max(best, v);
+  }
+  return best;
+}
+
+// Local minima of one filtered block (metres), no threshold; appended with raw values.
+void AppendBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip, int window_m,
+                       bool same_clip, std::vector<ClipCut>* out) {
+  LocalMinimaOptions lo;
+  lo.window_m = window_m;
+  lo.below = std::numeric_limits<double>::infinity();
+  lo.band = same_clip ? 2 * window_m : -1;
+  lo.plateau_tolerance = 1e-9 * FiniteMax(filtered);
+  for (const Cut& c : LocalMinima(filtered, lo)) {
+    ClipCut cc;
+    cc.from_clip = from_clip;
+    cc.from_frame = c.from;
+    cc.to_clip = to_clip;
+    cc.to_frame = c.to;
+    cc.distance_m = c.cost;
+    out->push_back(cc);
+  }
+}
+
+CutSearchResult Finish(std::vector<ClipCut> raw, double max_value, double threshold) {
+  CutSearchResult result;
+  result.max_filtered_distance_m = max_value;
+  for (ClipCut& c : raw) {
+    c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
+    if (c.cost < threshold) result.cuts.push_back(c);
+  }
+  std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
+    return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
+           std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);
+  });
+  return result;
+}
+
+}  // namespace
+
+std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
+  const int64_t rows = S.rows(), cols = S.cols();
+  const int64_t m = std::max(1, o.window_m);
+  const double tol = std::max(0.0, o.plateau_tolerance);
+  auto eligible = [&](int64_t i, int64_t j) {
+    const double v = S(i, j);
+    return std::isfinite(v) && v < o.below && !(o.band >= 0 && std::llabs(i - j) <= o.band);
+  };
+  enum : uint8_t { kEligible = 1, kWindowMin = 2, kTied = 4 };
+  std::vector<uint8_t> flags(static_cast<size_t>(rows * cols), 0);
+  std::vector<int64_t> tied;
+  for (int64_t i = 0; i < rows; ++i) {
+    for (int64_t j = 0; j < cols; ++j) {
+      if (!eligible(i, j)) continue;
+      const double v = S(i, j);
+      bool is_min = true, is_tied = false;
+      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
+          if (a == i && b == j) continue;
+          const double w = S(a, b);
+          if (!std::isfinite(w)) continue;
+          if (w < v - tol) is_min = false;
+          // Ties matter even for a non-minimum: it disqualifies its whole flat basin.
+          else if (std::abs(w - v) <= tol && eligible(a, b)) is_tied = true;
+        }
+      }
+      const uint8_t f = kEligible | (is_min ? kWindowMin : 0) | (is_tied ? kTied : 0);
+      flags[i * cols + j] = f;
+      if (f & kTied) tied.push_back(i * cols + j);
+    }
+  }
+  std::vector<Cut> cuts;
+  for (int64_t k = 0; k < rows * cols; ++k) {
+    if ((flags[k] & (kWindowMin | kTied)) == kWindowMin) cuts.push_back({k / cols, k % cols, S.data()[k]});
+  }
+  if (!tied.empty()) {
+    std::unordered_map<int64_t, int> index;
+    for (size_t t = 0; t < tied.size(); ++t) index[tied[t]] = static_cast<int>(t);
+    DisjointSets sets(static_cast<int>(tied.size()));
+    for (size_t t = 0; t < tied.size(); ++t) {
+      const int64_t i = tied[t] / cols, j = tied[t] % cols;
+      const double v = S(i, j);
+      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
+          const auto it = index.find(a * cols + b);
+          if (it != index.end() && std::abs(S(a, b) - v) <= tol) sets.Unite(static_cast<int>(t), it->second);
+        }
+      }
+    }
+    std::unordered_map<int, std::vector<int64_t>> basins;
+    std::vector<int> roots;
+    for (size_t t = 0; t < tied.size(); ++t) {
+      const int r = sets.Find(static_cast<int>(t));
+      if (basins.find(r) == basins.end()) roots.push_back(r);
+      basins[r].push_back(tied[t]);
+    }
+    for (int r : roots) {
+      const auto& cells = basins[r];
+      bool all_min = true;
+      double ci = 0, cj = 0;
+      for (int64_t k : cells) {
+        all_min = all_min && (flags[k] & kWindowMin);
+        ci += static_cast<double>(k / cols);
+        cj += static_cast<double>(k % cols);
+      }
+      if (!all_min) continue;
+      ci /= static_cast<double>(cells.size());
+      cj /= static_cast<double>(cells.size());
+      int64_t best = cells.front();
+      double best_d = std::numeric_limits<double>::infinity();
+      for (int64_t k : cells) {  // cells are in raster order, so the first of equals wins
+        const double d = std::hypot(static_cast<double>(k / cols) - ci, static_cast<double>(k % cols) - cj);
+        if (d < best_d - 1e-12) {
+          best_d = d;
+          best = k;
+        }
+      }
+      cuts.push_back({best / cols, best % cols, S.data()[best]});
+    }
+  }
+  std::sort(cuts.begin(), cuts.end(), [](const Cut& a, const Cut& b) {
+    return a.from != b.from ? a.from < b.from : a.to < b.to;
+  });
+  return cuts;
+}
+
+std::vector<Cut> FindMatchPoints(const MatrixRM& normalized, const MatchPointOptions& options) {
+  LocalMinimaOptions lo;
+  lo.window_m = options.window_m;
+  lo.below = options.threshold;
+  lo.band = options.same_clip ? 2 * static_cast<int64_t>(options.window_m) : -1;
+  lo.plateau_tolerance = 1e-9;
+  return LocalMinima(normalized, lo);
+}
+
+CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>& clips,
+                                     const CutSearchOptions& options) {
+  std::vector<ClipCut> raw;
+  double max_value = 0;
+  for (size_t p = 0; p < clips.size(); ++p) {
+    for (size_t q = p; q < clips.size(); ++q) {
+      if (clips[p]->empty() || clips[q]->empty()) continue;
+      const MatrixRM S = p == q ? DistanceMatrix(*clips[p], *clips[p], options.distance)
+                                : DistanceMatrix(*clips[p], *clips[q], options.distance);
+      const MatrixRM F = TemporalFilter(S, options.window_m);
+      max_value = std::max(max_value, FiniteMax(F));
+      AppendBlockMinima(F, static_cast<int>(p), static_cast<int>(q), options.window_m, p == q, &raw);
+      if (p != q) {
+        const MatrixRM Ft = F.transpose();
+        AppendBlockMinima(Ft, static_cast<int>(q), static_cast<int>(p), options.window_m, false, &raw);
+      }
+    }
+  }
+  return Finish(std::move(raw), max_value, options.threshold);
+}
+
+CutSearchResult FindCutsInConcatenation(const MatrixRM& distance, const std::vector<int64_t>& clip_frames,
+                                        int window_m, double threshold, MatrixRM* filtered_out) {
+  std::vector<int64_t> offset(clip_frames.size() + 1, 0);
+  for (size_t c = 0; c < clip_frames.size(); ++c) offset[c + 1] = offset[c] + clip_frames[c];
+  if (offset.back() != distance.rows() || distance.rows() != distance.cols())
+    throw Error("clip layout: " + std::to_string(offset.back()) + " frames in the clips but the matrix is " +
+                std::to_string(distance.rows()) + " x " + std::to_string(distance.cols()));
+  std::vector<ClipCut> raw;
+  double max_value = 0;
+  if (filtered_out) filtered_out->resize(distance.rows(), distance.cols());
+  for (size_t p = 0; p < clip_frames.size(); ++p) {
+    for (size_t q = 0; q < clip_frames.size(); ++q) {
+      if (clip_frames[p] == 0 || clip_frames[q] == 0) continue;
+      const MatrixRM block = distance.block(offset[p], offset[q], clip_frames[p], clip_frames[q]);
+      const MatrixRM F = TemporalFilter(block, window_m);
+      if (filtered_out) filtered_out->block(offset[p], offset[q], clip_frames[p], clip_frames[q]) = F;
+      max_value = std::max(max_value, FiniteMax(F));
+      AppendBlockMinima(F, static_cast<int>(p), static_cast<int>(q), window_m, p == q, &raw);
+    }
+  }
+  return Finish(std::move(raw), max_value, threshold);
+}
+
+}  // namespace sbmpd

@@ -1,0 +1,91 @@
+// Match points (method.md section 7): candidate cuts A[i] -> B[j] at the true local minima of the
+// filtered frame distance S' (Schödl et al. 2000, Video Textures; Kovar et al. 2002, Motion
+// Graphs). A cut plays A up to frame i, then B from frame j + 1; its cost is S'(i, j), normalised.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/io/npy.h"
+#include "core/similarity/distance_matrix.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+// One candidate cut: row `from` (a frame of A) to column `to` (a frame of B). `cost` is in the
+// units of the matrix it was found in (normalised S' for FindMatchPoints).
+struct Cut {
+  int64_t from = 0, to = 0;
+  double cost = 0;
+  bool operator==(const Cut& o) const { return from == o.from && to == o.to && cost == o.cost; }
+};
+
+struct LocalMinimaOptions {
+  int window_m = 2;                // neighbourhood (2m+1) x (2m+1), as the temporal filter's m
+  double below = 0.3;              // only values strictly below this are candidates
+  int64_t band = -1;               // >= 0: cells with |i - j| <= band are never candidates
+  double plateau_tolerance = 0.0;  // values within this count as equal (a flat basin)
+};
+
+// The true local minima of `scores` (any scale; NaN = undefined, ignored):
+// a cell is a candidate when it is finite, below `below`, outside the band, and no finite cell
+// of its (2m+1)^2 neighbourhood (band cells included, so a ramp falling into the trivial
+// diagonal is not a minimum) is smaller by more than `plateau_tolerance`.
+// Plateaus: candidates of equal value (within the tolerance) that lie within one neighbourhood
+// of each other form one flat basin; a basin counts only if every one of its below-threshold
+// cells is a candidate, and it yields exactly one cut: the cell nearest the basin's centroid
+// (ties: lowest row, then column). Output sorted by (from, to). Deterministic.
+std::vector<Cut> LocalMinima(const MatrixRM& scores, const LocalMinimaOptions& options);
+
+struct MatchPointOptions {
+  int window_m = 2;        // temporal window m (method.md section 5); also the neighbourhood
+  double threshold = 0.3;  // on the normalised score S' / max(S')
+  bool same_clip = false;  // A against itself: no cut with |i - j| <= 2m (a stutter, not a loop)
+};
+
+// Candidate cuts of a normalised score matrix (values in [0, 1]): LocalMinima with
+// below = threshold, band = 2m when same_clip, and a plateau tolerance of 1e-9.
+std::vector<Cut> FindMatchPoints(const MatrixRM& normalized, const MatchPointOptions& options);
+
+// A cut between two clips of a clip set: plays clip `from_clip` up to `from_frame`, then clip
+// `to_clip` from `to_frame` + 1. Frame indices are 0-based rows of the clips' skeleton CSVs.
+struct ClipCut {
+  int from_clip = 0;
+  int64_t from_frame = 0;
+  int to_clip = 0;
+  int64_t to_frame = 0;
+  double cost = 0;        // normalised S' (by the maximum over all clip pairs searched)
+  double distance_m = 0;  // S' itself, metres (summed joint distance, method.md section 4)
+  bool operator==(const ClipCut& o) const {
+    return from_clip == o.from_clip && from_frame == o.from_frame && to_clip == o.to_clip &&
+           to_frame == o.to_frame && cost == o.cost && distance_m == o.distance_m;
+  }
+};
+
+struct CutSearchOptions {
+  int window_m = 2;
+  double threshold = 0.3;
+  DistanceOptions distance;
+};
+
+struct CutSearchResult {
+  std::vector<ClipCut> cuts;              // sorted by (from_clip, from_frame, to_clip, to_frame)
+  double max_filtered_distance_m = 0;     // the normaliser: max of S' over all clip pairs
+};
+
+// Candidate cuts between every ordered pair of clips (a clip with itself included, with the
+// same-clip band). Each pair's S' is filtered on its own (the temporal window never crosses a
+// clip boundary) and normalised by the maximum over all pairs ("the matrix under study" is the
+// whole set). Memory: one pair's matrix at a time.
+CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>& clips,
+                                     const CutSearchOptions& options);
+
+// The same over one matrix whose rows and columns are the concatenation of clips of the given
+// lengths (the `--clips` layout of `sbmpd matchpoints`): blocks are filtered separately.
+// `distance` is the unfiltered S of the concatenation (NaN = undefined). `filtered_out`, when
+// given, receives the block-wise filtered S' (metres) at the concatenation's size.
+// Throws sbmpd::Error when the layout's frame count differs from the matrix's.
+CutSearchResult FindCutsInConcatenation(const MatrixRM& distance, const std::vector<int64_t>& clip_frames,
+                                        int window_m, double threshold, MatrixRM* filtered_out = nullptr);
+
+}  // namespace sbmpd

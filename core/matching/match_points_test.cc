@@ -1,0 +1,182 @@
+#include "core/matching/match_points.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "core/io/error.h"
+#include "core/synthetic/synthetic.h"
+
+namespace sbmpd {
+namespace {
+
+MatrixRM Filled(int rows, int cols, double v) { return MatrixRM::Constant(rows, cols, v); }
+
+TEST(MatchPoints, PlateauGivesOneCutNotABlock) {
+  MatrixRM S = Filled(40, 40, 1.0);
+  S.block(10, 20, 4, 6).setConstant(0.1);  // a flat basin of 24 cells below the threshold
+  MatchPointOptions o;
+  const auto cuts = FindMatchPoints(S, o);
+  ASSERT_EQ(cuts.size(), 1u);
+  // The cell nearest the basin's centroid (11.5, 22.5); ties go to the lowest row/column.
+  EXPECT_EQ(cuts[0].from, 11);
+  EXPECT_EQ(cuts[0].to, 22);
+  EXPECT_DOUBLE_EQ(cuts[0].cost, 0.1);
+  // Deterministic: the same input gives the same cut.
+  EXPECT_EQ(FindMatchPoints(S, o), cuts);
+}
+
+TEST(MatchPoints, LongPlateauStillOneCut) {
+  MatrixRM S = Filled(60, 60, 1.0);
+  for (int k = 0; k < 30; ++k) S(5 + k, 20 + k) = 0.05;  // a flat valley line, longer than a window
+  const auto cuts = FindMatchPoints(S, {});
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].to - cuts[0].from, 15);
+}
+
+TEST(MatchPoints, PlateauOnAShelfIsNotAMinimum) {
+  MatrixRM S = Filled(40, 40, 1.0);
+  S.block(10, 10, 3, 8).setConstant(0.2);
+  S(11, 18) = 0.1;  // the shelf falls into this cell
+  const auto cuts = FindMatchPoints(S, {});
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].from, 11);
+  EXPECT_EQ(cuts[0].to, 18);
+}
+
+TEST(MatchPoints, TwoMinimaInOneBasin) {
+  MatrixRM S = Filled(50, 50, 1.0);
+  S.block(5, 5, 15, 35).setConstant(0.25);  // one basin below the threshold...
+  S(12, 10) = 0.05;                          // ...holding two separate minima
+  S(12, 32) = 0.08;
+  const auto cuts = FindMatchPoints(S, {});
+  ASSERT_EQ(cuts.size(), 2u);
+  EXPECT_EQ(cuts[0].from, 12);
+  EXPECT_EQ(cuts[0].to, 10);
+  EXPECT_DOUBLE_EQ(cuts[0].cost, 0.05);
+  EXPECT_EQ(cuts[1].to, 32);
+  // A threshold-only detector would report every cell of the basin.
+  int below = 0;
+  for (int64_t k = 0; k < S.size(); ++k) below += S.data()[k] < 0.3;
+  EXPECT_GT(below, 500);
+}
+
+TEST(MatchPoints, TwoDipsInsideOneWindowKeepTheLower) {
+  MatrixRM S = Filled(30, 30, 1.0);
+  S(10, 10) = 0.10;
+  S(11, 12) = 0.07;  // within the 5x5 neighbourhood of the first
+  const auto cuts = FindMatchPoints(S, {});
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].from, 11);
+  EXPECT_EQ(cuts[0].to, 12);
+}
+
+TEST(MatchPoints, ThresholdIsStrict) {
+  MatrixRM S = Filled(20, 20, 1.0);
+  S(5, 5) = 0.3;
+  S(15, 15) = 0.29;
+  MatchPointOptions o;
+  o.threshold = 0.3;
+  const auto cuts = FindMatchPoints(S, o);
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].from, 15);
+}
+
+TEST(MatchPoints, NaNIsIgnored) {
+  MatrixRM S = Filled(20, 20, std::nan(""));
+  S(5, 5) = 0.2;
+  S(5, 6) = 0.1;
+  const auto cuts = FindMatchPoints(S, {});
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].to, 6);
+}
+
+// Self-similarity of a periodic motion with a slow drift: valleys at |i - j| = k * period, and
+// the trivial diagonal.
+MatrixRM PeriodicSelf(int n, int period) {
+  MatrixRM S(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      S(i, j) = 0.5 * (1 - std::cos(2 * M_PI * (i - j) / period)) + 0.002 * std::abs(i - j) +
+                0.001 * std::abs(i + j - n);
+  return S / S.maxCoeff();
+}
+
+TEST(MatchPoints, SameClipBandExcludesStutters) {
+  const int m = 2;
+  const MatrixRM S = PeriodicSelf(120, 25);
+  MatchPointOptions o;
+  o.window_m = m;
+  o.same_clip = false;
+  const auto unbanded = FindMatchPoints(S, o);
+  bool found_trivial = false;
+  for (const Cut& c : unbanded) found_trivial = found_trivial || std::llabs(c.from - c.to) <= 2 * m;
+  EXPECT_TRUE(found_trivial);  // the diagonal is the global minimum without the band
+  o.same_clip = true;
+  const auto cuts = FindMatchPoints(S, o);
+  ASSERT_FALSE(cuts.empty());
+  for (const Cut& c : cuts) {
+    EXPECT_GT(std::llabs(c.from - c.to), 2 * m) << c.from << " -> " << c.to;
+    // Every cut is a real loop of about one or more periods, not the edge of the band.
+    const int64_t d = std::llabs(c.from - c.to);
+    EXPECT_LE(std::min(d % 25, 25 - d % 25), 2) << d;
+  }
+}
+
+TEST(MatchPoints, RampIntoTheBandIsNotAMinimum) {
+  MatrixRM S(60, 60);
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 60; ++j) S(i, j) = 0.004 * std::abs(i - j);
+  MatchPointOptions o;
+  o.same_clip = true;
+  EXPECT_TRUE(FindMatchPoints(S, o).empty());
+}
+
+TEST(MatchPoints, CutsBetweenClipsNormaliseOverAllPairs) {
+  const auto walk_a = MakeWalkingSkeleton(90, 10, 0.0);
+  const auto walk_b = MakeWalkingSkeleton(70, 0, 1.0);
+  CutSearchOptions o;
+  const auto r = FindCutsBetweenClips({&walk_a, &walk_b}, o);
+  ASSERT_GT(r.max_filtered_distance_m, 0.0);
+  ASSERT_FALSE(r.cuts.empty());
+  bool a_to_b = false, b_to_a = false;
+  for (const ClipCut& c : r.cuts) {
+    EXPECT_LT(c.cost, o.threshold);
+    EXPECT_NEAR(c.cost, c.distance_m / r.max_filtered_distance_m, 1e-12);
+    if (c.from_clip == c.to_clip) EXPECT_GT(std::llabs(c.from_frame - c.to_frame), 2 * o.window_m);
+    a_to_b = a_to_b || (c.from_clip == 0 && c.to_clip == 1);
+    b_to_a = b_to_a || (c.from_clip == 1 && c.to_clip == 0);
+    EXPECT_LT(c.from_frame, c.from_clip == 0 ? 90 : 70);
+    EXPECT_LT(c.to_frame, c.to_clip == 0 ? 90 : 70);
+  }
+  EXPECT_TRUE(a_to_b);
+  EXPECT_TRUE(b_to_a);
+  // A -> B and B -> A are the same minima, transposed.
+  int ab = 0, ba = 0;
+  for (const ClipCut& c : r.cuts) {
+    ab += c.from_clip == 0 && c.to_clip == 1;
+    ba += c.from_clip == 1 && c.to_clip == 0;
+  }
+  EXPECT_EQ(ab, ba);
+}
+
+TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
+  // Two clips side by side; the layout's blocks are filtered and searched separately.
+  const int n0 = 40, n1 = 30, n = n0 + n1;
+  MatrixRM D = Filled(n, n, 1.0);
+  for (int i = 0; i < n; ++i) D(i, i) = 0.0;
+  D(5, n0 + 20) = D(n0 + 20, 5) = 0.0;  // one excellent cross-clip pair
+  const auto r = FindCutsInConcatenation(D, {n0, n1}, 0, 0.3);
+  ASSERT_EQ(r.cuts.size(), 2u);
+  EXPECT_EQ(r.cuts[0].from_clip, 0);
+  EXPECT_EQ(r.cuts[0].from_frame, 5);
+  EXPECT_EQ(r.cuts[0].to_clip, 1);
+  EXPECT_EQ(r.cuts[0].to_frame, 20);
+  EXPECT_EQ(r.cuts[1].from_clip, 1);
+  EXPECT_EQ(r.cuts[1].to_frame, 5);
+  EXPECT_THROW(FindCutsInConcatenation(D, {n0, n1 + 1}, 0, 0.3), Error);
+}
+
+}  // namespace
+}  // namespace sbmpd
