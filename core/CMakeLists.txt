@@ -4,6 +4,9 @@ file(GLOB SBMPD_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.c
 list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "(_test|_bench)\\.cc$")
 list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/cli/")
 add_library(sbmpd_core STATIC ${SBMPD_CORE_SOURCES})
+# Hot float kernels: let sqrt vectorise (no errno) and unroll.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matrix.cc
+  PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
 target_include_directories(sbmpd_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(sbmpd_core PRIVATE -Wall -Wextra)
 target_compile_definitions(sbmpd_core PUBLIC SBMPD_VERSION="${PROJECT_VERSION}")

@@ -19,17 +19,25 @@ Eigen::Vector2d Distort(const std::array<double, 5>& d, const Eigen::Vector2d& n
 }
 
 Eigen::Vector2d Undistort(const std::array<double, 5>& d, const Eigen::Vector2d& distorted) {
+  // Newton's method on Distort(n) = distorted, started at the distorted point; converges in a
+  // few steps for any realistic lens (quadratically), where OpenCV's fixed-point scheme needs tens.
   Eigen::Vector2d n = distorted;
-  for (int it = 0; it < 100; ++it) {
+  for (int it = 0; it < 50; ++it) {
     const double x = n.x(), y = n.y();
     const double r2 = x * x + y * y;
     const double radial = 1.0 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
-    const double dx = 2.0 * d[2] * x * y + d[3] * (r2 + 2.0 * x * x);
-    const double dy = d[2] * (r2 + 2.0 * y * y) + 2.0 * d[3] * x * y;
-    const Eigen::Vector2d next((distorted.x() - dx) / radial, (distorted.y() - dy) / radial);
-    const double step = (next - n).squaredNorm();
-    n = next;
-    if (step < 1e-30) break;
+    const double drad = d[0] + r2 * (2.0 * d[1] + 3.0 * r2 * d[4]);  // d radial / d r2
+    const double xd = x * radial + 2.0 * d[2] * x * y + d[3] * (r2 + 2.0 * x * x);
+    const double yd = y * radial + d[2] * (r2 + 2.0 * y * y) + 2.0 * d[3] * x * y;
+    const double ex = xd - distorted.x(), ey = yd - distorted.y();
+    if (ex * ex + ey * ey < 1e-30) break;
+    const double jxx = radial + 2.0 * x * x * drad + 2.0 * d[2] * y + 6.0 * d[3] * x;
+    const double jxy = 2.0 * x * y * drad + 2.0 * d[2] * x + 2.0 * d[3] * y;
+    const double jyy = radial + 2.0 * y * y * drad + 6.0 * d[2] * y + 2.0 * d[3] * x;
+    const double det = jxx * jyy - jxy * jxy;
+    if (!(std::abs(det) > 1e-300)) break;
+    n.x() -= (jyy * ex - jxy * ey) / det;
+    n.y() -= (jxx * ey - jxy * ex) / det;
   }
   return n;
 }

@@ -28,8 +28,8 @@ struct Camera {
 // Applies the distortion model to normalised coordinates (x/z, y/z).
 Eigen::Vector2d Distort(const std::array<double, 5>& dist, const Eigen::Vector2d& normalised);
 
-// Inverts Distort by fixed-point iteration (OpenCV's undistortPoints scheme) run to convergence
-// (|step| < 1e-15 or 100 iterations), so round trips are exact to ~1e-12 for realistic lenses.
+// Inverts Distort by Newton iteration run to convergence (residual < 1e-15), so round trips
+// are exact to ~1e-13 for realistic lenses; agrees with cv::undistortPoints (camera_test.cc).
 Eigen::Vector2d Undistort(const std::array<double, 5>& dist, const Eigen::Vector2d& distorted);
 
 // Projects a world point to pixels. Returns false (and leaves `pixel` untouched) when the point

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <opencv2/calib3d.hpp>
 
 #include <filesystem>

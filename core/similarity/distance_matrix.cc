@@ -1,6 +1,7 @@
 #include "core/similarity/distance_matrix.h"
 
 #include <cmath>
+#include <cstring>
 
 #include "core/io/parallel.h"
 #include "core/similarity/alignment.h"
@@ -8,56 +9,70 @@
 namespace sbmpd {
 namespace {
 
-constexpr int kPad = 32;  // 25 joints padded with zeros: zero terms in every sum
+// The fast path: frame pairs whose 25 joints are all present. Frames of b are packed in blocks
+// of kLanes columns, joint-major (x[joint][lane]), centred on their own x-y centroid, in float;
+// one row of a is then compared with kLanes columns at once, every operation "vertical" across
+// lanes (no horizontal sums), so the compiler vectorises it fully (AVX-512 / AVX2 / SSE2 clones
+// chosen at run time).
+constexpr int kLanes = 32;
 
-// A frame with all joints present, centred on its x-y centroid, in float SoA layout.
-struct alignas(32) PackedFrame {
-  float x[kPad], y[kPad], z[kPad];
+struct CentredFrame {
   bool full = false;
+  float x[kNumJoints], y[kNumJoints], z[kNumJoints];
 };
 
-PackedFrame Pack(const Pose& p) {
-  PackedFrame f{};
-  f.full = true;
+CentredFrame Centre(const Pose& p) {
+  CentredFrame f;
   double cx = 0, cy = 0;
   for (int j = 0; j < kNumJoints; ++j) {
-    if (!JointPresent(p, j)) { f.full = false; return f; }
+    if (!JointPresent(p, j)) return f;
     cx += p[j].x();
     cy += p[j].y();
   }
+  f.full = true;
   cx /= kNumJoints;
   cy /= kNumJoints;
-  for (int j = 0; j < kPad; ++j) {
-    f.x[j] = j < kNumJoints ? static_cast<float>(p[j].x() - cx) : 0.f;
-    f.y[j] = j < kNumJoints ? static_cast<float>(p[j].y() - cy) : 0.f;
-    f.z[j] = j < kNumJoints ? static_cast<float>(p[j].z()) : 0.f;
+  for (int j = 0; j < kNumJoints; ++j) {
+    f.x[j] = static_cast<float>(p[j].x() - cx);
+    f.y[j] = static_cast<float>(p[j].y() - cy);
+    f.z[j] = static_cast<float>(p[j].z());
   }
   return f;
 }
 
-// Aligned distance of two full frames (same math as AlignedDistance, in float).
-inline float FullDistance(const PackedFrame& a, const PackedFrame& b, bool align) {
-  float c = 1.f, s = 0.f;
-  if (align) {
-    float sxx = 0.f, sxy = 0.f;
-    for (int j = 0; j < kPad; ++j) {
-      sxx += a.x[j] * b.x[j] + a.y[j] * b.y[j];
-      sxy += a.y[j] * b.x[j] - a.x[j] * b.y[j];
-    }
-    const float r = std::sqrt(sxx * sxx + sxy * sxy);
-    if (r > 0.f) {
-      c = sxx / r;
-      s = sxy / r;
+struct alignas(64) ColumnBlock {
+  float x[kNumJoints][kLanes], y[kNumJoints][kLanes], z[kNumJoints][kLanes];
+};
+
+// out[l] = aligned distance of frame a to lane l of the block (same math as AlignedDistance:
+// closed-form yaw from the centred x-y sums, then the sum of unsquared 3D distances).
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void RowAgainstBlock(const CentredFrame& a, const ColumnBlock& b, float* out) {
+  float sxx[kLanes] = {}, sxy[kLanes] = {};
+  for (int j = 0; j < kNumJoints; ++j) {
+    const float ax = a.x[j], ay = a.y[j];
+    for (int l = 0; l < kLanes; ++l) {
+      sxx[l] += ax * b.x[j][l] + ay * b.y[j][l];
+      sxy[l] += ay * b.x[j][l] - ax * b.y[j][l];
     }
   }
-  float sum = 0.f;
-  for (int j = 0; j < kPad; ++j) {
-    const float dx = a.x[j] - (c * b.x[j] - s * b.y[j]);
-    const float dy = a.y[j] - (s * b.x[j] + c * b.y[j]);
-    const float dz = a.z[j] - b.z[j];
-    sum += std::sqrt(dx * dx + dy * dy + dz * dz);
+  float c[kLanes], s[kLanes], sum[kLanes] = {};
+  for (int l = 0; l < kLanes; ++l) {
+    const float r2 = sxx[l] * sxx[l] + sxy[l] * sxy[l];
+    const float inv = r2 > 0.f ? 1.f / std::sqrt(r2) : 0.f;
+    c[l] = r2 > 0.f ? sxx[l] * inv : 1.f;
+    s[l] = sxy[l] * inv;
   }
-  return sum;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const float ax = a.x[j], ay = a.y[j], az = a.z[j];
+    for (int l = 0; l < kLanes; ++l) {
+      const float dx = ax - (c[l] * b.x[j][l] - s[l] * b.y[j][l]);
+      const float dy = ay - (s[l] * b.x[j][l] + c[l] * b.y[j][l]);
+      const float dz = az - b.z[j][l];
+      sum[l] += std::sqrt(dx * dx + dy * dy + dz * dz);
+    }
+  }
+  for (int l = 0; l < kLanes; ++l) out[l] = sum[l];
 }
 
 }  // namespace
@@ -66,23 +81,42 @@ MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, 
   const bool self = &a == &b;
   const int64_t n = static_cast<int64_t>(a.size()), m = static_cast<int64_t>(b.size());
   MatrixRM out(n, m);
-  std::vector<PackedFrame> pa(a.size()), pb;
-  for (size_t i = 0; i < a.size(); ++i) pa[i] = Pack(a[i]);
-  if (!self) {
-    pb.resize(b.size());
-    for (size_t i = 0; i < b.size(); ++i) pb[i] = Pack(b[i]);
+  std::vector<CentredFrame> ca(a.size()), cb(b.size());
+  for (size_t i = 0; i < a.size(); ++i) ca[i] = Centre(a[i]);
+  for (size_t i = 0; i < b.size(); ++i) cb[i] = Centre(b[i]);
+  // Column blocks of b (unused lanes and incomplete frames are zero: their results are ignored).
+  const int64_t blocks = (m + kLanes - 1) / kLanes;
+  std::vector<ColumnBlock> packed(static_cast<size_t>(blocks));
+  for (int64_t blk = 0; blk < blocks; ++blk) {
+    ColumnBlock& B = packed[static_cast<size_t>(blk)];
+    std::memset(&B, 0, sizeof B);
+    for (int l = 0; l < kLanes; ++l) {
+      const int64_t col = blk * kLanes + l;
+      if (col >= m || !cb[static_cast<size_t>(col)].full) continue;
+      for (int j = 0; j < kNumJoints; ++j) {
+        B.x[j][l] = cb[static_cast<size_t>(col)].x[j];
+        B.y[j][l] = cb[static_cast<size_t>(col)].y[j];
+        B.z[j][l] = cb[static_cast<size_t>(col)].z[j];
+      }
+    }
   }
-  const std::vector<PackedFrame>& qb = self ? pa : pb;
   // Without alignment the raw coordinates are compared, so the centred fast path does not apply.
-  const bool fast_ok = options.align;
+  const bool fast_ok = options.align && options.min_common_joints <= kNumJoints;
   ParallelFor(0, n, [&](int64_t i) {
     double* row = out.data() + i * m;
-    const int64_t j0 = self ? i : 0;
-    for (int64_t j = j0; j < m; ++j) {
-      if (fast_ok && pa[i].full && qb[j].full) {
-        row[j] = FullDistance(pa[i], qb[j], true);
-      } else {
-        row[j] = AlignedDistance(a[i], b[j], options.align, options.min_common_joints);
+    const int64_t first_block = self ? i / kLanes : 0;
+    float lane_out[kLanes];
+    for (int64_t blk = first_block; blk < blocks; ++blk) {
+      const bool use_fast = fast_ok && ca[static_cast<size_t>(i)].full;
+      if (use_fast) RowAgainstBlock(ca[static_cast<size_t>(i)], packed[static_cast<size_t>(blk)], lane_out);
+      for (int l = 0; l < kLanes; ++l) {
+        const int64_t j = blk * kLanes + l;
+        if (j >= m) break;
+        if (self && j < i) continue;
+        row[j] = (use_fast && cb[static_cast<size_t>(j)].full)
+                     ? static_cast<double>(lane_out[l])
+                     : AlignedDistance(a[static_cast<size_t>(i)], b[static_cast<size_t>(j)], options.align,
+                                       options.min_common_joints);
       }
     }
   }, 4, options.threads);

@@ -1,0 +1,202 @@
+#!/usr/bin/env python3
+"""End-to-end tests of `sbmpd triangulate` and `sbmpd similarity`: contracts, errors, atomic outputs."""
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+SBMPD = None
+
+
+def run(*args, check=True):
+    p = subprocess.run([SBMPD, *map(str, args)], capture_output=True, text=True, timeout=120)
+    if check and p.returncode != 0:
+        raise AssertionError(f"sbmpd {' '.join(map(str, args))} failed ({p.returncode}): {p.stderr}")
+    return p
+
+
+def read_skeleton(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    arr = np.full((len(body), 25, 3), np.nan)
+    for i, r in enumerate(body):
+        for k in range(75):
+            if r[1 + k] != "":
+                arr[i, k // 3, k % 3] = float(r[1 + k])
+    return header, arr
+
+
+class Cli(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="sbmpd_cli_")
+        cls.perfect = os.path.join(cls.tmp, "perfect")
+        run("synth", "-o", cls.perfect, "--frames", 40, "--noise-px", 0, "--distorted")
+        cls.noisy = os.path.join(cls.tmp, "noisy")
+        run("synth", "-o", cls.noisy, "--frames", 40, "--noise-px", 2, "--seed", 3)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def copy_capture(self, name):
+        dst = os.path.join(self.tmp, name)
+        shutil.copytree(self.noisy, dst)
+        return dst
+
+    def assert_clean_failure(self, proc, needle, outputs):
+        self.assertNotEqual(proc.returncode, 0)
+        err = proc.stderr.strip()
+        self.assertEqual(len(err.splitlines()), 1, err)
+        self.assertIn(needle, err)
+        for o in outputs:
+            self.assertFalse(os.path.exists(o), o)
+            folder = os.path.dirname(o) or "."
+            self.assertFalse([f for f in os.listdir(folder) if ".tmp-" in f], "temporary file left behind")
+
+    def test_help_for_every_command(self):
+        for cmd in ["triangulate", "similarity", "synth"]:
+            p = run(cmd, "--help")
+            self.assertIn("Usage", p.stdout)
+
+    def test_perfect_detections_triangulate_exactly(self):
+        out = os.path.join(self.tmp, "perfect.csv")
+        p = run("triangulate", "--calib", f"{self.perfect}/calibration.toml", "--keypoints",
+                f"{self.perfect}/keypoints", "-o", out, "--json")
+        summary = json.loads(p.stdout)
+        self.assertEqual(summary["frames"], 40)
+        self.assertEqual(summary["share_triangulated"], 1.0)
+        self.assertEqual(len(summary["cameras"]), 53)
+        header, tri = read_skeleton(out)
+        self.assertEqual(header[:4], ["frame", "Nose_x", "Nose_y", "Nose_z"])
+        self.assertEqual(header[75], "RHeel_z")
+        _, truth = read_skeleton(f"{self.perfect}/landmarks.csv")
+        # OpenPose JSON keeps 6 decimals of a pixel: ~1e-6 px, far below a micrometre here.
+        self.assertLess(np.nanmax(np.linalg.norm(tri - truth, axis=2)), 1e-5)
+
+    def test_noisy_summary_and_similarity_contract(self):
+        out = os.path.join(self.tmp, "noisy.csv")
+        p = run("triangulate", "--calib", f"{self.noisy}/calibration.toml", "--keypoints",
+                f"{self.noisy}/keypoints", "-o", out)
+        self.assertIn("median reprojection error", p.stdout)
+        self.assertIn("cam_52", p.stdout)
+        s_path, n_path, png = (os.path.join(self.tmp, x) for x in ("S.npy", "N.npy", "S.png"))
+        p = run("similarity", out, "--window", 2, "-o", s_path, "--normalized", n_path, "--heatmap", png, "--json")
+        info = json.loads(p.stdout)
+        S, N = np.load(s_path), np.load(n_path)
+        self.assertEqual(S.shape, (40, 40))
+        self.assertEqual(info["rows"], 40)
+        np.testing.assert_array_equal(S, S.T)
+        self.assertAlmostEqual(float(np.nanmax(N)), 1.0)
+        self.assertAlmostEqual(info["max_filtered_distance_m"], float(np.nanmax(S)))
+        np.testing.assert_allclose(N, S / np.nanmax(S))
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        # A against B: rows of A, columns of B.
+        b_csv = os.path.join(self.tmp, "b.csv")
+        with open(out) as f:
+            lines = f.read().splitlines()
+        with open(b_csv, "w") as f:
+            f.write("\n".join(lines[:26]) + "\n")
+        run("similarity", out, b_csv, "--window", 1, "-o", s_path)
+        self.assertEqual(np.load(s_path).shape, (40, 25))
+
+    def test_deterministic_outputs(self):
+        a, b = os.path.join(self.tmp, "d1"), os.path.join(self.tmp, "d2")
+        run("synth", "-o", a, "--frames", 5, "--seed", 9)
+        run("synth", "-o", b, "--frames", 5, "--seed", 9)
+        for rel in ["calibration.toml", "landmarks.csv", "keypoints/cam_07/cam_07_000000000003_keypoints.json"]:
+            with open(os.path.join(a, rel), "rb") as fa, open(os.path.join(b, rel), "rb") as fb:
+                self.assertEqual(fa.read(), fb.read(), rel)
+
+    def test_truncated_json_fails_cleanly(self):
+        cap = self.copy_capture("trunc")
+        f = f"{cap}/keypoints/cam_05/cam_05_000000000007_keypoints.json"
+        with open(f) as fh:
+            text = fh.read()
+        with open(f, "w") as fh:
+            fh.write(text[: len(text) // 2])
+        out = os.path.join(cap, "out.csv")
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", f"{cap}/keypoints", "-o", out, check=False)
+        self.assert_clean_failure(p, "cam_05_000000000007_keypoints.json: invalid JSON", [out])
+
+    def test_wrong_keypoint_count_fails_cleanly(self):
+        cap = self.copy_capture("count")
+        f = f"{cap}/keypoints/cam_01/cam_01_000000000002_keypoints.json"
+        with open(f, "w") as fh:
+            json.dump({"version": 1.3, "people": [{"pose_keypoints_2d": [1.0] * 54}]}, fh)
+        out = os.path.join(cap, "out.csv")
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", f"{cap}/keypoints", "-o", out, check=False)
+        self.assert_clean_failure(p, "54 keypoint values, expected 75", [out])
+
+    def test_nan_in_json_fails_cleanly(self):
+        cap = self.copy_capture("nan")
+        f = f"{cap}/keypoints/cam_02/cam_02_000000000004_keypoints.json"
+        with open(f) as fh:
+            text = fh.read()
+        with open(f, "w") as fh:
+            fh.write(text.replace("[", "[NaN,", 2).replace("[NaN,", "[", 1))
+        out = os.path.join(cap, "out.csv")
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", f"{cap}/keypoints", "-o", out, check=False)
+        self.assert_clean_failure(p, "cam_02_000000000004_keypoints.json", [out])
+
+    def test_folder_without_calibration_and_empty_folder(self):
+        cap = self.copy_capture("stray")
+        os.rename(f"{cap}/keypoints/cam_10", f"{cap}/keypoints/cam_99")
+        out = os.path.join(cap, "out.csv")
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", f"{cap}/keypoints", "-o", out, check=False)
+        self.assert_clean_failure(p, "cam_99: camera folder has no camera named 'cam_99'", [out])
+        shutil.rmtree(f"{cap}/keypoints/cam_99")
+        os.makedirs(f"{cap}/keypoints/cam_10")
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", f"{cap}/keypoints", "-o", out, check=False)
+        self.assert_clean_failure(p, "cam_10: camera folder holds no .json", [out])
+        empty = os.path.join(cap, "empty")
+        os.makedirs(empty)
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", empty, "-o", out, check=False)
+        self.assert_clean_failure(p, "no camera subfolders", [out])
+
+    def test_calibrated_camera_without_folder_is_reported_and_skipped(self):
+        cap = self.copy_capture("skip")
+        shutil.rmtree(f"{cap}/keypoints/cam_20")
+        out = os.path.join(cap, "out.csv")
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", f"{cap}/keypoints", "-o", out, "--json")
+        self.assertIn("cam_20", p.stderr)
+        self.assertEqual(json.loads(p.stdout)["cameras_without_folder"], ["cam_20"])
+        self.assertTrue(os.path.exists(out))
+
+    def test_bad_calibration_and_bad_csv(self):
+        cap = self.copy_capture("badcal")
+        with open(f"{cap}/calibration.toml", "a") as fh:
+            fh.write("\n[broken]\nname = \"broken\"\nsize = [1]\n")
+        out = os.path.join(cap, "out.csv")
+        p = run("triangulate", "--calib", f"{cap}/calibration.toml", "--keypoints", f"{cap}/keypoints", "-o", out, check=False)
+        self.assert_clean_failure(p, "camera 'broken'", [out])
+        bad = os.path.join(cap, "bad.csv")
+        with open(bad, "w") as fh:
+            fh.write("frame,x\n1,2\n")
+        s = os.path.join(cap, "S.npy")
+        p = run("similarity", bad, "-o", s, check=False)
+        self.assert_clean_failure(p, "bad.csv: line 1: header", [s])
+
+    def test_missing_output_folder(self):
+        out = os.path.join(self.tmp, "no_such_dir", "x.csv")
+        p = run("triangulate", "--calib", f"{self.noisy}/calibration.toml", "--keypoints", f"{self.noisy}/keypoints", "-o", out, check=False)
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("does not exist", p.stderr)
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sbmpd", required=True)
+    args, rest = ap.parse_known_args()
+    SBMPD = os.path.abspath(args.sbmpd)
+    unittest.main(argv=[sys.argv[0], *rest], verbosity=2)
