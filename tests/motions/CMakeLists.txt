@@ -14,3 +14,7 @@ add_test(NAME motions_shared_mocap
           ${SBMPD_SOURCE_DIR} ${SBMPD_SHARED_DIR} ${SBMPD_MOTIONS_WORK}/shared_mocap)
 set_tests_properties(motions_shared_mocap PROPERTIES SKIP_RETURN_CODE 77)
 set_tests_properties(motions_make_motions motions_bvh_fk motions_shared_mocap PROPERTIES TIMEOUT 120)
+add_test(NAME motions_export_batch
+  COMMAND ${SBMPD_MOTIONS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_export_batch.py
+          ${SBMPD_SOURCE_DIR} ${SBMPD_MOTIONS_WORK}/export_batch)
+set_tests_properties(motions_export_batch PROPERTIES TIMEOUT 180)
