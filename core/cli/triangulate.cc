@@ -1,4 +1,4 @@
-// sbmpd triangulate: OpenPose keypoint folder + calibration -> 3D skeleton CSV (method.md 3).
+// sbmpd triangulate: OpenPose keypoint folder + calibration -> 3D skeleton CSV or TRC (method.md 3).
 #include <algorithm>
 #include <cstdio>
 #include <memory>
@@ -10,97 +10,203 @@
 #include "core/io/error.h"
 #include "core/io/progress.h"
 #include "core/keypoints/keypoint_folder.h"
+#include "core/keypoints/keypoint_model.h"
+#include "core/skeleton/gaps.h"
 #include "core/skeleton/skeleton.h"
+#include "core/skeleton/trc.h"
 #include "core/triangulation/sequence.h"
 
 namespace sbmpd::cli {
 namespace {
 
 struct Options {
-  std::string calib, keypoints, output;
+  std::string calib, keypoints, output, trc, model = "body25", models_file;
   TriangulationOptions tri;
+  AssociationOptions association;
+  int max_gap = 5;
+  double fps = 30.0;
   bool json = false, quiet = false;
 };
 
-nlohmann::json SummaryJson(const Options& o, const TriangulationSummary& s) {
+bool IsTrcPath(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".trc";
+}
+
+nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+nlohmann::json SummaryJson(const Options& o, const KeypointFolder& folder, const std::vector<Camera>& cameras,
+                           const TriangulationSummary& s, const GapReport& gaps) {
   nlohmann::json j;
   j["calibration"] = o.calib;
   j["keypoints"] = o.keypoints;
   j["output"] = o.output;
+  if (!o.trc.empty()) j["trc"] = o.trc;
   j["parameters"] = {{"min_confidence", o.tri.min_confidence},
                      {"min_views", o.tri.min_views},
                      {"max_reprojection_px", o.tri.max_reprojection_px},
-                     {"weight_by_confidence", o.tri.weight_by_confidence}};
+                     {"weight_by_confidence", o.tri.weight_by_confidence},
+                     {"model", o.model},
+                     {"association_px", o.association.gate_px},
+                     {"max_gap", o.max_gap},
+                     {"fps", o.fps}};
+  j["camera_matching"] = folder.matched_by_order ? "order" : "name";
+  nlohmann::json assignment = nlohmann::json::array();
+  for (const auto& v : folder.views) {
+    assignment.push_back({{"camera", cameras[static_cast<size_t>(v.camera_index)].name},
+                          {"folder", v.folder.filename().string()}});
+  }
+  j["camera_folders"] = assignment;
   j["frames"] = s.frames;
   j["joints_total"] = s.joints_total;
   j["joints_triangulated"] = s.joints_triangulated;
   j["share_triangulated"] = s.joints_total ? double(s.joints_triangulated) / s.joints_total : 0.0;
   j["joints_too_few_views"] = s.joints_too_few_views;
   j["joints_degenerate"] = s.joints_degenerate;
-  j["median_reprojection_px"] = std::isfinite(s.median_reprojection_px) ? nlohmann::json(s.median_reprojection_px) : nlohmann::json();
+  j["median_reprojection_px"] = NumberOrNull(s.median_reprojection_px);
   j["cameras_without_folder"] = s.cameras_without_folder;
+  j["suspect_cameras"] = s.suspect_cameras;
+  j["frames_multi_person"] = s.frames_multi_person;
+  j["frames_performer_lost"] = s.frames_performer_lost;
+  j["gaps"] = {{"joints_filled", gaps.joints_filled}, {"gaps_filled", gaps.gaps_filled}, {"gaps_left", gaps.gaps_left}};
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : s.cameras) {
-    cams.push_back({{"name", c.name}, {"offered", c.offered}, {"used", c.used}, {"rejected", c.rejected},
-                    {"rejected_share", c.offered ? double(c.rejected) / c.offered : 0.0},
-                    {"median_reprojection_px", std::isfinite(c.median_reprojection_px) ? nlohmann::json(c.median_reprojection_px) : nlohmann::json()}});
+    cams.push_back({{"name", c.name}, {"frames_with_people", c.frames_with_people}, {"frames_detected", c.frames_detected},
+                    {"offered", c.offered}, {"used", c.used}, {"rejected", c.rejected},
+                    {"rejected_share", c.rejected_share}, {"contributed_share", c.contributed_share},
+                    {"median_reprojection_px", NumberOrNull(c.median_reprojection_px)}, {"suspect", c.suspect}});
   }
   j["cameras"] = cams;
   return j;
 }
 
-void PrintHuman(const TriangulationSummary& s) {
+void PrintHuman(const TriangulationSummary& s, const GapReport& gaps) {
   std::printf("triangulated %lld frames: %.1f%% of joints (%lld too few views, %lld degenerate)\n", s.frames,
               s.joints_total ? 100.0 * s.joints_triangulated / s.joints_total : 0.0, s.joints_too_few_views,
               s.joints_degenerate);
   std::printf("median reprojection error: %.3f px\n", s.median_reprojection_px);
-  std::printf("%-16s %10s %10s %10s %12s\n", "camera", "offered", "used", "rejected", "median px");
+  if (s.frames_multi_person > 0) {
+    std::printf("several people in some view: %lld frames associated, performer not found in %lld\n",
+                s.frames_multi_person, s.frames_performer_lost);
+  }
+  std::printf("gaps: %lld filled (%lld joint-frames), %lld left missing\n", gaps.gaps_filled, gaps.joints_filled,
+              gaps.gaps_left);
+  std::printf("%-16s %8s %8s %10s %10s %10s %9s %9s %10s\n", "camera", "people", "seen", "offered", "used",
+              "rejected", "contrib%", "reject%", "median px");
   for (const auto& c : s.cameras) {
-    std::printf("%-16s %10lld %10lld %10lld %12.3f\n", c.name.c_str(), c.offered, c.used, c.rejected, c.median_reprojection_px);
+    std::printf("%-16s %8lld %8lld %10lld %10lld %10lld %9.1f %9.1f %10.3f%s\n", c.name.c_str(), c.frames_with_people,
+                c.frames_detected, c.offered, c.used, c.rejected, 100.0 * c.contributed_share,
+                100.0 * c.rejected_share, c.median_reprojection_px, c.suspect ? "  SUSPECT" : "");
   }
   std::vector<const CameraDiagnostics*> order;
   for (const auto& c : s.cameras) if (c.rejected > 0) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
-    return double(a->rejected) / a->offered > double(b->rejected) / b->offered;
+    return a->rejected_share > b->rejected_share;
   });
   if (order.empty()) {
     std::printf("no views rejected\n");
   } else {
     std::printf("cameras most often rejected:");
     for (size_t i = 0; i < order.size() && i < 5; ++i) {
-      std::printf(" %s (%.1f%%)", order[i]->name.c_str(), 100.0 * order[i]->rejected / order[i]->offered);
+      std::printf(" %s (%.1f%%)", order[i]->name.c_str(), 100.0 * order[i]->rejected_share);
     }
+    std::printf("\n");
+  }
+  if (!s.suspect_cameras.empty()) {
+    std::printf("suspect cameras (check their calibration):");
+    for (const auto& n : s.suspect_cameras) std::printf(" %s", n.c_str());
     std::printf("\n");
   }
 }
 
+// Why nothing was triangulated, in one line, from the counts.
+std::string NothingTriangulatedReason(const TriangulationSummary& s, const Options& o) {
+  long long with_people = 0, seen = 0, offered = 0;
+  for (const auto& c : s.cameras) {
+    with_people += c.frames_with_people > 0;
+    seen += c.frames_detected > 0;
+    offered += c.offered > 0;
+  }
+  if (with_people == 0) return "no camera's files hold a person (empty \"people\" everywhere?)";
+  if (seen < 2) return "the performer was found in fewer than 2 cameras (bystanders only, or --association-px too small?)";
+  if (offered < 2) {
+    return "fewer than 2 cameras have joints at confidence >= " + std::to_string(o.tri.min_confidence) +
+           " (wrong --model, or --min-confidence too high?)";
+  }
+  return "the cameras' rays never agree (wrong calibration, or camera folders matched to the wrong cameras?)";
+}
+
 int Run(const Options& o) {
   const std::vector<Camera> cameras = ReadCalibrationToml(o.calib);
+  const KeypointModel model = LoadKeypointModel(o.model, o.models_file);
   const KeypointFolder folder = ScanKeypointFolder(o.keypoints, cameras);
+  if (folder.matched_by_order && !o.quiet) {
+    std::fprintf(stderr, "sbmpd triangulate: folder names differ from the camera names: matched by order\n");
+    for (const auto& v : folder.views) {
+      std::fprintf(stderr, "  camera %s <- folder %s\n", cameras[static_cast<size_t>(v.camera_index)].name.c_str(),
+                   v.folder.filename().string().c_str());
+    }
+  }
   for (const auto& name : folder.cameras_without_folder) {
     std::fprintf(stderr, "sbmpd triangulate: warning: calibrated camera '%s' has no folder in %s: skipped\n",
                  name.c_str(), o.keypoints.c_str());
   }
   Progress progress("triangulate", static_cast<int64_t>(folder.frame_numbers.size()), "frames", !o.quiet && !o.json);
-  const SequenceTriangulation result = TriangulateKeypointFolder(cameras, folder, o.tri, &progress);
-  WriteSkeletonCsv(o.output, result.skeleton);
-  if (o.json) PrintJson(SummaryJson(o, result.summary).dump(2));
-  else if (!o.quiet) PrintHuman(result.summary);
+  SequenceTriangulation result = TriangulateKeypointFolder(cameras, folder, o.tri, &progress, &model, o.association);
+  const GapReport gaps = FillGaps(&result.skeleton, o.max_gap);
+  if (IsTrcPath(o.output)) {
+    WriteTrc(o.output, result.skeleton, o.fps);
+  } else {
+    WriteSkeletonCsv(o.output, result.skeleton);
+  }
+  if (!o.trc.empty()) {
+    try {
+      WriteTrc(o.trc, result.skeleton, o.fps);
+    } catch (...) {
+      std::error_code ec;
+      std::filesystem::remove(o.output, ec);  // no partial outputs
+      throw;
+    }
+  }
+  if (result.summary.joints_triangulated == 0) {
+    std::fprintf(stderr, "sbmpd triangulate: warning: no joint was triangulated: %s\n",
+                 NothingTriangulatedReason(result.summary, o).c_str());
+  }
+  if (!result.summary.suspect_cameras.empty() && !o.quiet) {
+    std::string names;
+    for (const auto& n : result.summary.suspect_cameras) names += " " + n;
+    std::fprintf(stderr, "sbmpd triangulate: warning: suspect cameras (badly calibrated?):%s\n", names.c_str());
+  }
+  if (o.json) PrintJson(SummaryJson(o, folder, cameras, result.summary, gaps).dump(2));
+  else if (!o.quiet) PrintHuman(result.summary, gaps);
   return 0;
 }
 
-const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of calibrated cameras into 3D BODY_25 skeletons (CSV)",
+const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of calibrated cameras into 3D BODY_25 skeletons (CSV or TRC)",
   [](CLI::App* sub) -> Runner {
     auto o = std::make_shared<Options>();
     sub->add_option("--calib", o->calib, "Calibration TOML (Pose2Sim/anipose format)")->required();
-    sub->add_option("--keypoints", o->keypoints, "Folder with one subfolder of OpenPose JSON per camera")->required();
-    sub->add_option("-o,--output", o->output, "Output skeleton CSV")->required();
+    sub->add_option("--keypoints", o->keypoints,
+                    "Folder with one subfolder of OpenPose JSON per camera (matched by name, else by order)")->required();
+    sub->add_option("-o,--output", o->output, "Output skeleton: CSV, or TRC when the name ends in .trc")->required();
+    sub->add_option("--trc", o->trc, "Also write the skeleton as TRC (OpenSim markers, Y up, metres)");
+    sub->add_option("--model", o->model, "Keypoint model of the JSON files: body25, body25b, or another in the models file")
+        ->capture_default_str();
+    sub->add_option("--models-file", o->models_file,
+                    "Keypoint models JSON (default: core/keypoints/models/keypoint_models.json near the executable, else built in)");
     sub->add_option("--min-confidence", o->tri.min_confidence, "Drop 2D joints below this confidence")->capture_default_str()->check(CLI::Range(0.0, 1.0));
     sub->add_option("--min-views", o->tri.min_views, "Fewest views for a joint")->capture_default_str()->check(CLI::Range(2, 1000));
     sub->add_option("--max-reprojection-px", o->tri.max_reprojection_px,
                     "Robust rejection bound in pixels (greedy worst-view removal); 0 = plain least squares")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_flag("--weight-by-confidence", o->tri.weight_by_confidence, "Weight each ray by its confidence");
+    sub->add_option("--association-px", o->association.gate_px,
+                    "With several people per view: a person is the performer when its neck/mid-hip reproject within this")
+        ->capture_default_str()->check(CLI::PositiveNumber);
+    sub->add_option("--max-gap", o->max_gap, "Interpolate gaps of up to this many frames (linear); longer ones stay missing; 0 = off")
+        ->capture_default_str()->check(CLI::Range(0, 1000000));
+    sub->add_option("--fps", o->fps, "Frame rate written to TRC")->capture_default_str()->check(CLI::PositiveNumber);
     sub->add_flag("--json", o->json, "Print a JSON summary instead of the table");
     sub->add_flag("-q,--quiet", o->quiet, "No progress or summary");
     return [o] { return Run(*o); };

@@ -1,11 +1,38 @@
 #include "core/keypoints/keypoint_folder.h"
 
 #include <algorithm>
+#include <cctype>
 #include <map>
 
 #include "core/io/error.h"
 
 namespace sbmpd {
+
+bool NaturalLess(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  auto digit = [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)) != 0; };
+  while (i < a.size() && j < b.size()) {
+    if (digit(a[i]) && digit(b[j])) {
+      size_t ie = i, je = j;
+      while (ie < a.size() && digit(a[ie])) ++ie;
+      while (je < b.size() && digit(b[je])) ++je;
+      size_t is = i, js = j;  // skip leading zeros, then compare by length and digits
+      while (is + 1 < ie && a[is] == '0') ++is;
+      while (js + 1 < je && b[js] == '0') ++js;
+      if (ie - is != je - js) return ie - is < je - js;
+      const int cmp = a.compare(is, ie - is, b, js, je - js);
+      if (cmp != 0) return cmp < 0;
+      if (ie - i != je - j) return ie - i < je - j;  // "01" after "1": deterministic
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
 
 KeypointFolder ScanKeypointFolder(const std::filesystem::path& root, const std::vector<Camera>& cameras) {
   namespace fs = std::filesystem;
@@ -19,20 +46,41 @@ KeypointFolder ScanKeypointFolder(const std::filesystem::path& root, const std::
   for (const auto& e : fs::directory_iterator(root)) {
     if (e.is_directory()) subfolders.push_back(e.path());
   }
-  std::sort(subfolders.begin(), subfolders.end());
+  std::sort(subfolders.begin(), subfolders.end(), [](const fs::path& a, const fs::path& b) {
+    return NaturalLess(a.filename().string(), b.filename().string());
+  });
   if (subfolders.empty()) throw Error(r, "no camera subfolders (expected one per calibrated camera)");
 
   KeypointFolder out;
   out.root = root;
+  // Exact names when every subfolder has one; by order when none has and the counts agree.
+  std::vector<int> assigned(subfolders.size(), -1);
+  size_t named = 0;
+  for (size_t s = 0; s < subfolders.size(); ++s) {
+    auto it = by_name.find(subfolders[s].filename().string());
+    if (it != by_name.end()) {
+      assigned[s] = it->second;
+      ++named;
+    }
+  }
+  if (named == 0 && subfolders.size() == cameras.size()) {
+    out.matched_by_order = true;
+    for (size_t s = 0; s < subfolders.size(); ++s) assigned[s] = static_cast<int>(s);
+  }
   std::vector<bool> has_folder(cameras.size(), false);
-  for (const auto& sub : subfolders) {
+  for (size_t s = 0; s < subfolders.size(); ++s) {
+    const fs::path& sub = subfolders[s];
     const std::string name = sub.filename().string();
-    auto it = by_name.find(name);
-    if (it == by_name.end()) {
-      throw Error(sub.string(), "camera folder has no camera named '" + name + "' in the calibration");
+    if (assigned[s] < 0) {
+      std::string why;
+      if (named == 0) {
+        why = " (no folder is named like a camera, and matching by order needs as many folders as cameras: " +
+              std::to_string(subfolders.size()) + " folders, " + std::to_string(cameras.size()) + " cameras)";
+      }
+      throw Error(sub.string(), "camera folder has no camera named '" + name + "' in the calibration" + why);
     }
     CameraFolder view;
-    view.camera_index = it->second;
+    view.camera_index = assigned[s];
     view.folder = sub;
     for (const auto& e : fs::directory_iterator(sub)) {
       if (!e.is_regular_file() || e.path().extension() != ".json") continue;
@@ -48,7 +96,7 @@ KeypointFolder ScanKeypointFolder(const std::filesystem::path& root, const std::
                                                        " also used by " + view.files[i - 1].second.filename().string());
       }
     }
-    has_folder[it->second] = true;
+    has_folder[static_cast<size_t>(assigned[s])] = true;
     out.views.push_back(std::move(view));
   }
   std::sort(out.views.begin(), out.views.end(),
@@ -64,17 +112,44 @@ KeypointFolder ScanKeypointFolder(const std::filesystem::path& root, const std::
   return out;
 }
 
+namespace {
+
+const std::filesystem::path* FileOfFrame(const CameraFolder& view, long long frame) {
+  auto it = std::lower_bound(view.files.begin(), view.files.end(), std::make_pair(frame, std::filesystem::path()),
+                             [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (it == view.files.end() || it->first != frame) return nullptr;
+  return &it->second;
+}
+
+}  // namespace
+
 std::vector<PersonKeypoints> LoadFrameDetections(const KeypointFolder& folder, size_t num_cameras,
-                                                 size_t frame_pos) {
+                                                 size_t frame_pos, const KeypointModel* model) {
   std::vector<PersonKeypoints> out(num_cameras);
   const long long frame = folder.frame_numbers.at(frame_pos);
+  const int n = model ? model->num_keypoints() : kNumJoints;
   for (const auto& view : folder.views) {
-    auto it = std::lower_bound(view.files.begin(), view.files.end(), std::make_pair(frame, std::filesystem::path()),
-                               [](const auto& a, const auto& b) { return a.first < b.first; });
-    if (it == view.files.end() || it->first != frame) continue;
-    std::vector<PersonKeypoints> people = ReadOpenPoseJson(it->second);
+    const std::filesystem::path* file = FileOfFrame(view, frame);
+    if (!file) continue;
+    std::vector<PersonKeypoints> people = ReadOpenPoseJson(*file, n);
+    if (model && !model->identity) for (auto& p : people) p = MapToBody25(*model, p);
     const int best = MostConfidentPerson(people);
     if (best >= 0) out[static_cast<size_t>(view.camera_index)] = std::move(people[static_cast<size_t>(best)]);
+  }
+  return out;
+}
+
+std::vector<std::vector<PersonKeypoints>> LoadFramePeople(const KeypointFolder& folder, size_t num_cameras,
+                                                          size_t frame_pos, const KeypointModel* model) {
+  std::vector<std::vector<PersonKeypoints>> out(num_cameras);
+  const long long frame = folder.frame_numbers.at(frame_pos);
+  const int n = model ? model->num_keypoints() : kNumJoints;
+  for (const auto& view : folder.views) {
+    const std::filesystem::path* file = FileOfFrame(view, frame);
+    if (!file) continue;
+    std::vector<PersonKeypoints> people = ReadOpenPoseJson(*file, n);
+    if (model && !model->identity) for (auto& p : people) p = MapToBody25(*model, p);
+    out[static_cast<size_t>(view.camera_index)] = std::move(people);
   }
   return out;
 }

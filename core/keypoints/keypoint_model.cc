@@ -1,0 +1,160 @@
+#include "core/keypoints/keypoint_model.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <system_error>
+
+#include <nlohmann/json.hpp>
+
+#include "core/io/atomic_file.h"
+#include "core/io/error.h"
+
+namespace sbmpd {
+namespace {
+
+// Keep identical to core/keypoints/models/keypoint_models.json (KeypointModel.EmbeddedCopyMatchesFile).
+constexpr std::string_view kEmbedded = R"json({
+  "format": "sbmpd-keypoint-models-1",
+  "comment": "2D keypoint models and their map onto sbmpd's internal BODY_25 skeleton. Each model lists its keypoint names in file order; to_body25 gives, for each BODY_25 joint, the source keypoints whose mean (all must be detected; confidence = their minimum) stands for it. BODY_25 joints not listed are missing. Add a model (e.g. COCO-17) here; no code change is needed.",
+  "models": {
+    "body25": {
+      "description": "OpenPose BODY_25 (sbmpd's internal order, method.md Conventions)",
+      "keypoints": ["Nose", "Neck", "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist",
+                    "MidHip", "RHip", "RKnee", "RAnkle", "LHip", "LKnee", "LAnkle", "REye", "LEye",
+                    "REar", "LEar", "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel"],
+      "to_body25": {
+        "Nose": ["Nose"], "Neck": ["Neck"], "RShoulder": ["RShoulder"], "RElbow": ["RElbow"],
+        "RWrist": ["RWrist"], "LShoulder": ["LShoulder"], "LElbow": ["LElbow"], "LWrist": ["LWrist"],
+        "MidHip": ["MidHip"], "RHip": ["RHip"], "RKnee": ["RKnee"], "RAnkle": ["RAnkle"],
+        "LHip": ["LHip"], "LKnee": ["LKnee"], "LAnkle": ["LAnkle"], "REye": ["REye"], "LEye": ["LEye"],
+        "REar": ["REar"], "LEar": ["LEar"], "LBigToe": ["LBigToe"], "LSmallToe": ["LSmallToe"],
+        "LHeel": ["LHeel"], "RBigToe": ["RBigToe"], "RSmallToe": ["RSmallToe"], "RHeel": ["RHeel"]
+      }
+    },
+    "body25b": {
+      "description": "OpenPose BODY_25B (Pose2Sim skeletons.py order); no MidHip (mean of the hips), Head has no BODY_25 counterpart",
+      "keypoints": ["Nose", "LEye", "REye", "LEar", "REar", "LShoulder", "RShoulder", "LElbow", "RElbow",
+                    "LWrist", "RWrist", "LHip", "RHip", "LKnee", "RKnee", "LAnkle", "RAnkle", "Neck", "Head",
+                    "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel"],
+      "to_body25": {
+        "Nose": ["Nose"], "Neck": ["Neck"], "RShoulder": ["RShoulder"], "RElbow": ["RElbow"],
+        "RWrist": ["RWrist"], "LShoulder": ["LShoulder"], "LElbow": ["LElbow"], "LWrist": ["LWrist"],
+        "MidHip": ["LHip", "RHip"], "RHip": ["RHip"], "RKnee": ["RKnee"], "RAnkle": ["RAnkle"],
+        "LHip": ["LHip"], "LKnee": ["LKnee"], "LAnkle": ["LAnkle"], "REye": ["REye"], "LEye": ["LEye"],
+        "REar": ["REar"], "LEar": ["LEar"], "LBigToe": ["LBigToe"], "LSmallToe": ["LSmallToe"],
+        "LHeel": ["LHeel"], "RBigToe": ["RBigToe"], "RSmallToe": ["RSmallToe"], "RHeel": ["RHeel"]
+      }
+    }
+  }
+}
+)json";
+
+}  // namespace
+
+std::string_view EmbeddedKeypointModelsJson() { return kEmbedded; }
+
+std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, const std::string& source) {
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(json.begin(), json.end());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(source, std::string("invalid JSON: ") + e.what());
+  }
+  if (!doc.is_object() || !doc.contains("models") || !doc["models"].is_object()) {
+    throw Error(source, "no \"models\" object (not a keypoint-models file?)");
+  }
+  const auto& body25 = Body25JointNames();
+  std::map<std::string, KeypointModel> out;
+  for (const auto& [name, m] : doc["models"].items()) {
+    const std::string where = "model '" + name + "': ";
+    KeypointModel model;
+    model.name = name;
+    if (!m.is_object() || !m.contains("keypoints") || !m["keypoints"].is_array() || m["keypoints"].empty()) {
+      throw Error(source, where + "needs a non-empty \"keypoints\" list");
+    }
+    if (m.contains("description") && m["description"].is_string()) model.description = m["description"].get<std::string>();
+    std::map<std::string, int> index;
+    for (const auto& k : m["keypoints"]) {
+      if (!k.is_string()) throw Error(source, where + "keypoint names must be strings");
+      const std::string kn = k.get<std::string>();
+      if (!index.emplace(kn, model.num_keypoints()).second) throw Error(source, where + "keypoint '" + kn + "' listed twice");
+      model.keypoints.push_back(kn);
+    }
+    if (!m.contains("to_body25") || !m["to_body25"].is_object()) throw Error(source, where + "needs a \"to_body25\" object");
+    for (const auto& [joint, srcs] : m["to_body25"].items()) {
+      int j = -1;
+      for (int b = 0; b < kNumJoints; ++b) if (body25[b] == joint) j = b;
+      if (j < 0) throw Error(source, where + "'" + joint + "' is not a BODY_25 joint");
+      if (!srcs.is_array() || srcs.empty()) throw Error(source, where + "'" + joint + "' needs a non-empty list of source keypoints");
+      for (const auto& s : srcs) {
+        const auto it = s.is_string() ? index.find(s.get<std::string>()) : index.end();
+        if (it == index.end()) throw Error(source, where + "'" + joint + "': source " + s.dump() + " is not one of the model's keypoints");
+        model.sources[j].push_back(it->second);
+      }
+    }
+    model.identity = model.num_keypoints() == kNumJoints;
+    for (int j = 0; j < kNumJoints && model.identity; ++j) {
+      model.identity = model.keypoints[j] == body25[j] && model.sources[j] == std::vector<int>{j};
+    }
+    out.emplace(name, std::move(model));
+  }
+  if (out.empty()) throw Error(source, "no models");
+  return out;
+}
+
+std::filesystem::path FindKeypointModelsFile() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("SBMPD_KEYPOINT_MODELS"); env && *env) return fs::path(env);
+  std::error_code ec;
+  fs::path dir = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  dir = dir.parent_path();
+  for (int up = 0; up < 4 && !dir.empty(); ++up) {
+    const fs::path candidate = dir / "core" / "keypoints" / "models" / "keypoint_models.json";
+    if (fs::is_regular_file(candidate, ec)) return candidate;
+    if (dir == dir.parent_path()) break;
+    dir = dir.parent_path();
+  }
+  return {};
+}
+
+KeypointModel LoadKeypointModel(const std::string& name, const std::filesystem::path& models_file) {
+  const std::filesystem::path file = models_file.empty() ? FindKeypointModelsFile() : models_file;
+  std::map<std::string, KeypointModel> models;
+  std::string source;
+  if (file.empty()) {
+    source = "<built-in keypoint models>";
+    models = ParseKeypointModels(kEmbedded, source);
+  } else {
+    source = file.string();
+    models = ParseKeypointModels(ReadFile(file), source);
+  }
+  const auto it = models.find(name);
+  if (it == models.end()) {
+    std::string known;
+    for (const auto& [n, m] : models) known += (known.empty() ? "" : ", ") + n;
+    throw Error(source, "no keypoint model '" + name + "' (known: " + known + ")");
+  }
+  return it->second;
+}
+
+PersonKeypoints MapToBody25(const KeypointModel& model, const PersonKeypoints& person) {
+  if (model.identity) return person;
+  PersonKeypoints out(kNumJoints);
+  for (int j = 0; j < kNumJoints; ++j) {
+    const auto& srcs = model.sources[j];
+    if (srcs.empty()) continue;
+    Eigen::Vector2d sum(0, 0);
+    double conf = 1e300;
+    for (int s : srcs) {
+      const Keypoint2D& k = person.at(static_cast<size_t>(s));
+      if (!(k.confidence > 0.0)) { conf = 0; break; }
+      sum += k.pixel;
+      conf = std::min(conf, k.confidence);
+    }
+    if (conf > 0.0) out[j] = {sum / static_cast<double>(srcs.size()), conf};
+  }
+  return out;
+}
+
+}  // namespace sbmpd

@@ -1,0 +1,57 @@
+// 2D keypoint models (OpenPose BODY_25, BODY_25B, ...) and their map onto sbmpd's internal
+// BODY_25 skeleton. The models are data (core/keypoints/models/keypoint_models.json, docs/formats.md):
+// each lists its keypoint names in file order and, for each BODY_25 joint, the source keypoints
+// whose mean stands for it (BODY_25B has no MidHip: the mean of its hips). A model such as COCO-17
+// is added by editing that file, without code.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/keypoints/openpose_json.h"
+#include "core/skeleton/body25.h"
+
+namespace sbmpd {
+
+struct KeypointModel {
+  std::string name, description;
+  std::vector<std::string> keypoints;  // the model's keypoint names, in file order
+  // For each BODY_25 joint, the indices (into `keypoints`) averaged for it; empty = never present.
+  std::array<std::vector<int>, kNumJoints> sources;
+  // True when the file order is BODY_25's and every joint maps to itself: mapping is a no-op.
+  bool identity = false;
+
+  int num_keypoints() const { return static_cast<int>(keypoints.size()); }
+};
+
+// Parses a keypoint-models document. Throws sbmpd::Error("<source>: <problem>") for invalid JSON,
+// a model without keypoints, a BODY_25 joint name that does not exist, or a source keypoint that is
+// not in the model's list.
+std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, const std::string& source);
+
+// The copy of core/keypoints/models/keypoint_models.json compiled into the binary (a unit test keeps
+// the two identical).
+std::string_view EmbeddedKeypointModelsJson();
+
+// Where the models file is looked for when none is given: $SBMPD_KEYPOINT_MODELS if set, else
+// core/keypoints/models/keypoint_models.json in the folder of the running executable or one of its
+// three parents (so build/sbmpd of a clone finds the clone's file). Empty when none exists (the
+// embedded copy is then used).
+std::filesystem::path FindKeypointModelsFile();
+
+// The model `name` ("body25", "body25b", ...) from `models_file`, or when that is empty from
+// FindKeypointModelsFile(), or else from the embedded copy. Throws sbmpd::Error naming the file and
+// listing the known models when `name` is not one of them.
+KeypointModel LoadKeypointModel(const std::string& name, const std::filesystem::path& models_file = {});
+
+// Maps one detected person of `model` to BODY_25 (25 keypoints). A joint made of several sources
+// is their mean pixel, with the smallest of their confidences; it is absent (0,0,0) when any
+// source is undetected. The mean of 2D pixels differs from the projection of the 3D mean only by
+// perspective (sub-pixel for hips ~0.2 m apart seen from >= 2 m).
+PersonKeypoints MapToBody25(const KeypointModel& model, const PersonKeypoints& person);
+
+}  // namespace sbmpd

@@ -1,0 +1,223 @@
+#include "core/keypoints/person_association.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace sbmpd {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool Usable(const PersonKeypoints& p, int joint, double min_confidence) {
+  if (p.size() <= static_cast<size_t>(joint)) return false;
+  const double c = p[static_cast<size_t>(joint)].confidence;
+  return c > 0.0 && c >= min_confidence;
+}
+
+// Mean pixel distance between a candidate's anchors and the projections of the 3D anchors, over
+// the anchors both have; infinity when they share none.
+double AnchorError(const Camera& cam, const PersonKeypoints& person, const std::vector<Eigen::Vector3d>& anchors,
+                   const AssociationOptions& options, double min_confidence) {
+  double sum = 0;
+  int n = 0;
+  for (size_t a = 0; a < options.anchor_joints.size(); ++a) {
+    const int j = options.anchor_joints[a];
+    if (!anchors[a].allFinite() || !Usable(person, j, min_confidence)) continue;
+    Eigen::Vector2d px;
+    if (!ProjectToPixel(cam, anchors[a], &px)) return kInf;  // behind this camera: not the same person
+    sum += (px - person[static_cast<size_t>(j)].pixel).norm();
+    ++n;
+  }
+  return n ? sum / n : kInf;
+}
+
+// Per camera, the candidate nearest the anchors (within the gate) or -1; returns how many views
+// were matched and the sum of their errors.
+int MatchViews(const std::vector<Camera>& cameras, const std::vector<std::vector<PersonKeypoints>>& people,
+               const std::vector<Eigen::Vector3d>& anchors, const AssociationOptions& options, double min_confidence,
+               std::vector<int>* chosen, double* error_sum) {
+  int matched = 0;
+  *error_sum = 0;
+  chosen->assign(people.size(), -1);
+  for (size_t c = 0; c < people.size() && c < cameras.size(); ++c) {
+    double best = kInf;
+    for (size_t p = 0; p < people[c].size(); ++p) {
+      const double e = AnchorError(cameras[c], people[c][p], anchors, options, min_confidence);
+      if (e < best) {
+        best = e;
+        (*chosen)[c] = static_cast<int>(p);
+      }
+    }
+    if (best <= options.gate_px) {
+      ++matched;
+      *error_sum += best;
+    } else {
+      (*chosen)[c] = -1;
+    }
+  }
+  return matched;
+}
+
+// Re-triangulates the anchors from the chosen candidates. Returns how many anchors were solved.
+int TriangulateAnchors(const std::vector<Camera>& cameras, const std::vector<std::vector<PersonKeypoints>>& people,
+                       const std::vector<int>& chosen, const TriangulationOptions& triangulation,
+                       const AssociationOptions& options, std::vector<Eigen::Vector3d>* anchors) {
+  int solved = 0;
+  std::vector<RayObservation> rays;
+  for (size_t a = 0; a < options.anchor_joints.size(); ++a) {
+    const int j = options.anchor_joints[a];
+    rays.clear();
+    for (size_t c = 0; c < chosen.size(); ++c) {
+      if (chosen[c] < 0) continue;
+      const PersonKeypoints& p = people[c][static_cast<size_t>(chosen[c])];
+      if (Usable(p, j, triangulation.min_confidence)) rays.push_back(MakeRay(cameras, static_cast<int>(c), p[static_cast<size_t>(j)]));
+    }
+    const JointTriangulation jt = TriangulateJoint(cameras, rays, triangulation);
+    if (jt.status == JointStatus::kOk) {
+      (*anchors)[a] = jt.point_in_world;
+      ++solved;
+    } else {
+      (*anchors)[a] = Eigen::Vector3d::Constant(std::nan(""));
+    }
+  }
+  return solved;
+}
+
+// Acquisition: the best 2-view hypothesis (see the header). Returns false when none has support >= 2.
+bool Acquire(const std::vector<Camera>& cameras, const std::vector<std::vector<PersonKeypoints>>& people,
+             const TriangulationOptions& triangulation, const AssociationOptions& options,
+             std::vector<Eigen::Vector3d>* best_anchors) {
+  const double min_conf = triangulation.min_confidence;
+  std::vector<int> views;
+  for (size_t c = 0; c < people.size() && c < cameras.size(); ++c) {
+    bool any = false;
+    for (const auto& p : people[c]) for (int j : options.anchor_joints) any = any || Usable(p, j, min_conf);
+    if (any) views.push_back(static_cast<int>(c));
+  }
+  if (views.size() < 2) return false;
+  if (static_cast<int>(views.size()) > options.max_hypothesis_views && options.max_hypothesis_views >= 2) {
+    std::vector<int> spread;
+    const int k = options.max_hypothesis_views;
+    for (int i = 0; i < k; ++i) spread.push_back(views[static_cast<size_t>(i) * views.size() / static_cast<size_t>(k)]);
+    views = spread;
+  }
+  const size_t na = options.anchor_joints.size();
+  int best_support = 1;
+  double best_error = kInf;
+  bool have = false;
+  std::vector<Eigen::Vector3d> anchors(na);
+  std::vector<int> chosen;
+  std::vector<RayObservation> pair(2);
+  for (size_t va = 0; va < views.size(); ++va) {
+    for (size_t vb = va + 1; vb < views.size(); ++vb) {
+      const auto& ca = people[static_cast<size_t>(views[va])];
+      const auto& cb = people[static_cast<size_t>(views[vb])];
+      for (const auto& pa : ca) {
+        for (const auto& pb : cb) {
+          int solved = 0;
+          for (size_t a = 0; a < na; ++a) {
+            const int j = options.anchor_joints[a];
+            anchors[a] = Eigen::Vector3d::Constant(std::nan(""));
+            if (!Usable(pa, j, min_conf) || !Usable(pb, j, min_conf)) continue;
+            pair[0] = MakeRay(cameras, views[va], pa[static_cast<size_t>(j)]);
+            pair[1] = MakeRay(cameras, views[vb], pb[static_cast<size_t>(j)]);
+            Eigen::Vector3d X;
+            if (IntersectRays(pair, {}, triangulation.min_eigen_ratio, &X)) {
+              anchors[a] = X;
+              ++solved;
+            }
+          }
+          if (!solved) continue;
+          double err;
+          const int support = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
+          if (support < 2) continue;
+          const double mean = err / support;
+          if (support > best_support || (support == best_support && mean < best_error)) {
+            best_support = support;
+            best_error = mean;
+            *best_anchors = anchors;
+            have = true;
+          }
+        }
+      }
+    }
+  }
+  return have;
+}
+
+}  // namespace
+
+void UpdateTrackFromPose(const Pose& pose, const AssociationOptions& options, PerformerTrack* track) {
+  std::vector<Eigen::Vector3d> anchors(options.anchor_joints.size(), Eigen::Vector3d::Constant(std::nan("")));
+  bool any = false;
+  for (size_t a = 0; a < anchors.size(); ++a) {
+    const int j = options.anchor_joints[a];
+    if (JointPresent(pose, j)) {
+      anchors[a] = pose[j];
+      any = true;
+    }
+  }
+  if (any) {
+    track->valid = true;
+    track->anchors_in_world = anchors;
+    track->frames_since_seen = 0;
+  } else if (track->valid && ++track->frames_since_seen > options.max_track_gap) {
+    track->valid = false;
+  }
+}
+
+PerformerSelection SelectPerformer(const std::vector<Camera>& cameras,
+                                   const std::vector<std::vector<PersonKeypoints>>& people,
+                                   const TriangulationOptions& triangulation, const AssociationOptions& options,
+                                   PerformerTrack* track) {
+  PerformerSelection out;
+  out.detections.resize(people.size());
+  out.chosen.assign(people.size(), -1);
+  const double min_conf = triangulation.min_confidence;
+  std::vector<Eigen::Vector3d> anchors;
+  std::vector<int> chosen;
+  double err = 0;
+  int matched = 0;
+  if (track->valid && track->anchors_in_world.size() == options.anchor_joints.size()) {
+    anchors = track->anchors_in_world;
+    matched = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
+  }
+  if (matched < 2) {
+    if (!Acquire(cameras, people, triangulation, options, &anchors)) {
+      if (track->valid && ++track->frames_since_seen > options.max_track_gap) track->valid = false;
+      return out;
+    }
+    out.acquired = true;
+    matched = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
+  }
+  // Refine from every matched view, then match once more against the refined anchors.
+  std::vector<Eigen::Vector3d> refined(options.anchor_joints.size());
+  if (TriangulateAnchors(cameras, people, chosen, triangulation, options, &refined) > 0) {
+    std::vector<int> rechosen;
+    if (MatchViews(cameras, people, refined, options, min_conf, &rechosen, &err) >= 2) {
+      chosen = rechosen;
+      anchors = refined;
+      TriangulateAnchors(cameras, people, chosen, triangulation, options, &refined);
+      for (size_t a = 0; a < refined.size(); ++a) if (refined[a].allFinite()) anchors[a] = refined[a];
+    }
+  }
+  int views = 0;
+  for (size_t c = 0; c < chosen.size(); ++c) {
+    if (chosen[c] < 0) continue;
+    out.chosen[c] = chosen[c];
+    out.detections[c] = people[c][static_cast<size_t>(chosen[c])];
+    ++views;
+  }
+  out.found = views >= 2;
+  if (out.found) {
+    track->valid = true;
+    track->anchors_in_world = anchors;
+    track->frames_since_seen = 0;
+  } else if (track->valid && ++track->frames_since_seen > options.max_track_gap) {
+    track->valid = false;
+  }
+  return out;
+}
+
+}  // namespace sbmpd
