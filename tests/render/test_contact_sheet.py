@@ -1,0 +1,100 @@
+#!/usr/bin/python3
+"""sbmpd_render's PNG I/O and contact sheet outside Blender (plain Python + numpy + zlib).
+
+Usage: test_contact_sheet.py SOURCE_DIR WORK_DIR"""
+
+import os
+import shutil
+import struct
+import sys
+import unittest
+import zlib
+
+import numpy as np
+
+SOURCE = os.path.abspath(sys.argv[1])
+WORK = os.path.abspath(sys.argv[2])
+sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
+import sbmpd_render  # noqa: E402
+
+
+def filtered_png(path, img, filters):
+    """A PNG whose row r uses filter filters[r % len]: exercises every unfilter branch."""
+    h, w, c = img.shape
+    a = img.astype(np.int32).reshape(h, w * c)
+    out = []
+    prev = np.zeros(w * c, np.int32)
+    for y in range(h):
+        ft = filters[y % len(filters)]
+        cur = a[y]
+        left = np.concatenate([np.zeros(c, np.int32), cur[:-c]])
+        upleft = np.concatenate([np.zeros(c, np.int32), prev[:-c]])
+        if ft == 0:
+            f = cur
+        elif ft == 1:
+            f = cur - left
+        elif ft == 2:
+            f = cur - prev
+        elif ft == 3:
+            f = cur - (left + prev) // 2
+        else:
+            p = left + prev - upleft
+            pa, pb, pc = abs(p - left), abs(p - prev), abs(p - upleft)
+            pred = np.where((pa <= pb) & (pa <= pc), left, np.where(pb <= pc, prev, upleft))
+            f = cur - pred
+        out.append(bytes([ft]) + (f & 255).astype(np.uint8).tobytes())
+        prev = cur
+
+    def chunk(k, d):
+        return struct.pack(">I", len(d)) + k + d + struct.pack(">I", zlib.crc32(k + d) & 0xFFFFFFFF)
+
+    with open(path, "wb") as fh:
+        fh.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6 if c == 4 else 2, 0, 0, 0))
+                 + chunk(b"IDAT", zlib.compress(b"".join(out))) + chunk(b"IEND", b""))
+
+
+class ContactSheet(unittest.TestCase):
+    def setUp(self):
+        shutil.rmtree(WORK, ignore_errors=True)
+        os.makedirs(WORK)
+        self.rng = np.random.default_rng(3)
+
+    def test_png_round_trip_and_filters(self):
+        for c in (3, 4):
+            img = self.rng.integers(0, 256, (17, 23, c), dtype=np.uint8)
+            p = sbmpd_render.write_png(os.path.join(WORK, "a%d.png" % c), img)
+            self.assertTrue(np.array_equal(sbmpd_render.read_png(p), img))
+            q = os.path.join(WORK, "f%d.png" % c)
+            filtered_png(q, img, [0, 1, 2, 3, 4])
+            self.assertTrue(np.array_equal(sbmpd_render.read_png(q), img))
+
+    def test_grid_labels_and_determinism(self):
+        paths = []
+        for i in range(53):
+            img = np.full((40, 30, 3), (i * 4) % 256, np.uint8)
+            paths.append(sbmpd_render.write_png(os.path.join(WORK, "cam_%02d_000007.png" % i), img))
+        self.assertEqual(sbmpd_render.paths_for_frame(paths + ["x_000008.png"], 7), paths)
+        out = sbmpd_render.contact_sheet(paths, os.path.join(WORK, "sheet.png"), columns=8)
+        s = sbmpd_render.read_png(out)
+        self.assertEqual(s.shape, (7 * 40 + 8 * 2, 8 * 30 + 9 * 2, 3))
+        # tile 9 (row 1, col 1) holds image 9's grey below its label strip
+        y0, x0 = 2 + 42, 2 + 32
+        self.assertTrue((s[y0 + 30, x0 + 15] == 36).all())
+        # labels: white pixels in the top strip of every tile; none without labels
+        self.assertTrue((s[y0:y0 + 7, x0:x0 + 30] == 255).all(axis=2).any())
+        with open(out, "rb") as f:
+            first = f.read()
+        out2 = sbmpd_render.contact_sheet(paths, os.path.join(WORK, "sheet2.png"), columns=8)
+        with open(out2, "rb") as f:
+            self.assertEqual(f.read(), first)
+        plain = sbmpd_render.read_png(sbmpd_render.contact_sheet(
+            paths[:3], os.path.join(WORK, "plain.png"), columns=8, labels=False))
+        self.assertEqual(plain.shape, (40 + 4, 3 * 30 + 8, 3))
+        self.assertFalse((plain == 255).all(axis=2).any())
+        self.assertEqual(sbmpd_render.label_for("/x/cam_05_000012.png"), "cam_05")
+        with self.assertRaises(ValueError):
+            sbmpd_render.contact_sheet([], os.path.join(WORK, "none.png"))
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0]], verbosity=2)
