@@ -1,0 +1,460 @@
+"""Exports one BVH clip as the synthetic capture the C++ core reads (issue 3).
+
+    blender -b --factory-startup --python-exit-code 1 -P blender_scripts/export_clip.py -- \
+        --bvh CLIP.bvh --out DIR [--frames N] [--noise openpose-like|perfect] [--seed S]
+        [--rig FILE] [--yaw DEG] [--offset X,Y] [--noise-scale K] [--cameras N]
+        [--render CAMS:FRAMES] [--debug-projections]
+
+Writes into DIR (built in a temporary sibling folder, renamed at the end; on failure nothing is
+left and the process exits 1 with one line "export_clip: error: <file>: <problem>"):
+  calibration.toml, keypoints/<cam>/<cam>_<frame:012d>_keypoints.json, landmarks.csv,
+  vertices.npy, avatar.glb, clip.json, and with --render renders/, with --debug-projections
+  debug/projections.json (Blender's own world_to_camera_view of test points, in OpenCV pixels).
+
+Pipeline: BVH (sbmpd_bvh) -> family mapping + retarget onto the avatar (sbmpd_retarget) ->
+Blender armature keyed per frame (sbmpd_avatar) -> per frame: evaluated mesh -> vertices,
+landmarks, occlusion rays against a BVHTree of the deformed mesh -> detections (sbmpd_detections,
+numpy) -> files. Frame f of every output is the armature's Blender frame f, i.e. glTF time f/30 s.
+"""
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+SCRIPT_DIR = Path(__file__).resolve().parent
+REPO = SCRIPT_DIR.parent
+if str(SCRIPT_DIR) not in sys.path:
+    sys.path.insert(0, str(SCRIPT_DIR))
+
+import numpy as np  # noqa: E402
+
+import sbmpd_avatar  # noqa: E402
+import sbmpd_bvh  # noqa: E402
+import sbmpd_detections as det  # noqa: E402
+import sbmpd_retarget  # noqa: E402
+import sbmpd_rig  # noqa: E402
+
+SCRIPT_VERSION = "1.0.0"
+DEFAULT_RIG = REPO / "rigs" / "studio53.json"
+AVATAR_FILE = REPO / "rigs" / "avatar.json"
+PROFILES_FILE = REPO / "rigs" / "noise_profiles.json"
+RIGS_DIR = REPO / "rigs"
+
+
+class ExportError(Exception):
+    pass
+
+
+def sha256_file(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def rel(path):
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(REPO))
+    except ValueError:
+        return str(p)
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="export_clip.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--bvh", required=True, help="source BVH clip (a known skeleton family)")
+    ap.add_argument("--out", required=True, help="output folder (replaced if it exists)")
+    ap.add_argument("--frames", type=int, default=None, help="keep the first N frames at 30 fps")
+    ap.add_argument("--noise", default="openpose-like", help="noise profile in rigs/noise_profiles.json")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--rig", default=str(DEFAULT_RIG), help="rig layout file")
+    ap.add_argument("--yaw", type=float, default=0.0, help="turn the performance about world Z (degrees)")
+    ap.add_argument("--offset", default="0,0", help="move the performance on the floor: X,Y metres")
+    ap.add_argument("--noise-scale", type=float, default=1.0, help="multiplies the profile's pixel sigmas")
+    ap.add_argument("--cameras", type=int, default=None, help="keep N cameras spread over the rig")
+    ap.add_argument("--render", default=None, help="CAMS:FRAMES, e.g. all:0 or cam_00,cam_10:0,10")
+    ap.add_argument("--debug-projections", action="store_true",
+                    help="write debug/projections.json (Blender's world_to_camera_view of test points)")
+    args = ap.parse_args(argv)
+    try:
+        ox, oy = (float(v) for v in args.offset.split(","))
+    except ValueError:
+        raise ExportError(f"--offset: expected X,Y, got '{args.offset}'")
+    args.offset_xy = (ox, oy)
+    if args.frames is not None and args.frames <= 0:
+        raise ExportError("--frames must be positive")
+    if args.noise_scale < 0:
+        raise ExportError("--noise-scale must be >= 0")
+    return args
+
+
+def parse_render_spec(spec, cam_names, n_frames):
+    if ":" not in spec:
+        raise ExportError(f"--render: expected CAMS:FRAMES, got '{spec}'")
+    cams, frames = spec.split(":", 1)
+    names = list(cam_names) if cams == "all" else [c for c in cams.split(",") if c]
+    for n in names:
+        if n not in cam_names:
+            raise ExportError(f"--render: unknown camera '{n}'")
+    if frames == "all":
+        fr = list(range(n_frames))
+    else:
+        try:
+            fr = [int(v) for v in frames.split(",") if v]
+        except ValueError:
+            raise ExportError(f"--render: bad frame list '{frames}'")
+    for f in fr:
+        if not 0 <= f < n_frames:
+            raise ExportError(f"--render: frame {f} outside 0..{n_frames - 1}")
+    return names, fr
+
+
+# ---------------------------------------------------------------------------------------------
+# Blender scene
+
+
+def clear_scene(bpy):
+    for coll in (bpy.data.objects, bpy.data.meshes, bpy.data.cameras, bpy.data.lights,
+                 bpy.data.armatures, bpy.data.actions):
+        for item in list(coll):
+            coll.remove(item)
+
+
+def build_cameras(bpy, cams, rig):
+    from mathutils import Matrix
+    objs = []
+    sensor = float(rig.get("sensor_width_mm", 36.0))
+    for c in cams:
+        data = bpy.data.cameras.new(c.name)
+        data.sensor_fit = "HORIZONTAL"
+        data.sensor_width = sensor
+        data.lens = sbmpd_rig.blender_lens_mm(c, sensor)
+        data.shift_x = -(c.K[0, 2] - (c.width / 2.0 - 0.5)) / c.width
+        data.shift_y = (c.K[1, 2] - (c.height / 2.0 - 0.5)) / c.width
+        data.clip_start = 0.05
+        data.clip_end = 100.0
+        obj = bpy.data.objects.new(c.name, data)
+        bpy.context.scene.collection.objects.link(obj)
+        obj.matrix_world = Matrix(sbmpd_rig.blender_matrix_world(c).tolist())
+        objs.append(obj)
+    return objs
+
+
+def keyframe_armature(arm_obj, av, quats, root_loc):
+    """Keys every pose bone's rotation_quaternion (and the root's location) at frames 0..N-1."""
+    import bpy
+    N = quats.shape[0]
+    action = bpy.data.actions.new("clip")
+    arm_obj.animation_data_create()
+    arm_obj.animation_data.action = action
+    frames = np.arange(N, dtype=np.float32)
+
+    def key(path, index, values, group):
+        fc = action.fcurves.new(data_path=path, index=index, action_group=group)
+        fc.keyframe_points.add(N)
+        co = np.empty(2 * N, np.float32)
+        co[0::2] = frames
+        co[1::2] = values
+        fc.keyframe_points.foreach_set("co", co)
+        fc.keyframe_points.foreach_set("interpolation", np.ones(N, np.int32))  # LINEAR
+        fc.update()
+
+    for b, name in enumerate(av.bone_names):
+        path = f'pose.bones["{name}"].rotation_quaternion'
+        for i in range(4):
+            key(path, i, quats[:, b, i], name)
+    root = av.bone_names[0]
+    for i in range(3):
+        key(f'pose.bones["{root}"].location', i, root_loc[:, i], root)
+    action.use_frame_range = True
+    action.frame_start = 0
+    action.frame_end = max(N - 1, 1) if N > 1 else 0
+    return action
+
+
+def write_debug_projections(bpy, scene, cam_objs, cams, points, path):
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+    out = {"points_in_world": np.asarray(points).tolist(), "cameras": {}}
+    for obj, c in zip(cam_objs, cams):
+        rows = []
+        for p in points:
+            v = world_to_camera_view(scene, obj, Vector(p))
+            rows.append([v.x * c.width - 0.5, (1.0 - v.y) * c.height - 0.5, v.z])
+        out["cameras"][c.name] = rows
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out))
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def export(args, tmp):
+    import bpy
+    from mathutils import Vector
+    from mathutils.bvhtree import BVHTree
+
+    t_start = time.time()
+    bvh_path = Path(args.bvh)
+    profiles = det.load_profiles(PROFILES_FILE)
+    if args.noise not in profiles:
+        raise ExportError(f"{rel(PROFILES_FILE)}: no noise profile '{args.noise}' (have: {', '.join(profiles)})")
+    profile = profiles[args.noise]
+    bvh = sbmpd_bvh.read_bvh(bvh_path)
+    families = sbmpd_retarget.load_families(RIGS_DIR)
+    family = sbmpd_retarget.detect_family(bvh, families)
+    rig_path = Path(args.rig)
+    try:
+        rig, all_cams = sbmpd_rig.load_rig(rig_path)
+    except (OSError, KeyError, ValueError) as e:
+        raise ExportError(f"{rig_path}: cannot load rig: {e}")
+    try:
+        cams = sbmpd_rig.select_cameras(rig, all_cams, args.cameras)
+    except ValueError as e:
+        raise ExportError(str(e))
+    av = sbmpd_avatar.load_avatar(AVATAR_FILE)
+    rt = sbmpd_retarget.retarget(bvh, family, av, args.frames, args.yaw, args.offset_xy)
+    N = rt["rots"].shape[0]
+    L = sbmpd_retarget.local_rotations(av, rt["rots"])
+    quats = sbmpd_retarget.quaternions_wxyz(L)
+    for f in range(1, N):  # sign continuity for interpolation
+        flip = np.sum(quats[f] * quats[f - 1], axis=1) < 0
+        quats[f, flip] *= -1
+    root_loc = (av.rest[0].T @ (rt["root"] - av.head[0]).T).T
+    t_retarget = time.time()
+
+    # Scene.
+    scene = bpy.context.scene
+    clear_scene(bpy)
+    W, H = all_cams[0].width, all_cams[0].height
+    scene.render.resolution_x, scene.render.resolution_y = W, H
+    scene.render.resolution_percentage = 100
+    scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
+    scene.render.fps, scene.render.fps_base = sbmpd_retarget.TARGET_FPS, 1.0
+    scene.frame_start, scene.frame_end = 0, N - 1
+    cam_objs = build_cameras(bpy, cams, rig)
+    arm_obj, mesh_obj = sbmpd_avatar.build_blender_avatar(av)
+    keyframe_armature(arm_obj, av, quats, root_loc)
+
+    V = len(av.vertices)
+    C = len(cams)
+    verts_out = np.zeros((N, V, 3), np.float32)
+    landmarks = np.zeros((N, 25, 3))
+    occluded = np.zeros((N, C, 25), bool)
+    bone_dirs = np.zeros((N, len(av.bone_names), 3))
+    polys = [list(p) for p in av.faces]
+    Rs = np.array([c.R for c in cams])
+    ts = np.array([c.t for c in cams])
+    centres = np.array([c.centre for c in cams])
+    centre_vecs = [Vector(o) for o in centres]
+    lm_local = np.einsum("pji,pj->pi", av.rest[av.landmark_bone], av.landmark_rest - av.head[av.landmark_bone])
+    tol = av.landmark_tolerance
+    pbs = [arm_obj.pose.bones[n] for n in av.bone_names]
+    buf = np.zeros(V * 3, np.float32)
+    t_loop = time.time()
+    prof = np.zeros(4)
+    for f in range(N):
+        tp0 = time.perf_counter()
+        scene.frame_set(f)
+        dg = bpy.context.evaluated_depsgraph_get()
+        me = mesh_obj.evaluated_get(dg).data
+        me.vertices.foreach_get("co", buf)
+        tp1 = time.perf_counter()
+        verts = buf.reshape(V, 3)
+        verts_out[f] = verts
+        mats = np.array([pb.matrix for pb in pbs])  # armature space == world (identity object)
+        lm = mats[av.landmark_bone, :3, 3] + np.einsum("pij,pj->pi", mats[av.landmark_bone, :3, :3], lm_local)
+        landmarks[f] = lm
+        bone_dirs[f] = mats[:, :3, 1] / np.linalg.norm(mats[:, :3, 1], axis=1, keepdims=True)
+        tp2 = time.perf_counter()
+        tree = BVHTree.FromObject(mesh_obj, dg)  # evaluated (deformed) mesh, object = world space
+        tp3 = time.perf_counter()
+        # Occlusion: rays from each camera centre towards each landmark in front of it.
+        d = lm[None, :, :] - centres[:, None, :]
+        dist = np.linalg.norm(d, axis=2)
+        dn = d / dist[..., None]
+        reach = (dist - tol[None, :]).tolist()
+        dn_l = dn.tolist()
+        for c in range(C):
+            o = centre_vecs[c]
+            row = occluded[f, c]
+            for j in range(25):
+                if tree.ray_cast(o, Vector(dn_l[c][j]), reach[c][j])[0] is not None:
+                    row[j] = True
+        prof += [tp1 - tp0, tp2 - tp1, tp3 - tp2, time.perf_counter() - tp3]
+    t_frames = time.time()
+    if not np.all(np.isfinite(verts_out)) or np.abs(verts_out).max() > 100:
+        raise ExportError(f"{bvh_path}: deformed mesh has non-finite or huge vertices")
+
+    # Detections.
+    kp_dir = tmp / "keypoints"
+    stats = dict(total=0, behind=0, outside=0, occluded=0, visible=0, written=0)
+    for ci, c in enumerate(cams):
+        px, z = det.project_points(landmarks, c.R, c.t, c.K, c.dist)
+        in_front = z > 1e-9
+        inside = det.inside_image(px, c.width, c.height) & in_front
+        occ = occluded[:, ci] & inside
+        rng = det.make_rng(args.seed, c.index)
+        kp = det.synthesize(px, in_front, inside, occ, profile, rng, args.noise_scale)
+        stats["total"] += in_front.size
+        stats["behind"] += int((~in_front).sum())
+        stats["outside"] += int((in_front & ~inside).sum())
+        stats["occluded"] += int(occ.sum())
+        stats["visible"] += int((inside & ~occ).sum())
+        stats["written"] += int((kp[..., 2] > 0).sum())
+        d = kp_dir / c.name
+        d.mkdir(parents=True)
+        for f, text in enumerate(det.openpose_json_frames(kp)):
+            with open(d / f"{c.name}_{f:012d}_keypoints.json", "w") as fh:
+                fh.write(text)
+    t_det = time.time()
+
+    # Calibration, landmarks, vertices.
+    (tmp / "calibration.toml").write_text(sbmpd_rig.calibration_toml(cams))
+    header = "frame," + ",".join(f"{n}_{a}" for n in det.BODY25_NAMES for a in "xyz")
+    lines = [header] + [f"{f}," + ",".join(repr(float(v)) for v in landmarks[f].reshape(-1)) for f in range(N)]
+    (tmp / "landmarks.csv").write_text("\n".join(lines) + "\n")
+    np.save(tmp / "vertices.npy", verts_out)
+
+    # Retarget report: avatar bone directions (Blender) vs source segment directions.
+    cosang = np.clip(np.sum(bone_dirs * rt["source_dirs"], axis=2), -1, 1)
+    ang = np.degrees(np.arccos(cosang))
+    low = verts_out[:, :, 2].min(axis=1)
+    contact = rt["contact"]
+
+    if args.debug_projections:
+        g = np.stack(np.meshgrid(np.linspace(-1.4, 1.4, 5), np.linspace(-1.4, 1.4, 5),
+                                 np.linspace(0.0, 2.5, 4), indexing="ij"), -1).reshape(-1, 3)
+        pts = np.vstack([g, landmarks[0]])
+        write_debug_projections(bpy, scene, cam_objs, cams, pts, tmp / "debug" / "projections.json")
+
+    # Renders (sbmpd_render, another module of this folder).
+    if args.render:
+        names, frames = parse_render_spec(args.render, [c.name for c in cams], N)
+        try:
+            import sbmpd_render
+        except ImportError as e:
+            raise ExportError(f"--render needs blender_scripts/sbmpd_render.py ({e})")
+        by_name = {o.name: o for o in cam_objs}
+        sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"))
+
+    # The animated, skinned avatar.
+    scene.frame_set(0)
+    for o in bpy.data.objects:
+        o.select_set(o in (arm_obj, mesh_obj))
+    bpy.context.view_layer.objects.active = arm_obj
+    bpy.ops.export_scene.gltf(
+        filepath=str(tmp / "avatar.glb"), export_format="GLB", use_selection=True,
+        export_animations=True, export_skins=True, export_all_influences=False, export_apply=False,
+        export_force_sampling=True, export_frame_range=True, export_cameras=False,
+        export_lights=False, export_yup=True, export_morph=False, export_materials="NONE",
+        export_nla_strips=False, export_optimize_animation_size=False)
+    t_glb = time.time()
+
+    used = [Path(__file__).resolve()] + [SCRIPT_DIR / f"{m}.py" for m in
+                                         ("sbmpd_bvh", "sbmpd_rig", "sbmpd_avatar", "sbmpd_retarget", "sbmpd_detections")]
+    if args.render:
+        used.append(SCRIPT_DIR / "sbmpd_render.py")
+    used += [rig_path.resolve(), AVATAR_FILE, PROFILES_FILE, Path(family["path"]).resolve()]
+    clip = {
+        "format": "sbmpd-clip/1",
+        "source": {"file": str(bvh_path), "name": bvh_path.name, "sha256": sha256_file(bvh_path),
+                   "frames": bvh.frames, "fps": round(bvh.fps, 6),
+                   "rows_used": {"first": int(rt["source_rows"][0]),
+                                 "step": int(rt["source_rows"][1] - rt["source_rows"][0]) if N > 1 else 1}},
+        "skeleton_family": family["name"],
+        "family_file": rel(family["path"]),
+        "fps": sbmpd_retarget.TARGET_FPS,
+        "frames": N,
+        "frames_available": rt["total_frames"],
+        "glb_time_of_frame": "t = frame / fps (frame 0 at t = 0)",
+        "noise_profile": args.noise,
+        "noise_scale": args.noise_scale,
+        "seed": args.seed,
+        "yaw_deg": args.yaw,
+        "offset_xy": list(args.offset_xy),
+        "camera_count": len(cams),
+        "camera_names": [c.name for c in cams],
+        "rig_file": rel(rig_path),
+        "vertex_count": V,
+        "script_version": SCRIPT_VERSION,
+        "files_sha256": {rel(p): sha256_file(p) for p in used},
+        "retarget": {
+            "leg_scale": rt["scale"], "source_floor_m": rt["floor_src"], "centre_xy_source_m": rt["centre"],
+            "support_frame_share": float(contact.mean()),
+            "bone_angle_error_deg": {"max": float(ang.max()), "mean": float(ang.mean()),
+                                     "per_bone_max": {n: float(ang[:, b].max()) for b, n in enumerate(av.bone_names)}},
+            "lowest_vertex_m": {"min": float(low.min()), "max": float(low.max()),
+                                "support_frames_max_abs": float(np.abs(low[contact]).max()) if contact.any() else None},
+        },
+        "detections": {k: v for k, v in stats.items()},
+    }
+    (tmp / "clip.json").write_text(json.dumps(clip, indent=1) + "\n")
+    t_end = time.time()
+    occ_share = stats["occluded"] / max(1, stats["occluded"] + stats["visible"])
+    print(f"export_clip: {bvh_path.name}: {N} frames x {C} cameras; family {family['name']}; "
+          f"occluded {100 * occ_share:.1f}% of in-image joints, outside {stats['outside']}, behind {stats['behind']}; "
+          f"bone angle error max {ang.max():.4f} deg")
+    print("export_clip: per-frame loop: evaluate %.1f ms, landmarks %.1f ms, bvhtree %.1f ms, rays %.1f ms" % tuple(1000 * prof / N))
+    per_frame = (t_frames - t_loop) + (t_det - t_frames)
+    print(f"export_clip: timing: parse+retarget {t_retarget - t_start:.2f} s, frames (pose, mesh, occlusion) "
+          f"{t_frames - t_loop:.2f} s, detections+json {t_det - t_frames:.2f} s, glb {t_glb - t_det:.2f} s, "
+          f"total {t_end - t_start:.2f} s; rate {N / max(per_frame, 1e-9):.1f} frames/s per-frame stages, "
+          f"{N / max(t_end - t_start, 1e-9):.1f} frames/s overall")
+    return clip
+
+
+def main(argv):
+    try:
+        args = parse_args(argv)
+    except ExportError as e:
+        print(f"export_clip: error: {e}", file=sys.stderr)
+        return 1
+    except SystemExit as e:  # argparse
+        return int(e.code or 0) and 1
+    out = Path(args.out).resolve()
+    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
+    old = out.parent / f".{out.name}.old-{os.getpid()}"
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        tmp.mkdir()
+        export(args, tmp)
+        if out.exists():
+            out.rename(old)
+        tmp.rename(out)
+        if old.exists():
+            shutil.rmtree(old)
+    except Exception as e:  # one line, no half-written folder
+        shutil.rmtree(tmp, ignore_errors=True)
+        if old.exists() and not out.exists():
+            old.rename(out)
+        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        if isinstance(e, (sbmpd_bvh.BvhError, sbmpd_retarget.RetargetError, ExportError)):
+            print(f"export_clip: error: {msg}", file=sys.stderr)
+        else:
+            print(f"export_clip: error: {type(e).__name__}: {msg}", file=sys.stderr)
+        if os.environ.get("SBMPD_TRACEBACK"):
+            import traceback
+            traceback.print_exc()
+        return 1
+    return 0
+
+
+def _argv_after_dashes():
+    return sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+
+
+if __name__ == "__main__":
+    code = main(_argv_after_dashes())
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if code:
+        sys.exit(code)

@@ -1,0 +1,300 @@
+"""The avatar: built from rigs/avatar.json.
+
+`load_avatar` (plain numpy, no Blender) returns the armature (bone rest frames), the mesh
+(vertices, faces, <= 4 skin weights per vertex) and the BODY_25 landmarks as bone-fixed points.
+`build_blender_avatar` turns that data into a Blender armature and a skinned mesh object.
+
+Rest frames: a bone's rest matrix B (3x3, armature space = world at rest) has its Y axis along
+head -> tail and its Z axis as close as possible to the description's z_axis, as Blender's
+EditBone.align_roll produces. Posed armature-space rotation of bone b is O_b; a point p fixed to
+bone b maps to head_b(pose) + O_b @ B_b^T @ (p_rest - head_b(rest)).
+"""
+
+import json
+
+import numpy as np
+
+from sbmpd_detections import BODY25_NAMES
+
+MAX_WEIGHTS = 4
+
+
+def _mirror_name(name):
+    if name is None:
+        return None
+    if name.endswith(".L"):
+        return name[:-2] + ".R"
+    if len(name) > 1 and name[0] == "L" and name[1].isupper():
+        return "R" + name[1:]
+    return name
+
+
+def _is_left(name):
+    return name.endswith(".L") or (len(name) > 1 and name[0] == "L" and name[1].isupper())
+
+
+def _mirror_vec(v):
+    return [-v[0], v[1], v[2]]
+
+
+def _expand_mirror(entries, vec_keys, name_keys):
+    out = []
+    for e in entries:
+        out.append(e)
+        if _is_left(e["name"]):
+            m = dict(e)
+            for k in vec_keys:
+                if k in m:
+                    m[k] = _mirror_vec(m[k])
+            for k in name_keys:
+                if k in m:
+                    m[k] = _mirror_name(m[k])
+            out.append(m)
+    return out
+
+
+def bone_rest_matrix(head, tail, z_axis):
+    """3x3 rest frame: Y along the bone, Z towards z_axis (orthogonalised), X = Y x Z."""
+    y = np.asarray(tail, float) - np.asarray(head, float)
+    y /= np.linalg.norm(y)
+    z = np.asarray(z_axis, float)
+    z = z - np.dot(z, y) * y
+    z /= np.linalg.norm(z)
+    x = np.cross(y, z)
+    return np.stack([x, y, z], axis=1)
+
+
+class Avatar:
+    pass
+
+
+def _capsule(seg):
+    a = np.asarray(seg["start"], float)
+    b = np.asarray(seg["end"], float)
+    L = np.linalg.norm(b - a)
+    u = (b - a) / L
+    side = np.asarray(seg.get("side_axis", [0, 0, 1] if abs(u[2]) < 0.9 else [1, 0, 0]), float)
+    e1 = side - np.dot(side, u) * u
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    ra = np.asarray(seg["radius_start"], float)
+    rb = np.asarray(seg["radius_end"], float)
+    ca = seg.get("cap_start", float(ra.mean()))
+    cb = seg.get("cap_end", float(rb.mean()))
+    S, NR, NC = seg["sectors"], seg["rings"], seg["cap_rings"]
+    ang = 2 * np.pi * np.arange(S) / S
+    cs, sn = np.cos(ang), np.sin(ang)
+    rings = []  # (axial offset from a, radius pair)
+    if ca > 0:
+        for k in range(1, NC):
+            th = 0.5 * np.pi * k / NC
+            rings.append((-ca * np.cos(th), ra * np.sin(th)))
+    for j in range(NR + 1):
+        t = j / NR
+        rings.append((t * L, (1 - t) * ra + t * rb))
+    if cb > 0:
+        for k in range(NC - 1, 0, -1):
+            th = 0.5 * np.pi * k / NC
+            rings.append((L + cb * np.cos(th), rb * np.sin(th)))
+    verts = []
+    for s, r in rings:
+        ring = a + s * u + np.outer(cs * r[0], e1) + np.outer(sn * r[1], e2)
+        verts.append(ring)
+    verts = np.concatenate(verts)
+    faces = []
+    n_r = len(rings)
+    for i in range(n_r - 1):
+        for k in range(S):
+            k2 = (k + 1) % S
+            faces.append([i * S + k, i * S + k2, (i + 1) * S + k2, (i + 1) * S + k])
+    # Close the ends: a pole vertex (caps) or a centre vertex (flat ends).
+    start_pole = a - ca * u
+    end_pole = b + cb * u
+    ns = len(verts)
+    verts = np.vstack([verts, start_pole, end_pole])
+    for k in range(S):
+        k2 = (k + 1) % S
+        faces.append([ns, k2, k])
+        last = (n_r - 1) * S
+        faces.append([ns + 1, last + k, last + k2])
+    t_axial = ((verts - a) @ u) / L
+    return verts, faces, t_axial
+
+
+def _ellipsoid(seg):
+    c = np.asarray(seg["centre"], float)
+    rx, ry, rz = seg["radii"]
+    S, NR = seg["sectors"], seg["rings"]
+    verts = [c + [0, 0, -rz]]
+    for i in range(1, NR):
+        phi = np.pi * i / NR - np.pi / 2
+        for k in range(S):
+            th = 2 * np.pi * k / S
+            verts.append(c + [rx * np.cos(phi) * np.cos(th), ry * np.cos(phi) * np.sin(th), rz * np.sin(phi)])
+    verts.append(c + [0, 0, rz])
+    verts = np.array(verts)
+    faces = []
+    for k in range(S):
+        faces.append([0, 1 + (k + 1) % S, 1 + k])
+    for i in range(NR - 2):
+        for k in range(S):
+            k2 = (k + 1) % S
+            r0, r1 = 1 + i * S, 1 + (i + 1) * S
+            faces.append([r0 + k, r0 + k2, r1 + k2, r1 + k])
+    top = len(verts) - 1
+    last = 1 + (NR - 2) * S
+    for k in range(S):
+        faces.append([top, last + k, last + (k + 1) % S])
+    return verts, faces, None
+
+
+def load_avatar(path):
+    """Builds the avatar data from its description file (see module docstring)."""
+    with open(path) as f:
+        desc = json.load(f)
+    av = Avatar()
+    av.path = str(path)
+    av.description = desc
+    bones = _expand_mirror(desc["bones"], ["head", "tail"], ["name", "parent"])
+    for b in bones:
+        if _is_left(b["name"]):
+            pass
+    av.bone_names = [b["name"] for b in bones]
+    av.bone_index = {n: i for i, n in enumerate(av.bone_names)}
+    av.parent = [av.bone_index[b["parent"]] if b["parent"] else -1 for b in bones]
+    for i, p in enumerate(av.parent):
+        if p >= i:
+            raise ValueError(f"{path}: bone '{av.bone_names[i]}' must come after its parent")
+    av.head = np.array([b["head"] for b in bones], float)
+    av.tail = np.array([b["tail"] for b in bones], float)
+    av.z_axis = np.array([b["z_axis"] for b in bones], float)
+    av.rest = np.array([bone_rest_matrix(b["head"], b["tail"], b["z_axis"]) for b in bones])
+    av.length = np.linalg.norm(av.tail - av.head, axis=1)
+
+    segs = _expand_mirror(desc["segments"], ["start", "end", "centre", "side_axis"],
+                          ["name", "bone", "blend_start", "blend_end"])
+    all_v, all_f, all_w = [], [], []
+    base = 0
+    av.segment_ranges = {}
+    for seg in segs:
+        if seg["shape"] == "capsule":
+            v, fcs, t = _capsule(seg)
+        elif seg["shape"] == "ellipsoid":
+            v, fcs, t = _ellipsoid(seg)
+        else:
+            raise ValueError(f"{path}: segment '{seg['name']}': unknown shape '{seg['shape']}'")
+        w = np.zeros((len(v), len(av.bone_names)))
+        own = av.bone_index[seg["bone"]]
+        w[:, own] = 1.0
+        if t is not None:
+            bf = seg.get("blend_fraction", 0.2)
+            if seg.get("blend_start"):
+                ws = 0.5 * np.clip(1.0 - t / bf, 0.0, 1.0)
+                w[:, av.bone_index[seg["blend_start"]]] += ws
+                w[:, own] -= ws
+            if seg.get("blend_end"):
+                we = 0.5 * np.clip(1.0 - (1.0 - t) / bf, 0.0, 1.0)
+                w[:, av.bone_index[seg["blend_end"]]] += we
+                w[:, own] -= we
+        av.segment_ranges[seg["name"]] = (base, base + len(v))
+        all_v.append(v)
+        all_f.extend([[i + base for i in fc] for fc in fcs])
+        all_w.append(w)
+        base += len(v)
+    av.vertices = np.concatenate(all_v)
+    av.faces = all_f
+    W = np.concatenate(all_w)
+    # Keep the MAX_WEIGHTS largest weights, renormalised (Blender and glTF then agree).
+    order = np.argsort(-W, axis=1)[:, :MAX_WEIGHTS]
+    vals = np.take_along_axis(W, order, axis=1)
+    vals[vals < 1e-6] = 0.0
+    vals /= vals.sum(axis=1, keepdims=True)
+    av.weight_bones, av.weight_values = order, vals
+
+    lms = _expand_mirror(desc["landmarks"], ["rest"], ["name", "bone"])
+    by_name = {l["name"]: l for l in lms}
+    missing = [n for n in BODY25_NAMES if n not in by_name]
+    if missing:
+        raise ValueError(f"{path}: landmarks missing: {', '.join(missing)}")
+    av.landmark_bone = np.array([av.bone_index[by_name[n]["bone"]] for n in BODY25_NAMES])
+    av.landmark_rest = np.array([by_name[n]["rest"] for n in BODY25_NAMES], float)
+    av.landmark_tolerance = np.array([by_name[n]["occlusion_tolerance_m"] for n in BODY25_NAMES])
+    # Foot vertices rigidly on a foot bone (for placing the feet on the floor).
+    av.foot_vertices = []
+    for fb in desc["foot_bones"]:
+        bi = av.bone_index[fb]
+        sel = np.where((av.weight_bones[:, 0] == bi) & (av.weight_values[:, 0] > 0.999))[0]
+        av.foot_vertices.append((bi, sel))
+    return av
+
+
+def pose_points(av, bone_of_point, rest_points, heads, rots):
+    """World positions (F,P,3) of bone-fixed points given posed bone heads (F,B,3) and
+    armature-space rotations (F,B,3,3)."""
+    local = np.einsum("pji,pj->pi", av.rest[bone_of_point], rest_points - av.head[bone_of_point])
+    return heads[:, bone_of_point] + np.einsum("fpij,pj->fpi", rots[:, bone_of_point], local)
+
+
+def forward_kinematics(av, root_head, rots):
+    """Posed bone heads (F,B,3) from the root bone's head (F,3) and every bone's armature-space
+    rotation O_b (F,B,3,3): head_c = head_p + O_p @ B_p^T @ (head_c_rest - head_p_rest)."""
+    F, B = rots.shape[:2]
+    heads = np.zeros((F, B, 3))
+    for b in range(B):
+        p = av.parent[b]
+        if p < 0:
+            heads[:, b] = root_head
+        else:
+            local = av.rest[p].T @ (av.head[b] - av.head[p])
+            heads[:, b] = heads[:, p] + rots[:, p] @ local
+    return heads
+
+
+def build_blender_avatar(av, name="avatar"):
+    """Creates the armature object and the skinned mesh object (parented, armature modifier,
+    linear blend skinning, no envelopes). Returns (armature_object, mesh_object)."""
+    import bpy
+
+    arm_data = bpy.data.armatures.new(name + "_rig")
+    arm_obj = bpy.data.objects.new(name + "_rig", arm_data)
+    bpy.context.scene.collection.objects.link(arm_obj)
+    bpy.context.view_layer.objects.active = arm_obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    ebs = []
+    for i, n in enumerate(av.bone_names):
+        eb = arm_data.edit_bones.new(n)
+        eb.head = av.head[i].tolist()
+        eb.tail = av.tail[i].tolist()
+        eb.align_roll(av.z_axis[i].tolist())
+        if av.parent[i] >= 0:
+            eb.parent = ebs[av.parent[i]]
+            eb.use_connect = False
+        eb.use_deform = True
+        ebs.append(eb)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for i, n in enumerate(av.bone_names):
+        ml = np.array(arm_data.bones[n].matrix_local)[:3, :3]
+        if np.abs(ml - av.rest[i]).max() > 1e-5:
+            raise RuntimeError(f"bone {n}: Blender rest frame differs from the avatar's")
+        arm_data.bones[n].use_inherit_rotation = True
+    for pb in arm_obj.pose.bones:
+        pb.rotation_mode = "QUATERNION"
+
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(av.vertices.tolist(), [], av.faces)
+    mesh.update()
+    mesh_obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(mesh_obj)
+    groups = [mesh_obj.vertex_groups.new(name=n) for n in av.bone_names]
+    for v in range(len(av.vertices)):
+        for k in range(MAX_WEIGHTS):
+            w = float(av.weight_values[v, k])
+            if w > 0:
+                groups[av.weight_bones[v, k]].add([v], w, "REPLACE")
+    mesh_obj.parent = arm_obj
+    mod = mesh_obj.modifiers.new("armature", "ARMATURE")
+    mod.object = arm_obj
+    mod.use_vertex_groups = True
+    mod.use_bone_envelopes = False
+    mod.use_deform_preserve_volume = False
+    return arm_obj, mesh_obj

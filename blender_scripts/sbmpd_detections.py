@@ -1,0 +1,117 @@
+"""Synthetic 2D detections (method.md section 2) as plain numpy: projection through the OpenCV
+camera model, the noise profiles, and OpenPose JSON formatting. No Blender needed.
+"""
+
+import json
+
+import numpy as np
+
+BODY25_NAMES = [
+    "Nose", "Neck", "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "MidHip",
+    "RHip", "RKnee", "RAnkle", "LHip", "LKnee", "LAnkle", "REye", "LEye", "REar", "LEar",
+    "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel",
+]
+# BODY_25 index of each joint's left/right counterpart (itself for the midline joints).
+LR_SWAP = [BODY25_NAMES.index(
+    n if n in ("Nose", "Neck", "MidHip") else ("L" + n[1:] if n[0] == "R" else "R" + n[1:]))
+    for n in BODY25_NAMES]
+
+
+def project_points(points_in_world, R, t, K, dist):
+    """OpenCV projection (method.md Conventions) of points (..., 3) through one camera.
+    Returns (pixels (..., 2), depth z_cam (...)). Points with z <= 1e-9 get NaN pixels.
+    dist = [k1, k2, p1, p2(, k3)]."""
+    X = np.asarray(points_in_world, float)
+    Xc = X @ np.asarray(R, float).T + np.asarray(t, float)
+    z = Xc[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zs = np.where(z > 1e-9, z, np.nan)
+        x = Xc[..., 0] / zs
+        y = Xc[..., 1] / zs
+    d = list(dist) + [0.0] * (5 - len(dist))
+    k1, k2, p1, p2, k3 = d
+    if any(d):
+        r2 = x * x + y * y
+        radial = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
+        xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+        yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+        x, y = xd, yd
+    K = np.asarray(K, float)
+    u = K[0, 0] * x + K[0, 1] * y + K[0, 2]
+    v = K[1, 1] * y + K[1, 2]
+    return np.stack([u, v], axis=-1), z
+
+
+def inside_image(pixels, width, height):
+    """True where a pixel lies on the image: [-0.5, W - 0.5) x [-0.5, H - 0.5)."""
+    u, v = pixels[..., 0], pixels[..., 1]
+    with np.errstate(invalid="ignore"):
+        return (u >= -0.5) & (u < width - 0.5) & (v >= -0.5) & (v < height - 0.5)
+
+
+def load_profiles(path):
+    with open(path) as f:
+        data = json.load(f)
+    return data["profiles"]
+
+
+def make_rng(seed, camera_index):
+    """The one generator per (clip, camera): the clip is identified by its seed."""
+    return np.random.default_rng([int(seed), int(camera_index)])
+
+
+def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0):
+    """Applies a noise profile to one camera's true projections of F frames.
+
+    pixels (F,25,2) true pixel positions (NaN behind the camera); in_front, inside, occluded
+    (F,25) booleans. The person's height in the image is the vertical extent of the projected
+    landmarks that are in front of the camera (per frame). Draws, per frame, in this fixed order
+    regardless of visibility (so a frame's draws never depend on another frame's visibility):
+    1 uniform (left/right swap), 25x2 normals (pixel noise), 25 uniforms (confidence),
+    25 uniforms (miss). Returns (F, 25, 3) [x, y, confidence]; 0,0,0 = not detected."""
+    F, J = pixels.shape[:2]
+    swap_u = rng.random(F)
+    normals = rng.standard_normal((F, J, 2))
+    conf_u = rng.random((F, J))
+    miss_u = rng.random((F, J))
+
+    y_true = np.nan_to_num(pixels[..., 1])
+    y_max = np.where(in_front, y_true, -np.inf).max(axis=1)
+    y_min = np.where(in_front, y_true, np.inf).min(axis=1)
+    height = y_max - y_min
+    height = np.where(np.isfinite(height), height, 0.0)[:, None]
+
+    vis_p, occ_p = profile["visible"], profile["occluded"]
+    visible = in_front & inside & ~occluded
+    occl = in_front & inside & occluded
+    out = np.zeros((F, J, 3))
+    sig_v = vis_p["sigma_frac_of_height"] * noise_scale * height
+    sig_o = occ_p["sigma_frac_of_height"] * noise_scale * height
+    lo_v, hi_v = vis_p["confidence"]
+    lo_o, hi_o = occ_p["confidence"]
+    xy_v = pixels + normals * sig_v[..., None]
+    xy_o = pixels + normals * sig_o[..., None]
+    conf_v = lo_v + (hi_v - lo_v) * conf_u
+    conf_o = lo_o + (hi_o - lo_o) * conf_u
+    missed = visible & (miss_u < profile["miss_visible_fraction"])
+    keep_v = visible & ~missed
+    keep_o = occl & (not occ_p.get("drop", False))
+    out[keep_v, :2] = xy_v[keep_v]
+    out[keep_v, 2] = conf_v[keep_v]
+    out[keep_o, :2] = xy_o[keep_o]
+    out[keep_o, 2] = conf_o[keep_o]
+    swap = swap_u < profile["swap_left_right_frame_fraction"]
+    out[swap] = out[swap][:, LR_SWAP]
+    return out
+
+
+def openpose_json(keypoints):
+    """OpenPose 1.3 JSON text for one person's BODY_25 keypoints (25,3), fixed "%.4f" format."""
+    return openpose_json_frames(np.asarray(keypoints, float)[None])[0]
+
+
+def openpose_json_frames(keypoints):
+    """openpose_json for every frame of (F,25,3) keypoints; returns a list of F strings."""
+    rows = np.asarray(keypoints, float).reshape(len(keypoints), -1).tolist()
+    head = '{"version":1.3,"people":[{"person_id":[-1],"pose_keypoints_2d":['
+    return [head + ",".join(["%.4f" % v for v in r]) + "]}]}\n" for r in rows]

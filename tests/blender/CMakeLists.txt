@@ -1,0 +1,35 @@
+# Tests of the Blender harness (blender_scripts/, rigs/): plain-Python unit tests, and Debian's
+# Blender exporting short clips of both BVH families (../shared/mocap; skipped with exit 77 when
+# it is missing) and of a built-in clip (harness/make_motions; always available), each export
+# checked against the file contract, Blender's own projection, `sbmpd triangulate`, occlusion,
+# feet on the floor and the source's limb directions.
+set(SBMPD_BLENDER_PYTHON /usr/bin/python3)
+set(SBMPD_BLENDER_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
+set(_here ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_test(NAME blender_plain
+  COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_plain.py ${SBMPD_SOURCE_DIR})
+
+# name, BVH (a path or builtin:NAME), extra export options
+function(sbmpd_blender_clip name bvh)
+  add_test(NAME blender_export_${name}
+    COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/run_export.py ${SBMPD_SOURCE_DIR} ${bvh}
+            ${SBMPD_BLENDER_WORK}/${name} --frames 20 --noise perfect --debug-projections ${ARGN})
+  add_test(NAME blender_check_${name}
+    COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/check_export.py ${SBMPD_SOURCE_DIR}
+            ${SBMPD_BLENDER_WORK}/${name} ${SBMPD_EXE})
+  set_tests_properties(blender_export_${name} PROPERTIES FIXTURES_SETUP blender_clip_${name}
+    SKIP_RETURN_CODE 77 TIMEOUT 300)
+  set_tests_properties(blender_check_${name} PROPERTIES FIXTURES_REQUIRED blender_clip_${name}
+    SKIP_RETURN_CODE 77 TIMEOUT 120)
+endfunction()
+
+sbmpd_blender_clip(family_a ${SBMPD_SHARED_DIR}/mocap/131_01.bvh)
+sbmpd_blender_clip(family_b ${SBMPD_SHARED_DIR}/mocap/10_04.bvh)
+sbmpd_blender_clip(builtin_jump builtin:builtin_jump --yaw 30 --offset 0.4,-0.2)
+
+add_test(NAME blender_determinism
+  COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_determinism.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/determinism)
+add_test(NAME blender_errors
+  COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_errors.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/errors)
+set_tests_properties(blender_determinism blender_errors PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

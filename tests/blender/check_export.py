@@ -1,0 +1,216 @@
+#!/usr/bin/python3
+"""Checks one exported clip (made by run_export.py with --noise perfect --debug-projections).
+
+Usage: check_export.py SOURCE_DIR CLIP_DIR SBMPD_EXE
+
+Checks, printing the measured numbers:
+- the file contract (folder contents, clip.json, calibration.toml, keypoint files and JSON,
+  landmarks.csv, vertices.npy, avatar.glb header with skin and animation);
+- every camera: numpy projection through calibration.toml == Blender's world_to_camera_view
+  (debug/projections.json) to 0.01 px;
+- `sbmpd triangulate` of the perfect keypoints == landmarks.csv to 1 mm;
+- some joints occluded, most not;
+- standing frames: lowest vertex within 3 cm of z = 0; no frame sinks below -3 cm;
+- limbs point where the source's limbs point (angle between landmark limb directions and the
+  source BVH's segment directions, recomputed here from the BVH);
+- no frame explodes (finite, no vertex jumps > 0.5 m between frames, no edge stretched > 2x).
+Exits 77 when the clip folder is missing because its export was skipped."""
+
+import glob
+import json
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+import tomllib
+
+import numpy as np
+
+SOURCE, CLIP, SBMPD = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3]
+sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
+import sbmpd_avatar  # noqa: E402
+import sbmpd_bvh  # noqa: E402
+import sbmpd_detections as det  # noqa: E402
+import sbmpd_retarget  # noqa: E402
+import sbmpd_rig  # noqa: E402
+
+if not os.path.isdir(CLIP):
+    print(f"skipped: {CLIP} was not exported (its export test was skipped or failed)")
+    sys.exit(77)
+
+failures = []
+
+
+def check(ok, what):
+    print(("ok:   " if ok else "FAIL: ") + what)
+    if not ok:
+        failures.append(what)
+
+
+# --- contract -------------------------------------------------------------------------------
+expected = {"calibration.toml", "keypoints", "landmarks.csv", "vertices.npy", "avatar.glb", "clip.json", "debug"}
+have = set(os.listdir(CLIP))
+check(have == expected, f"folder holds exactly {sorted(expected)} (has {sorted(have)})")
+parent = os.path.dirname(CLIP)
+leftovers = [p for p in os.listdir(parent) if ".tmp-" in p or ".old-" in p]
+check(not leftovers, f"no temporary folders beside the clip ({leftovers})")
+clip = json.load(open(os.path.join(CLIP, "clip.json")))
+for key in ("source", "skeleton_family", "fps", "frames", "noise_profile", "seed", "yaw_deg", "offset_xy",
+            "noise_scale", "camera_count", "rig_file", "script_version", "files_sha256"):
+    check(key in clip, f"clip.json has '{key}'")
+check(clip["fps"] == 30, "fps = 30")
+check(len(clip["source"]["sha256"]) == 64, "source sha256 recorded")
+N = clip["frames"]
+cal = tomllib.loads(open(os.path.join(CLIP, "calibration.toml")).read())
+names = list(cal)
+check(len(names) == clip["camera_count"] and names == clip["camera_names"], f"{len(names)} cameras in calibration.toml")
+cams = sbmpd_rig.parse_calibration_toml(open(os.path.join(CLIP, "calibration.toml")).read())
+for t in cal.values():
+    assert set(t) == {"name", "size", "matrix", "distortions", "rotation", "translation", "fisheye"}, t.keys()
+check(sorted(os.listdir(os.path.join(CLIP, "keypoints"))) == sorted(names), "one keypoint folder per camera")
+kp = np.zeros((len(names), N, 25, 3))
+bad = 0
+for ci, n in enumerate(names):
+    files = sorted(os.listdir(os.path.join(CLIP, "keypoints", n)))
+    want = [f"{n}_{f:012d}_keypoints.json" for f in range(N)]
+    if files != want:
+        bad += 1
+        continue
+    for f, fn in enumerate(files):
+        d = json.load(open(os.path.join(CLIP, "keypoints", n, fn)))
+        assert d["version"] == 1.3 and len(d["people"]) == 1 and d["people"][0]["person_id"] == [-1]
+        kp[ci, f] = np.array(d["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
+check(bad == 0, f"{N} keypoint files per camera named <cam>_<frame:012d>_keypoints.json")
+with open(os.path.join(CLIP, "landmarks.csv")) as fh:
+    header = fh.readline().strip().split(",")
+want_header = ["frame"] + [f"{n}_{a}" for n in det.BODY25_NAMES for a in "xyz"]
+check(header == want_header, "landmarks.csv header")
+lm_rows = np.genfromtxt(os.path.join(CLIP, "landmarks.csv"), delimiter=",", skip_header=1, ndmin=2)
+check(lm_rows.shape == (N, 76) and np.array_equal(lm_rows[:, 0], np.arange(N)), f"landmarks.csv: {N} rows, frames 0..N-1")
+lm = lm_rows[:, 1:].reshape(N, 25, 3)
+verts = np.load(os.path.join(CLIP, "vertices.npy"))
+av = sbmpd_avatar.load_avatar(os.path.join(SOURCE, "rigs", "avatar.json"))
+check(verts.dtype == np.float32 and verts.shape == (N, len(av.vertices), 3),
+      f"vertices.npy float32 {verts.shape} (avatar has {len(av.vertices)} vertices)")
+with open(os.path.join(CLIP, "avatar.glb"), "rb") as fh:
+    magic, version, length = struct.unpack("<4sII", fh.read(12))
+    clen, ctype = struct.unpack("<II", fh.read(8))
+    gl = json.loads(fh.read(clen))
+check(magic == b"glTF" and version == 2, "avatar.glb is glTF 2 binary")
+check(len(gl.get("skins", [])) == 1 and len(gl.get("animations", [])) >= 1, "avatar.glb has a skin and an animation")
+if gl.get("animations"):
+    acc = gl["accessors"][gl["animations"][0]["samplers"][0]["input"]]
+    check(abs(acc["max"][0] - (N - 1) / 30.0) < 1e-4 and abs(acc["min"][0]) < 1e-6,
+          f"glb animation spans t = 0..{(N - 1) / 30.0:.4f} s (frame/30); has {acc['min'][0]:.4f}..{acc['max'][0]:.4f}")
+
+# --- projection: calibration.toml vs Blender ------------------------------------------------
+dbg = json.load(open(os.path.join(CLIP, "debug", "projections.json")))
+P = np.array(dbg["points_in_world"])
+worst = 0.0
+for c in cams:
+    px, z = det.project_points(P, c["R"], c["t"], c["K"], c["dist"])
+    b = np.array(dbg["cameras"][c["name"]])
+    front = b[:, 2] > 0
+    assert np.array_equal(front, z > 0)
+    worst = max(worst, float(np.abs(px[front] - b[front, :2]).max()))
+check(worst < 0.01, f"calibration.toml projection vs Blender world_to_camera_view: max {worst:.6f} px over {len(cams)} cameras x {len(P)} points")
+
+# --- perfect keypoints are the projected landmarks (visible ones) ---------------------------
+worst_kp = 0.0
+for ci, c in enumerate(cams):
+    px, _ = det.project_points(lm, c["R"], c["t"], c["K"], c["dist"])
+    m = kp[ci, :, :, 2] > 0
+    if m.any():
+        worst_kp = max(worst_kp, float(np.abs(kp[ci][m][:, :2] - px[m]).max()))
+check(worst_kp < 1e-3, f"perfect keypoints = projected landmarks (max {worst_kp:.5f} px, %.4f rounding)")
+
+# --- occlusion shares -----------------------------------------------------------------------
+st = clip["detections"]
+in_img = st["occluded"] + st["visible"]
+occ_share = st["occluded"] / in_img
+check(0.02 < occ_share < 0.5, f"some joints occluded, most not: {100 * occ_share:.1f}% of in-image joints occluded "
+      f"({st['outside']} outside, {st['behind']} behind of {st['total']})")
+per_joint = 1 - (kp[..., 2] > 0).mean(axis=(0, 1))
+print("      per joint (occluded or outside): " + ", ".join(f"{n} {100 * v:.0f}%" for n, v in zip(det.BODY25_NAMES, per_joint)))
+
+# --- triangulation through the C++ core -----------------------------------------------------
+if not os.path.isfile(SBMPD):
+    check(False, f"sbmpd not built at {SBMPD}")
+else:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "tri.csv")
+        p = subprocess.run([SBMPD, "triangulate", "--calib", os.path.join(CLIP, "calibration.toml"),
+                            "--keypoints", os.path.join(CLIP, "keypoints"), "-o", out,
+                            "--max-reprojection-px", "0", "-q"], capture_output=True, text=True)
+        if p.returncode != 0:
+            check(False, f"sbmpd triangulate failed ({p.returncode}): {p.stderr.strip()[:300]}")
+        else:
+            tri = np.genfromtxt(out, delimiter=",", skip_header=1, ndmin=2)[:, 1:76].reshape(-1, 25, 3)
+            present = np.isfinite(tri).all(axis=2)
+            err = np.linalg.norm(tri - lm, axis=2)[present]
+            check(tri.shape[0] == N and present.mean() > 0.95 and err.max() < 1e-3,
+                  f"sbmpd triangulate (perfect) vs landmarks.csv: max {1000 * err.max():.4f} mm, "
+                  f"mean {1000 * err.mean():.4f} mm, {100 * present.mean():.1f}% joints triangulated")
+
+# --- feet on the floor, no sinking ----------------------------------------------------------
+low = verts[:, :, 2].min(axis=1)
+ank = lm[:, [det.BODY25_NAMES.index("LAnkle"), det.BODY25_NAMES.index("RAnkle")]]
+hip = lm[:, det.BODY25_NAMES.index("MidHip")]
+vel = lambda x: np.linalg.norm(np.gradient(x, 1 / 30.0, axis=0), axis=-1) if len(x) > 1 else np.zeros(x.shape[:-1])
+standing = (vel(hip) < 0.3) & (vel(ank).max(axis=1) < 0.3) & (ank[..., 2].min(axis=1) < 0.15)
+check(low.min() > -0.03, f"no frame below the floor: lowest vertex over the clip {100 * low.min():.2f} cm")
+if standing.any():
+    check(np.abs(low[standing]).max() < 0.03,
+          f"standing frames ({standing.sum()} of {N}: hips and ankles < 0.3 m/s): lowest vertex within "
+          f"{100 * np.abs(low[standing]).max():.2f} cm of z = 0")
+else:
+    print("note: no standing frames in this clip")
+
+# --- limb directions vs the source ----------------------------------------------------------
+fams = sbmpd_retarget.load_families(os.path.join(SOURCE, "rigs"))
+bvh = sbmpd_bvh.read_bvh(clip["source"]["file"]) if os.path.isabs(clip["source"]["file"]) else None
+if bvh is None:
+    bvh = sbmpd_bvh.read_bvh(clip["source"]["file"]) if os.path.isfile(clip["source"]["file"]) else None
+if bvh is not None:
+    fam = [f for f in fams if f["name"] == clip["skeleton_family"]][0]
+    ru = clip["source"]["rows_used"]
+    rows = ru["first"] + ru["step"] * np.arange(N)
+    pos, rot = sbmpd_bvh.forward_kinematics(bvh, rows)
+    pos, _ = sbmpd_bvh.to_z_up_metres(pos, rot, fam["units_m"], fam["up_axis"])
+    pos = pos @ sbmpd_retarget.yaw_matrix(clip["yaw_deg"]).T
+    limbs = {"upper_arm": ("Shoulder", "Elbow"), "forearm": ("Elbow", "Wrist"), "thigh": ("Hip", "Knee"), "shin": ("Knee", "Ankle")}
+    angles = []
+    for bone, (a, b) in limbs.items():
+        for side in "LR":
+            m = fam["bones"][f"{bone}.{side}"]
+            s = pos[:, bvh.index[m["to"]]] - pos[:, bvh.index[m["from"]]]
+            d = lm[:, det.BODY25_NAMES.index(side + b)] - lm[:, det.BODY25_NAMES.index(side + a)]
+            cosang = np.sum(s * d, axis=1) / np.linalg.norm(s, axis=1) / np.linalg.norm(d, axis=1)
+            angles.append(np.degrees(np.arccos(np.clip(cosang, -1, 1))))
+    angles = np.array(angles)
+    check(angles.max() < 1.0, f"limbs point where the source's point: angle error max {angles.max():.4f} deg, "
+          f"mean {angles.mean():.4f} deg (8 limbs x {N} frames)")
+else:
+    print(f"note: source {clip['source']['file']} not readable from here; limb check skipped")
+print(f"      retarget report: {json.dumps(clip['retarget']['bone_angle_error_deg']['max'])} deg max bone error (Blender pose vs source)")
+
+# --- no explosion ---------------------------------------------------------------------------
+check(bool(np.all(np.isfinite(verts))), "all vertices finite")
+jump = np.linalg.norm(np.diff(verts, axis=0), axis=2).max() if N > 1 else 0.0
+check(jump < 0.5, f"largest vertex move between frames {jump:.3f} m (< 0.5 m at 30 fps)")
+edges = set()
+for fc in av.faces:
+    for i in range(len(fc)):
+        a, b = fc[i], fc[(i + 1) % len(fc)]
+        edges.add((min(a, b), max(a, b)))
+e = np.array(sorted(edges))
+rest_len = np.linalg.norm(av.vertices[e[:, 0]] - av.vertices[e[:, 1]], axis=1)
+ok = rest_len > 1e-6
+stretch = np.linalg.norm(verts[:, e[ok, 0]] - verts[:, e[ok, 1]], axis=2) / rest_len[ok]
+check(stretch.max() < 2.0, f"no edge stretched beyond 2x its rest length (max {stretch.max():.2f}x, min {stretch.min():.2f}x)")
+extent = verts.max(axis=1) - verts.min(axis=1)
+check(extent[:, 2].max() < 2.3, f"body height in every frame below 2.3 m (max {extent[:, 2].max():.2f} m)")
+
+print(f"{len(failures)} failure(s)")
+sys.exit(1 if failures else 0)

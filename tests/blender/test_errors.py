@@ -1,0 +1,71 @@
+#!/usr/bin/python3
+"""A failed export exits 1 with one clear line naming the file and the problem, and leaves no
+output folder and no temporary folder behind (an existing output folder is kept as it was).
+
+Usage: test_errors.py SOURCE_DIR WORK_DIR       (exits 77 when Blender is missing)"""
+
+import os
+import shutil
+import subprocess
+import sys
+
+SOURCE, WORK = sys.argv[1], os.path.abspath(sys.argv[2])
+if not shutil.which("blender"):
+    print("skipped: blender is not installed")
+    sys.exit(77)
+shutil.rmtree(WORK, ignore_errors=True)
+os.makedirs(WORK)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_plain_data import SMALL_BVH  # noqa: E402
+
+failures = []
+
+
+def check(ok, what):
+    print(("ok:   " if ok else "FAIL: ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def write(name, text):
+    p = os.path.join(WORK, name)
+    with open(p, "w") as f:
+        f.write(text)
+    return p
+
+
+# A family-A-looking file cut off in the middle of its motion block.
+broken = write("broken.bvh", SMALL_BVH.rsplit("\n", 2)[0] + "\n1 2\n")
+unknown = write("unknown.bvh", SMALL_BVH.replace("Hips", "Pelvis"))
+garbage = write("garbage.bvh", "this is not a bvh file\n")
+cases = [
+    ("broken BVH", ["--bvh", broken], ["broken.bvh", "line"]),
+    ("unknown family", ["--bvh", unknown], ["unknown.bvh", "unknown skeleton family"]),
+    ("not a BVH", ["--bvh", garbage], ["garbage.bvh", "HIERARCHY"]),
+    ("missing BVH", ["--bvh", os.path.join(WORK, "nope.bvh")], ["nope.bvh", "cannot read"]),
+    ("unknown noise profile", ["--bvh", broken, "--noise", "bogus"], ["noise_profiles.json", "bogus"]),
+]
+for what, args, needles in cases:
+    out = os.path.join(WORK, "out_" + what.replace(" ", "_"))
+    p = subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+                        os.path.join(SOURCE, "blender_scripts", "export_clip.py"), "--", "--out", out] + args,
+                       capture_output=True, text=True, timeout=300)
+    err_lines = [l for l in p.stderr.splitlines() if l.startswith("export_clip: error:")]
+    print(f"      {what}: exit {p.returncode}: {err_lines[0] if err_lines else p.stderr.strip()[-300:]}")
+    check(p.returncode == 1, f"{what}: exit status 1")
+    check(len(err_lines) == 1 and all(n in err_lines[0] for n in needles),
+          f"{what}: one error line naming {needles}")
+    check(not os.path.exists(out), f"{what}: no output folder")
+    left = [n for n in os.listdir(WORK) if ".tmp-" in n or ".old-" in n]
+    check(not left, f"{what}: no temporary folder ({left})")
+
+# An existing output folder survives a failed export unchanged.
+keep = os.path.join(WORK, "existing")
+os.makedirs(keep)
+write("existing/marker", "x")
+p = subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+                    os.path.join(SOURCE, "blender_scripts", "export_clip.py"), "--", "--out", keep, "--bvh", broken],
+                   capture_output=True, text=True, timeout=300)
+check(p.returncode == 1 and os.path.isfile(os.path.join(keep, "marker")), "failed export keeps an existing folder")
+print(f"{len(failures)} failure(s)")
+sys.exit(1 if failures else 0)

@@ -1,0 +1,328 @@
+#!/usr/bin/python3
+"""Plain-Python tests of the Blender harness modules (no Blender, no ../shared):
+BVH reader and FK, rig layout and --cameras subsets, calibration TOML, projection and noise
+profiles, avatar description, retargeting math.
+
+Usage: test_plain.py SOURCE_DIR"""
+
+import math
+import os
+import sys
+import tomllib
+import unittest
+
+import numpy as np
+
+SOURCE = os.path.abspath(sys.argv.pop(1))
+sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
+import sbmpd_avatar  # noqa: E402
+import sbmpd_bvh  # noqa: E402
+import sbmpd_detections as det  # noqa: E402
+import sbmpd_retarget  # noqa: E402
+import sbmpd_rig  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_plain_data import SMALL_BVH  # noqa: E402
+
+RIGS = os.path.join(SOURCE, "rigs")
+
+
+
+class Bvh(unittest.TestCase):
+    def test_parse_and_fk(self):
+        b = sbmpd_bvh.parse_bvh(SMALL_BVH, "small.bvh")
+        self.assertEqual(b.joint_names(True), ["Hips", "Arm", "Arm_end"])
+        self.assertAlmostEqual(b.fps, 120.0, places=2)
+        pos, rot = sbmpd_bvh.forward_kinematics(b)
+        np.testing.assert_allclose(pos[0], [[0, 10, 0], [1, 10, 0], [3, 10, 0]], atol=1e-12)
+        # Frame 1: root turned 90 deg about Z, so the arm points along +Y; the arm's own
+        # Xrotation 90 (order Z X Y) spins about its own X axis, the bone direction stays.
+        np.testing.assert_allclose(pos[1], [[1, 10, 0], [1, 11, 0], [1, 13, 0]], atol=1e-12)
+
+    def test_channel_order_is_listed_product(self):
+        text = SMALL_BVH.replace("1 10 0 90 0 0 0 90 0", "0 0 0 0 0 0 30 40 50")
+        self.assertNotEqual(text, SMALL_BVH)
+        b = sbmpd_bvh.parse_bvh(text)
+        _, rot = sbmpd_bvh.forward_kinematics(b)
+        R = sbmpd_bvh._axis_rotations
+        want = R("Z", np.array([30.0]))[0] @ R("X", np.array([40.0]))[0] @ R("Y", np.array([50.0]))[0]
+        np.testing.assert_allclose(rot[1, 1], want, atol=1e-12)
+
+    def test_errors_name_file_and_line(self):
+        cases = {
+            "truncated": SMALL_BVH.rsplit("\n", 2)[0] + "\n",
+            "bad number": SMALL_BVH.replace("OFFSET 1 0 0", "OFFSET 1 x 0"),
+            "no motion": SMALL_BVH.split("MOTION")[0],
+            "row length": SMALL_BVH.replace("0 10 0 0 0 0 0 0 0", "0 10 0 0 0 0 0 0"),
+            "not bvh": "hello\n",
+        }
+        for what, text in cases.items():
+            with self.assertRaises(sbmpd_bvh.BvhError, msg=what) as cm:
+                sbmpd_bvh.parse_bvh(text, "clip.bvh")
+            self.assertTrue(str(cm.exception).startswith("clip.bvh: line "), str(cm.exception))
+            self.assertNotIn("\n", str(cm.exception))
+
+    def test_z_up_conversion(self):
+        C = sbmpd_bvh.y_up_to_z_up("Y")
+        np.testing.assert_allclose(C @ [0, 1, 0], [0, 0, 1])
+        np.testing.assert_allclose(C @ [0, 0, 1], [0, -1, 0])
+        self.assertAlmostEqual(np.linalg.det(C), 1.0)
+
+
+class Rig(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.rig, cls.cams = sbmpd_rig.load_rig(os.path.join(RIGS, "studio53.json"))
+
+    def test_layout(self):
+        self.assertEqual(len(self.cams), 53)
+        self.assertEqual(len({c.name for c in self.cams}), 53)
+        self.assertEqual(sum(c.group != "overhead" for c in self.cams), 48)
+        for c in self.cams:
+            self.assertEqual((c.width, c.height), (2048, 2048))
+            self.assertTrue(c.name.isidentifier())
+            np.testing.assert_allclose(c.R @ c.R.T, np.eye(3), atol=1e-12)
+            self.assertAlmostEqual(np.linalg.det(c.R), 1.0, places=12)
+            o = c.centre
+            if c.group == "overhead":
+                self.assertGreater(o[2], 3.0)
+                self.assertLess(c.R[2] @ [0, 0, 1], -0.7)  # looks down
+            else:
+                self.assertGreater(math.hypot(o[0], o[1]), 1.4)  # outside the volume
+                self.assertTrue(0.3 - 1e-9 <= o[2] <= 2.4 + 1e-9)
+                # Aimed at the volume axis: the axis point projects to the image centre.
+                px, _ = det.project_points(np.array([0, 0, 1.1]), c.R, c.t, c.K, c.dist)
+                np.testing.assert_allclose(px, [1023.5, 1023.5], atol=1e-9)
+            # The volume centre and the floor centre are in view of every camera.
+            for p in ([0, 0, 1.0], [0, 0, 0.05]):
+                px, z = det.project_points(np.array(p), c.R, c.t, c.K, c.dist)
+                self.assertTrue(z > 0 and det.inside_image(px, 2048, 2048), (c.name, p))
+
+    def test_straight_down_is_handled(self):
+        R = sbmpd_rig.look_at_cam_from_world([0, 0, 4], [0, 0, 0])
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+        np.testing.assert_allclose(R[2], [0, 0, -1], atol=1e-12)
+
+    def test_subsets(self):
+        for n in (53, 24, 12, 8, 4, 1):
+            sub = sbmpd_rig.select_cameras(self.rig, self.cams, n)
+            self.assertEqual(len(sub), n)
+            self.assertEqual(len({c.name for c in sub}), n)
+            self.assertEqual(sub, sbmpd_rig.select_cameras(self.rig, self.cams, n))
+        four = sbmpd_rig.select_cameras(self.rig, self.cams, 4)
+        self.assertEqual(sorted({c.group for c in four}), ["tower0", "tower2", "tower4", "tower6"])
+        eight = sbmpd_rig.select_cameras(self.rig, self.cams, 8)
+        self.assertEqual(len({c.group for c in eight if c.group != "overhead"}), 7)
+        self.assertEqual(sum(c.group == "overhead" for c in eight), 1)
+        self.assertGreater(len({c.level for c in eight if c.group != "overhead"}), 4)
+        t24 = [c for c in sbmpd_rig.select_cameras(self.rig, self.cams, 24) if c.group != "overhead"]
+        counts = {g: sum(c.group == g for c in t24) for g in {c.group for c in t24}}
+        self.assertEqual(len(counts), 8)
+        self.assertLessEqual(max(counts.values()) - min(counts.values()), 1)
+
+    def test_calibration_toml_round_trip(self):
+        text = sbmpd_rig.calibration_toml(self.cams)
+        data = tomllib.loads(text)
+        self.assertEqual(list(data), [c.name for c in self.cams])
+        for c in self.cams:
+            t = data[c.name]
+            self.assertEqual(t["name"], c.name)
+            self.assertEqual(t["size"], [2048.0, 2048.0])
+            self.assertFalse(t["fisheye"])
+            np.testing.assert_array_equal(np.array(t["matrix"]), c.K)
+            np.testing.assert_array_equal(np.array(t["translation"]), c.t)
+            np.testing.assert_allclose(sbmpd_rig.rotation_from_rodrigues(t["rotation"]), c.R, atol=1e-14)
+
+    def test_rodrigues_near_pi_and_zero(self):
+        for axis in ([1, 0, 0], [0, 1, 1], [1, -2, 3]):
+            a = np.array(axis, float) / np.linalg.norm(axis)
+            for ang in (0.0, 1e-9, 0.5, math.pi - 1e-7, math.pi):
+                R = sbmpd_rig.rotation_from_rodrigues(a * ang)
+                np.testing.assert_allclose(sbmpd_rig.rotation_from_rodrigues(sbmpd_rig.rodrigues_from_rotation(R)), R, atol=1e-8)
+
+    def test_blender_conversion(self):
+        # A Blender camera looks down its -Z with +Y up: the OpenCV viewing axis is -Z_blender.
+        for c in self.cams[:: 7]:
+            M = sbmpd_rig.blender_matrix_world(c)
+            np.testing.assert_allclose(-M[:3, 2], c.R[2], atol=1e-12)
+            np.testing.assert_allclose(M[:3, 1], -c.R[1], atol=1e-12)
+            np.testing.assert_allclose(M[:3, 3], c.centre, atol=1e-12)
+
+
+class Detections(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.profiles = det.load_profiles(os.path.join(RIGS, "noise_profiles.json"))
+
+    def scene(self, F=4000):
+        rng = np.random.default_rng(5)
+        px = np.stack([rng.uniform(800, 1200, (F, 25)), np.tile(np.linspace(600, 1400, 25), (F, 1))], -1)
+        in_front = np.ones((F, 25), bool)
+        inside = np.ones((F, 25), bool)
+        inside[:, 0] = False
+        occ = np.zeros((F, 25), bool)
+        occ[:, 1] = True
+        return px, in_front, inside, occ
+
+    def test_profiles_are_method_md(self):
+        op = self.profiles["openpose-like"]
+        self.assertEqual(op["visible"], {"sigma_frac_of_height": 0.005, "confidence": [0.5, 0.95]})
+        self.assertEqual(op["occluded"]["sigma_frac_of_height"], 0.03)
+        self.assertEqual(op["occluded"]["confidence"], [0.05, 0.45])
+        self.assertEqual(op["miss_visible_fraction"], 0.02)
+        self.assertEqual(op["swap_left_right_frame_fraction"], 0.01)
+        self.assertTrue(self.profiles["perfect"]["occluded"]["drop"])
+
+    def test_perfect(self):
+        px, f, i, o = self.scene(50)
+        kp = det.synthesize(px, f, i, o, self.profiles["perfect"], det.make_rng(1, 2))
+        np.testing.assert_array_equal(kp[:, 2:, :2], px[:, 2:])
+        np.testing.assert_array_equal(kp[:, 2:, 2], 1.0)
+        np.testing.assert_array_equal(kp[:, :2], 0.0)  # outside, occluded
+
+    def test_openpose_like_statistics(self):
+        px, f, i, o = self.scene()
+        kp = det.synthesize(px, f, i, o, self.profiles["openpose-like"], det.make_rng(1, 2))
+        height = 800.0
+        vis = kp[:, 2:, 2]
+        det_mask = vis > 0
+        self.assertAlmostEqual(1 - det_mask.mean(), 0.02, delta=0.004)
+        # Frames with swapped labels: compare to the true position of the partner joint.
+        err_same = np.linalg.norm(kp[:, 3, :2] - px[:, 3], axis=1)
+        err_swap = np.linalg.norm(kp[:, 3, :2] - px[:, 6], axis=1)
+        ok = (kp[:, 3, 2] > 0)
+        share_swap = np.mean((err_swap < err_same)[ok])
+        self.assertAlmostEqual(share_swap, 0.01, delta=0.006)
+        c = vis[det_mask]
+        self.assertGreaterEqual(c.min(), 0.5)
+        self.assertLessEqual(c.max(), 0.95)
+        e = (kp[:, 10, :2] - px[:, 10])[kp[:, 10, 2] > 0]
+        robust_sigma = np.median(np.abs(e)) / 0.6745  # swapped frames are outliers
+        self.assertAlmostEqual(robust_sigma, 0.005 * height, delta=0.005 * height * 0.05)
+        eo = (kp[:, 1, :2] - px[:, 1])[kp[:, 1, 2] > 0]
+        self.assertAlmostEqual(np.median(np.abs(eo)) / 0.6745, 0.03 * height, delta=0.03 * height * 0.05)
+        occ_c = kp[:, 1, 2][kp[:, 1, 2] > 0]
+        self.assertGreaterEqual(occ_c.min(), 0.05)
+        self.assertLessEqual(occ_c.max(), 0.45)
+        self.assertTrue(np.all(kp[:, 0] == 0))  # outside
+
+    def test_noise_scale_and_determinism(self):
+        px, f, i, o = self.scene(200)
+        prof = self.profiles["openpose-like"]
+        a = det.synthesize(px, f, i, o, prof, det.make_rng(3, 7))
+        b = det.synthesize(px, f, i, o, prof, det.make_rng(3, 7))
+        c = det.synthesize(px, f, i, o, prof, det.make_rng(3, 8))
+        np.testing.assert_array_equal(a, b)
+        self.assertFalse(np.array_equal(a, c))
+        z = det.synthesize(px, f, i, o, prof, det.make_rng(3, 7), noise_scale=0.0)
+        keep = z[..., 2] > 0
+        same = np.all(z[:, 2:, :2] == px[:, 2:], axis=-1) | ~keep[:, 2:]
+        self.assertGreater(same.mean(), 0.97)  # all but the swapped frames
+        self.assertEqual(det.openpose_json_frames(a), det.openpose_json_frames(b))
+
+    def test_json_format(self):
+        kp = np.zeros((25, 3))
+        kp[3] = [1.23456, 7.0, 0.5]
+        s = det.openpose_json(kp)
+        self.assertTrue(s.startswith('{"version":1.3,"people":[{"person_id":[-1],"pose_keypoints_2d":['))
+        self.assertIn("1.2346,7.0000,0.5000", s)
+        import json
+        self.assertEqual(len(json.loads(s)["people"][0]["pose_keypoints_2d"]), 75)
+
+    def test_projection_with_distortion_and_behind(self):
+        R, t = np.eye(3), np.zeros(3)
+        K = np.array([[1000.0, 0, 500], [0, 1000, 400], [0, 0, 1]])
+        px, z = det.project_points(np.array([[0.1, -0.2, 2.0], [0, 0, -1.0]]), R, t, K, [0.1, -0.01, 0.001, 0.002, 0.0])
+        x, y = 0.05, -0.1
+        r2 = x * x + y * y
+        rad = 1 + 0.1 * r2 - 0.01 * r2 * r2
+        xd = x * rad + 2 * 0.001 * x * y + 0.002 * (r2 + 2 * x * x)
+        yd = y * rad + 0.001 * (r2 + 2 * y * y) + 2 * 0.002 * x * y
+        np.testing.assert_allclose(px[0], [1000 * xd + 500, 1000 * yd + 400], atol=1e-12)
+        self.assertTrue(np.all(np.isnan(px[1])))
+        self.assertLess(z[1], 0)
+
+    def test_lr_swap_table(self):
+        names = det.BODY25_NAMES
+        for i, j in enumerate(det.LR_SWAP):
+            self.assertEqual(det.LR_SWAP[j], i)
+            if names[i][0] in "LR" and names[i] not in ("Neck",):
+                self.assertEqual(names[i][1:], names[j][1:])
+                self.assertNotEqual(names[i][0], names[j][0])
+
+
+class Avatar(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.av = sbmpd_avatar.load_avatar(os.path.join(RIGS, "avatar.json"))
+
+    def test_mesh(self):
+        av = self.av
+        self.assertGreaterEqual(len(av.vertices), 3000)
+        h = av.vertices[:, 2].max() - av.vertices[:, 2].min()
+        self.assertTrue(1.6 <= h <= 1.9, h)
+        self.assertAlmostEqual(av.vertices[:, 2].min(), 0.0, delta=0.002)
+        self.assertEqual(av.weight_values.shape[1], 4)
+        np.testing.assert_allclose(av.weight_values.sum(axis=1), 1.0, atol=1e-12)
+        self.assertTrue(np.all(av.weight_values >= 0))
+        for fc in av.faces:
+            self.assertTrue(3 <= len(fc) <= 4 and len(set(fc)) == len(fc))
+        self.assertLess(max(max(fc) for fc in av.faces), len(av.vertices))
+
+    def test_landmarks_and_bones(self):
+        av = self.av
+        self.assertEqual(len(av.landmark_rest), 25)
+        # Left landmarks at +x, right ones mirrored.
+        i, j = det.BODY25_NAMES.index("LWrist"), det.BODY25_NAMES.index("RWrist")
+        self.assertGreater(av.landmark_rest[i, 0], 0.5)
+        np.testing.assert_allclose(av.landmark_rest[j], av.landmark_rest[i] * [-1, 1, 1])
+        for b in range(len(av.bone_names)):
+            np.testing.assert_allclose(av.rest[b] @ av.rest[b].T, np.eye(3), atol=1e-12)
+            self.assertAlmostEqual(np.linalg.det(av.rest[b]), 1.0)
+        # Rest pose FK reproduces the rest heads.
+        rots = av.rest[None].copy()
+        heads = sbmpd_avatar.forward_kinematics(av, av.head[None, 0], rots)
+        np.testing.assert_allclose(heads[0], av.head, atol=1e-12)
+        pts = sbmpd_avatar.pose_points(av, av.landmark_bone, av.landmark_rest, heads, rots)
+        np.testing.assert_allclose(pts[0], av.landmark_rest, atol=1e-12)
+
+
+class RetargetMath(unittest.TestCase):
+    def test_smallest_rotation(self):
+        rng = np.random.default_rng(1)
+        a = rng.normal(size=(100, 3))
+        b = rng.normal(size=(100, 3))
+        a /= np.linalg.norm(a, axis=1, keepdims=True)
+        b /= np.linalg.norm(b, axis=1, keepdims=True)
+        a[0], b[0] = [0, 0, 1], [0, 0, -1]   # antiparallel
+        a[1], b[1] = [1, 0, 0], [1, 0, 0]    # identical
+        R = sbmpd_retarget.smallest_rotation(a, b)
+        np.testing.assert_allclose(np.einsum("nij,nj->ni", R, a), b, atol=1e-12)
+        np.testing.assert_allclose(R @ np.swapaxes(R, 1, 2), np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+        np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
+
+    def test_quaternions(self):
+        rng = np.random.default_rng(2)
+        q = rng.normal(size=(200, 4))
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        q *= np.sign(q[:, :1])
+        w, x, y, z = q.T
+        R = np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                      np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                      np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], 1)
+        np.testing.assert_allclose(sbmpd_retarget.quaternions_wxyz(R), q, atol=1e-12)
+
+    def test_families_are_complete(self):
+        av = sbmpd_avatar.load_avatar(os.path.join(RIGS, "avatar.json"))
+        fams = sbmpd_retarget.load_families(RIGS)
+        self.assertEqual(sorted(f["name"] for f in fams), ["cmu_daz", "cmu_hahne_3dsmax"])
+        for f in fams:
+            self.assertEqual(sorted(f["bones"]), sorted(av.bone_names))
+        unknown = sbmpd_bvh.parse_bvh(SMALL_BVH, "small.bvh")
+        with self.assertRaises(sbmpd_retarget.RetargetError) as cm:
+            sbmpd_retarget.detect_family(unknown, fams)
+        self.assertIn("unknown skeleton family", str(cm.exception))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=1)
