@@ -311,8 +311,10 @@ def main(argv):
     for item in args.images:
         if os.path.isdir(item):
             paths += sorted(os.path.join(item, f) for f in os.listdir(item) if f.endswith(".png"))
-        else:
+        elif os.path.isfile(item):
             paths.append(item)
+        else:
+            ap.error("no such file or folder: %s" % item)
     if args.frame is not None:
         paths = paths_for_frame(paths, args.frame)
     if not paths:

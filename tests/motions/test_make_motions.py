@@ -115,6 +115,24 @@ class MakeMotions(unittest.TestCase):
         self.assertGreater(m["toe_airborne_frames"], int(0.2 * 120))  # both feet off >= 0.2 s
         self.assertLess(abs(rh[-1] - rh[0]), 0.02)          # stands again at the end
 
+    def test_seconds_option(self):
+        out = os.path.join(WORK, "long")
+        shutil.rmtree(out, ignore_errors=True)
+        subprocess.run([sys.executable, MAKE, "--out", out, "--seconds", "12", "--only",
+                        "builtin_start_walk_stop", "builtin_idle"], check=True,
+                       stderr=subprocess.DEVNULL)
+        self.assertEqual(sorted(os.listdir(out)), ["builtin_idle.bvh", "builtin_start_walk_stop.bvh"])
+        long_ = bvh_fk.parse_bvh(os.path.join(out, "builtin_start_walk_stop.bvh"))
+        short = bvh_fk.parse_bvh(os.path.join(self.a, "builtin_start_walk_stop.bvh"))
+        self.assertGreater(long_.frames, short.frames + 3 * 120)
+        self.assertEqual(bvh_fk.parse_bvh(os.path.join(out, "builtin_idle.bvh")).frames, 12 * 120)
+        m = motion_metrics.measure(os.path.join(out, "builtin_start_walk_stop.bvh"))
+        self.assertLess(m["toe_sliding"], 0.02)
+        r = subprocess.run([sys.executable, MAKE, "--out", out, "--seconds", "1"],
+                           capture_output=True, text=True)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("--seconds", r.stderr)
+
     def test_turn(self):
         bvh = bvh_fk.parse_bvh(os.path.join(self.a, "builtin_turn_walk.bvh"))
         pos = bvh_fk.positions_m(bvh)
