@@ -111,4 +111,12 @@ ClipSet ClipSetFromCsvs(const std::vector<std::filesystem::path>& csvs, double f
   return set;
 }
 
+ClipSet LoadClips(const std::vector<std::string>& csvs, const std::string& clip_set_json, double fps) {
+  if (!csvs.empty() && !clip_set_json.empty())
+    throw Error("--clips", "give either skeleton CSVs or --clips SET.json, not both");
+  if (!clip_set_json.empty()) return ReadClipSet(clip_set_json, true);
+  if (csvs.empty()) throw Error("clips", "no clips: give skeleton CSVs or --clips SET.json");
+  return ClipSetFromCsvs(std::vector<std::filesystem::path>(csvs.begin(), csvs.end()), fps);
+}
+
 }  // namespace sbmpd

@@ -47,4 +47,7 @@ ClipSet ReadClipSet(const std::filesystem::path& path, bool load_skeletons);
 // A clip set from skeleton CSVs given on the command line: names are the file stems.
 ClipSet ClipSetFromCsvs(const std::vector<std::filesystem::path>& csvs, double fps);
 
+// The CLI's two ways of naming clips: skeleton CSVs, or a clip set JSON (exactly one of them).
+ClipSet LoadClips(const std::vector<std::string>& csvs, const std::string& clip_set_json, double fps);
+
 }  // namespace sbmpd

@@ -27,7 +27,9 @@ def synth(sbmpd, work, name, frames, stand, yaw=0.0):
     out = os.path.join(work, name)
     run([sbmpd, "synth", "-o", out, "--frames", str(frames), "--stand-frames", str(stand),
          "--cameras", "4", "--yaw-deg", str(yaw)])
-    return os.path.join(out, "landmarks.csv")
+    csv = os.path.join(work, name + ".csv")  # clip names are file stems
+    shutil.copyfile(os.path.join(out, "landmarks.csv"), csv)
+    return csv
 
 
 def read_csv_rows(path):
@@ -107,7 +109,140 @@ def case_matchpoints(sbmpd, work):
     run([sbmpd, "matchpoints", "--help"])
 
 
-CASES = {"matchpoints": case_matchpoints}
+def clip_set(work, a, b):
+    path = os.path.join(work, "set.json")
+    with open(path, "w") as f:
+        json.dump({"fps": 30, "clips": [
+            {"name": "sw", "skeleton": os.path.relpath(a, work), "labels": {"start": [0, 40], "walk": [41, 149]}},
+            {"name": "turn", "skeleton": os.path.relpath(b, work)}]}, f)
+    return path
+
+
+def case_graph(sbmpd, work):
+    a = synth(sbmpd, work, "a", 150, 20)
+    b = synth(sbmpd, work, "b", 90, 0, yaw=40)
+    cs = clip_set(work, a, b)
+    out, dot, png = (os.path.join(work, n) for n in ("g.json", "g.dot", "g.png"))
+    p = run([sbmpd, "graph", "--clips", cs, "-o", out, "--dot", dot, "--png", png])
+    check("largest strongly connected component" in p.stdout, "summary printed")
+    with open(out) as f:
+        g = json.load(f)
+    check(g["format"] == "sbmpd-motion-graph", "format tag")
+    kept = {c["name"]: c["kept"] for c in g["clips"]}
+    check(sum(c["kept_frames"] for c in g["clips"]) == g["nodes_kept"] > 0, "kept frames add up")
+    check(g["nodes_total"] == 240, "all frames are nodes")
+
+    def inside(clip, frame):
+        return any(lo <= frame <= hi for lo, hi in kept[clip])
+
+    for c in g["cuts"]:
+        check(inside(c["from_clip"], c["from_frame"]) and inside(c["to_clip"], c["to_frame"] + 1),
+              f"kept cut {c} joins kept frames")
+        check(c["cost"] < 0.3, "cut below threshold")
+    # Every kept frame can go on: a successor in its run or a kept cut leaving it.
+    leaving = {(c["from_clip"], c["from_frame"]) for c in g["cuts"]}
+    for clip, runs in kept.items():
+        for lo, hi in runs:
+            check((clip, hi) in leaving, f"the end of kept run {clip}[{lo}, {hi}] has a cut out")
+    with open(dot) as f:
+        d = f.read()
+    check(d.lstrip("/ ").find("digraph") >= 0 and '"sw"' in d and d.rstrip().endswith("}"), "DOT written")
+    with open(png, "rb") as f:
+        check(f.read(4) == b"\x89PNG", "PNG written")
+    # The same graph from CSVs on the command line, printed as JSON, deterministic.
+    p1 = run([sbmpd, "graph", a, b, "--json"])
+    p2 = run([sbmpd, "graph", a, b, "--json"])
+    check(p1.stdout == p2.stdout, "deterministic")
+    check(json.loads(p1.stdout)["nodes_kept"] == g["nodes_kept"], "CSVs and clip set agree")
+    one_line_error(run([sbmpd, "graph", a, "--clips", cs], expect_rc=1), "CSVs and --clips together")
+
+
+def case_loops(sbmpd, work):
+    a = synth(sbmpd, work, "a", 150, 20)
+    p = run([sbmpd, "loops", a, "--min-length", "0.5", "--max-length", "2", "--top", "0", "--json"])
+    j = json.loads(p.stdout)
+    loops = j["clips"][0]["loops"]
+    check(len(loops) > 0, "loops found")
+    mp = json.loads(run([sbmpd, "matchpoints", a, "--json"]).stdout)["cuts"]
+    by_pair = {(c["from"], c["to"]): c["cost"] for c in mp}
+    for l in loops:
+        check(15 <= l["frames"] <= 60, f"loop length within [0.5 s, 2 s]: {l}")
+        check(l["frames"] == l["last"] - l["first"] + 1, "length")
+        check(by_pair.get((l["last"], l["first"] - 1)) == l["cost"], f"loop {l} is a matchpoints cut")
+    costs = [l["cost"] for l in loops]
+    check(costs == sorted(costs), "cheapest first")
+    top = json.loads(run([sbmpd, "loops", a, "--max-length", "2", "--top", "2", "--json"]).stdout)["clips"][0]["loops"]
+    check(top == loops[:2], "--top keeps the best")
+
+
+def case_compose(sbmpd, work):
+    a = synth(sbmpd, work, "a", 150, 20)
+    b = synth(sbmpd, work, "b", 90, 0, yaw=40)
+    cs = clip_set(work, a, b)
+    out, csv = os.path.join(work, "pl.json"), os.path.join(work, "pl.csv")
+    p = run([sbmpd, "compose", "--clips", cs, "--script", "start -> walk(>=10s) -> turn", "-o", out, "--csv", csv,
+             "--blend-margin", "3"])
+    check("meshing:" in p.stdout, "meshing summary printed")
+    with open(out) as f:
+        pl = json.load(f)
+    check(pl["format"] == "sbmpd-playlist" and pl["blend_margin_frames"] == 3, "format")
+    per_step = {}
+    for e in pl["entries"]:
+        per_step[e["step"]] = per_step.get(e["step"], 0) + e["frames"]
+    check(per_step["walk"] >= 300, f"walk lasts >= 10 s at 30 fps: {per_step}")
+    check(pl["entries"][0]["first"] == 0 and pl["entries"][0]["clip"] == "sw", "starts at the start")
+    check(pl["entries"][-1]["clip"] == "turn" and pl["entries"][-1]["last"] == 89, "ends at the end of turn")
+    check(pl["total_frames"] == sum(e["frames"] for e in pl["entries"]), "total frames")
+    for prev, e in zip(pl["entries"], pl["entries"][1:]):
+        if e["transition"] == "cut":
+            check(e["cut"]["from_frame"] == prev["last"] and e["cut"]["to_frame"] + 1 == e["first"], "cut joins")
+            check(e["cut"]["cost"] < 0.3 and e["blend_in"] <= 3 and prev["blend_out"] <= 3, "cost and margins")
+        else:
+            check(e["first"] == prev["last"] + 1 and e["clip"] == prev["clip"], "continue is natural")
+    with open(csv) as f:
+        rows = f.read().splitlines()
+    check(len(rows) == len(pl["entries"]) + 1 and rows[0].startswith("event,step,clip"), "CSV rows")
+    # Impossible scripts: a one-line error naming the step, no playlist written.
+    never = os.path.join(work, "never.json")
+    p = run([sbmpd, "compose", "--clips", cs, "--script", "start -> walk(>=10s) -> stop", "-o", never], expect_rc=1)
+    one_line_error(p, "unknown step")
+    check("step 3 'stop'" in p.stderr, p.stderr)
+    # Threshold 0 leaves no cut, so no loop can stretch the walk.
+    p = run([sbmpd, "compose", "--clips", cs, "--script", "start -> walk(>=10s)", "--threshold", "0", "-o", never],
+            expect_rc=1)
+    one_line_error(p, "walk too long without loops")
+    check("step 2 'walk(>=10s)'" in p.stderr and "cannot play" in p.stderr, p.stderr)
+    check(not os.path.exists(never), "no playlist after a failure")
+
+
+def case_cost(sbmpd, work):
+    a = synth(sbmpd, work, "a", 150, 20)
+    b = synth(sbmpd, work, "b", 90, 0, yaw=40)
+    cs = clip_set(work, a, b)
+    out = os.path.join(work, "pl.json")
+    run([sbmpd, "compose", "--clips", cs, "--script", "start -> walk(<=2s)", "-o", out])
+    with open(out) as f:
+        pl = json.load(f)
+    c = json.loads(run([sbmpd, "cost", out, "--cost-per-frame", "2.5", "--json"]).stdout)
+    # Independent arithmetic: union of [first - blend_in, last + blend_out] per clip.
+    frames = {cl["name"]: cl["frames"] for cl in pl["clips"]}
+    used = {n: set() for n in frames}
+    for e in pl["entries"]:
+        lo = max(0, e["first"] - e["blend_in"])
+        hi = min(frames[e["clip"]] - 1, e["last"] + e["blend_out"])
+        used[e["clip"]].update(range(lo, hi + 1))
+    meshed = sum(len(u) for u in used.values())
+    check(c["captured_frames"] == 240 and c["meshed_frames"] == meshed, f"meshed {c['meshed_frames']} vs {meshed}")
+    check(abs(c["ratio"] - 240 / meshed) < 1e-12, "ratio")
+    check(abs(c["meshed_cost"] - 2.5 * meshed) < 1e-9 and abs(c["captured_cost"] - 600) < 1e-9, "costs")
+    check(meshed < 240, "the turn clip is never meshed")
+    text = run([sbmpd, "cost", out]).stdout
+    check("ratio:" in text, "text output")
+    one_line_error(run([sbmpd, "cost", os.path.join(work, "missing.json")], expect_rc=1), "missing playlist")
+
+
+CASES = {"matchpoints": case_matchpoints, "graph": case_graph, "loops": case_loops, "compose": case_compose,
+         "cost": case_cost}
 
 
 def main(argv):

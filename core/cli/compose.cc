@@ -1,0 +1,90 @@
+// sbmpd compose: a script (start_walk -> walk(>=10s) -> stop) -> the cheapest playlist, and what
+// it costs to mesh.
+#include <cstdio>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "core/cli/command.h"
+#include "core/io/atomic_file.h"
+#include "core/io/error.h"
+#include "core/matching/clip_set.h"
+#include "core/matching/composition.h"
+#include "core/matching/playlist.h"
+
+namespace sbmpd::cli {
+namespace {
+
+struct Options {
+  std::vector<std::string> csvs;
+  std::string clips, script, script_file, output, csv;
+  double fps = 30, threshold = 0.3, cost_per_frame = 1.0;
+  int window = 2;
+  int64_t blend = 4;
+  bool json = false;
+};
+
+int Run(const Options& o) {
+  if (o.script.empty() == o.script_file.empty()) throw Error("--script", "give exactly one of --script TEXT or --script-file FILE");
+  const std::string text = o.script.empty() ? ReadFile(o.script_file) : o.script;
+  const auto steps = ParseScript(text, o.script.empty() ? o.script_file : "script");
+  const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
+  std::vector<const std::vector<Pose>*> poses;
+  for (const Clip& c : set.clips) poses.push_back(&c.skeleton.poses);
+  CutSearchOptions co;
+  co.window_m = o.window;
+  co.threshold = o.threshold;
+  const CutSearchResult found = FindCutsBetweenClips(poses, co);
+  ComposeOptions opt;
+  opt.blend_margin_frames = o.blend;
+  const Playlist p = Compose(set, found.cuts, steps, opt, text);
+  const MeshingCost m = ComputeMeshingCost(p, o.cost_per_frame);
+  if (!o.output.empty()) WriteFileAtomic(o.output, PlaylistJson(p));
+  if (!o.csv.empty()) WriteFileAtomic(o.csv, PlaylistCsv(p));
+  if (o.json) {
+    nlohmann::json j = {{"playlist", nlohmann::json::parse(PlaylistJson(p))},
+                        {"meshing_cost", nlohmann::json::parse(MeshingCostJson(m))},
+                        {"window_m", o.window}, {"threshold", o.threshold},
+                        {"candidate_cuts", found.cuts.size()}, {"max_filtered_distance_m", found.max_filtered_distance_m}};
+    PrintJson(j.dump(2));
+    return 0;
+  }
+  std::printf("compose: %zu entries, %lld frames (%.2f s at %g fps), %lld cuts, total cut cost %.4f\n", p.entries.size(),
+              static_cast<long long>(p.TotalFrames()), p.TotalFrames() / p.fps, p.fps, static_cast<long long>(p.Cuts()),
+              p.TotalCutCost());
+  for (const auto& e : p.entries) {
+    std::printf("  %-14s %-20s %6lld .. %6lld  %-8s", e.step.c_str(), e.clip.c_str(), static_cast<long long>(e.first),
+                static_cast<long long>(e.last), e.transition.c_str());
+    if (e.transition == "cut") std::printf(" cost %.4f", e.cut_cost);
+    std::printf("\n");
+  }
+  std::printf("meshing: %lld frames to mesh of %lld captured: %.2fx fewer (cost %.6g vs %.6g at %.6g per frame)\n",
+              static_cast<long long>(m.meshed_frames), static_cast<long long>(m.captured_frames), m.ratio, m.meshed_cost,
+              m.captured_cost, m.cost_per_frame);
+  return 0;
+}
+
+const CommandRegistrar reg("compose", "Cheapest playlist satisfying a script such as 'start_walk -> walk(>=10s) -> stop'",
+  [](CLI::App* sub) -> Runner {
+    auto o = std::make_shared<Options>();
+    sub->footer(
+        "Script: steps joined by '->', each a label of the clip set or a clip name, with optional durations\n"
+        "(>=10s, <=90f, 2s..4s). The path starts at the first frame of a range of the first step, ends at the last\n"
+        "frame of a range of the last step, and minimises the summed cut cost. Formats: docs/formats.md \"Playlist\".");
+    sub->add_option("CSV", o->csvs, "Skeleton CSVs (clip names = file stems; steps then name whole clips)");
+    sub->add_option("--clips", o->clips, "Clip set JSON (clips with labels) instead of CSVs");
+    sub->add_option("-s,--script", o->script, "The script text");
+    sub->add_option("--script-file", o->script_file, "Read the script from a file (text or JSON)");
+    sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
+    sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
+    sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    sub->add_option("--blend-margin", o->blend, "Crossfade frames on each side of a cut")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--cost-per-frame", o->cost_per_frame, "Meshing cost of one frame (any unit)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("-o,--output", o->output, "Write the playlist JSON");
+    sub->add_option("--csv", o->csv, "Write the playlist as an EDL-style CSV");
+    sub->add_flag("--json", o->json, "Print the playlist and its meshing cost as JSON");
+    return [o] { return Run(*o); };
+  });
+
+}  // namespace
+}  // namespace sbmpd::cli

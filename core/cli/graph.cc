@@ -1,0 +1,73 @@
+// sbmpd graph: the motion graph of a clip set, pruned to its largest strongly connected component.
+#include <cstdio>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "core/cli/command.h"
+#include "core/io/atomic_file.h"
+#include "core/matching/clip_set.h"
+#include "core/matching/motion_graph.h"
+
+namespace sbmpd::cli {
+namespace {
+
+struct Options {
+  std::vector<std::string> csvs;
+  std::string clips, output, dot, png;
+  double fps = 30;
+  int window = 2;
+  double threshold = 0.3;
+  bool json = false, no_align = false;
+};
+
+int Run(const Options& o) {
+  const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
+  CutSearchOptions co;
+  co.window_m = o.window;
+  co.threshold = o.threshold;
+  co.distance.align = !o.no_align;
+  const MotionGraph g = BuildMotionGraph(set, co);
+  // Everything is computed before anything is written; each file atomically.
+  const std::string json = MotionGraphJson(g);
+  if (!o.output.empty()) WriteFileAtomic(o.output, json);
+  if (!o.dot.empty()) WriteFileAtomic(o.dot, MotionGraphDot(g));
+  if (!o.png.empty()) WriteMotionGraphPng(o.png, g);
+  if (o.json) {
+    PrintJson(json);
+    return 0;
+  }
+  std::printf("graph: %zu clips, %lld candidate cuts; largest strongly connected component: %lld of %lld frames, %zu cuts\n",
+              g.clip_names.size(), static_cast<long long>(g.candidate_cuts), static_cast<long long>(g.nodes_kept),
+              static_cast<long long>(g.nodes_total), g.cuts.size());
+  for (size_t c = 0; c < g.clip_names.size(); ++c) {
+    int64_t kept = 0;
+    for (const auto& r : g.kept[c]) kept += r.size();
+    std::printf("  %-24s %6lld / %6lld frames kept%s\n", g.clip_names[c].c_str(), static_cast<long long>(kept),
+                static_cast<long long>(g.clip_frames[c]), kept == 0 ? "  (pruned: a dead end)" : "");
+  }
+  return 0;
+}
+
+const CommandRegistrar reg("graph", "Motion graph of a clip set (frames + cuts), pruned to its largest strongly connected component",
+  [](CLI::App* sub) -> Runner {
+    auto o = std::make_shared<Options>();
+    sub->footer(
+        "Nodes are frames; edges are natural successors and the cuts of `sbmpd matchpoints` between every ordered\n"
+        "pair of clips (scores normalised over the whole set). Pruned with Tarjan's algorithm so that no walk\n"
+        "reaches a dead end. Formats: docs/formats.md \"Motion graph\".");
+    sub->add_option("CSV", o->csvs, "Skeleton CSVs (clip names = file stems)");
+    sub->add_option("--clips", o->clips, "Clip set JSON instead of CSVs (names, skeletons, fps, labels)");
+    sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
+    sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
+    sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    sub->add_option("-o,--output", o->output, "Write the graph as JSON");
+    sub->add_option("--dot", o->dot, "Write the clip-level graph as Graphviz DOT");
+    sub->add_option("--png", o->png, "Write the clip-level graph as a small PNG");
+    sub->add_flag("--no-align", o->no_align, "Compare raw world coordinates (ablation)");
+    sub->add_flag("--json", o->json, "Print the graph JSON");
+    return [o] { return Run(*o); };
+  });
+
+}  // namespace
+}  // namespace sbmpd::cli

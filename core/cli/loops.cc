@@ -1,0 +1,83 @@
+// sbmpd loops: the best loops within each clip (a cut back within the clip).
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "core/cli/command.h"
+#include "core/io/error.h"
+#include "core/matching/clip_set.h"
+#include "core/matching/loops.h"
+
+namespace sbmpd::cli {
+namespace {
+
+struct Options {
+  std::vector<std::string> csvs;
+  std::string clips;
+  double fps = 30, min_length = 0.5, max_length = -1;
+  int window = 2, top = 5;
+  double threshold = 0.3;
+  bool json = false;
+};
+
+int Run(const Options& o) {
+  const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
+  std::vector<const std::vector<Pose>*> poses;
+  for (const Clip& c : set.clips) poses.push_back(&c.skeleton.poses);
+  CutSearchOptions co;
+  co.window_m = o.window;
+  co.threshold = o.threshold;
+  const CutSearchResult found = FindCutsBetweenClips(poses, co);
+  nlohmann::json clips = nlohmann::json::array();
+  for (size_t c = 0; c < set.clips.size(); ++c) {
+    const double fps = set.clips[c].fps;
+    LoopOptions lo;
+    lo.min_frames = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(o.min_length * fps - 1e-9)));
+    lo.max_frames = o.max_length < 0 ? -1 : static_cast<int64_t>(std::floor(o.max_length * fps + 1e-9));
+    lo.top = o.top;
+    nlohmann::json loops = nlohmann::json::array();
+    for (const Loop& l : FindLoops(found.cuts, static_cast<int>(c), lo))
+      loops.push_back({{"first", l.first}, {"last", l.last}, {"frames", l.length()}, {"seconds", l.length() / fps},
+                       {"cost", l.cost}, {"distance_m", l.distance_m},
+                       {"cut", {{"from", l.last}, {"to", l.first - 1}}}});
+    clips.push_back({{"clip", set.clips[c].name}, {"fps", fps}, {"frames", set.clips[c].frames}, {"loops", loops}});
+  }
+  const nlohmann::json j = {{"format", "sbmpd-loops"}, {"version", 1}, {"window_m", o.window},
+                            {"threshold", o.threshold}, {"min_length_s", o.min_length},
+                            {"max_length_s", o.max_length < 0 ? nlohmann::json() : nlohmann::json(o.max_length)},
+                            {"max_filtered_distance_m", found.max_filtered_distance_m}, {"clips", clips}};
+  if (o.json) {
+    PrintJson(j.dump(2));
+    return 0;
+  }
+  for (const auto& c : clips) {
+    std::printf("%s: %zu loops\n", c["clip"].get<std::string>().c_str(), c["loops"].size());
+    for (const auto& l : c["loops"])
+      std::printf("  frames %5lld .. %5lld  (%4lld frames, %.2f s)  cost %.4f\n",
+                  static_cast<long long>(l["first"].get<int64_t>()), static_cast<long long>(l["last"].get<int64_t>()),
+                  static_cast<long long>(l["frames"].get<int64_t>()), l["seconds"].get<double>(), l["cost"].get<double>());
+  }
+  return 0;
+}
+
+const CommandRegistrar reg("loops", "Best loops within each clip (a cut back to an earlier frame), between a minimum and maximum length",
+  [](CLI::App* sub) -> Runner {
+    auto o = std::make_shared<Options>();
+    sub->footer("A loop first..last plays those frames over and over: the cut last -> first - 1 of `sbmpd matchpoints`.\n"
+                "Scores are normalised over the whole clip set given.");
+    sub->add_option("CSV", o->csvs, "Skeleton CSVs (clip names = file stems)");
+    sub->add_option("--clips", o->clips, "Clip set JSON instead of CSVs");
+    sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
+    sub->add_option("--min-length", o->min_length, "Shortest loop, seconds")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--max-length", o->max_length, "Longest loop, seconds (default: no limit)");
+    sub->add_option("--top", o->top, "Loops per clip (0 = all)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
+    sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    sub->add_flag("--json", o->json, "Print JSON");
+    return [o] { return Run(*o); };
+  });
+
+}  // namespace
+}  // namespace sbmpd::cli
