@@ -201,6 +201,7 @@ def export(args, tmp):
     from mathutils.bvhtree import BVHTree
 
     t_start = time.time()
+    cpu_start = time.process_time()
     bvh_path = Path(args.bvh)
     profiles = det.load_profiles(PROFILES_FILE)
     if args.noise not in profiles:
@@ -248,16 +249,16 @@ def export(args, tmp):
     landmarks = np.zeros((N, 25, 3))
     occluded = np.zeros((N, C, 25), bool)
     bone_dirs = np.zeros((N, len(av.bone_names), 3))
-    polys = [list(p) for p in av.faces]
     Rs = np.array([c.R for c in cams])
     ts = np.array([c.t for c in cams])
     centres = np.array([c.centre for c in cams])
-    centre_vecs = [Vector(o) for o in centres]
+    ray_origins = [Vector(o) for o in centres for _ in range(25)]
     lm_local = np.einsum("pji,pj->pi", av.rest[av.landmark_bone], av.landmark_rest - av.head[av.landmark_bone])
     tol = av.landmark_tolerance
     pbs = [arm_obj.pose.bones[n] for n in av.bone_names]
     buf = np.zeros(V * 3, np.float32)
     t_loop = time.time()
+    cpu_loop = time.process_time()
     prof = np.zeros(4)
     for f in range(N):
         tp0 = time.perf_counter()
@@ -275,18 +276,15 @@ def export(args, tmp):
         tp2 = time.perf_counter()
         tree = BVHTree.FromObject(mesh_obj, dg)  # evaluated (deformed) mesh, object = world space
         tp3 = time.perf_counter()
-        # Occlusion: rays from each camera centre towards each landmark in front of it.
+        # Occlusion: a ray from each camera centre towards each landmark; a mesh hit closer than
+        # the landmark's own tolerance (about its limb's radius) before it occludes it.
         d = lm[None, :, :] - centres[:, None, :]
         dist = np.linalg.norm(d, axis=2)
-        dn = d / dist[..., None]
-        reach = (dist - tol[None, :]).tolist()
-        dn_l = dn.tolist()
-        for c in range(C):
-            o = centre_vecs[c]
-            row = occluded[f, c]
-            for j in range(25):
-                if tree.ray_cast(o, Vector(dn_l[c][j]), reach[c][j])[0] is not None:
-                    row[j] = True
+        dirs = (d / dist[..., None]).reshape(-1, 3).tolist()
+        reach = (dist - tol[None, :]).reshape(-1).tolist()
+        cast = tree.ray_cast
+        hits = [cast(o, dv, r)[0] is not None for o, dv, r in zip(ray_origins, dirs, reach)]
+        occluded[f] = np.array(hits, bool).reshape(C, 25)
         prof += [tp1 - tp0, tp2 - tp1, tp3 - tp2, time.perf_counter() - tp3]
     t_frames = time.time()
     if not np.all(np.isfinite(verts_out)) or np.abs(verts_out).max() > 100:
@@ -311,9 +309,11 @@ def export(args, tmp):
         d = kp_dir / c.name
         d.mkdir(parents=True)
         for f, text in enumerate(det.openpose_json_frames(kp)):
-            with open(d / f"{c.name}_{f:012d}_keypoints.json", "w") as fh:
-                fh.write(text)
+            fd = os.open(d / f"{c.name}_{f:012d}_keypoints.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            os.write(fd, text.encode())
+            os.close(fd)
     t_det = time.time()
+    cpu_det = time.process_time()
 
     # Calibration, landmarks, vertices.
     (tmp / "calibration.toml").write_text(sbmpd_rig.calibration_toml(cams))
@@ -342,7 +342,11 @@ def export(args, tmp):
         except ImportError as e:
             raise ExportError(f"--render needs blender_scripts/sbmpd_render.py ({e})")
         by_name = {o.name: o for o in cam_objs}
-        sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"))
+        paths = sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"))
+        if len(names) > 1 and hasattr(sbmpd_render, "contact_sheet"):
+            for f in frames:
+                sbmpd_render.contact_sheet(sbmpd_render.paths_for_frame(paths, f),
+                                           str(tmp / "renders" / f"contact_sheet_{f:06d}.png"))
 
     # The animated, skinned avatar.
     scene.frame_set(0)
@@ -395,6 +399,9 @@ def export(args, tmp):
         },
         "detections": {k: v for k, v in stats.items()},
     }
+    if args.render:
+        clip["render"] = {"spec": args.render, "cameras": names, "frames": frames,
+                          "files": "renders/<camera>_<frame:06d>.png, renders/contact_sheet_<frame:06d>.png"}
     (tmp / "clip.json").write_text(json.dumps(clip, indent=1) + "\n")
     t_end = time.time()
     occ_share = stats["occluded"] / max(1, stats["occluded"] + stats["visible"])
@@ -402,11 +409,15 @@ def export(args, tmp):
           f"occluded {100 * occ_share:.1f}% of in-image joints, outside {stats['outside']}, behind {stats['behind']}; "
           f"bone angle error max {ang.max():.4f} deg")
     print("export_clip: per-frame loop: evaluate %.1f ms, landmarks %.1f ms, bvhtree %.1f ms, rays %.1f ms" % tuple(1000 * prof / N))
-    per_frame = (t_frames - t_loop) + (t_det - t_frames)
+    per_frame = t_det - t_loop
+    cpu_total = time.process_time() - cpu_start
     print(f"export_clip: timing: parse+retarget {t_retarget - t_start:.2f} s, frames (pose, mesh, occlusion) "
           f"{t_frames - t_loop:.2f} s, detections+json {t_det - t_frames:.2f} s, glb {t_glb - t_det:.2f} s, "
-          f"total {t_end - t_start:.2f} s; rate {N / max(per_frame, 1e-9):.1f} frames/s per-frame stages, "
-          f"{N / max(t_end - t_start, 1e-9):.1f} frames/s overall")
+          f"total {t_end - t_start:.2f} s wall, {cpu_total:.2f} s CPU")
+    print(f"export_clip: rate: {N / max(per_frame, 1e-9):.1f} frames/s wall, "
+          f"{N / max(cpu_det - cpu_loop, 1e-9):.1f} frames/s CPU, for the per-frame stages ({C} cameras, occlusion, "
+          f"JSON); {N / max(t_end - t_start, 1e-9):.1f} frames/s wall, {N / max(cpu_total, 1e-9):.1f} frames/s CPU "
+          f"overall (scene setup and glb included, Blender start-up not)")
     return clip
 
 

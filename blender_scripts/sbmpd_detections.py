@@ -110,8 +110,11 @@ def openpose_json(keypoints):
     return openpose_json_frames(np.asarray(keypoints, float)[None])[0]
 
 
+_JSON_TEMPLATE = ('{"version":1.3,"people":[{"person_id":[-1],"pose_keypoints_2d":['
+                  + ",".join(["%.4f"] * 75) + "]}]}\n")
+
+
 def openpose_json_frames(keypoints):
     """openpose_json for every frame of (F,25,3) keypoints; returns a list of F strings."""
-    rows = np.asarray(keypoints, float).reshape(len(keypoints), -1).tolist()
-    head = '{"version":1.3,"people":[{"person_id":[-1],"pose_keypoints_2d":['
-    return [head + ",".join(["%.4f" % v for v in r]) + "]}]}\n" for r in rows]
+    rows = np.asarray(keypoints, float).reshape(len(keypoints), 75).tolist()
+    return [_JSON_TEMPLATE % tuple(r) for r in rows]

@@ -2,10 +2,16 @@
 # Blender exporting short clips of both BVH families (../shared/mocap; skipped with exit 77 when
 # it is missing) and of a built-in clip (harness/make_motions; always available), each export
 # checked against the file contract, Blender's own projection, `sbmpd triangulate`, occlusion,
-# feet on the floor and the source's limb directions.
+# feet on the floor and the source's limb directions, and its avatar.glb re-imported in Blender
+# against vertices.npy.
 set(SBMPD_BLENDER_PYTHON /usr/bin/python3)
 set(SBMPD_BLENDER_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 set(_here ${CMAKE_CURRENT_SOURCE_DIR})
+find_program(SBMPD_BLENDER blender)
+if(NOT SBMPD_BLENDER)
+  # The driver scripts report "skipped" (77) themselves; the glb check needs the binary.
+  set(SBMPD_BLENDER ${SBMPD_BLENDER_PYTHON} ${_here}/skip.py)
+endif()
 
 add_test(NAME blender_plain
   COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_plain.py ${SBMPD_SOURCE_DIR})
@@ -18,15 +24,18 @@ function(sbmpd_blender_clip name bvh)
   add_test(NAME blender_check_${name}
     COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/check_export.py ${SBMPD_SOURCE_DIR}
             ${SBMPD_BLENDER_WORK}/${name} ${SBMPD_EXE})
+  add_test(NAME blender_glb_${name}
+    COMMAND ${SBMPD_BLENDER} -b --factory-startup --python-exit-code 1 -P ${_here}/check_glb.py --
+            ${SBMPD_BLENDER_WORK}/${name})
   set_tests_properties(blender_export_${name} PROPERTIES FIXTURES_SETUP blender_clip_${name}
     SKIP_RETURN_CODE 77 TIMEOUT 300)
-  set_tests_properties(blender_check_${name} PROPERTIES FIXTURES_REQUIRED blender_clip_${name}
+  set_tests_properties(blender_check_${name} blender_glb_${name} PROPERTIES FIXTURES_REQUIRED blender_clip_${name}
     SKIP_RETURN_CODE 77 TIMEOUT 120)
 endfunction()
 
 sbmpd_blender_clip(family_a ${SBMPD_SHARED_DIR}/mocap/131_01.bvh)
 sbmpd_blender_clip(family_b ${SBMPD_SHARED_DIR}/mocap/10_04.bvh)
-sbmpd_blender_clip(builtin_jump builtin:builtin_jump --yaw 30 --offset 0.4,-0.2)
+sbmpd_blender_clip(builtin_jump builtin:builtin_jump --yaw 30 --offset 0.4,-0.2 --render cam_03,cam_48:0)
 
 add_test(NAME blender_determinism
   COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_determinism.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/determinism)

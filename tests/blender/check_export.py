@@ -51,11 +51,21 @@ def check(ok, what):
 # --- contract -------------------------------------------------------------------------------
 expected = {"calibration.toml", "keypoints", "landmarks.csv", "vertices.npy", "avatar.glb", "clip.json", "debug"}
 have = set(os.listdir(CLIP))
+clip = json.load(open(os.path.join(CLIP, "clip.json")))
+if clip.get("render"):
+    expected.add("renders")
+    want_png = {f"{c}_{f:06d}.png" for c in clip["render"]["cameras"] for f in clip["render"]["frames"]}
+    if len(clip["render"]["cameras"]) > 1:
+        want_png |= {f"contact_sheet_{f:06d}.png" for f in clip["render"]["frames"]}
+    got = set(os.listdir(os.path.join(CLIP, "renders"))) if os.path.isdir(os.path.join(CLIP, "renders")) else set()
+    check(got == want_png, f"--render {clip['render']['spec']}: renders/ holds {sorted(want_png)}")
+    for n in got:
+        with open(os.path.join(CLIP, "renders", n), "rb") as fh:
+            assert fh.read(8) == b"\x89PNG\r\n\x1a\n", n
 check(have == expected, f"folder holds exactly {sorted(expected)} (has {sorted(have)})")
 parent = os.path.dirname(CLIP)
 leftovers = [p for p in os.listdir(parent) if ".tmp-" in p or ".old-" in p]
 check(not leftovers, f"no temporary folders beside the clip ({leftovers})")
-clip = json.load(open(os.path.join(CLIP, "clip.json")))
 for key in ("source", "skeleton_family", "fps", "frames", "noise_profile", "seed", "yaw_deg", "offset_xy",
             "noise_scale", "camera_count", "rig_file", "script_version", "files_sha256"):
     check(key in clip, f"clip.json has '{key}'")

@@ -1,0 +1,51 @@
+"""Run inside Blender: the exported avatar.glb, re-imported and evaluated at every 4th frame,
+reproduces vertices.npy (as point sets: the glTF exporter splits and reorders vertices).
+
+    blender -b --factory-startup --python-exit-code 1 -P check_glb.py -- CLIP_DIR
+Exits 77 when CLIP_DIR is missing (its export was skipped), 1 on a mismatch."""
+
+import os
+import sys
+
+import numpy as np
+
+CLIP = sys.argv[sys.argv.index("--") + 1]
+if not os.path.isdir(CLIP):
+    print(f"skipped: {CLIP} was not exported")
+    sys.stdout.flush()
+    os._exit(77)
+
+import bpy  # noqa: E402
+from mathutils.kdtree import KDTree  # noqa: E402
+
+np.bool = bool  # Blender 3.4's glTF importer still uses the alias numpy 1.24 removed
+for o in list(bpy.data.objects):
+    bpy.data.objects.remove(o)
+bpy.context.scene.render.fps = 30  # the importer turns key times into frames at the scene's fps
+bpy.ops.import_scene.gltf(filepath=os.path.join(CLIP, "avatar.glb"))
+V = np.load(os.path.join(CLIP, "vertices.npy"))
+mesh = [o for o in bpy.data.objects if o.type == "MESH"][0]
+worst = 0.0
+for f in range(0, V.shape[0], 4):
+    bpy.context.scene.frame_set(f)
+    dg = bpy.context.evaluated_depsgraph_get()
+    ev = mesh.evaluated_get(dg)
+    me = ev.to_mesh()
+    pts = np.array([tuple(ev.matrix_world @ v.co) for v in me.vertices])
+    ev.to_mesh_clear()
+    kd = KDTree(len(V[f]))
+    for i, p in enumerate(V[f]):
+        kd.insert(p.tolist(), i)
+    kd.balance()
+    fwd = max(kd.find(p.tolist())[2] for p in pts)
+    kd2 = KDTree(len(pts))
+    for i, p in enumerate(pts):
+        kd2.insert(p.tolist(), i)
+    kd2.balance()
+    back = max(kd2.find(p.tolist())[2] for p in V[f])
+    worst = max(worst, fwd, back)
+ok = worst < 1e-4
+print(("ok:   " if ok else "FAIL: ") + f"avatar.glb evaluated in Blender == vertices.npy: max point-set distance {worst:.2e} m "
+      f"({V.shape[0]} frames, every 4th checked, {V.shape[1]} vertices)")
+sys.stdout.flush()
+os._exit(0 if ok else 1)
