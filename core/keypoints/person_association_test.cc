@@ -1,0 +1,134 @@
+// Bystanders: the performer is found across views and followed; bystanders never pull the skeleton.
+#include "core/keypoints/person_association.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "core/synthetic/synthetic.h"
+#include "core/triangulation/sequence.h"
+
+namespace sbmpd {
+namespace {
+
+Pose Shifted(const Pose& p, const Eigen::Vector3d& by) {
+  Pose q = p;
+  for (int j = 0; j < kNumJoints; ++j) q[j] += by;
+  return q;
+}
+
+double MaxJointError(const Pose& a, const Pose& truth) {
+  double worst = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (JointPresent(a, j)) worst = std::max(worst, (a[j] - truth[j]).norm());
+  }
+  return worst;
+}
+
+struct Crowd {
+  std::vector<Camera> cams = MakeStudioRig(false, 16);
+  std::vector<Pose> performer = MakeWalkingSkeleton(40);
+  std::vector<Pose> bystander;
+  Crowd() {
+    for (const auto& p : performer) bystander.push_back(Shifted(p, Eigen::Vector3d(1.5, 0.3, 0)));
+  }
+};
+
+// Bystander listed first and more confident (0.99 vs 0.9) in 12 of the 16 views (a majority, so
+// the single-person rule follows it); in some frames two
+// views see only the bystander.
+std::vector<std::vector<PersonKeypoints>> CrowdFrame(const Crowd& s, size_t f) {
+  const auto perf = ProjectPose(s.cams, s.performer[f], 1.0, 7, static_cast<int64_t>(f));
+  auto by = ProjectPose(s.cams, s.bystander[f], 1.0, 8, static_cast<int64_t>(f));
+  std::vector<std::vector<PersonKeypoints>> people(s.cams.size());
+  for (size_t c = 0; c < s.cams.size(); ++c) {
+    if (c % 4 != 3) {
+      for (auto& k : by[c]) if (k.confidence > 0) k.confidence = 0.99;
+      people[c].push_back(by[c]);
+    }
+    const bool performer_hidden = f % 10 == 3 && (c == 0 || c == 2);
+    if (!performer_hidden) people[c].push_back(perf[c]);
+  }
+  return people;
+}
+
+TEST(PersonAssociation, BystandersNeverPullTheSkeleton) {
+  const Crowd s;
+  const size_t n = s.performer.size();
+  std::vector<long long> frames(n);
+  for (size_t f = 0; f < n; ++f) frames[f] = static_cast<long long>(f);
+  const TriangulationOptions tri;
+  const SequenceTriangulation r = TriangulatePeopleSequence(
+      s.cams, frames, [&](size_t f) { return CrowdFrame(s, f); }, tri, AssociationOptions());
+  EXPECT_EQ(r.summary.frames_multi_person, static_cast<long long>(n));
+  EXPECT_EQ(r.summary.frames_performer_lost, 0);
+  double worst = 0;
+  for (size_t f = 0; f < n; ++f) {
+    worst = std::max(worst, MaxJointError(r.skeleton.poses[f], s.performer[f]));
+    EXPECT_GE(std::count_if(r.skeleton.poses[f].begin(), r.skeleton.poses[f].end(),
+                            [](const Eigen::Vector3d& p) { return std::isfinite(p.x()); }),
+              20) << f;
+  }
+  EXPECT_LT(worst, 0.01);  // 1 px noise on 8-16 views: millimetres
+  // The camera 0 diagnostics: it saw people every frame, the performer in all but the hidden frames.
+  EXPECT_EQ(r.summary.cameras[0].frames_with_people, static_cast<long long>(n));
+  EXPECT_EQ(r.summary.cameras[0].frames_detected, static_cast<long long>(n) - 4);
+
+  // Control: the single-person rule (most confident per view) follows the bystander in half the
+  // views, and the skeleton is pulled far off.
+  const SequenceTriangulation naive = TriangulateSequence(
+      s.cams, frames,
+      [&](size_t f) {
+        auto people = CrowdFrame(s, f);
+        std::vector<PersonKeypoints> det(people.size());
+        for (size_t c = 0; c < people.size(); ++c) {
+          const int best = MostConfidentPerson(people[c]);
+          if (best >= 0) det[c] = people[c][static_cast<size_t>(best)];
+        }
+        return det;
+      },
+      tri);
+  double naive_worst = 0;
+  for (size_t f = 0; f < n; ++f) naive_worst = std::max(naive_worst, MaxJointError(naive.skeleton.poses[f], s.performer[f]));
+  EXPECT_GT(naive_worst, 0.3);
+}
+
+TEST(PersonAssociation, TrackFollowsOnePersonWhenBothAreEverywhere) {
+  const Crowd s;
+  const size_t n = s.performer.size();
+  PerformerTrack track;
+  const TriangulationOptions tri;
+  int followed = -1;  // 0 = performer, 1 = bystander
+  for (size_t f = 0; f < n; ++f) {
+    const auto a = ProjectPose(s.cams, s.performer[f], 1.0, 1, static_cast<int64_t>(f));
+    const auto b = ProjectPose(s.cams, s.bystander[f], 1.0, 2, static_cast<int64_t>(f));
+    std::vector<std::vector<PersonKeypoints>> people(s.cams.size());
+    for (size_t c = 0; c < s.cams.size(); ++c) {
+      if ((f + c) % 2) people[c] = {a[c], b[c]};  // the order changes from frame to frame and view to view
+      else people[c] = {b[c], a[c]};
+    }
+    const PerformerSelection sel = SelectPerformer(s.cams, people, tri, AssociationOptions(), &track);
+    ASSERT_TRUE(sel.found) << f;
+    EXPECT_EQ(sel.acquired, f == 0) << f;
+    const Pose pose = TriangulateFrame(s.cams, sel.detections, tri).pose;
+    const int who = MaxJointError(pose, s.performer[f]) < 0.02 ? 0 : (MaxJointError(pose, s.bystander[f]) < 0.02 ? 1 : 2);
+    ASSERT_NE(who, 2) << "frame " << f << ": a mixture";
+    if (f == 0) followed = who;
+    EXPECT_EQ(who, followed) << "frame " << f << ": switched person";
+  }
+}
+
+TEST(PersonAssociation, NobodyAgreesIsNotFound) {
+  const Crowd s;
+  PerformerTrack track;
+  // Two views, each with a different person: no pair of views agrees on anyone but by chance.
+  std::vector<std::vector<PersonKeypoints>> people(s.cams.size());
+  people[0] = {ProjectPose(s.cams, s.performer[0], 0, 1, 0)[0]};
+  people[8] = {ProjectPose(s.cams, s.bystander[0], 0, 1, 0)[8]};
+  const PerformerSelection sel = SelectPerformer(s.cams, people, TriangulationOptions(), AssociationOptions(), &track);
+  EXPECT_FALSE(sel.found);
+  EXPECT_FALSE(track.valid);
+}
+
+}  // namespace
+}  // namespace sbmpd
