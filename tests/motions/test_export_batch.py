@@ -99,7 +99,7 @@ class ExportBatch(unittest.TestCase):
         self.assertFalse(os.path.exists(os.path.join(self.out, ".batch-staging")),
                          os.listdir(self.out))
         for name in os.listdir(self.out):
-            if name == ".batch-logs":
+            if name in (".batch-logs", ".batch.lock"):
                 continue
             self.assertFalse(name.startswith("."), name)
             d = os.path.join(self.out, name)
@@ -200,13 +200,27 @@ class ExportBatch(unittest.TestCase):
         for pid in children:
             with self.assertRaises(ProcessLookupError):
                 os.kill(pid, 0)
-        self.assertEqual([n for n in os.listdir(self.out) if n != ".batch-logs"], [])
+        self.assertEqual([n for n in os.listdir(self.out) if n not in (".batch-logs", ".batch.lock")], [])
 
     def test_sigint_kills_children_and_leaves_nothing(self):
         self.interrupt(signal.SIGINT)
 
     def test_sigterm_kills_children_and_leaves_nothing(self):
         self.interrupt(signal.SIGTERM)
+
+    def test_one_batch_per_output_folder_and_stale_staging(self):
+        os.makedirs(os.path.join(self.out, ".batch-staging", "walk", ".out.tmp-1"))
+        p = subprocess.Popen(self.batch_cmd("--frames", "400"), env=self.env(FAKE_SLEEP=0.02),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.time() + 20
+        while not os.listdir(self.pids) and time.time() < deadline:
+            time.sleep(0.05)
+        r = self.run_batch("--frames", "400")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("another export_batch", r.stderr)
+        _, err = p.communicate(timeout=60)
+        self.assertEqual(p.returncode, 0, err)
+        self.assert_clean()
 
     def test_strict_seed_yaw_and_offset(self):
         batch = load_batch()
