@@ -22,3 +22,8 @@ add_test(NAME realdata_pose2sim_raw_vs_reference
                  --bound-mm 1.0 --max-marker-mm 2.0)
 set_tests_properties(realdata_pose2sim_associated_vs_reference realdata_pose2sim_raw_vs_reference
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
+
+# The real-data features of `sbmpd triangulate` on synthetic captures (no shared data needed).
+add_test(NAME realdata_triangulate_cli
+         COMMAND ${SBMPD_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_triangulate_cli.py --sbmpd ${SBMPD_EXE})
+set_tests_properties(realdata_triangulate_cli PROPERTIES TIMEOUT 120)
