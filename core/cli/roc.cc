@@ -170,7 +170,8 @@ int Run(const Options& o) {
         {"strict_m", o.truth_is_metres ? nlohmann::json(o.strict_m) : nlohmann::json()},
         {"truth_is_metres", o.truth_is_metres},
         {"exclude_band", o.exclude_band},
-        {"score", "lower = more similar; normalised by its maximum over the matrix under study"},
+        {"score", o.truth_is_metres ? "lower = more similar; normalised by its maximum over the whole matrix (one scale for every clip)"
+                                    : "lower = more similar; normalised by its maximum over the matrix under study"},
         {"matrix_under_study", "all_pairs: the whole matrix; self_similarity and per clip: each clip's block"},
         {"pairs", "unordered pairs i < j; NaN in score or truth: left out and counted"}}},
       {"inputs", {{"score", o.score}, {"truth", o.truth}, {"blocks", o.blocks.empty() ? nlohmann::json() : nlohmann::json(o.blocks)},

@@ -125,7 +125,9 @@ ProtocolReport EvaluateProtocols(const MatrixRM& score, const MatrixRM& truth, c
   CollectPairs(score, truth, all, all, true, false, score_max, truth_max, options, &r.all_pairs.samples);
   for (const ClipBlock& b : blocks) {
     r.clip_order.push_back(b.name);
-    const double sm = BlockMax(score, b, b);
+    // Strict protocol: the truth is absolute (metres), so the score keeps one scale for every
+    // clip too (the global maximum); per-block scales would mix incomparable thresholds in the pool.
+    const double sm = options.truth_is_metres ? score_max : BlockMax(score, b, b);
     const double tm = options.truth_is_metres ? 1.0 : BlockMax(truth, b, b);
     ProtocolRoc& one = r.per_clip[b.name];
     ProtocolRoc& one_off = r.per_clip_off_band[b.name];

@@ -14,8 +14,10 @@
 //   - per_clip: self_similarity and its off-band version for each clip alone.
 // Truth: positive when normalised T < threshold (the poster's protocol, 0.3), or, with
 // truth_is_metres, when T itself (metres, not normalised) < strict_m (the strict protocol, 0.05).
-// The score's scale never changes a single ROC, but it does change a pooled one, hence the
-// per-block normalisation.
+// The score's scale never changes a single ROC, but it does change a pooled one: under the
+// poster's protocol each clip's block of S' is normalised by its own maximum (like its truth);
+// under the strict protocol, whose truth is absolute (metres), S' keeps one scale for all clips
+// (normalised by the global maximum), so one threshold on S' means the same in every clip.
 #pragma once
 
 #include <filesystem>

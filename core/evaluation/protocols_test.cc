@@ -38,7 +38,7 @@ double BruteAuc(const MatrixRM& s, const MatrixRM& t, const std::vector<ClipBloc
   };
   const int64_t n = s.rows();
   for (const ClipBlock& b : (self ? blocks : std::vector<ClipBlock>{{"all", 0, n}})) {
-    const double sm = blockmax(s, b.begin, b.end, b.begin, b.end);
+    const double sm = metres ? blockmax(s, 0, n, 0, n) : blockmax(s, b.begin, b.end, b.begin, b.end);
     const double tm = metres ? 1 : blockmax(t, b.begin, b.end, b.begin, b.end);
     for (int64_t i = b.begin; i < b.end; ++i)
       for (int64_t j = b.begin; j < b.end; ++j) {
@@ -101,6 +101,14 @@ TEST(RocProtocols, ScoreScaleOfOneBlockDoesNotMatterButPoolingNormalises) {
   const ProtocolReport scaled = EvaluateProtocols(score, truth, blocks, o);
   EXPECT_DOUBLE_EQ(scaled.self_similarity.roc.auc, 1.0);  // per-block normalisation undoes it
   EXPECT_DOUBLE_EQ(scaled.per_clip.at("b").roc.auc, 1.0);
+  // Strict protocol: one scale for the score, so scaling one clip's block does change the pool.
+  o.truth_is_metres = true;
+  o.strict_m = 0.5;
+  const ProtocolReport strict_base = EvaluateProtocols(truth, truth, blocks, o);
+  const ProtocolReport strict_scaled = EvaluateProtocols(score, truth, blocks, o);
+  EXPECT_DOUBLE_EQ(strict_base.self_similarity.roc.auc, 1.0);
+  EXPECT_LT(strict_scaled.self_similarity.roc.auc, 1.0);
+  EXPECT_DOUBLE_EQ(strict_scaled.per_clip.at("b").roc.auc, 1.0);  // a clip alone: scale-free
 }
 
 TEST(RocProtocols, ErrorsOnShapeMismatchAndEmptyClass) {
