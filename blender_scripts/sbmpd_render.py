@@ -297,7 +297,8 @@ def contact_sheet(image_paths, out_path, columns=8, labels=True, gap=2, backgrou
 
 def main(argv):
     """`python3 blender_scripts/sbmpd_render.py --out SHEET.png [--columns 8] [--no-labels]
-    [--frame F] IMAGES_OR_FOLDER...`: a contact sheet from render_views files (plain Python)."""
+    [--frame F] IMAGES_OR_FOLDER...`: a contact sheet from render_views files (plain Python).
+    A folder contributes its <camera>_<frame:06d>.png files (contact sheets left out)."""
     import argparse
 
     ap = argparse.ArgumentParser(prog="sbmpd_render.py", description="contact sheet of rendered views")
@@ -310,7 +311,8 @@ def main(argv):
     paths = []
     for item in args.images:
         if os.path.isdir(item):
-            paths += sorted(os.path.join(item, f) for f in os.listdir(item) if f.endswith(".png"))
+            paths += sorted(os.path.join(item, f) for f in os.listdir(item)
+                            if re.search(r"_\d{6}\.png$", f) and not f.startswith("contact_sheet"))
         elif os.path.isfile(item):
             paths.append(item)
         else:

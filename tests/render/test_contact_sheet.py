@@ -95,6 +95,25 @@ class ContactSheet(unittest.TestCase):
         with self.assertRaises(ValueError):
             sbmpd_render.contact_sheet([], os.path.join(WORK, "none.png"))
 
+    def test_command_line(self):
+        import subprocess
+        d = os.path.join(WORK, "renders")
+        for cam in ("cam_00", "cam_01", "cam_02"):
+            for f in (3, 4):
+                sbmpd_render.write_png(os.path.join(d, "%s_%06d.png" % (cam, f)),
+                                       np.full((20, 10, 3), 99, np.uint8))
+        sbmpd_render.write_png(os.path.join(d, "contact_sheet_000003.png"), np.zeros((5, 5, 3), np.uint8))
+        out = os.path.join(WORK, "cli.png")
+        r = subprocess.run([sys.executable, os.path.join(SOURCE, "blender_scripts", "sbmpd_render.py"),
+                            "--out", out, "--frame", "3", "--columns", "2", d],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(sbmpd_render.read_png(out).shape, (2 * 20 + 3 * 2, 2 * 10 + 3 * 2, 3))
+        r = subprocess.run([sys.executable, os.path.join(SOURCE, "blender_scripts", "sbmpd_render.py"),
+                            "--out", out, os.path.join(WORK, "missing")], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("no such file", r.stderr)
+
 
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0]], verbosity=2)
