@@ -181,8 +181,15 @@ def keyframe_armature(arm_obj, av, quats, root_loc):
 def write_debug_projections(bpy, scene, cam_objs, cams, points, path):
     from bpy_extras.object_utils import world_to_camera_view
     from mathutils import Vector
-    out = {"points_in_world": np.asarray(points).tolist(), "cameras": {}}
+    out = {"points_in_world": np.asarray(points).tolist(), "cameras": {},
+           "note": "Blender's world_to_camera_view in OpenCV pixels (x = u W - 0.5, y = (1 - v) H - 0.5); "
+                   "cameras Blender cannot model exactly (other image size than the scene's, fx != fy, "
+                   "distortion) are listed in 'skipped'", "skipped": []}
+    W, H = scene.render.resolution_x, scene.render.resolution_y
     for obj, c in zip(cam_objs, cams):
+        if (c.width, c.height) != (W, H) or abs(c.K[0, 0] - c.K[1, 1]) > 1e-9 * c.K[0, 0] or any(c.dist) or c.K[0, 1]:
+            out["skipped"].append(c.name)
+            continue
         rows = []
         for p in points:
             v = world_to_camera_view(scene, obj, Vector(p))

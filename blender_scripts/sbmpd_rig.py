@@ -11,6 +11,7 @@ Conventions, stated once here:
 
 import json
 import math
+import os
 
 import numpy as np
 
@@ -60,7 +61,11 @@ def look_at_cam_from_world(position, aim_point, up_hint_straight_down=(0.0, 1.0,
 
 
 def load_rig(path):
-    """Reads a rig file (rigs/studio53.json layout) and returns (rig dict, [RigCamera])."""
+    """Reads a rig file and returns (rig dict, [RigCamera]). Either a layout file
+    (rigs/studio53.json) or any calibration TOML of the core's format (cameras taken as they are,
+    in file order)."""
+    if str(path).endswith(".toml"):
+        return load_calibration_rig(path)
     with open(path) as f:
         rig = json.load(f)
     W, H = (int(v) for v in rig["image_size"])
@@ -88,6 +93,22 @@ def load_rig(path):
     return rig, cams
 
 
+def load_calibration_rig(path):
+    """A rig from a calibration TOML: every camera as written (intrinsics, distortion, pose)."""
+    with open(path) as f:
+        text = f.read()
+    cams = []
+    for i, c in enumerate(parse_calibration_toml(text)):
+        w, h = (int(round(v)) for v in c["size"])
+        cams.append(RigCamera(c["name"], i, w, h, c["K"], [float(v) for v in c["dist"]], c["R"], c["t"],
+                              "calibration", i))
+    if not cams:
+        raise ValueError("no cameras")
+    rig = {"name": os.path.splitext(os.path.basename(str(path)))[0], "sensor_width_mm": 36.0,
+           "subset": {"rule": "--cameras N keeps the cameras at file positions round(k * M / N), k = 0..N-1"}}
+    return rig, cams
+
+
 def select_cameras(rig, cams, n):
     """The --cameras N subset (rule in the rig file's "subset" section); returns cameras in rig
     order. n = None or n >= len(cams) keeps all."""
@@ -95,6 +116,9 @@ def select_cameras(rig, cams, n):
         return list(cams)
     if n <= 0:
         raise ValueError("--cameras must be positive")
+    if "towers" not in rig:
+        M = len(cams)
+        return [cams[int(math.floor(k * M / n + 0.5)) % M] for k in range(n)]
     sub = rig["subset"]
     towers = [c for c in cams if c.group != "overhead"]
     overhead = [c for c in cams if c.group == "overhead"]

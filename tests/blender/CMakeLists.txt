@@ -42,3 +42,6 @@ add_test(NAME blender_determinism
 add_test(NAME blender_errors
   COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_errors.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/errors)
 set_tests_properties(blender_determinism blender_errors PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME blender_toml_rig
+  COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_toml_rig.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/toml_rig ${SBMPD_EXE})
+set_tests_properties(blender_toml_rig PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -118,13 +118,17 @@ if gl.get("animations"):
 dbg = json.load(open(os.path.join(CLIP, "debug", "projections.json")))
 P = np.array(dbg["points_in_world"])
 worst = 0.0
+n_cmp = 0
 for c in cams:
+    if c["name"] in dbg.get("skipped", []):
+        continue
+    n_cmp += 1
     px, z = det.project_points(P, c["R"], c["t"], c["K"], c["dist"])
     b = np.array(dbg["cameras"][c["name"]])
     front = b[:, 2] > 0
     assert np.array_equal(front, z > 0)
     worst = max(worst, float(np.abs(px[front] - b[front, :2]).max()))
-check(worst < 0.01, f"calibration.toml projection vs Blender world_to_camera_view: max {worst:.6f} px over {len(cams)} cameras x {len(P)} points")
+check(worst < 0.01 and n_cmp > 0, f"calibration.toml projection vs Blender world_to_camera_view: max {worst:.6f} px over {n_cmp} cameras x {len(P)} points")
 
 # --- perfect keypoints are the projected landmarks (visible ones) ---------------------------
 worst_kp = 0.0
