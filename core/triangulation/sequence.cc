@@ -1,6 +1,8 @@
 #include "core/triangulation/sequence.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <functional>
 
 #include "core/io/parallel.h"
@@ -19,20 +21,27 @@ double Median(std::vector<float>& v) {
   return m;
 }
 
-}  // namespace
 
-SequenceTriangulation TriangulateSequence(const std::vector<Camera>& cameras,
-                                          const std::vector<long long>& frame_numbers,
-                                          const DetectionLoader& load, const TriangulationOptions& options,
-                                          Progress* progress) {
+bool AnyJoint(const PersonKeypoints& p) {
+  for (const auto& k : p) if (k.confidence > 0.0) return true;
+  return false;
+}
+
+double MedianOf(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// Builds the skeleton and the summary from per-frame results; `has_people` and `detected` are
+// frames x cameras flags.
+SequenceTriangulation Assemble(const std::vector<Camera>& cameras, const std::vector<long long>& frame_numbers,
+                               const std::vector<FrameTriangulation>& frames, const std::vector<uint8_t>& has_people,
+                               const std::vector<uint8_t>& detected) {
   const size_t n = frame_numbers.size();
-  std::vector<FrameTriangulation> frames(n);
-  ParallelFor(0, static_cast<int64_t>(n), [&](int64_t f) {
-    frames[static_cast<size_t>(f)] = TriangulateFrame(cameras, load(static_cast<size_t>(f)), options);
-    if (progress) progress->Add(1);
-  }, 8);
-  if (progress) progress->Finish();
-
+  const size_t nc = cameras.size();
   SequenceTriangulation out;
   out.skeleton.frame_numbers = frame_numbers;
   out.skeleton.poses.resize(n);
@@ -47,11 +56,15 @@ SequenceTriangulation TriangulateSequence(const std::vector<Camera>& cameras,
   TriangulationSummary& s = out.summary;
   s.frames = static_cast<long long>(n);
   s.joints_total = static_cast<long long>(n) * kNumJoints;
-  s.cameras.resize(cameras.size());
-  for (size_t c = 0; c < cameras.size(); ++c) s.cameras[c].name = cameras[c].name;
-  std::vector<std::vector<float>> residuals(cameras.size());
+  s.cameras.resize(nc);
+  for (size_t c = 0; c < nc; ++c) s.cameras[c].name = cameras[c].name;
+  std::vector<std::vector<float>> residuals(nc);
   std::vector<float> all_residuals;
   for (size_t f = 0; f < n; ++f) {
+    for (size_t c = 0; c < nc; ++c) {
+      s.cameras[c].frames_with_people += has_people[f * nc + c];
+      s.cameras[c].frames_detected += detected[f * nc + c];
+    }
     out.skeleton.poses[f] = frames[f].pose;
     for (int j = 0; j < kNumJoints; ++j) {
       const JointTriangulation& jt = frames[f].joints[j];
@@ -74,17 +87,134 @@ SequenceTriangulation TriangulateSequence(const std::vector<Camera>& cameras,
       }
     }
   }
-  for (size_t c = 0; c < cameras.size(); ++c) s.cameras[c].median_reprojection_px = Median(residuals[c]);
+  for (size_t c = 0; c < nc; ++c) s.cameras[c].median_reprojection_px = Median(residuals[c]);
   s.median_reprojection_px = Median(all_residuals);
   for (int j = 0; j < kNumJoints; ++j) out.skeleton.extras.push_back(std::move(views[j]));
   for (int j = 0; j < kNumJoints; ++j) out.skeleton.extras.push_back(std::move(errs[j]));
+  FinishDiagnostics(&s);
+  return out;
+}
+
+}  // namespace
+
+void FinishDiagnostics(TriangulationSummary* summary) {
+  constexpr long long kMinOffered = 20;
+  auto& cams = summary->cameras;
+  summary->suspect_cameras.clear();
+  for (auto& c : cams) {
+    c.contributed_share = summary->joints_triangulated ? double(c.used) / summary->joints_triangulated : 0.0;
+    c.rejected_share = c.offered ? double(c.rejected) / c.offered : 0.0;
+    c.suspect = false;
+  }
+  for (size_t i = 0; i < cams.size(); ++i) {
+    if (cams[i].offered < kMinOffered) continue;
+    std::vector<double> others_rejected, others_median;
+    for (size_t k = 0; k < cams.size(); ++k) {
+      if (k == i || cams[k].offered < kMinOffered) continue;
+      others_rejected.push_back(cams[k].rejected_share);
+      others_median.push_back(cams[k].median_reprojection_px);
+    }
+    if (others_rejected.empty()) continue;
+    const double r = MedianOf(others_rejected), e = MedianOf(others_median);
+    const bool by_rejection = cams[i].rejected_share >= 0.5 && cams[i].rejected_share >= 3.0 * r;
+    const bool by_error = std::isfinite(cams[i].median_reprojection_px) && cams[i].median_reprojection_px >= 2.0 &&
+                          std::isfinite(e) && cams[i].median_reprojection_px >= 3.0 * e;
+    cams[i].suspect = by_rejection || by_error;
+    if (cams[i].suspect) summary->suspect_cameras.push_back(cams[i].name);
+  }
+}
+
+SequenceTriangulation TriangulateSequence(const std::vector<Camera>& cameras,
+                                          const std::vector<long long>& frame_numbers,
+                                          const DetectionLoader& load, const TriangulationOptions& options,
+                                          Progress* progress) {
+  const size_t n = frame_numbers.size();
+  const size_t nc = cameras.size();
+  std::vector<FrameTriangulation> frames(n);
+  std::vector<uint8_t> seen(n * nc, 0);
+  ParallelFor(0, static_cast<int64_t>(n), [&](int64_t f) {
+    const std::vector<PersonKeypoints> det = load(static_cast<size_t>(f));
+    for (size_t c = 0; c < nc && c < det.size(); ++c) seen[static_cast<size_t>(f) * nc + c] = AnyJoint(det[c]);
+    frames[static_cast<size_t>(f)] = TriangulateFrame(cameras, det, options);
+    if (progress) progress->Add(1);
+  }, 8);
+  if (progress) progress->Finish();
+  return Assemble(cameras, frame_numbers, frames, seen, seen);
+}
+
+SequenceTriangulation TriangulatePeopleSequence(const std::vector<Camera>& cameras,
+                                                const std::vector<long long>& frame_numbers,
+                                                const PeopleLoader& load, const TriangulationOptions& options,
+                                                const AssociationOptions& association, Progress* progress) {
+  constexpr size_t kBlock = 1024;
+  const size_t n = frame_numbers.size();
+  const size_t nc = cameras.size();
+  std::vector<FrameTriangulation> frames(n);
+  std::vector<uint8_t> has_people(n * nc, 0), detected(n * nc, 0);
+  PerformerTrack track;
+  long long multi = 0, lost = 0;
+  for (size_t b0 = 0; b0 < n; b0 += kBlock) {
+    const size_t bn = std::min(kBlock, n - b0);
+    std::vector<std::vector<std::vector<PersonKeypoints>>> pending(bn);
+    std::vector<uint8_t> is_pending(bn, 0);
+    // 1. Load (parallel); frames with one person per view at most are triangulated at once.
+    ParallelFor(0, static_cast<int64_t>(bn), [&](int64_t i) {
+      const size_t f = b0 + static_cast<size_t>(i);
+      std::vector<std::vector<PersonKeypoints>> people = load(f);
+      bool several = false;
+      for (size_t c = 0; c < nc && c < people.size(); ++c) {
+        has_people[f * nc + c] = !people[c].empty();
+        several = several || people[c].size() > 1;
+      }
+      if (several) {
+        pending[static_cast<size_t>(i)] = std::move(people);
+        is_pending[static_cast<size_t>(i)] = 1;
+        return;
+      }
+      std::vector<PersonKeypoints> det(nc);
+      for (size_t c = 0; c < nc && c < people.size(); ++c) {
+        if (people[c].empty()) continue;
+        det[c] = std::move(people[c][0]);
+        detected[f * nc + c] = AnyJoint(det[c]);
+      }
+      frames[f] = TriangulateFrame(cameras, det, options);
+      if (progress) progress->Add(1);
+    }, 8);
+    // 2. Association in frame order (the track runs through the single-person frames too).
+    std::vector<std::vector<PersonKeypoints>> chosen(bn);
+    for (size_t i = 0; i < bn; ++i) {
+      const size_t f = b0 + i;
+      if (!is_pending[i]) {
+        UpdateTrackFromPose(frames[f].pose, association, &track);
+        continue;
+      }
+      ++multi;
+      PerformerSelection sel = SelectPerformer(cameras, pending[i], options, association, &track);
+      if (!sel.found) ++lost;
+      for (size_t c = 0; c < nc && c < sel.detections.size(); ++c) detected[f * nc + c] = AnyJoint(sel.detections[c]);
+      chosen[i] = std::move(sel.detections);
+      pending[i].clear();
+    }
+    // 3. Triangulate the associated frames (parallel).
+    ParallelFor(0, static_cast<int64_t>(bn), [&](int64_t i) {
+      if (!is_pending[static_cast<size_t>(i)]) return;
+      frames[b0 + static_cast<size_t>(i)] = TriangulateFrame(cameras, chosen[static_cast<size_t>(i)], options);
+      if (progress) progress->Add(1);
+    }, 8);
+  }
+  if (progress) progress->Finish();
+  SequenceTriangulation out = Assemble(cameras, frame_numbers, frames, has_people, detected);
+  out.summary.frames_multi_person = multi;
+  out.summary.frames_performer_lost = lost;
   return out;
 }
 
 SequenceTriangulation TriangulateKeypointFolder(const std::vector<Camera>& cameras, const KeypointFolder& folder,
-                                                const TriangulationOptions& options, Progress* progress) {
-  auto load = [&](size_t pos) { return LoadFrameDetections(folder, cameras.size(), pos); };
-  SequenceTriangulation out = TriangulateSequence(cameras, folder.frame_numbers, load, options, progress);
+                                                const TriangulationOptions& options, Progress* progress,
+                                                const KeypointModel* model, const AssociationOptions& association) {
+  auto load = [&](size_t pos) { return LoadFramePeople(folder, cameras.size(), pos, model); };
+  SequenceTriangulation out =
+      TriangulatePeopleSequence(cameras, folder.frame_numbers, load, options, association, progress);
   out.summary.cameras_without_folder = folder.cameras_without_folder;
   return out;
 }

@@ -1,6 +1,15 @@
 // Triangulation of a whole keypoint folder, frame-parallel, with the diagnostics a user needs
-// ("which camera is bad?"): per camera the joints it offered, used and had rejected, and its
-// median reprojection error.
+// ("which camera is bad?", "why was no person triangulated?"): per camera the frames it saw the
+// performer in, the joints it offered, used and had rejected, the share of the triangulated joints
+// it contributed to, its median reprojection error, and whether it looks badly calibrated.
+//
+// Suspect cameras (a documented rule, ours): among the cameras that offered >= 20 observations,
+// camera c is suspect when
+//   (a) rejected_share(c) >= 0.5 and >= 3 x the median rejected_share of the other cameras, or
+//   (b) median_reprojection_px(c) >= 2 px and >= 3 x the median of the other cameras' medians.
+// (a) catches a bad camera under robust rejection (its rays are dropped nearly always), (b) under
+// plain least squares (--max-reprojection-px 0), where it keeps its rays but not their agreement.
+// A camera 1 degree off at 3 m misses by ~30 px at f ~ 1700 px: far beyond both.
 #pragma once
 
 #include <functional>
@@ -10,6 +19,7 @@
 #include "core/camera/camera.h"
 #include "core/io/progress.h"
 #include "core/keypoints/keypoint_folder.h"
+#include "core/keypoints/person_association.h"
 #include "core/skeleton/skeleton.h"
 #include "core/triangulation/triangulation.h"
 
@@ -17,10 +27,15 @@ namespace sbmpd {
 
 struct CameraDiagnostics {
   std::string name;
+  long long frames_with_people = 0;  // frames whose file held >= 1 person
+  long long frames_detected = 0;     // frames where the performer was seen (after association)
   long long offered = 0;    // observations at or above min_confidence
   long long used = 0;       // kept in the final solve
   long long rejected = 0;   // dropped by the robust step
   double median_reprojection_px = std::nan("");  // over the observations used
+  double contributed_share = 0;  // used / joints_triangulated: share of the 3D joints it helped make
+  double rejected_share = 0;     // rejected / offered
+  bool suspect = false;          // the rule above
 };
 
 struct TriangulationSummary {
@@ -32,7 +47,13 @@ struct TriangulationSummary {
   double median_reprojection_px = std::nan("");
   std::vector<CameraDiagnostics> cameras;  // calibration order
   std::vector<std::string> cameras_without_folder;
+  std::vector<std::string> suspect_cameras;  // names, calibration order
+  long long frames_multi_person = 0;     // frames where some view held several people (associated)
+  long long frames_performer_lost = 0;   // of those, frames where the performer was not found
 };
+
+// Fills contributed_share, rejected_share, suspect and suspect_cameras from the counts.
+void FinishDiagnostics(TriangulationSummary* summary);
 
 struct SequenceTriangulation {
   SkeletonSequence skeleton;  // extras: <Joint>_views and <Joint>_err_px (RMS reprojection, px)
@@ -48,8 +69,23 @@ SequenceTriangulation TriangulateSequence(const std::vector<Camera>& cameras,
                                           const DetectionLoader& load, const TriangulationOptions& options,
                                           Progress* progress = nullptr);
 
-// Convenience: scan + load a keypoint folder and triangulate it.
+// Per-frame people source: given a frame position, every person of every camera (BODY_25).
+using PeopleLoader = std::function<std::vector<std::vector<PersonKeypoints>>(size_t frame_pos)>;
+
+// Like TriangulateSequence, with bystanders: frames where every view holds one person at most are
+// triangulated directly (the fast path); the others go through SelectPerformer, the performer
+// being followed from frame to frame (person_association.h). Frames are processed in blocks so
+// memory stays bounded.
+SequenceTriangulation TriangulatePeopleSequence(const std::vector<Camera>& cameras,
+                                                const std::vector<long long>& frame_numbers,
+                                                const PeopleLoader& load, const TriangulationOptions& options,
+                                                const AssociationOptions& association, Progress* progress = nullptr);
+
+// Convenience: load a scanned keypoint folder (keypoints of `model`, nullptr = BODY_25) and
+// triangulate it with TriangulatePeopleSequence.
 SequenceTriangulation TriangulateKeypointFolder(const std::vector<Camera>& cameras, const KeypointFolder& folder,
-                                                const TriangulationOptions& options, Progress* progress = nullptr);
+                                                const TriangulationOptions& options, Progress* progress = nullptr,
+                                                const KeypointModel* model = nullptr,
+                                                const AssociationOptions& association = AssociationOptions());
 
 }  // namespace sbmpd
