@@ -12,7 +12,7 @@
 namespace sbmpd {
 namespace {
 
-// Keep identical to core/keypoints/models/keypoint_models.json (KeypointModel.EmbeddedCopyMatchesFile).
+// The built-in copy of core/keypoints/models/keypoint_models.json (KeypointModel.EmbeddedCopyMatchesFile).
 constexpr std::string_view kEmbedded = R"json({
   "format": "sbmpd-keypoint-models-1",
   "comment": "2D keypoint models and their map onto sbmpd's internal BODY_25 skeleton. Each model lists its keypoint names in file order; to_body25 gives, for each BODY_25 joint, the source keypoints whose mean (all must be detected; confidence = their minimum) stands for it. BODY_25 joints not listed are missing. Add a model (e.g. COCO-17) here; no code change is needed.",

@@ -33,8 +33,8 @@ struct KeypointModel {
 // not in the model's list.
 std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, const std::string& source);
 
-// The copy of core/keypoints/models/keypoint_models.json compiled into the binary (a unit test keeps
-// the two identical).
+// The copy of core/keypoints/models/keypoint_models.json compiled into the binary, used when that
+// file is not found (a unit test checks that each built-in model is in the file, identically).
 std::string_view EmbeddedKeypointModelsJson();
 
 // Where the models file is looked for when none is given: $SBMPD_KEYPOINT_MODELS if set, else

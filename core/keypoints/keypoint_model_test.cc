@@ -16,10 +16,18 @@ std::filesystem::path ModelsFileInSource() {
 }
 
 TEST(KeypointModel, EmbeddedCopyMatchesFile) {
+  // Every built-in model is in the file, identically; the file may hold more (added as data).
   const auto file = ModelsFileInSource();
   if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " not found (built from another tree)";
-  EXPECT_EQ(std::string(EmbeddedKeypointModelsJson()), ReadFile(file))
-      << "update the embedded copy in keypoint_model.cc after editing " << file;
+  const auto from_file = ParseKeypointModels(ReadFile(file), file.string());
+  const auto embedded = ParseKeypointModels(EmbeddedKeypointModelsJson(), "embedded");
+  for (const auto& [name, m] : embedded) {
+    ASSERT_TRUE(from_file.count(name)) << name << " missing from " << file;
+    const KeypointModel& f = from_file.at(name);
+    EXPECT_EQ(f.keypoints, m.keypoints) << name;
+    EXPECT_EQ(f.sources, m.sources) << name << ": update the embedded copy in keypoint_model.cc";
+  }
+  EXPECT_TRUE(embedded.count("body25") && embedded.count("body25b"));
 }
 
 TEST(KeypointModel, Body25IsIdentity) {
