@@ -7,3 +7,13 @@ foreach(case matchpoints graph loops compose cost)
             ${SBMPD_EXE} ${SBMPD_MATCHING_WORK}/${case} ${case})
   set_tests_properties(matching_${case} PROPERTIES TIMEOUT 120)
 endforeach()
+
+# The playlist preview (blender_scripts/preview_playlist.py): its plain functions with the system
+# Python, and a small stick-figure render in Blender (skipped, 77, without Blender).
+add_test(NAME matching_preview_plain
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_preview.py ${SBMPD_SOURCE_DIR} plain)
+add_test(NAME matching_preview_blender
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_preview.py ${SBMPD_SOURCE_DIR} blender
+          ${SBMPD_EXE} ${SBMPD_MATCHING_WORK}/preview)
+set_tests_properties(matching_preview_plain matching_preview_blender PROPERTIES TIMEOUT 300)
+set_tests_properties(matching_preview_blender PROPERTIES SKIP_RETURN_CODE 77)
