@@ -229,13 +229,14 @@ std::string MotionGraphDot(const MotionGraph& g) {
 }
 
 void WriteMotionGraphPng(const std::filesystem::path& path, const MotionGraph& g) {
-  const int size = 640, n = static_cast<int>(g.clip_names.size());
+  const int size = 800, n = static_cast<int>(g.clip_names.size());
   cv::Mat img(size, size, CV_8UC3, cv::Scalar(255, 255, 255));
-  const double radius = n == 1 ? 0.0 : size * 0.32, node_r = 44;
+  const double radius = n == 1 ? 0.0 : size * 0.33, node_r = 44;
+  const cv::Point2d middle(size / 2.0, size / 2.0 + 16);
   std::vector<cv::Point2d> at(n);
   for (int c = 0; c < n; ++c) {
     const double a = -M_PI / 2 + 2 * M_PI * c / std::max(1, n);
-    at[c] = {size / 2.0 + radius * std::cos(a), size / 2.0 + radius * std::sin(a)};
+    at[c] = middle + cv::Point2d(radius * std::cos(a), radius * std::sin(a));
   }
   const cv::Scalar ink(40, 40, 40), edge_ink(160, 90, 20), grey(170, 170, 170);
   auto text = [&](const std::string& s, cv::Point2d p, double scale, cv::Scalar colour) {
@@ -248,7 +249,7 @@ void WriteMotionGraphPng(const std::filesystem::path& path, const MotionGraph& g
     char label[48];
     std::snprintf(label, sizeof(label), "%lld (%.2f)", static_cast<long long>(e.count), e.min_cost);
     if (key.first == key.second) {  // loops within a clip: a ring outside the node
-      const cv::Point2d dir = n == 1 ? cv::Point2d(0, -1) : (at[key.first] - cv::Point2d(size / 2.0, size / 2.0)) / radius;
+      const cv::Point2d dir = n == 1 ? cv::Point2d(0, -1) : (at[key.first] - middle) / radius;
       const cv::Point2d c = at[key.first] + dir * (node_r + 14);
       cv::circle(img, c, 18, edge_ink, 2, cv::LINE_AA);
       text(label, c + dir * 34, 0.45, edge_ink);
@@ -257,8 +258,9 @@ void WriteMotionGraphPng(const std::filesystem::path& path, const MotionGraph& g
     const cv::Point2d a = at[key.first], b = at[key.second];
     const cv::Point2d d = (b - a) / cv::norm(b - a), side(-d.y * 8, d.x * 8);  // offset: both directions visible
     const cv::Point2d p0 = a + d * node_r + side, p1 = b - d * node_r + side;
-    cv::arrowedLine(img, p0, p1, edge_ink, 2, cv::LINE_AA, 0, 16.0 / cv::norm(p1 - p0));
-    text(label, (p0 + p1) / 2 + side * 1.8, 0.45, edge_ink);
+    cv::arrowedLine(img, p0, p1, edge_ink, 1, cv::LINE_AA, 0, 14.0 / cv::norm(p1 - p0));
+    // The label sits near the source end, where edges from one node fan out and overlap least.
+    text(label, p0 + (p1 - p0) * 0.22 + side * 1.6, 0.4, edge_ink);
   }
   for (int c = 0; c < n; ++c) {
     const bool removed = g.kept[c].empty();
