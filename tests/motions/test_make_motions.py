@@ -7,6 +7,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -14,6 +15,9 @@ import numpy as np
 SOURCE = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else \
     os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 WORK = os.path.abspath(sys.argv[2]) if len(sys.argv) > 2 else "/tmp/sbmpd_test_make_motions"
+# a folder of its own per run: several ctest runs may share one build tree
+os.makedirs(WORK, exist_ok=True)
+WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
 sys.path.insert(0, os.path.join(SOURCE, "harness"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bvh_fk  # noqa: E402
@@ -146,4 +150,7 @@ class MakeMotions(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(argv=[sys.argv[0]], verbosity=2)
+    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
+    if result.wasSuccessful():
+        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
+    sys.exit(0 if result.wasSuccessful() else 1)

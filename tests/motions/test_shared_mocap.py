@@ -6,7 +6,9 @@ Usage: test_shared_mocap.py SOURCE_DIR SHARED_DIR WORK_DIR"""
 
 import os
 import subprocess
+import shutil
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -16,6 +18,9 @@ MOCAP = os.path.join(SHARED, "mocap")
 if not os.path.isfile(os.path.join(MOCAP, "131_01.bvh")):
     print("skipped: %s/131_01.bvh not found" % MOCAP)
     sys.exit(77)
+# a folder of its own per run: several ctest runs may share one build tree
+os.makedirs(WORK, exist_ok=True)
+WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
 sys.path.insert(0, os.path.join(SOURCE, "harness"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bvh_fk  # noqa: E402
@@ -89,4 +94,7 @@ class SharedMocap(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(argv=[sys.argv[0]], verbosity=2)
+    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
+    if result.wasSuccessful():
+        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
+    sys.exit(0 if result.wasSuccessful() else 1)

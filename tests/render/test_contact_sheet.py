@@ -7,6 +7,7 @@ import os
 import shutil
 import struct
 import sys
+import tempfile
 import unittest
 import zlib
 
@@ -14,6 +15,9 @@ import numpy as np
 
 SOURCE = os.path.abspath(sys.argv[1])
 WORK = os.path.abspath(sys.argv[2])
+# a folder of its own per run: several ctest runs may share one build tree
+os.makedirs(WORK, exist_ok=True)
+WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
 sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
 import sbmpd_render  # noqa: E402
 
@@ -116,4 +120,7 @@ class ContactSheet(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(argv=[sys.argv[0]], verbosity=2)
+    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
+    if result.wasSuccessful():
+        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
+    sys.exit(0 if result.wasSuccessful() else 1)

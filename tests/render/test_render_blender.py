@@ -6,6 +6,7 @@ Raises (exit 1) on failure."""
 import os
 import shutil
 import sys
+import tempfile
 
 import bpy
 
@@ -16,8 +17,9 @@ import numpy as np  # noqa: E402
 
 import sbmpd_render  # noqa: E402
 
-shutil.rmtree(WORK, ignore_errors=True)
-os.makedirs(WORK)
+# a folder of its own per run: several ctest runs may share one build tree
+os.makedirs(WORK, exist_ok=True)
+WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
 
 # a fresh scene: a cube that moves between frames 1 and 2, two cameras, a sun
 for ob in list(bpy.data.objects):
@@ -79,4 +81,5 @@ sheet = sbmpd_render.contact_sheet(sbmpd_render.paths_for_frame(paths, 1),
 s = sbmpd_render.read_png(sheet)
 assert s.shape == (48 + 4, 2 * 64 + 6, 3), s.shape
 assert (s == 255).all(axis=2).sum() > 20  # white label pixels
+shutil.rmtree(WORK, ignore_errors=True)
 print("test_render_blender: OK (%d renders, sheet %dx%d)" % (len(paths), s.shape[1], s.shape[0]))
