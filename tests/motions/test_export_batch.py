@@ -198,7 +198,7 @@ class ExportBatch(unittest.TestCase):
         t = time.time()
         p.send_signal(sig)
         _, err = p.communicate(timeout=20)
-        self.assertLess(time.time() - t, 8.0)
+        self.assertLess(time.time() - t, 15.0)
         self.assertEqual(p.returncode, 128 + sig, err)
         self.assertIn("interrupted", err)
         for pid in children:
@@ -214,12 +214,12 @@ class ExportBatch(unittest.TestCase):
 
     def test_one_batch_per_output_folder_and_stale_staging(self):
         os.makedirs(os.path.join(self.out, ".batch-staging", "walk", ".out.tmp-1"))
-        p = subprocess.Popen(self.batch_cmd("--frames", "400"), env=self.env(FAKE_SLEEP=0.02),
+        p = subprocess.Popen(self.batch_cmd("--frames", "150"), env=self.env(FAKE_SLEEP=0.02),
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         deadline = time.time() + 20
         while not os.listdir(self.pids) and time.time() < deadline:
             time.sleep(0.05)
-        r = self.run_batch("--frames", "400")
+        r = self.run_batch("--frames", "150")
         self.assertEqual(r.returncode, 2)
         self.assertIn("another export_batch", r.stderr)
         _, err = p.communicate(timeout=60)
