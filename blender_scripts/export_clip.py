@@ -81,7 +81,12 @@ def parse_args(argv):
     ap.add_argument("--render", default=None, help="CAMS:FRAMES, e.g. all:0 or cam_00,cam_10:0,10")
     ap.add_argument("--debug-projections", action="store_true",
                     help="write debug/projections.json (Blender's world_to_camera_view of test points)")
-    args = ap.parse_args(argv)
+    # "--offset -0.5,0.2" would read as an option to argparse: glue such values on.
+    argv = list(argv)
+    for i in range(len(argv) - 1):
+        if argv[i] in ("--offset", "--yaw") and argv[i + 1].startswith("-"):
+            argv[i:i + 2] = [argv[i] + "=" + argv[i + 1], ""]
+    args = ap.parse_args([a for a in argv if a != ""])
     try:
         ox, oy = (float(v) for v in args.offset.split(","))
     except ValueError:

@@ -4,7 +4,7 @@
 Usage: test_determinism.py SOURCE_DIR WORK_DIR
 Exports a built-in clip (harness/make_motions, no ../shared needed) with openpose-like noise:
 twice with one seed (keypoint JSON, landmarks, vertices byte-identical), once with another seed
-(keypoints differ), and once turned by --yaw 90 and moved by --offset 0.5,-0.3 (landmarks and
+(keypoints differ), and once turned by --yaw 90 and moved by --offset -0.5,0.3 (landmarks and
 vertices are the first export turned about Z and moved; clip.json records yaw and offset).
 Exits 77 when Blender is missing."""
 
@@ -47,7 +47,7 @@ def export(name, *extra):
 a = export("seed11_a", "--seed", "11")
 b = export("seed11_b", "--seed", "11")
 c = export("seed12", "--seed", "12")
-r = export("seed11_yaw", "--seed", "11", "--yaw", "90", "--offset", "0.5,-0.3")
+r = export("seed11_yaw", "--seed", "11", "--yaw", "90", "--offset", "-0.5,0.3")
 
 cams = sorted(os.listdir(os.path.join(a, "keypoints")))
 check(len(cams) == 12, f"--cameras 12 keeps 12 cameras ({len(cams)})")
@@ -65,16 +65,47 @@ check(filecmp.cmp(os.path.join(a, "landmarks.csv"), os.path.join(c, "landmarks.c
       "another seed: same landmarks")
 
 ca, cr = json.load(open(os.path.join(a, "clip.json"))), json.load(open(os.path.join(r, "clip.json")))
-check(cr["yaw_deg"] == 90.0 and cr["offset_xy"] == [0.5, -0.3] and cr["seed"] == 11 and cr["noise_scale"] == 1.0
+check(cr["yaw_deg"] == 90.0 and cr["offset_xy"] == [-0.5, 0.3] and cr["seed"] == 11 and cr["noise_scale"] == 1.0
       and cr["camera_count"] == 12, "clip.json records yaw, offset, seed, noise scale, camera count")
 la = np.genfromtxt(os.path.join(a, "landmarks.csv"), delimiter=",", skip_header=1)[:, 1:].reshape(-1, 25, 3)
 lr = np.genfromtxt(os.path.join(r, "landmarks.csv"), delimiter=",", skip_header=1)[:, 1:].reshape(-1, 25, 3)
 Rz = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
-want = la @ Rz.T + [0.5, -0.3, 0]
+want = la @ Rz.T + [-0.5, 0.3, 0]
 err = np.abs(lr - want).max()
-check(err < 1e-5, f"--yaw 90 --offset 0.5,-0.3 turns and moves the landmarks (max deviation {err:.2e} m)")
+check(err < 1e-5, f"--yaw 90 --offset -0.5,0.3 turns and moves the landmarks (max deviation {err:.2e} m)")
 va, vr = np.load(os.path.join(a, "vertices.npy")), np.load(os.path.join(r, "vertices.npy"))
-err_v = np.abs(vr - (va @ Rz.T + [0.5, -0.3, 0])).max()
+err_v = np.abs(vr - (va @ Rz.T + [-0.5, 0.3, 0])).max()
 check(err_v < 1e-4, f"... and the vertices (max deviation {err_v:.2e} m)")
+# Noise: residuals of visible joints against the true projections, relative to the person's
+# height in that image, are 0.5% (robust sigma); --noise-scale 0 removes them.
+z0 = export("scale0", "--seed", "11", "--noise-scale", "0")
+sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
+import sbmpd_detections as det  # noqa: E402
+import sbmpd_rig  # noqa: E402
+
+
+def residuals(d):
+    cams = sbmpd_rig.parse_calibration_toml(open(os.path.join(d, "calibration.toml")).read())
+    rel, absolute = [], []
+    for c in cams:
+        px, z = det.project_points(la, c["R"], c["t"], c["K"], c["dist"])
+        h = np.nanmax(px[..., 1], axis=1) - np.nanmin(px[..., 1], axis=1)
+        for f in range(la.shape[0]):
+            kp = np.array(json.load(open(os.path.join(d, "keypoints", c["name"], f"{c['name']}_{f:012d}_keypoints.json")))
+                          ["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
+            vis = kp[:, 2] >= 0.5
+            r = kp[vis, :2] - px[f, vis]
+            rel.append(r / h[f])
+            absolute.append(np.abs(r))
+    return np.concatenate(rel), np.concatenate(absolute)
+
+
+rel, _ = residuals(a)
+sigma = np.median(np.abs(rel)) / 0.6745
+check(abs(sigma - 0.005) < 0.0006, f"openpose-like visible joints: robust sigma {100 * sigma:.3f}% of the person's image height (0.5%)")
+_, ab0 = residuals(z0)
+share_exact = np.mean(ab0.max(axis=1) < 1e-3)
+check(share_exact > 0.97, f"--noise-scale 0: {100 * share_exact:.1f}% of visible detections exactly at the true projection (rest: swapped labels)")
+check(json.load(open(os.path.join(z0, "clip.json")))["noise_scale"] == 0.0, "clip.json records noise_scale 0")
 print(f"{len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
