@@ -18,7 +18,7 @@ namespace {
 struct Options {
   std::vector<std::string> csvs;
   std::string clips, script, script_file, output, csv;
-  double fps = 30, threshold = 0.3, cost_per_frame = 1.0;
+  double fps = 30, threshold = 0.3, max_joint = 0, cost_per_frame = 1.0;
   int window = 2;
   int64_t blend = 4;
   bool json = false;
@@ -34,6 +34,7 @@ int Run(const Options& o) {
   CutSearchOptions co;
   co.window_m = o.window;
   co.threshold = o.threshold;
+  co.max_mean_joint_distance_m = o.max_joint;
   const CutSearchResult found = FindCutsBetweenClips(poses, co);
   ComposeOptions opt;
   opt.blend_margin_frames = o.blend;
@@ -45,6 +46,7 @@ int Run(const Options& o) {
     nlohmann::json j = {{"playlist", nlohmann::json::parse(PlaylistJson(p))},
                         {"meshing_cost", nlohmann::json::parse(MeshingCostJson(m))},
                         {"window_m", o.window}, {"threshold", o.threshold},
+                        {"max_mean_joint_distance_m", o.max_joint > 0 ? nlohmann::json(o.max_joint) : nlohmann::json()},
                         {"candidate_cuts", found.cuts.size()}, {"max_filtered_distance_m", found.max_filtered_distance_m}};
     PrintJson(j.dump(2));
     return 0;
@@ -77,6 +79,8 @@ const CommandRegistrar reg("compose", "Cheapest playlist satisfying a script suc
     sub->add_option("--script-file", o->script_file, "Read the script from a file (text or JSON)");
     sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
     sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
+    sub->add_option("--max-joint-m", o->max_joint, "Also require the mean joint distance S'/25 below this (metres; 0 = off)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
     sub->add_option("--blend-margin", o->blend, "Crossfade frames on each side of a cut")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--cost-per-frame", o->cost_per_frame, "Meshing cost of one frame (any unit)")->capture_default_str()->check(CLI::NonNegativeNumber);

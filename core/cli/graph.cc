@@ -17,7 +17,7 @@ struct Options {
   std::string clips, output, dot, png;
   double fps = 30;
   int window = 2;
-  double threshold = 0.3;
+  double threshold = 0.3, max_joint = 0;
   bool json = false, no_align = false;
 };
 
@@ -26,6 +26,7 @@ int Run(const Options& o) {
   CutSearchOptions co;
   co.window_m = o.window;
   co.threshold = o.threshold;
+  co.max_mean_joint_distance_m = o.max_joint;
   co.distance.align = !o.no_align;
   const MotionGraph g = BuildMotionGraph(set, co);
   // Everything is computed before anything is written; each file atomically.
@@ -60,6 +61,8 @@ const CommandRegistrar reg("graph", "Motion graph of a clip set (frames + cuts),
     sub->add_option("--clips", o->clips, "Clip set JSON instead of CSVs (names, skeletons, fps, labels)");
     sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
     sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
+    sub->add_option("--max-joint-m", o->max_joint, "Also require the mean joint distance S'/25 below this (metres; 0 = off)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
     sub->add_option("-o,--output", o->output, "Write the graph as JSON");
     sub->add_option("--dot", o->dot, "Write the clip-level graph as Graphviz DOT");

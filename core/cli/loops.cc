@@ -18,7 +18,7 @@ struct Options {
   std::string clips;
   double fps = 30, min_length = 0.5, max_length = -1;
   int window = 2, top = 5;
-  double threshold = 0.3;
+  double threshold = 0.3, max_joint = 0;
   bool json = false;
 };
 
@@ -29,6 +29,7 @@ int Run(const Options& o) {
   CutSearchOptions co;
   co.window_m = o.window;
   co.threshold = o.threshold;
+  co.max_mean_joint_distance_m = o.max_joint;
   const CutSearchResult found = FindCutsBetweenClips(poses, co);
   nlohmann::json clips = nlohmann::json::array();
   for (size_t c = 0; c < set.clips.size(); ++c) {
@@ -74,6 +75,8 @@ const CommandRegistrar reg("loops", "Best loops within each clip (a cut back to 
     sub->add_option("--max-length", o->max_length, "Longest loop, seconds (default: no limit)");
     sub->add_option("--top", o->top, "Loops per clip (0 = all)")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
+    sub->add_option("--max-joint-m", o->max_joint, "Also require the mean joint distance S'/25 below this (metres; 0 = off)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
     sub->add_flag("--json", o->json, "Print JSON");
     return [o] { return Run(*o); };

@@ -20,7 +20,7 @@ namespace {
 struct Options {
   std::string a, b, heatmap, clips;
   int window = 2;
-  double threshold = 0.3;
+  double threshold = 0.3, max_joint = 0;
   bool json = false, no_align = false;
 };
 
@@ -52,6 +52,7 @@ int Run(const Options& o) {
     mo.threshold = o.threshold;
     mo.same_clip = same_clip;
     for (const Cut& c : FindMatchPoints(normalized, mo)) {
+      if (!PassesMeanJointDistance(filtered(c.from, c.to), o.max_joint)) continue;
       cuts.push_back({{"from", c.from}, {"to", c.to}, {"cost", c.cost}, {"distance_m", filtered(c.from, c.to)},
                       {"from_frame_number", FrameNumber(a, c.from)}, {"to_frame_number", FrameNumber(b, c.to)}});
     }
@@ -66,7 +67,11 @@ int Run(const Options& o) {
     if (offset.back() != static_cast<int64_t>(a.size()))
       throw Error(o.clips, "the clips hold " + std::to_string(offset.back()) + " frames but " + o.a + " has " +
                                std::to_string(a.size()));
-    const CutSearchResult r = FindCutsInConcatenation(S, frames, o.window, o.threshold, &filtered);
+    CutSearchOptions co;
+    co.window_m = o.window;
+    co.threshold = o.threshold;
+    co.max_mean_joint_distance_m = o.max_joint;
+    const CutSearchResult r = FindCutsInConcatenation(S, frames, co, &filtered);
     max_value = r.max_filtered_distance_m;
     for (const ClipCut& c : r.cuts) {
       const int64_t from = offset[c.from_clip] + c.from_frame, to = offset[c.to_clip] + c.to_frame;
@@ -86,7 +91,9 @@ int Run(const Options& o) {
     nlohmann::json j = {{"format", "sbmpd-matchpoints"}, {"version", 1}, {"a", o.a},
                         {"b", same_clip ? nlohmann::json() : nlohmann::json(o.b)},
                         {"rows", S.rows()}, {"cols", S.cols()}, {"window_m", o.window},
-                        {"threshold", o.threshold}, {"align", !o.no_align}, {"same_clip", same_clip},
+                        {"threshold", o.threshold},
+                        {"max_mean_joint_distance_m", o.max_joint > 0 ? nlohmann::json(o.max_joint) : nlohmann::json()},
+                        {"align", !o.no_align}, {"same_clip", same_clip},
                         {"band", same_clip ? nlohmann::json(2 * o.window) : nlohmann::json()},
                         {"normalization", o.clips.empty() ? "max of S' over the A-B matrix"
                                                           : "max of S' over all clip blocks"},
@@ -123,6 +130,9 @@ const CommandRegistrar reg("matchpoints", "Candidate cuts A[i] -> B[j]: true loc
         ->capture_default_str()->check(CLI::Range(0, 1000));
     sub->add_option("-t,--threshold", o->threshold, "Keep minima below this normalised score")
         ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    sub->add_option("--max-joint-m", o->max_joint,
+                    "Also require the mean joint distance S'/25 below this (metres; 0 = off): an absolute "
+                    "criterion, unlike the normalised threshold")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--clips", o->clips,
                     "A is several clips concatenated: a clip set JSON giving their names and frame counts in order "
                     "(blocks are filtered and searched separately; the band applies within each clip)");

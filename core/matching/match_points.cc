@@ -56,12 +56,13 @@ void AppendBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip, int
   }
 }
 
-CutSearchResult Finish(std::vector<ClipCut> raw, double max_value, double threshold) {
+CutSearchResult Finish(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options) {
   CutSearchResult result;
   result.max_filtered_distance_m = max_value;
   for (ClipCut& c : raw) {
     c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
-    if (c.cost < threshold) result.cuts.push_back(c);
+    if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
+      result.cuts.push_back(c);
   }
   std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
     return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
@@ -185,11 +186,12 @@ CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>
       }
     }
   }
-  return Finish(std::move(raw), max_value, options.threshold);
+  return Finish(std::move(raw), max_value, options);
 }
 
 CutSearchResult FindCutsInConcatenation(const MatrixRM& distance, const std::vector<int64_t>& clip_frames,
-                                        int window_m, double threshold, MatrixRM* filtered_out) {
+                                        const CutSearchOptions& options, MatrixRM* filtered_out) {
+  const int window_m = options.window_m;
   std::vector<int64_t> offset(clip_frames.size() + 1, 0);
   for (size_t c = 0; c < clip_frames.size(); ++c) offset[c + 1] = offset[c] + clip_frames[c];
   if (offset.back() != distance.rows() || distance.rows() != distance.cols())
@@ -208,7 +210,7 @@ CutSearchResult FindCutsInConcatenation(const MatrixRM& distance, const std::vec
       AppendBlockMinima(F, static_cast<int>(p), static_cast<int>(q), window_m, p == q, &raw);
     }
   }
-  return Finish(std::move(raw), max_value, threshold);
+  return Finish(std::move(raw), max_value, options);
 }
 
 }  // namespace sbmpd

@@ -64,9 +64,18 @@ struct ClipCut {
 
 struct CutSearchOptions {
   int window_m = 2;
-  double threshold = 0.3;
+  double threshold = 0.3;  // on S' / max(S'), the poster's criterion
+  // > 0: also require the mean joint distance S' / 25 (metres; S' is scaled to 25 joints) to be
+  // below this. An absolute criterion a cut must survive whatever else is in the clip set (the
+  // normalised threshold loosens when the set holds a crouch or a jump; method.md section 6b).
+  double max_mean_joint_distance_m = 0;
   DistanceOptions distance;
 };
+
+// True when a cut of filtered distance `distance_m` passes the absolute criterion (or it is off).
+inline bool PassesMeanJointDistance(double distance_m, double max_mean_joint_distance_m) {
+  return max_mean_joint_distance_m <= 0 || distance_m / kNumJoints < max_mean_joint_distance_m;
+}
 
 struct CutSearchResult {
   std::vector<ClipCut> cuts;              // sorted by (from_clip, from_frame, to_clip, to_frame)
@@ -86,6 +95,6 @@ CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>
 // given, receives the block-wise filtered S' (metres) at the concatenation's size.
 // Throws sbmpd::Error when the layout's frame count differs from the matrix's.
 CutSearchResult FindCutsInConcatenation(const MatrixRM& distance, const std::vector<int64_t>& clip_frames,
-                                        int window_m, double threshold, MatrixRM* filtered_out = nullptr);
+                                        const CutSearchOptions& options, MatrixRM* filtered_out = nullptr);
 
 }  // namespace sbmpd

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -161,13 +162,36 @@ TEST(MatchPoints, CutsBetweenClipsNormaliseOverAllPairs) {
   EXPECT_EQ(ab, ba);
 }
 
+TEST(MatchPoints, AbsoluteMeanJointDistanceCriterion) {
+  const auto walk_a = MakeWalkingSkeleton(90, 10, 0.0);
+  const auto walk_b = MakeWalkingSkeleton(70, 0, 1.0);
+  CutSearchOptions o;
+  const auto all = FindCutsBetweenClips({&walk_a, &walk_b}, o);
+  ASSERT_GT(all.cuts.size(), 4u);
+  // Keep the cuts below the median mean joint distance: a strict, non-empty subset.
+  std::vector<double> per_joint;
+  for (const ClipCut& c : all.cuts) per_joint.push_back(c.distance_m / kNumJoints);
+  std::sort(per_joint.begin(), per_joint.end());
+  o.max_mean_joint_distance_m = per_joint[per_joint.size() / 2];
+  const auto strict = FindCutsBetweenClips({&walk_a, &walk_b}, o);
+  EXPECT_GT(strict.cuts.size(), 0u);
+  EXPECT_LT(strict.cuts.size(), all.cuts.size());
+  EXPECT_EQ(strict.max_filtered_distance_m, all.max_filtered_distance_m);
+  for (const ClipCut& c : strict.cuts) {
+    EXPECT_LT(c.distance_m / kNumJoints, o.max_mean_joint_distance_m);
+    EXPECT_NE(std::find(all.cuts.begin(), all.cuts.end(), c), all.cuts.end());
+  }
+}
+
 TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
   // Two clips side by side; the layout's blocks are filtered and searched separately.
   const int n0 = 40, n1 = 30, n = n0 + n1;
   MatrixRM D = Filled(n, n, 1.0);
   for (int i = 0; i < n; ++i) D(i, i) = 0.0;
   D(5, n0 + 20) = D(n0 + 20, 5) = 0.0;  // one excellent cross-clip pair
-  const auto r = FindCutsInConcatenation(D, {n0, n1}, 0, 0.3);
+  CutSearchOptions o;
+  o.window_m = 0;
+  const auto r = FindCutsInConcatenation(D, {n0, n1}, o);
   ASSERT_EQ(r.cuts.size(), 2u);
   EXPECT_EQ(r.cuts[0].from_clip, 0);
   EXPECT_EQ(r.cuts[0].from_frame, 5);
@@ -175,7 +199,7 @@ TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
   EXPECT_EQ(r.cuts[0].to_frame, 20);
   EXPECT_EQ(r.cuts[1].from_clip, 1);
   EXPECT_EQ(r.cuts[1].to_frame, 5);
-  EXPECT_THROW(FindCutsInConcatenation(D, {n0, n1 + 1}, 0, 0.3), Error);
+  EXPECT_THROW(FindCutsInConcatenation(D, {n0, n1 + 1}, o), Error);
 }
 
 }  // namespace

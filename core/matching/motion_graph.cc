@@ -145,6 +145,7 @@ MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchOptions& optio
   for (size_t c = 0; c < clips.clips.size(); ++c) g.clip_fps[c] = clips.clips[c].fps;
   g.window_m = options.window_m;
   g.threshold = options.threshold;
+  g.max_mean_joint_distance_m = options.max_mean_joint_distance_m;
   g.max_filtered_distance_m = r.max_filtered_distance_m;
   return g;
 }
@@ -198,7 +199,11 @@ std::string MotionGraphJson(const MotionGraph& g) {
                     {"to_clip", g.clip_names[c.to_clip]}, {"to_frame", c.to_frame}, {"cost", c.cost},
                     {"distance_m", c.distance_m}});
   const nlohmann::json j = {{"format", "sbmpd-motion-graph"}, {"version", 1}, {"window_m", g.window_m},
-                            {"threshold", g.threshold}, {"max_filtered_distance_m", g.max_filtered_distance_m},
+                            {"threshold", g.threshold},
+                            {"max_mean_joint_distance_m", g.max_mean_joint_distance_m > 0
+                                                              ? nlohmann::json(g.max_mean_joint_distance_m)
+                                                              : nlohmann::json()},
+                            {"max_filtered_distance_m", g.max_filtered_distance_m},
                             {"nodes_total", g.nodes_total}, {"nodes_kept", g.nodes_kept},
                             {"candidate_cuts", g.candidate_cuts}, {"kept_cuts", g.cuts.size()},
                             {"clips", clips}, {"removed_clips", removed}, {"cuts", cuts},

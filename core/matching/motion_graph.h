@@ -34,6 +34,7 @@ struct MotionGraph {
   // Search parameters, written into the outputs.
   int window_m = 2;
   double threshold = 0.3, max_filtered_distance_m = 0;
+  double max_mean_joint_distance_m = 0;  // 0 = criterion off
 };
 
 // Builds the frame graph of `clip_frames` with the given cuts and prunes it to its largest

@@ -78,6 +78,13 @@ def case_matchpoints(sbmpd, work):
     p3 = run([sbmpd, "matchpoints", a, "--threshold", "0.05", "--json"])
     low = json.loads(p3.stdout)["cuts"]
     check(len(low) < len(cuts) and all(c in cuts for c in low), "threshold 0.05 gives a subset")
+    # The absolute criterion keeps the cuts whose mean joint distance S'/25 is below it.
+    per_joint = sorted(c["distance_m"] / 25 for c in cuts)
+    limit = per_joint[len(per_joint) // 2]
+    strict = json.loads(run([sbmpd, "matchpoints", a, "--max-joint-m", str(limit), "--json"]).stdout)
+    check(strict["max_mean_joint_distance_m"] == limit, "criterion recorded")
+    check(0 < len(strict["cuts"]) < len(cuts), "--max-joint-m keeps a strict subset")
+    check(all(c in cuts and c["distance_m"] / 25 < limit for c in strict["cuts"]), "below the limit")
     # A against B (yawed 40 deg: alignment makes them comparable).
     p = run([sbmpd, "matchpoints", a, b, "--json"])
     jab = json.loads(p.stdout)
