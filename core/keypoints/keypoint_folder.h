@@ -41,8 +41,10 @@ KeypointFolder ScanKeypointFolder(const std::filesystem::path& root, const std::
 
 // The detections of every camera at frame_numbers[frame_pos]: one entry per calibration camera
 // (indexed like `cameras`), empty when that camera has no file or no person for the frame. When a
-// view holds several people, the one with the highest mean confidence is kept.
-// `model` (nullptr = BODY_25) gives the files' keypoint count and their map onto BODY_25.
+// view holds several people, the one with the highest mean confidence is kept (the single-person
+// rule; `sbmpd triangulate` uses LoadFramePeople and person_association.h instead, so bystanders
+// are told apart). `model` (nullptr = BODY_25) gives the files' keypoint count and their map onto
+// BODY_25.
 std::vector<PersonKeypoints> LoadFrameDetections(const KeypointFolder& folder, size_t num_cameras,
                                                  size_t frame_pos, const KeypointModel* model = nullptr);
 

@@ -85,9 +85,22 @@ int TriangulateAnchors(const std::vector<Camera>& cameras, const std::vector<std
 }
 
 // Acquisition: the best 2-view hypothesis (see the header). Returns false when none has support >= 2.
+// Mean distance between the anchors both sets have; infinity when none.
+double AnchorDistance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    if (!a[i].allFinite() || !b[i].allFinite()) continue;
+    sum += (a[i] - b[i]).norm();
+    ++n;
+  }
+  return n ? sum / n : kInf;
+}
+
 bool Acquire(const std::vector<Camera>& cameras, const std::vector<std::vector<PersonKeypoints>>& people,
              const TriangulationOptions& triangulation, const AssociationOptions& options,
-             std::vector<Eigen::Vector3d>* best_anchors) {
+             const PerformerTrack& track, std::vector<Eigen::Vector3d>* best_anchors) {
+  const bool near_track = track.valid && track.anchors_in_world.size() == options.anchor_joints.size();
   const double min_conf = triangulation.min_confidence;
   std::vector<int> views;
   for (size_t c = 0; c < people.size() && c < cameras.size(); ++c) {
@@ -129,6 +142,7 @@ bool Acquire(const std::vector<Camera>& cameras, const std::vector<std::vector<P
             }
           }
           if (!solved) continue;
+          if (near_track && !(AnchorDistance(anchors, track.anchors_in_world) <= options.reacquire_radius_m)) continue;
           double err;
           const int support = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
           if (support < 2) continue;
@@ -184,7 +198,7 @@ PerformerSelection SelectPerformer(const std::vector<Camera>& cameras,
     matched = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
   }
   if (matched < 2) {
-    if (!Acquire(cameras, people, triangulation, options, &anchors)) {
+    if (!Acquire(cameras, people, triangulation, options, *track, &anchors)) {
       if (track->valid && ++track->frames_since_seen > options.max_track_gap) track->valid = false;
       return out;
     }

@@ -13,7 +13,9 @@
 //   (at most `max_hypothesis_views` views, spread over the rig) and each pair of candidates, the
 //   anchors are triangulated from the two rays; the hypothesis supported by the most views (a view
 //   supports it when one of its candidates lies within the gate) wins, ties broken by the lower
-//   mean anchor reprojection error. It is refined and used as in a tracked frame.
+//   mean anchor reprojection error; while a track lives, only hypotheses within
+//   `reacquire_radius_m` of its anchors count (3D proximity). It is refined and used as in a
+//   tracked frame.
 // A bystander is never mixed into the skeleton: in each view one candidate at most is kept, and
 // only when it agrees with the performer's 3D anchors. (A bystander seen by more views than the
 // performer at acquisition would be taken for the performer: the rule needs the performer to be
@@ -38,6 +40,10 @@ struct AssociationOptions {
   double gate_px = 40.0;
   // A track not seen for more frames than this is dropped (the next frame acquires anew).
   int max_track_gap = 30;
+  // While a track lives, acquisition only accepts a hypothesis within this distance (metres, mean
+  // over the anchors) of where the performer was last seen, so a bystander left alone in the
+  // scene is not taken for the performer. 1 m: ~1 s of walking.
+  double reacquire_radius_m = 1.0;
   int max_hypothesis_views = 12;
   std::vector<int> anchor_joints = {1, 8};  // BODY_25 Neck, MidHip
 };

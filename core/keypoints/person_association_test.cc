@@ -118,6 +118,47 @@ TEST(PersonAssociation, TrackFollowsOnePersonWhenBothAreEverywhere) {
   }
 }
 
+TEST(PersonAssociation, ABystanderLeftAloneIsNotTakenForThePerformer) {
+  const Crowd s;
+  PerformerTrack track;
+  const TriangulationOptions tri;
+  for (size_t f = 0; f < 20; ++f) {
+    const bool performer_gone = f >= 8 && f < 13;  // leaves every view for 5 frames
+    const auto a = ProjectPose(s.cams, s.performer[f], 1.0, 1, static_cast<int64_t>(f));
+    const auto b = ProjectPose(s.cams, s.bystander[f], 1.0, 2, static_cast<int64_t>(f));
+    std::vector<std::vector<PersonKeypoints>> people(s.cams.size());
+    for (size_t c = 0; c < s.cams.size(); ++c) {
+      people[c].push_back(b[c]);
+      if (!performer_gone) people[c].push_back(a[c]);
+    }
+    const PerformerSelection sel = SelectPerformer(s.cams, people, tri, AssociationOptions(), &track);
+    if (performer_gone) {
+      EXPECT_FALSE(sel.found) << f;
+      continue;
+    }
+    ASSERT_TRUE(sel.found) << f;
+    const Pose pose = TriangulateFrame(s.cams, sel.detections, tri).pose;
+    if (f == 0) {
+      // Both are seen everywhere at the first frame: make sure we start on the performer.
+      if (MaxJointError(pose, s.performer[f]) >= 0.02) GTEST_SKIP() << "acquired the bystander first";
+    }
+    EXPECT_LT(MaxJointError(pose, s.performer[f]), 0.02) << f;
+  }
+  AssociationOptions forgetful;
+  forgetful.max_track_gap = 2;  // the track is dropped while the performer is away...
+  PerformerTrack t2;
+  int bystander_frames = 0;
+  for (size_t f = 0; f < 13; ++f) {
+    const auto a = ProjectPose(s.cams, s.performer[f], 1.0, 1, static_cast<int64_t>(f));
+    const auto b = ProjectPose(s.cams, s.bystander[f], 1.0, 2, static_cast<int64_t>(f));
+    std::vector<std::vector<PersonKeypoints>> people(s.cams.size());
+    for (size_t c = 0; c < s.cams.size(); ++c) people[c] = f < 8 ? std::vector<PersonKeypoints>{a[c], b[c]} : std::vector<PersonKeypoints>{b[c]};
+    const PerformerSelection sel = SelectPerformer(s.cams, people, tri, forgetful, &t2);
+    if (sel.found && f >= 8 && MaxJointError(TriangulateFrame(s.cams, sel.detections, tri).pose, s.bystander[f]) < 0.02) ++bystander_frames;
+  }
+  EXPECT_GT(bystander_frames, 0);  // ...then the one person left is acquired: the radius is what protects
+}
+
 TEST(PersonAssociation, NobodyAgreesIsNotFound) {
   const Crowd s;
   PerformerTrack track;
