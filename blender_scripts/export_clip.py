@@ -339,6 +339,8 @@ def export(args, tmp):
     ang = np.degrees(np.arccos(cosang))
     low = verts_out[:, :, 2].min(axis=1)
     contact = rt["contact"]
+    lbs = sbmpd_avatar.skin_points(av, np.arange(V), rt["heads"], rt["rots"])
+    lbs_err = float(np.abs(lbs - verts_out).max())
 
     if args.debug_projections:
         g = np.stack(np.meshgrid(np.linspace(-1.4, 1.4, 5), np.linspace(-1.4, 1.4, 5),
@@ -406,6 +408,7 @@ def export(args, tmp):
             "support_frame_share": float(contact.mean()),
             "bone_angle_error_deg": {"max": float(ang.max()), "mean": float(ang.mean()),
                                      "per_bone_max": {n: float(ang[:, b].max()) for b, n in enumerate(av.bone_names)}},
+            "numpy_skinning_vs_blender_max_m": lbs_err,
             "lowest_vertex_m": {"min": float(low.min()), "max": float(low.max()),
                                 "support_frames_max_abs": float(np.abs(low[contact]).max()) if contact.any() else None},
         },

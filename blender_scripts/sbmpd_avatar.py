@@ -219,13 +219,24 @@ def load_avatar(path):
     av.landmark_bone = np.array([av.bone_index[by_name[n]["bone"]] for n in BODY25_NAMES])
     av.landmark_rest = np.array([by_name[n]["rest"] for n in BODY25_NAMES], float)
     av.landmark_tolerance = np.array([by_name[n]["occlusion_tolerance_m"] for n in BODY25_NAMES])
-    # Foot vertices rigidly on a foot bone (for placing the feet on the floor).
-    av.foot_vertices = []
-    for fb in desc["foot_bones"]:
-        bi = av.bone_index[fb]
-        sel = np.where((av.weight_bones[:, 0] == bi) & (av.weight_values[:, 0] > 0.999))[0]
-        av.foot_vertices.append((bi, sel))
+    # Vertices skinned to a foot bone at all (for placing the feet on the floor).
+    foot = [av.bone_index[fb] for fb in desc["foot_bones"]]
+    av.foot_vertices = np.where((np.isin(av.weight_bones, foot) & (av.weight_values > 0)).any(axis=1))[0]
     return av
+
+
+def skin_points(av, vertex_index, heads, rots):
+    """Linear blend skinning (what Blender's armature modifier computes, no envelopes, no volume
+    preservation) of the avatar's rest vertices `vertex_index`, for posed bone heads (F,B,3) and
+    rotations (F,B,3,3). Returns (F,n,3)."""
+    v = av.vertices[vertex_index]
+    out = np.zeros((heads.shape[0], len(vertex_index), 3))
+    for k in range(MAX_WEIGHTS):
+        b = av.weight_bones[vertex_index, k]
+        w = av.weight_values[vertex_index, k]
+        local = np.einsum("nji,nj->ni", av.rest[b], v - av.head[b])
+        out += w[None, :, None] * (heads[:, b] + np.einsum("fnij,nj->fni", rots[:, b], local))
+    return out
 
 
 def pose_points(av, bone_of_point, rest_points, heads, rots):

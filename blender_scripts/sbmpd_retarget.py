@@ -193,10 +193,7 @@ def retarget(bvh, family, av, n_frames=None, yaw_deg=0.0, offset_xy=(0.0, 0.0)):
     root[:, :2] = off[:2] + scale * (pos_w[:, root_j, :2] - off[:2])
     root[:, 2] = scale * (pos[:, root_j, 2] - floor_src)
     heads = sbmpd_avatar.forward_kinematics(av, root, rots)
-    low = np.full(N, np.inf)
-    for bi, sel in av.foot_vertices:
-        pts = sbmpd_avatar.pose_points(av, np.full(len(sel), bi), av.vertices[sel], heads, rots)
-        low = np.minimum(low, pts[..., 2].min(axis=1))
+    low = sbmpd_avatar.skin_points(av, av.foot_vertices, heads, rots)[..., 2].min(axis=1)
     contact = contact_all[:N]
     corr = -low
     if contact.any():

@@ -156,7 +156,7 @@ else:
         out = os.path.join(tmp, "tri.csv")
         p = subprocess.run([SBMPD, "triangulate", "--calib", os.path.join(CLIP, "calibration.toml"),
                             "--keypoints", os.path.join(CLIP, "keypoints"), "-o", out,
-                            "--max-reprojection-px", "0", "-q"], capture_output=True, text=True)
+                            "--max-reprojection-px", "0", "--max-gap", "0", "-q"], capture_output=True, text=True)
         if p.returncode != 0:
             check(False, f"sbmpd triangulate failed ({p.returncode}): {p.stderr.strip()[:300]}")
         else:
@@ -207,6 +207,8 @@ if bvh is not None:
           f"mean {angles.mean():.4f} deg (8 limbs x {N} frames)")
 else:
     print(f"note: source {clip['source']['file']} not readable from here; limb check skipped")
+lbs = clip["retarget"].get("numpy_skinning_vs_blender_max_m")
+check(lbs is not None and lbs < 1e-4, f"Blender's deformed mesh == the plan's linear blend skinning (max {lbs} m)")
 print(f"      retarget report: {json.dumps(clip['retarget']['bone_angle_error_deg']['max'])} deg max bone error (Blender pose vs source)")
 
 # --- no explosion ---------------------------------------------------------------------------

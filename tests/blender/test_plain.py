@@ -285,6 +285,9 @@ class Avatar(unittest.TestCase):
         np.testing.assert_allclose(heads[0], av.head, atol=1e-12)
         pts = sbmpd_avatar.pose_points(av, av.landmark_bone, av.landmark_rest, heads, rots)
         np.testing.assert_allclose(pts[0], av.landmark_rest, atol=1e-12)
+        allv = np.arange(len(av.vertices))
+        np.testing.assert_allclose(sbmpd_avatar.skin_points(av, allv, heads, rots)[0], av.vertices, atol=1e-12)
+        self.assertGreater(len(av.foot_vertices), 100)
 
 
 class RetargetMath(unittest.TestCase):
