@@ -372,7 +372,7 @@ def export(args, tmp):
         export_animations=True, export_skins=True, export_all_influences=False, export_apply=False,
         export_force_sampling=True, export_frame_range=True, export_cameras=False,
         export_lights=False, export_yup=True, export_morph=False, export_materials="NONE",
-        export_nla_strips=False, export_optimize_animation_size=False)
+        export_nla_strips=False, export_optimize_animation_size=False, export_attributes=True)
     t_glb = time.time()
 
     used = [Path(__file__).resolve()] + [SCRIPT_DIR / f"{m}.py" for m in
@@ -392,6 +392,7 @@ def export(args, tmp):
         "frames": N,
         "frames_available": rt["total_frames"],
         "glb_time_of_frame": "t = frame / fps (frame 0 at t = 0)",
+        "glb_vertex_id_attribute": "_VERTEX_ID: per glb vertex, its index in vertices.npy (float)",
         "noise_profile": args.noise,
         "noise_scale": args.noise_scale,
         "seed": args.seed,

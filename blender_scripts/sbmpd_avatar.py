@@ -293,7 +293,12 @@ def build_blender_avatar(av, name="avatar"):
 
     mesh = bpy.data.meshes.new(name)
     mesh.from_pydata(av.vertices.tolist(), [], av.faces)
+    mesh.polygons.foreach_set("use_smooth", [True] * len(mesh.polygons))
     mesh.update()
+    # The Blender vertex index travels into the .glb as attribute _VERTEX_ID (float), because
+    # the glTF exporter splits and reorders vertices.
+    vid = mesh.attributes.new("vertex_id", "INT", "POINT")
+    vid.data.foreach_set("value", list(range(len(av.vertices))))
     mesh_obj = bpy.data.objects.new(name, mesh)
     bpy.context.scene.collection.objects.link(mesh_obj)
     groups = [mesh_obj.vertex_groups.new(name=n) for n in av.bone_names]

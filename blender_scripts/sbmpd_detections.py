@@ -114,7 +114,12 @@ _JSON_TEMPLATE = ('{"version":1.3,"people":[{"person_id":[-1],"pose_keypoints_2d
                   + ",".join(["%.4f"] * 75) + "]}]}\n")
 
 
+_JSON_NOBODY = '{"version":1.3,"people":[]}\n'
+
+
 def openpose_json_frames(keypoints):
-    """openpose_json for every frame of (F,25,3) keypoints; returns a list of F strings."""
-    rows = np.asarray(keypoints, float).reshape(len(keypoints), 75).tolist()
-    return [_JSON_TEMPLATE % tuple(r) for r in rows]
+    """openpose_json for every frame of (F,25,3) keypoints; returns a list of F strings. A frame
+    with no detected joint has no person (`"people":[]`), as OpenPose writes it."""
+    kp = np.asarray(keypoints, float).reshape(len(keypoints), 75)
+    anyone = (kp != 0).any(axis=1).tolist()
+    return [_JSON_TEMPLATE % tuple(r) if a else _JSON_NOBODY for r, a in zip(kp.tolist(), anyone)]

@@ -89,8 +89,10 @@ for ci, n in enumerate(names):
         continue
     for f, fn in enumerate(files):
         d = json.load(open(os.path.join(CLIP, "keypoints", n, fn)))
-        assert d["version"] == 1.3 and len(d["people"]) == 1 and d["people"][0]["person_id"] == [-1]
-        kp[ci, f] = np.array(d["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
+        assert d["version"] == 1.3 and len(d["people"]) <= 1, fn
+        if d["people"]:
+            assert d["people"][0]["person_id"] == [-1]
+            kp[ci, f] = np.array(d["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
 check(bad == 0, f"{N} keypoint files per camera named <cam>_<frame:012d>_keypoints.json")
 with open(os.path.join(CLIP, "landmarks.csv")) as fh:
     header = fh.readline().strip().split(",")
@@ -107,8 +109,30 @@ with open(os.path.join(CLIP, "avatar.glb"), "rb") as fh:
     magic, version, length = struct.unpack("<4sII", fh.read(12))
     clen, ctype = struct.unpack("<II", fh.read(8))
     gl = json.loads(fh.read(clen))
+    blen, btype = struct.unpack("<II", fh.read(8))
+    glb_bin = fh.read(blen)
+
+
+def accessor(i):
+    a = gl["accessors"][i]
+    bv = gl["bufferViews"][a["bufferView"]]
+    n = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}[a["type"]]
+    assert a["componentType"] == 5126 and bv.get("byteStride", 4 * n) == 4 * n
+    off = bv.get("byteOffset", 0) + a.get("byteOffset", 0)
+    return np.frombuffer(glb_bin, np.float32, a["count"] * n, off).reshape(a["count"], n)
 check(magic == b"glTF" and version == 2, "avatar.glb is glTF 2 binary")
 check(len(gl.get("skins", [])) == 1 and len(gl.get("animations", [])) >= 1, "avatar.glb has a skin and an animation")
+prim = gl["meshes"][0]["primitives"][0]["attributes"]
+if "_VERTEX_ID" in prim:
+    ids = accessor(prim["_VERTEX_ID"])[:, 0]
+    pos_glb = accessor(prim["POSITION"])
+    ids_i = ids.astype(int)
+    rest_y_up = av.vertices[ids_i][:, [0, 2, 1]] * [1, 1, -1]  # Blender (x, y, z) = glTF (x, -z, y)
+    err = np.abs(pos_glb - rest_y_up).max()
+    check(np.array_equal(ids, ids_i) and set(ids_i) == set(range(len(av.vertices))) and err < 1e-5,
+          f"avatar.glb _VERTEX_ID maps its {len(ids)} vertices onto all {len(av.vertices)} of vertices.npy (rest positions agree to {err:.1e} m)")
+else:
+    check(False, "avatar.glb has a _VERTEX_ID attribute")
 if gl.get("animations"):
     acc = gl["accessors"][gl["animations"][0]["samplers"][0]["input"]]
     check(abs(acc["max"][0] - (N - 1) / 30.0) < 1e-4 and abs(acc["min"][0]) < 1e-6,

@@ -91,8 +91,10 @@ def residuals(d):
         px, z = det.project_points(la, c["R"], c["t"], c["K"], c["dist"])
         h = np.nanmax(px[..., 1], axis=1) - np.nanmin(px[..., 1], axis=1)
         for f in range(la.shape[0]):
-            kp = np.array(json.load(open(os.path.join(d, "keypoints", c["name"], f"{c['name']}_{f:012d}_keypoints.json")))
-                          ["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
+            people = json.load(open(os.path.join(d, "keypoints", c["name"], f"{c['name']}_{f:012d}_keypoints.json")))["people"]
+            if not people:
+                continue
+            kp = np.array(people[0]["pose_keypoints_2d"]).reshape(25, 3)
             vis = kp[:, 2] >= 0.5
             r = kp[vis, :2] - px[f, vis]
             rel.append(r / h[f])

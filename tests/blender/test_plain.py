@@ -228,6 +228,7 @@ class Detections(unittest.TestCase):
         self.assertIn("1.2346,7.0000,0.5000", s)
         import json
         self.assertEqual(len(json.loads(s)["people"][0]["pose_keypoints_2d"]), 75)
+        self.assertEqual(json.loads(det.openpose_json(np.zeros((25, 3))))["people"], [])
 
     def test_projection_with_distortion_and_behind(self):
         R, t = np.eye(3), np.zeros(3)
