@@ -99,6 +99,12 @@ def parse_args(argv):
     return args
 
 
+def _step(rows, bvh):
+    """Source rows per exported frame: an int when rows are every k-th, else the float ratio."""
+    step = (1.0 / sbmpd_retarget.TARGET_FPS) / bvh.frame_time if len(rows) < 2 else float(rows[1] - rows[0])
+    return int(round(step)) if abs(step - round(step)) < 1e-9 else step
+
+
 def parse_render_spec(spec, cam_names, n_frames):
     if ":" not in spec:
         raise ExportError(f"--render: expected CAMS:FRAMES, got '{spec}'")
@@ -385,7 +391,8 @@ def export(args, tmp):
         "source": {"file": str(bvh_path), "name": bvh_path.name, "sha256": sha256_file(bvh_path),
                    "frames": bvh.frames, "fps": round(bvh.fps, 6),
                    "rows_used": {"first": int(rt["source_rows"][0]),
-                                 "step": int(rt["source_rows"][1] - rt["source_rows"][0]) if N > 1 else 1}},
+                                 "step": _step(rt["source_rows"], bvh),
+                                 "interpolated": bool(np.any(rt["source_rows"] != np.round(rt["source_rows"])))}},
         "skeleton_family": family["name"],
         "family_file": rel(family["path"]),
         "fps": sbmpd_retarget.TARGET_FPS,

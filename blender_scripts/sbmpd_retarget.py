@@ -102,15 +102,46 @@ def _segment_end(pos, index, to):
 
 
 def resample_indices(bvh, family):
-    """Motion rows kept: the leading T-pose frames dropped, then every k-th row (k = fps/30)."""
+    """Source motion rows sampled at 30 fps after the leading frames the family drops: every k-th
+    row when fps = k * 30, else fractional row positions (linear interpolation)."""
     k = bvh.fps / TARGET_FPS
-    if abs(k - round(k)) > 1e-3 or round(k) < 1:
-        raise RetargetError(f"{bvh.path}: frame rate {bvh.fps:.3f} fps is not a multiple of {TARGET_FPS}")
     first = int(family.get("drop_leading_frames", 0))
-    rows = np.arange(first, bvh.frames, int(round(k)))
-    if len(rows) == 0:
+    if first >= bvh.frames:
         raise RetargetError(f"{bvh.path}: no frames left after dropping {first} leading frame(s)")
-    return rows
+    if abs(k - round(k)) <= 1e-3 and round(k) >= 1:
+        return np.arange(first, bvh.frames, int(round(k))).astype(float)
+    step = TARGET_FPS ** -1 / bvh.frame_time
+    n = int(np.floor((bvh.frames - 1 - first) / step + 1e-9)) + 1
+    return first + step * np.arange(n)
+
+
+def _matrices_from_quaternions(q):
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                     np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                     np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
+def sample_source(bvh, family):
+    """The source take at 30 fps in world metres, Z up: joint positions (F,J,3), world rotations
+    (F,J,3,3) and the (possibly fractional) motion rows sampled. Fractional rows interpolate
+    positions linearly and rotations by normalised quaternion interpolation."""
+    rows = resample_indices(bvh, family)
+    if np.all(rows == np.round(rows)):
+        pos, rot = sbmpd_bvh.forward_kinematics(bvh, rows.astype(int))
+    else:
+        i0 = np.floor(rows).astype(int)
+        i1 = np.minimum(i0 + 1, bvh.frames - 1)
+        a = (rows - i0)[:, None, None]
+        p0, r0 = sbmpd_bvh.forward_kinematics(bvh, i0)
+        p1, r1 = sbmpd_bvh.forward_kinematics(bvh, i1)
+        pos = (1 - a) * p0 + a * p1
+        q0, q1 = quaternions_wxyz(r0), quaternions_wxyz(r1)
+        q1 = np.where(np.sum(q0 * q1, axis=-1, keepdims=True) < 0, -q1, q1)
+        q = (1 - a) * q0 + a * q1
+        rot = _matrices_from_quaternions(q / np.linalg.norm(q, axis=-1, keepdims=True))
+    pos, rot = sbmpd_bvh.to_z_up_metres(pos, rot, family["units_m"], family["up_axis"])
+    return pos, rot, rows
 
 
 def retarget(bvh, family, av, n_frames=None, yaw_deg=0.0, offset_xy=(0.0, 0.0)):
@@ -119,9 +150,7 @@ def retarget(bvh, family, av, n_frames=None, yaw_deg=0.0, offset_xy=(0.0, 0.0)):
     source_dirs (N,B,3) unit source segment directions (world, after yaw), source_rows (N,)
     the BVH motion rows, source_foot_height (N,) h_src - floor_src, contact (N,) bool support frames, and
     scalars scale, floor_src, centre."""
-    rows_all = resample_indices(bvh, family)
-    pos_f, rot_f = sbmpd_bvh.forward_kinematics(bvh, rows_all)
-    pos, rot = sbmpd_bvh.to_z_up_metres(pos_f, rot_f, family["units_m"], family["up_axis"])
+    pos, rot, rows_all = sample_source(bvh, family)
     rest_f, _ = sbmpd_bvh.forward_kinematics(
         sbmpd_bvh.Bvh(bvh.path, bvh.joints, np.zeros((1, bvh.motion.shape[1])), bvh.frame_time))
     rest, _ = sbmpd_bvh.to_z_up_metres(rest_f, np.eye(3)[None, None].repeat(len(bvh.joints), 1),

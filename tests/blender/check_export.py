@@ -213,9 +213,12 @@ if bvh is None:
 if bvh is not None:
     fam = [f for f in fams if f["name"] == clip["skeleton_family"]][0]
     ru = clip["source"]["rows_used"]
-    rows = ru["first"] + ru["step"] * np.arange(N)
-    pos, rot = sbmpd_bvh.forward_kinematics(bvh, rows)
-    pos, _ = sbmpd_bvh.to_z_up_metres(pos, rot, fam["units_m"], fam["up_axis"])
+    if ru.get("interpolated"):
+        pos = sbmpd_retarget.sample_source(bvh, fam)[0][:N]
+    else:
+        rows = ru["first"] + ru["step"] * np.arange(N)
+        pos, rot = sbmpd_bvh.forward_kinematics(bvh, rows)
+        pos, _ = sbmpd_bvh.to_z_up_metres(pos, rot, fam["units_m"], fam["up_axis"])
     pos = pos @ sbmpd_retarget.yaw_matrix(clip["yaw_deg"]).T
     limbs = {"upper_arm": ("Shoulder", "Elbow"), "forearm": ("Elbow", "Wrist"), "thigh": ("Hip", "Knee"), "shin": ("Knee", "Ankle")}
     angles = []

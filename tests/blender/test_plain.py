@@ -316,6 +316,21 @@ class RetargetMath(unittest.TestCase):
                       np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], 1)
         np.testing.assert_allclose(sbmpd_retarget.quaternions_wxyz(R), q, atol=1e-12)
 
+    def test_resampling_to_30_fps(self):
+        rows = "\n".join(f"{i} 10 0 0 0 0 0 0 {9 * i}" for i in range(11))
+        text = SMALL_BVH.split("MOTION")[0] + f"MOTION\nFrames: 11\nFrame Time: 0.01\n{rows}\n"
+        b = sbmpd_bvh.parse_bvh(text)
+        fam = {"drop_leading_frames": 1, "units_m": 1.0, "up_axis": "Z"}
+        pos, rot, r = sbmpd_retarget.sample_source(b, fam)
+        np.testing.assert_allclose(r, [1, 1 + 10 / 3, 1 + 20 / 3], atol=1e-12)  # row 11 would be past the end
+        np.testing.assert_allclose(pos[:, 0, 0], r, atol=1e-12)  # root x = row index
+        # The arm's Y rotation is 9 deg per row: interpolated rotations turn at the same rate.
+        ang = np.degrees(np.arctan2(rot[:, 1, 0, 2], rot[:, 1, 0, 0]))
+        np.testing.assert_allclose(ang, 9 * r, atol=0.01)  # nlerp: not exactly constant speed
+        text120 = text.replace("Frame Time: 0.01", "Frame Time: 0.0083333")
+        _, _, r120 = sbmpd_retarget.sample_source(sbmpd_bvh.parse_bvh(text120), fam)
+        np.testing.assert_array_equal(r120, [1, 5, 9])
+
     def test_families_are_complete(self):
         av = sbmpd_avatar.load_avatar(os.path.join(RIGS, "avatar.json"))
         fams = sbmpd_retarget.load_families(RIGS)

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """--rig accepts any calibration TOML of the core's format: cameras with shifted principal
-points and other focal lengths export, project like Blender, and triangulate back.
+points and other focal lengths export, project like Blender, and triangulate back. And a BVH
+whose frame rate is no multiple of 30 is resampled by interpolation.
 
 Usage: test_toml_rig.py SOURCE_DIR WORK_DIR SBMPD_EXE      (exits 77 when Blender is missing)"""
 
@@ -42,4 +43,24 @@ sub = sbmpd_rig.select_cameras(r2, c2, 4)
 ok = [c.index for c in sub] == [0, 3, 6, 9]
 print(("ok:   " if ok else "FAIL: ") + f"--cameras 4 of a 12-camera TOML keeps file positions {[c.index for c in sub]}")
 q = subprocess.run([sys.executable, os.path.join(HERE, "check_export.py"), SOURCE, out, SBMPD])
-sys.exit(0 if ok and q.returncode == 0 else 1)
+
+# A BVH at a frame rate that is no multiple of 30 (the built-in walk relabelled as 100 fps) is
+# resampled by interpolation.
+src = os.path.join(out + ".bvh", "builtin_walk.bvh")
+with open(src) as f:
+    text = f.read()
+assert "Frame Time: .0083333" in text
+bvh100 = os.path.join(WORK, "walk_100fps.bvh")
+with open(bvh100, "w") as f:
+    f.write(text.replace("Frame Time: .0083333", "Frame Time: 0.01"))
+out100 = os.path.join(WORK, "clip100")
+p = subprocess.run([sys.executable, os.path.join(HERE, "run_export.py"), SOURCE, bvh100, out100,
+                    "--frames", "10", "--cameras", "12", "--noise", "perfect", "--debug-projections"])
+if p.returncode != 0:
+    sys.exit(1)
+import json  # noqa: E402
+ru = json.load(open(os.path.join(out100, "clip.json")))["source"]["rows_used"]
+ok100 = ru["interpolated"] and abs(ru["step"] - 10 / 3) < 1e-9
+print(("ok:   " if ok100 else "FAIL: ") + f"100 fps source: rows_used {ru}")
+q100 = subprocess.run([sys.executable, os.path.join(HERE, "check_export.py"), SOURCE, out100, SBMPD])
+sys.exit(0 if ok and ok100 and q.returncode == 0 and q100.returncode == 0 else 1)
