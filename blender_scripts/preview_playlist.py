@@ -323,6 +323,7 @@ def render(points, topology, mode, fps, size, out_path, still=None):
         scene.camera = cam
 
         scene.render.engine = "BLENDER_WORKBENCH"
+        scene.display.render_aa = "FXAA"  # one sample per frame: a preview, not a final render
         scene.display.shading.light = "STUDIO"
         scene.display.shading.color_type = "MATERIAL"
         w, h = size
