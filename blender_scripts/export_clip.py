@@ -189,6 +189,57 @@ def keyframe_armature(arm_obj, av, quats, root_loc):
     return action
 
 
+def write_keypoint_files(kp_dir, names, kp_all):
+    for name, kp in zip(names, kp_all):
+        d = kp_dir / name
+        for f, text in enumerate(det.openpose_json_frames(kp)):
+            fd = os.open(d / f"{name}_{f:012d}_keypoints.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            os.write(fd, text.encode())
+            os.close(fd)
+
+
+class start_keypoint_writer:
+    """Writes the keypoint JSON files in a forked child (pure Python string formatting and file
+    writes; no bpy, no BLAS), or in-process when fork is unavailable or SBMPD_NO_FORK is set.
+    wait() returns the writer's wall time, raising ExportError if it failed."""
+
+    def __init__(self, kp_dir, names, kp_all):
+        self.t0 = time.time()
+        self.pid = None
+        if hasattr(os, "fork") and not os.environ.get("SBMPD_NO_FORK"):
+            sys.stdout.flush()
+            sys.stderr.flush()
+            pid = os.fork()
+            if pid == 0:
+                code = 0
+                try:
+                    write_keypoint_files(kp_dir, names, kp_all)
+                except BaseException as e:  # report, never return into Blender
+                    os.write(2, f"export_clip: error: keypoint writer: {e}\n".encode())
+                    code = 1
+                os._exit(code)
+            self.pid = pid
+        else:
+            write_keypoint_files(kp_dir, names, kp_all)
+        self.t_inline = time.time() - self.t0
+
+    def abort(self):
+        if self.pid is not None:
+            import signal
+            os.kill(self.pid, signal.SIGKILL)
+            os.waitpid(self.pid, 0)
+            self.pid = None
+
+    def wait(self):
+        if self.pid is None:
+            return self.t_inline
+        _, status = os.waitpid(self.pid, 0)
+        self.pid = None
+        if status != 0:
+            raise ExportError(f"writing keypoint JSON files failed (status {status})")
+        return time.time() - self.t0
+
+
 def write_debug_projections(bpy, scene, cam_objs, cams, points, path):
     from bpy_extras.object_utils import world_to_camera_view
     from mathutils import Vector
@@ -240,6 +291,7 @@ def export(args, tmp):
     av = sbmpd_avatar.load_avatar(AVATAR_FILE)
     rt = sbmpd_retarget.retarget(bvh, family, av, args.frames, args.yaw, args.offset_xy)
     N = rt["rots"].shape[0]
+    render_req = parse_render_spec(args.render, [c.name for c in cams], N) if args.render else None
     L = sbmpd_retarget.local_rotations(av, rt["rots"])
     quats = sbmpd_retarget.quaternions_wxyz(L)
     for f in range(1, N):  # sign continuity for interpolation
@@ -308,9 +360,11 @@ def export(args, tmp):
     if not np.all(np.isfinite(verts_out)) or np.abs(verts_out).max() > 100:
         raise ExportError(f"{bvh_path}: deformed mesh has non-finite or huge vertices")
 
-    # Detections.
+    # Detections (numpy, here), then their JSON files, written by a forked child process while
+    # this one writes the other outputs and the glb (2 cores); in-process where fork is missing.
     kp_dir = tmp / "keypoints"
     stats = dict(total=0, behind=0, outside=0, occluded=0, visible=0, written=0)
+    kp_all = []
     for ci, c in enumerate(cams):
         px, z = det.project_points(landmarks, c.R, c.t, c.K, c.dist)
         in_front = z > 1e-9
@@ -324,62 +378,64 @@ def export(args, tmp):
         stats["occluded"] += int(occ.sum())
         stats["visible"] += int((inside & ~occ).sum())
         stats["written"] += int((kp[..., 2] > 0).sum())
-        d = kp_dir / c.name
-        d.mkdir(parents=True)
-        for f, text in enumerate(det.openpose_json_frames(kp)):
-            fd = os.open(d / f"{c.name}_{f:012d}_keypoints.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-            os.write(fd, text.encode())
-            os.close(fd)
-    t_det = time.time()
-    cpu_det = time.process_time()
+        (kp_dir / c.name).mkdir(parents=True)
+        kp_all.append(kp)
+    writer = start_keypoint_writer(kp_dir, [c.name for c in cams], kp_all)
+    try:
+        t_det = time.time()
+        cpu_det = time.process_time()
 
-    # Calibration, landmarks, vertices.
-    (tmp / "calibration.toml").write_text(sbmpd_rig.calibration_toml(cams))
-    header = "frame," + ",".join(f"{n}_{a}" for n in det.BODY25_NAMES for a in "xyz")
-    lines = [header] + [f"{f}," + ",".join(repr(float(v)) for v in landmarks[f].reshape(-1)) for f in range(N)]
-    (tmp / "landmarks.csv").write_text("\n".join(lines) + "\n")
-    np.save(tmp / "vertices.npy", verts_out)
+        # Calibration, landmarks, vertices.
+        (tmp / "calibration.toml").write_text(sbmpd_rig.calibration_toml(cams))
+        header = "frame," + ",".join(f"{n}_{a}" for n in det.BODY25_NAMES for a in "xyz")
+        lines = [header] + [f"{f}," + ",".join(repr(float(v)) for v in landmarks[f].reshape(-1)) for f in range(N)]
+        (tmp / "landmarks.csv").write_text("\n".join(lines) + "\n")
+        np.save(tmp / "vertices.npy", verts_out)
 
-    # Retarget report: avatar bone directions (Blender) vs source segment directions.
-    cosang = np.clip(np.sum(bone_dirs * rt["source_dirs"], axis=2), -1, 1)
-    ang = np.degrees(np.arccos(cosang))
-    low = verts_out[:, :, 2].min(axis=1)
-    contact = rt["contact"]
-    lbs = sbmpd_avatar.skin_points(av, np.arange(V), rt["heads"], rt["rots"])
-    lbs_err = float(np.abs(lbs - verts_out).max())
+        # Retarget report: avatar bone directions (Blender) vs source segment directions.
+        cosang = np.clip(np.sum(bone_dirs * rt["source_dirs"], axis=2), -1, 1)
+        ang = np.degrees(np.arccos(cosang))
+        low = verts_out[:, :, 2].min(axis=1)
+        contact = rt["contact"]
+        lbs = sbmpd_avatar.skin_points(av, np.arange(V), rt["heads"], rt["rots"])
+        lbs_err = float(np.abs(lbs - verts_out).max())
 
-    if args.debug_projections:
-        g = np.stack(np.meshgrid(np.linspace(-1.4, 1.4, 5), np.linspace(-1.4, 1.4, 5),
-                                 np.linspace(0.0, 2.5, 4), indexing="ij"), -1).reshape(-1, 3)
-        pts = np.vstack([g, landmarks[0]])
-        write_debug_projections(bpy, scene, cam_objs, cams, pts, tmp / "debug" / "projections.json")
+        if args.debug_projections:
+            g = np.stack(np.meshgrid(np.linspace(-1.4, 1.4, 5), np.linspace(-1.4, 1.4, 5),
+                                     np.linspace(0.0, 2.5, 4), indexing="ij"), -1).reshape(-1, 3)
+            pts = np.vstack([g, landmarks[0]])
+            write_debug_projections(bpy, scene, cam_objs, cams, pts, tmp / "debug" / "projections.json")
 
-    # Renders (sbmpd_render, another module of this folder).
-    if args.render:
-        names, frames = parse_render_spec(args.render, [c.name for c in cams], N)
-        try:
-            import sbmpd_render
-        except ImportError as e:
-            raise ExportError(f"--render needs blender_scripts/sbmpd_render.py ({e})")
-        by_name = {o.name: o for o in cam_objs}
-        paths = sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"))
-        if len(names) > 1 and hasattr(sbmpd_render, "contact_sheet"):
-            for f in frames:
-                sbmpd_render.contact_sheet(sbmpd_render.paths_for_frame(paths, f),
-                                           str(tmp / "renders" / f"contact_sheet_{f:06d}.png"))
+        # Renders (sbmpd_render, another module of this folder).
+        if args.render:
+            names, frames = render_req
+            try:
+                import sbmpd_render
+            except ImportError as e:
+                raise ExportError(f"--render needs blender_scripts/sbmpd_render.py ({e})")
+            by_name = {o.name: o for o in cam_objs}
+            paths = sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"))
+            if len(names) > 1 and hasattr(sbmpd_render, "contact_sheet"):
+                for f in frames:
+                    sbmpd_render.contact_sheet(sbmpd_render.paths_for_frame(paths, f),
+                                               str(tmp / "renders" / f"contact_sheet_{f:06d}.png"))
 
-    # The animated, skinned avatar.
-    scene.frame_set(0)
-    for o in bpy.data.objects:
-        o.select_set(o in (arm_obj, mesh_obj))
-    bpy.context.view_layer.objects.active = arm_obj
-    bpy.ops.export_scene.gltf(
-        filepath=str(tmp / "avatar.glb"), export_format="GLB", use_selection=True,
-        export_animations=True, export_skins=True, export_all_influences=False, export_apply=False,
-        export_force_sampling=True, export_frame_range=True, export_cameras=False,
-        export_lights=False, export_yup=True, export_morph=False, export_materials="NONE",
-        export_nla_strips=False, export_optimize_animation_size=False, export_attributes=True)
-    t_glb = time.time()
+        # The animated, skinned avatar.
+        scene.frame_set(0)
+        for o in bpy.data.objects:
+            o.select_set(o in (arm_obj, mesh_obj))
+        bpy.context.view_layer.objects.active = arm_obj
+        bpy.ops.export_scene.gltf(
+            filepath=str(tmp / "avatar.glb"), export_format="GLB", use_selection=True,
+            export_animations=True, export_skins=True, export_all_influences=False, export_apply=False,
+            export_force_sampling=True, export_frame_range=True, export_cameras=False,
+            export_lights=False, export_yup=True, export_morph=False, export_materials="NONE",
+            export_nla_strips=False, export_optimize_animation_size=False, export_attributes=True)
+        t_glb = time.time()
+    except BaseException:
+        writer.abort()
+        raise
+    t_json = writer.wait()
 
     used = [Path(__file__).resolve()] + [SCRIPT_DIR / f"{m}.py" for m in
                                          ("sbmpd_bvh", "sbmpd_rig", "sbmpd_avatar", "sbmpd_retarget", "sbmpd_detections")]
@@ -433,14 +489,15 @@ def export(args, tmp):
           f"bone angle error max {ang.max():.4f} deg")
     print("export_clip: per-frame loop: evaluate %.1f ms, landmarks %.1f ms, bvhtree %.1f ms, rays %.1f ms" % tuple(1000 * prof / N))
     per_frame = t_det - t_loop
-    cpu_total = time.process_time() - cpu_start
+    ch = os.times()
+    cpu_total = time.process_time() - cpu_start + ch.children_user + ch.children_system
     print(f"export_clip: timing: parse+retarget {t_retarget - t_start:.2f} s, frames (pose, mesh, occlusion) "
-          f"{t_frames - t_loop:.2f} s, detections+json {t_det - t_frames:.2f} s, glb {t_glb - t_det:.2f} s, "
-          f"total {t_end - t_start:.2f} s wall, {cpu_total:.2f} s CPU")
-    print(f"export_clip: rate: {N / max(per_frame, 1e-9):.1f} frames/s wall, "
-          f"{N / max(cpu_det - cpu_loop, 1e-9):.1f} frames/s CPU, for the per-frame stages ({C} cameras, occlusion, "
-          f"JSON); {N / max(t_end - t_start, 1e-9):.1f} frames/s wall, {N / max(cpu_total, 1e-9):.1f} frames/s CPU "
-          f"overall (scene setup and glb included, Blender start-up not)")
+          f"{t_frames - t_loop:.2f} s, detections {t_det - t_frames:.2f} s, glb {t_glb - t_det:.2f} s, "
+          f"keypoint JSON (in parallel) {t_json:.2f} s, total {t_end - t_start:.2f} s wall, {cpu_total:.2f} s CPU")
+    print(f"export_clip: rate: {N / max(t_end - t_start, 1e-9):.1f} frames/s wall, "
+          f"{N / max(cpu_total, 1e-9):.1f} frames/s CPU, overall ({C} cameras, occlusion, JSON, glb and scene "
+          f"setup included, Blender start-up not); per-frame loop and detections alone "
+          f"{N / max(per_frame, 1e-9):.1f} frames/s wall, {N / max(cpu_det - cpu_loop, 1e-9):.1f} frames/s CPU")
     return clip
 
 
