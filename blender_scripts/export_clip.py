@@ -11,6 +11,13 @@ left and the process exits 1 with one line "export_clip: error: <file>: <problem
   vertices.npy, avatar.glb, clip.json, and with --render renders/, with --debug-projections
   debug/projections.json (Blender's own world_to_camera_view of test points, in OpenCV pixels).
 
+Details of the outputs: a keypoint file whose frame has no detected joint holds "people":[] (as
+OpenPose writes it); frame f of every output is source time f/30 s after the family's dropped
+leading frames (every k-th row for k*30 fps sources, interpolated otherwise); avatar.glb carries
+per vertex the attribute _VERTEX_ID, its index in vertices.npy (the exporter reorders vertices);
+--cameras N follows the rule in the rig file's "subset" section (evenly spaced file positions for a
+calibration TOML given as --rig).
+
 Pipeline: BVH (sbmpd_bvh) -> family mapping + retarget onto the avatar (sbmpd_retarget) ->
 Blender armature keyed per frame (sbmpd_avatar) -> per frame: evaluated mesh -> vertices,
 landmarks, occlusion rays against a BVHTree of the deformed mesh -> detections (sbmpd_detections,
@@ -101,8 +108,11 @@ def parse_args(argv):
 
 def _step(rows, bvh):
     """Source rows per exported frame: an int when rows are every k-th, else the float ratio."""
-    step = (1.0 / sbmpd_retarget.TARGET_FPS) / bvh.frame_time if len(rows) < 2 else float(rows[1] - rows[0])
-    return int(round(step)) if abs(step - round(step)) < 1e-9 else step
+    if len(rows) >= 2:
+        step = float(rows[1] - rows[0])
+        return int(round(step)) if step == round(step) else step
+    k = bvh.fps / sbmpd_retarget.TARGET_FPS  # same rule as sbmpd_retarget.resample_indices
+    return int(round(k)) if abs(k - round(k)) <= 1e-3 and round(k) >= 1 else 1.0 / (sbmpd_retarget.TARGET_FPS * bvh.frame_time)
 
 
 def parse_render_spec(spec, cam_names, n_frames):

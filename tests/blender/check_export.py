@@ -216,7 +216,7 @@ if bvh is not None:
     if ru.get("interpolated"):
         pos = sbmpd_retarget.sample_source(bvh, fam)[0][:N]
     else:
-        rows = ru["first"] + ru["step"] * np.arange(N)
+        rows = (ru["first"] + ru["step"] * np.arange(N)).astype(int)
         pos, rot = sbmpd_bvh.forward_kinematics(bvh, rows)
         pos, _ = sbmpd_bvh.to_z_up_metres(pos, rot, fam["units_m"], fam["up_axis"])
     pos = pos @ sbmpd_retarget.yaw_matrix(clip["yaw_deg"]).T
