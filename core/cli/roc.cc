@@ -15,9 +15,11 @@
 
 #include "core/cli/command.h"
 #include "core/evaluation/protocols.h"
+#include "core/groundtruth/tgt.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/io/npy.h"
+#include "core/similarity/temporal_filter.h"
 
 namespace sbmpd::cli {
 namespace {
@@ -25,7 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Options {
-  std::string score, truth, blocks, out, title, plot_script;
+  std::string score, truth, blocks, out, title, plot_script, save_score;
+  int filter_window = -1;
   double threshold = 0.3, strict_m = 0.05;
   bool truth_is_metres = false, json = false, no_plot = false;
   int64_t exclude_band = 4;
@@ -98,7 +101,7 @@ int RunScript(const std::vector<std::string>& args) {
 }
 
 int Run(const Options& o) {
-  const MatrixRM score = ReadNpyMatrix(o.score);
+  MatrixRM score = ReadNpyMatrix(o.score);
   const MatrixRM truth = ReadNpyMatrix(o.truth);
   if (score.rows() != truth.rows() || score.cols() != truth.cols()) {
     throw Error(o.truth, "shape " + std::to_string(truth.rows()) + " x " + std::to_string(truth.cols()) +
@@ -114,6 +117,13 @@ int Run(const Options& o) {
     throw Error(o.blocks, "clips cover " + std::to_string(blocks.back().end) + " frames but " + o.score + " has " +
                               std::to_string(score.rows()));
   }
+  if (o.filter_window >= 0) {
+    // An unfiltered S over clips concatenated (e.g. `similarity ALL.csv --window 0`): the
+    // detector's temporal filter within each clip pair's block, as `similarity A B` would give.
+    std::vector<int64_t> frames;
+    for (const ClipBlock& b : blocks) frames.push_back(b.frames());
+    score = FilterClipBlocks(score, frames, o.filter_window);
+  }
   ProtocolOptions po;
   po.threshold = o.threshold;
   po.truth_is_metres = o.truth_is_metres;
@@ -128,6 +138,7 @@ int Run(const Options& o) {
 
   // Everything computed: now the outputs, each under a temporary name until all are written.
   fs::create_directories(o.out);
+  if (!o.save_score.empty()) WriteNpyMatrix(o.save_score, NormalizeByMax(score));
   const fs::path csv = fs::path(o.out) / "roc.csv", js = fs::path(o.out) / "auc.json", png = fs::path(o.out) / "roc.png";
   std::vector<std::pair<std::string, const ProtocolRoc*>> curves = {
       {"all_pairs", &r.all_pairs}, {"self_similarity", &r.self_similarity},
@@ -245,6 +256,10 @@ const CommandRegistrar reg("roc", "ROC curve and exact AUC of a score matrix aga
     sub->add_option("--exclude-band", o->exclude_band, "Off-band protocols leave out |i-j| <= K (2m)")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--blocks", o->blocks, "clips.json: the clips' frame ranges (self-similarity, per clip)");
     sub->add_option("-o,--out", o->out, "Output folder: roc.csv, auc.json, roc.png")->required();
+    sub->add_option("--filter-window", o->filter_window,
+                    "The score is unfiltered: apply the temporal filter (this m) within each clip pair block of --blocks first")
+        ->check(CLI::Range(0, 1000));
+    sub->add_option("--save-score", o->save_score, "Write the (filtered) score normalised by its maximum (.npy)");
     sub->add_option("--max-points", o->max_points, "Thin each curve in roc.csv to ~N points (0 = every threshold)")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--title", o->title, "Plot title");
     sub->add_option("--plot-script", o->plot_script, "Plotting script (default: $SBMPD_PLOT_ROC or harness/plot_roc)");

@@ -129,6 +129,14 @@ check(json.loads(p.stdout)["auc"]["all_pairs"] == 1.0, "truth as score: AUC 1")
 p = sbmpd("roc", "--score", w("rev.npy"), "--truth", w("Ta.npy"), "-o", w("roc_rev"), "--json", "--no-plot")
 check(json.loads(p.stdout)["auc"]["all_pairs"] == 0.0, "reversed score: AUC 0")
 
+# --- --filter-window: an unfiltered S filtered inside roc equals `similarity --window 2`
+sbmpd("similarity", w("skel.csv"), "--window", "0", "-o", w("S0.npy"))
+p = sbmpd("roc", "--score", w("S0.npy"), "--truth", w("Ta.npy"), "--filter-window", "2", "--save-score",
+          w("S_saved.npy"), "-o", w("roc_fw"), "--json", "--no-plot")
+check(np.allclose(np.load(w("S_saved.npy")), S / np.nanmax(S), rtol=0, atol=1e-12),
+      "roc --filter-window reproduces the detector's filtered, normalised score")
+check(json.loads(p.stdout)["auc"]["all_pairs"] == auc["all_pairs"], "same AUC through --filter-window")
+
 # --- errors: one line naming the file, non-zero, no outputs
 np.save(w("small.npy"), np.zeros((5, 5)))
 p = sbmpd("roc", "--score", w("S.npy"), "--truth", w("small.npy"), "-o", w("bad1"), ok=False)
