@@ -5,30 +5,11 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/text.h"
 #include "core/skeleton/skeleton.h"
 
 namespace sbmpd {
 namespace {
-
-std::vector<std::string> SplitCsvLine(const std::string& line) {
-  std::vector<std::string> cells;
-  std::string cell;
-  for (char c : line) {
-    if (c == ',') {
-      cells.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  cells.push_back(cell);
-  return cells;
-}
-
-std::string Trim(const std::string& s) {
-  size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
 
 void AppendNumber(std::string& out, double v) {
   if (!std::isfinite(v)) return;  // empty cell
@@ -44,7 +25,7 @@ SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
   std::istringstream in(ReadFile(path));
   std::string line;
   if (!std::getline(in, line)) throw Error(p, "empty file (expected a skeleton CSV header)");
-  std::vector<std::string> header = SplitCsvLine(line);
+  std::vector<std::string> header = SplitLine(line, ',');
   for (auto& h : header) h = Trim(h);
   const auto& names = Body25JointNames();
   if (header.size() < 1 + 3 * kNumJoints || header[0] != "frame") {
@@ -66,7 +47,7 @@ SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (Trim(line).empty()) continue;
-    std::vector<std::string> cells = SplitCsvLine(line);
+    std::vector<std::string> cells = SplitLine(line, ',');
     if (cells.size() != header.size()) {
       throw Error(p, "line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
                          " cells, header has " + std::to_string(header.size()));

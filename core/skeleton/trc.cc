@@ -7,29 +7,10 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/text.h"
 
 namespace sbmpd {
 namespace {
-
-std::vector<std::string> SplitTabs(const std::string& line) {
-  std::vector<std::string> cells;
-  std::string cell;
-  for (char c : line) {
-    if (c == '\t') {
-      cells.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  cells.push_back(cell);
-  return cells;
-}
-
-std::string Trim(const std::string& s) {
-  const size_t b = s.find_first_not_of(" \r"), e = s.find_last_not_of(" \r");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
 
 // Parses a number; empty or "nan" (any case) give NaN. Returns false when not a number.
 bool ParseNumber(const std::string& cell, double* v) {
@@ -65,9 +46,9 @@ TrcData ReadTrc(const std::filesystem::path& path) {
   next("the PathFileType line");
   if (line.rfind("PathFileType", 0) != 0) fail("not a TRC file (expected 'PathFileType')");
   next("the header keys");
-  const std::vector<std::string> keys = SplitTabs(line);
+  const std::vector<std::string> keys = SplitLine(line, '\t');
   next("the header values");
-  const std::vector<std::string> values = SplitTabs(line);
+  const std::vector<std::string> values = SplitLine(line, '\t');
   TrcData out;
   long long num_frames = -1, num_markers = -1;
   for (size_t i = 0; i < keys.size(); ++i) {
@@ -93,7 +74,7 @@ TrcData ReadTrc(const std::filesystem::path& path) {
   else if (out.units == "cm") scale = 1e-2;
   else if (out.units != "m") fail("unknown Units '" + out.units + "' (expected m, cm or mm)");
   next("the marker names");
-  const std::vector<std::string> names = SplitTabs(line);
+  const std::vector<std::string> names = SplitLine(line, '\t');
   if (names.size() < 2 || Trim(names[0]) != "Frame#") fail("marker line must start with 'Frame#\\tTime'");
   for (size_t i = 2; i < names.size(); ++i) {
     const std::string n = Trim(names[i]);
@@ -107,7 +88,7 @@ TrcData ReadTrc(const std::filesystem::path& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (Trim(line).empty()) continue;
-    std::vector<std::string> cells = SplitTabs(line);
+    std::vector<std::string> cells = SplitLine(line, '\t');
     while (cells.size() > 2 + 3 * m && Trim(cells.back()).empty()) cells.pop_back();
     if (cells.size() != 2 + 3 * m) fail(std::to_string(cells.size()) + " fields, expected " + std::to_string(2 + 3 * m));
     double frame = 0, time = 0;
