@@ -14,6 +14,7 @@ import sys
 SOURCE, BVH, OUT = sys.argv[1], sys.argv[2], os.path.abspath(sys.argv[3])
 EXTRA = sys.argv[4:]
 
+shutil.rmtree(OUT, ignore_errors=True)  # a skipped export leaves no stale clip to check
 blender = shutil.which("blender")
 if not blender:
     print("skipped: blender is not installed (harness/install-deps installs it)")
@@ -28,7 +29,6 @@ if BVH.startswith("builtin:"):
 if not os.path.isfile(BVH):
     print(f"skipped: {BVH} not found (../shared/mocap is not in a fresh clone)")
     sys.exit(77)
-shutil.rmtree(OUT, ignore_errors=True)
 cmd = [blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
        os.path.join(SOURCE, "blender_scripts", "export_clip.py"), "--", "--bvh", BVH, "--out", OUT] + EXTRA
 p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
