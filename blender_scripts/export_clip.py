@@ -57,6 +57,14 @@ class ExportError(Exception):
     pass
 
 
+class Interrupted(Exception):
+    """SIGTERM / SIGINT: the export stops and removes its temporary folder."""
+
+
+def _on_signal(signum, frame):
+    raise Interrupted(f"interrupted by signal {signum}")
+
+
 def sha256_file(path):
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -519,6 +527,9 @@ def main(argv):
         return 1
     except SystemExit as e:  # argparse
         return int(e.code or 0) and 1
+    import signal
+    signal.signal(signal.SIGTERM, _on_signal)
+    signal.signal(signal.SIGINT, _on_signal)
     out = Path(args.out).resolve()
     tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
     old = out.parent / f".{out.name}.old-{os.getpid()}"
@@ -538,7 +549,7 @@ def main(argv):
         if old.exists() and not out.exists():
             old.rename(out)
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        if isinstance(e, (sbmpd_bvh.BvhError, sbmpd_retarget.RetargetError, ExportError)):
+        if isinstance(e, (sbmpd_bvh.BvhError, sbmpd_retarget.RetargetError, ExportError, Interrupted)):
             print(f"export_clip: error: {msg}", file=sys.stderr)
         else:
             print(f"export_clip: error: {type(e).__name__}: {msg}", file=sys.stderr)

@@ -67,5 +67,25 @@ p = subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", 
                     os.path.join(SOURCE, "blender_scripts", "export_clip.py"), "--", "--out", keep, "--bvh", broken],
                    capture_output=True, text=True, timeout=300)
 check(p.returncode == 1 and os.path.isfile(os.path.join(keep, "marker")), "failed export keeps an existing folder")
+# SIGTERM in the middle of an export: exit 1, no output folder, no temporary folder.
+bvh = os.path.join(WORK, "walk.bvh.d")
+subprocess.run([sys.executable, os.path.join(SOURCE, "harness", "make_motions"), "--out", bvh, "--only", "builtin_walk"],
+               check=True, stdout=subprocess.DEVNULL)
+out = os.path.join(WORK, "out_interrupted")
+proc = subprocess.Popen(["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+                         os.path.join(SOURCE, "blender_scripts", "export_clip.py"), "--", "--out", out,
+                         "--bvh", os.path.join(bvh, "builtin_walk.bvh")],
+                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+import time  # noqa: E402
+deadline = time.time() + 120
+while time.time() < deadline and not any(".out_interrupted.tmp-" in n for n in os.listdir(WORK)):
+    time.sleep(0.05)
+time.sleep(0.5)
+proc.terminate()
+_, err = proc.communicate(timeout=120)
+err_lines = [l for l in err.splitlines() if l.startswith("export_clip: error:")]
+print(f"      SIGTERM: exit {proc.returncode}: {err_lines[0] if err_lines else err.strip()[-300:]}")
+left = [n for n in os.listdir(WORK) if "out_interrupted" in n]
+check(proc.returncode == 1 and not left, f"SIGTERM during an export: exit 1, nothing left behind ({left})")
 print(f"{len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
