@@ -337,8 +337,6 @@ def export(args, tmp):
     landmarks = np.zeros((N, 25, 3))
     occluded = np.zeros((N, C, 25), bool)
     bone_dirs = np.zeros((N, len(av.bone_names), 3))
-    Rs = np.array([c.R for c in cams])
-    ts = np.array([c.t for c in cams])
     centres = np.array([c.centre for c in cams])
     ray_origins = [Vector(o) for o in centres for _ in range(25)]
     lm_local = np.einsum("pji,pj->pi", av.rest[av.landmark_bone], av.landmark_rest - av.head[av.landmark_bone])

@@ -156,9 +156,6 @@ def load_avatar(path):
     av.path = str(path)
     av.description = desc
     bones = _expand_mirror(desc["bones"], ["head", "tail"], ["name", "parent"])
-    for b in bones:
-        if _is_left(b["name"]):
-            pass
     av.bone_names = [b["name"] for b in bones]
     av.bone_index = {n: i for i, n in enumerate(av.bone_names)}
     av.parent = [av.bone_index[b["parent"]] if b["parent"] else -1 for b in bones]

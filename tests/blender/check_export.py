@@ -16,7 +16,6 @@ Checks, printing the measured numbers:
 - no frame explodes (finite, no vertex jumps > 0.5 m between frames, no edge stretched > 2x).
 Exits 77 when the clip folder is missing because its export was skipped."""
 
-import glob
 import json
 import os
 import struct
