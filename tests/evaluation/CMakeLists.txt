@@ -10,3 +10,12 @@ add_test(NAME evaluation_tgt_roc
           ${SBMPD_EXE} ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/tgt_roc)
 set_tests_properties(evaluation_tgt_roc PROPERTIES TIMEOUT 120)
 
+add_test(NAME evaluation_benchmark_builtin
+  COMMAND ${SBMPD_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_benchmark.py builtin
+          ${SBMPD_EXE} ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/benchmark_builtin)
+add_test(NAME evaluation_benchmark_gate
+  COMMAND ${SBMPD_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_benchmark.py gate
+          ${SBMPD_EXE} ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/benchmark_gate ${SBMPD_SHARED_DIR})
+set_tests_properties(evaluation_benchmark_builtin evaluation_benchmark_gate PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(evaluation_benchmark_builtin PROPERTIES TIMEOUT 600)
+set_tests_properties(evaluation_benchmark_gate PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)

@@ -18,7 +18,9 @@ import sys
 
 import numpy as np
 
-exe, source, work = sys.argv[1], sys.argv[2], sys.argv[3]
+exe, source, work_base = sys.argv[1], sys.argv[2], sys.argv[3]
+# A work folder of its own per run (several ctest runs may share one build tree); removed on success.
+work = os.path.join(work_base, "run-%d" % os.getpid())
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
 failures = []
@@ -157,5 +159,6 @@ check(p.returncode != 0 and "other_mesh.npy" in p.stderr and not os.path.exists(
       "vertex count mismatch error: %r" % p.stderr)
 
 if failures:
-    sys.exit("%d check(s) failed" % len(failures))
+    sys.exit("%d check(s) failed (outputs kept in %s)" % (len(failures), work))
+shutil.rmtree(work, ignore_errors=True)
 print("ok")
