@@ -216,7 +216,7 @@ def parse_bvh(text, path="<bvh>"):
     return Bvh(path, joints, motion, frame_time)
 
 
-def _axis_rotations(axis, degrees):
+def axis_rotations(axis, degrees):
     """(F,3,3) rotation matrices about one axis ('X','Y','Z') for an array of angles."""
     a = np.radians(degrees)
     c, s = np.cos(a), np.sin(a)
@@ -244,7 +244,7 @@ def forward_kinematics(bvh, frames=None):
         for k, ch in enumerate(joint.channels):
             col = motion[:, joint.channel_index + k]
             if ch.endswith("rotation"):
-                local = local @ _axis_rotations(ch[0], col)
+                local = local @ axis_rotations(ch[0], col)
             else:
                 translation[:, "XYZ".index(ch[0])] = col
         if joint.parent < 0:

@@ -44,7 +44,7 @@ class Bvh(unittest.TestCase):
         self.assertNotEqual(text, SMALL_BVH)
         b = sbmpd_bvh.parse_bvh(text)
         _, rot = sbmpd_bvh.forward_kinematics(b)
-        R = sbmpd_bvh._axis_rotations
+        R = sbmpd_bvh.axis_rotations
         want = R("Z", np.array([30.0]))[0] @ R("X", np.array([40.0]))[0] @ R("Y", np.array([50.0]))[0]
         np.testing.assert_allclose(rot[1, 1], want, atol=1e-12)
 

@@ -53,10 +53,10 @@ def measure(path):
     pos = bvh_fk.positions_m(bvh)
     names = [j.name for j in bvh.joints]
     if fam == "A":
-        toes = [names.index(n) for n in ("LeftToe", "RightToe", "LeftToe_End", "RightToe_End")]
+        toes = [names.index(n) for n in ("LeftToe", "RightToe", "LeftToe_end", "RightToe_end")]
         ankles = [names.index("LeftAnkle"), names.index("RightAnkle")]
     else:
-        toes = [names.index(n) for n in ("lFoot_End", "rFoot_End")]
+        toes = [names.index(n) for n in ("lFoot_end", "rFoot_end")]
         ankles = [names.index("lFoot"), names.index("rFoot")]
     root = pos[:, 0]
     dt = bvh.frame_time
@@ -67,7 +67,7 @@ def measure(path):
         win = np.linalg.norm(root[w:, [0, 2]] - root[:-w, [0, 2]], axis=1) / (w * dt)
     else:
         win = np.zeros(0)
-    rot_cols = [j.channel_start + k for j in bvh.joints for k, c in enumerate(j.channels)
+    rot_cols = [j.channel_index + k for j in bvh.joints for k, c in enumerate(j.channels)
                 if c.endswith("rotation")]
     flips = float(np.abs(np.diff(bvh.motion[:, rot_cols], axis=0)).max()) if bvh.frames > 1 else 0.0
     lowest = pos[:, :, 1].min(axis=1)

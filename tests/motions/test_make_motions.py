@@ -70,9 +70,9 @@ class MakeMotions(unittest.TestCase):
                 text = f.read()
             self.assertIn("\nFrame Time: .0083333\n", text)
             # rest pose: arms hang down (fingers well below the shoulders, near the shoulder's x)
-            rest = bvh_fk.Bvh(bvh.joints, np.zeros((1, 96)), bvh.frame_time)
+            rest = bvh_fk.Bvh(bvh.path, bvh.joints, np.zeros((1, 96)), bvh.frame_time)
             pos = bvh_fk.positions_m(rest)[0]
-            sh, fi = pos[names.index("LeftShoulder")], pos[names.index("LFingers_End")]
+            sh, fi = pos[names.index("LeftShoulder")], pos[names.index("LFingers_end")]
             self.assertLess(fi[1], sh[1] - 0.6)
             self.assertLess(abs(fi[0] - sh[0]), 0.05)
             # height of an adult: top of head 1.65-1.85 m above the feet at rest

@@ -59,9 +59,9 @@ class SharedMocap(unittest.TestCase):
         self.assertGreater(low.min(), -0.6)
         self.assertLess(low.max(), 1.5)
         # rest pose: arms hang down along -Y
-        rest = bvh_fk.Bvh(bvh.joints, np.zeros((1, bvh.motion.shape[1])), bvh.frame_time)
+        rest = bvh_fk.Bvh(bvh.path, bvh.joints, np.zeros((1, bvh.motion.shape[1])), bvh.frame_time)
         rp = bvh_fk.positions_m(rest)[0]
-        self.assertLess(rp[names.index("LFingers_End"), 1], rp[names.index("LeftShoulder"), 1] - 0.4)
+        self.assertLess(rp[names.index("LFingers_end"), 1], rp[names.index("LeftShoulder"), 1] - 0.4)
 
     def test_builtin_clips_share_131_01_layout(self):
         out = os.path.join(WORK, "builtin")
