@@ -1,6 +1,11 @@
 #include "core/keypoints/openpose_json.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 
 #include <simdjson.h>
@@ -78,14 +83,29 @@ std::vector<PersonKeypoints> ParseOpenPoseJson(std::string_view json, const std:
 }
 
 std::vector<PersonKeypoints> ReadOpenPoseJson(const std::filesystem::path& path, int n) {
-  const std::string p = path.string();
-  simdjson::padded_string padded;
-  const auto load_err = simdjson::padded_string::load(p).get(padded);
-  if (load_err) throw Error(p, "cannot read file");
+  // Hot path (53 files per frame): one open/read/close into a reused, padded thread-local
+  // buffer, instead of padded_string::load's stdio calls and a fresh allocation per file.
+  thread_local std::vector<char> buffer(1 << 16);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(path.string(), std::string("cannot read: ") + std::strerror(errno));
+  size_t size = 0;
+  for (;;) {
+    if (buffer.size() - size < simdjson::SIMDJSON_PADDING + 4096) buffer.resize(buffer.size() * 2);
+    const ssize_t got = ::read(fd, buffer.data() + size, buffer.size() - size - simdjson::SIMDJSON_PADDING);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      ::close(fd);
+      throw Error(path.string(), std::string("read failed: ") + std::strerror(e));
+    }
+    if (got == 0) break;
+    size += static_cast<size_t>(got);
+  }
+  ::close(fd);
   simdjson::dom::element doc;
-  const auto err = ThreadParser().parse(padded).get(doc);
-  if (err) throw Error(p, std::string("invalid JSON: ") + simdjson::error_message(err));
-  return ParseElement(doc, p, n);
+  const auto err = ThreadParser().parse(reinterpret_cast<const uint8_t*>(buffer.data()), size, false).get(doc);
+  if (err) throw Error(path.string(), std::string("invalid JSON: ") + simdjson::error_message(err));
+  return ParseElement(doc, path.string(), n);
 }
 
 int MostConfidentPerson(const std::vector<PersonKeypoints>& people) {
