@@ -29,13 +29,11 @@ int Run(const Options& o) {
   const std::string text = o.script.empty() ? ReadFile(o.script_file) : o.script;
   const auto steps = ParseScript(text, o.script.empty() ? o.script_file : "script");
   const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
-  std::vector<const std::vector<Pose>*> poses;
-  for (const Clip& c : set.clips) poses.push_back(&c.skeleton.poses);
   CutSearchOptions co;
   co.window_m = o.window;
   co.threshold = o.threshold;
   co.max_mean_joint_distance_m = o.max_joint;
-  const CutSearchResult found = FindCutsBetweenClips(poses, co);
+  const CutSearchResult found = FindCutsInClipSet(set, co);
   ComposeOptions opt;
   opt.blend_margin_frames = o.blend;
   const Playlist p = Compose(set, found.cuts, steps, opt, text);

@@ -24,13 +24,11 @@ struct Options {
 
 int Run(const Options& o) {
   const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
-  std::vector<const std::vector<Pose>*> poses;
-  for (const Clip& c : set.clips) poses.push_back(&c.skeleton.poses);
   CutSearchOptions co;
   co.window_m = o.window;
   co.threshold = o.threshold;
   co.max_mean_joint_distance_m = o.max_joint;
-  const CutSearchResult found = FindCutsBetweenClips(poses, co);
+  const CutSearchResult found = FindCutsInClipSet(set, co);
   nlohmann::json clips = nlohmann::json::array();
   for (size_t c = 0; c < set.clips.size(); ++c) {
     const double fps = set.clips[c].fps;

@@ -11,6 +11,7 @@
 #include "core/groundtruth/tgt.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
 #include "core/io/npy.h"
 #include "core/io/parallel.h"
 #include "core/io/progress.h"
@@ -37,12 +38,7 @@ struct Clip {
 void ReadClipJson(const fs::path& dir, double* fps, int64_t* frames) {
   const fs::path p = dir / "clip.json";
   if (!fs::exists(p)) return;
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFile(p));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(p.string(), std::string("not valid JSON: ") + e.what());
-  }
+  const nlohmann::json j = ReadJsonFile(p);
   if (j.contains("fps") && j["fps"].is_number()) *fps = j["fps"].get<double>();
   if (j.contains("frames") && j["frames"].is_number_integer()) *frames = j["frames"].get<int64_t>();
 }

@@ -7,17 +7,13 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
 
 namespace sbmpd {
 
 std::vector<ClipBlock> ReadClipBlocks(const std::filesystem::path& path) {
   const std::string file = path.string();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(file, std::string("not valid JSON: ") + e.what());
-  }
+  const nlohmann::json j = ReadJsonFile(path);
   if (!j.is_object() || !j.contains("clips") || !j["clips"].is_array() || j["clips"].empty()) {
     throw Error(file, "expected {\"clips\": [{\"name\", \"begin\", \"end\"}, ...]}");
   }

@@ -123,22 +123,6 @@ const std::filesystem::path* FileOfFrame(const CameraFolder& view, long long fra
 
 }  // namespace
 
-std::vector<PersonKeypoints> LoadFrameDetections(const KeypointFolder& folder, size_t num_cameras,
-                                                 size_t frame_pos, const KeypointModel* model) {
-  std::vector<PersonKeypoints> out(num_cameras);
-  const long long frame = folder.frame_numbers.at(frame_pos);
-  const int n = model ? model->num_keypoints() : kNumJoints;
-  for (const auto& view : folder.views) {
-    const std::filesystem::path* file = FileOfFrame(view, frame);
-    if (!file) continue;
-    std::vector<PersonKeypoints> people = ReadOpenPoseJson(*file, n);
-    if (model && !model->identity) for (auto& p : people) p = MapToBody25(*model, p);
-    const int best = MostConfidentPerson(people);
-    if (best >= 0) out[static_cast<size_t>(view.camera_index)] = std::move(people[static_cast<size_t>(best)]);
-  }
-  return out;
-}
-
 std::vector<std::vector<PersonKeypoints>> LoadFramePeople(const KeypointFolder& folder, size_t num_cameras,
                                                           size_t frame_pos, const KeypointModel* model) {
   std::vector<std::vector<PersonKeypoints>> out(num_cameras);
@@ -150,6 +134,17 @@ std::vector<std::vector<PersonKeypoints>> LoadFramePeople(const KeypointFolder& 
     std::vector<PersonKeypoints> people = ReadOpenPoseJson(*file, n);
     if (model && !model->identity) for (auto& p : people) p = MapToBody25(*model, p);
     out[static_cast<size_t>(view.camera_index)] = std::move(people);
+  }
+  return out;
+}
+
+std::vector<PersonKeypoints> LoadFrameDetections(const KeypointFolder& folder, size_t num_cameras,
+                                                 size_t frame_pos, const KeypointModel* model) {
+  std::vector<std::vector<PersonKeypoints>> people = LoadFramePeople(folder, num_cameras, frame_pos, model);
+  std::vector<PersonKeypoints> out(num_cameras);
+  for (size_t c = 0; c < num_cameras; ++c) {
+    const int best = MostConfidentPerson(people[c]);
+    if (best >= 0) out[c] = std::move(people[c][static_cast<size_t>(best)]);
   }
   return out;
 }

@@ -4,6 +4,7 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
 
 namespace sbmpd {
 
@@ -21,12 +22,7 @@ int64_t ClipSet::TotalFrames() const {
 
 ClipSet ReadClipSet(const std::filesystem::path& path, bool load_skeletons) {
   const std::string file = path.string();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(file, std::string("not valid JSON: ") + e.what());
-  }
+  const nlohmann::json j = ReadJsonFile(path);
   if (!j.is_object() || !j.contains("clips") || !j["clips"].is_array())
     throw Error(file, "expected an object with a \"clips\" array");
   double default_fps = 30.0;
@@ -117,6 +113,12 @@ ClipSet LoadClips(const std::vector<std::string>& csvs, const std::string& clip_
   if (!clip_set_json.empty()) return ReadClipSet(clip_set_json, true);
   if (csvs.empty()) throw Error("clips", "no clips: give skeleton CSVs or --clips SET.json");
   return ClipSetFromCsvs(std::vector<std::filesystem::path>(csvs.begin(), csvs.end()), fps);
+}
+
+CutSearchResult FindCutsInClipSet(const ClipSet& set, const CutSearchOptions& options) {
+  std::vector<const std::vector<Pose>*> poses;
+  for (const Clip& c : set.clips) poses.push_back(&c.skeleton.poses);
+  return FindCutsBetweenClips(poses, options);
 }
 
 }  // namespace sbmpd

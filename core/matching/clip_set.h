@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/matching/match_points.h"
 #include "core/skeleton/skeleton.h"
 
 namespace sbmpd {
@@ -49,5 +50,9 @@ ClipSet ClipSetFromCsvs(const std::vector<std::filesystem::path>& csvs, double f
 
 // The CLI's two ways of naming clips: skeleton CSVs, or a clip set JSON (exactly one of them).
 ClipSet LoadClips(const std::vector<std::string>& csvs, const std::string& clip_set_json, double fps);
+
+// The candidate cuts between (and within) every clip of the set: FindCutsBetweenClips over the
+// clips' skeletons in set order.
+CutSearchResult FindCutsInClipSet(const ClipSet& set, const CutSearchOptions& options);
 
 }  // namespace sbmpd

@@ -132,15 +132,13 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
 }
 
 MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchOptions& options) {
-  std::vector<const std::vector<Pose>*> poses;
   std::vector<std::string> names;
   std::vector<int64_t> frames;
   for (const Clip& c : clips.clips) {
-    poses.push_back(&c.skeleton.poses);
     names.push_back(c.name);
     frames.push_back(c.frames);
   }
-  const CutSearchResult r = FindCutsBetweenClips(poses, options);
+  const CutSearchResult r = FindCutsInClipSet(clips, options);
   MotionGraph g = BuildMotionGraph(names, frames, r.cuts);
   for (size_t c = 0; c < clips.clips.size(); ++c) g.clip_fps[c] = clips.clips[c].fps;
   g.window_m = options.window_m;
