@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
@@ -16,10 +17,9 @@ namespace sbmpd::cli {
 namespace {
 
 struct Options {
-  std::vector<std::string> csvs;
-  std::string clips, script, script_file, output, csv;
-  double fps = 30, threshold = 0.3, max_joint = 0, cost_per_frame = 1.0;
-  int window = 2;
+  ClipCutArgs cut;
+  std::string script, script_file, output, csv;
+  double cost_per_frame = 1.0;
   int64_t blend = 4;
   bool json = false;
 };
@@ -28,11 +28,8 @@ int Run(const Options& o) {
   if (o.script.empty() == o.script_file.empty()) throw Error("--script", "give exactly one of --script TEXT or --script-file FILE");
   const std::string text = o.script.empty() ? ReadFile(o.script_file) : o.script;
   const auto steps = ParseScript(text, o.script.empty() ? o.script_file : "script");
-  const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
-  CutSearchOptions co;
-  co.window_m = o.window;
-  co.threshold = o.threshold;
-  co.max_mean_joint_distance_m = o.max_joint;
+  const ClipSet set = o.cut.Load();
+  CutSearchOptions co = o.cut.Search();
   const CutSearchResult found = FindCutsInClipSet(set, co);
   ComposeOptions opt;
   opt.blend_margin_frames = o.blend;
@@ -43,8 +40,8 @@ int Run(const Options& o) {
   if (o.json) {
     nlohmann::json j = {{"playlist", nlohmann::json::parse(PlaylistJson(p))},
                         {"meshing_cost", nlohmann::json::parse(MeshingCostJson(m))},
-                        {"window_m", o.window}, {"threshold", o.threshold},
-                        {"max_mean_joint_distance_m", o.max_joint > 0 ? nlohmann::json(o.max_joint) : nlohmann::json()},
+                        {"window_m", o.cut.window}, {"threshold", o.cut.threshold},
+                        {"max_mean_joint_distance_m", o.cut.max_joint > 0 ? nlohmann::json(o.cut.max_joint) : nlohmann::json()},
                         {"candidate_cuts", found.cuts.size()}, {"max_filtered_distance_m", found.max_filtered_distance_m}};
     PrintJson(j.dump(2));
     return 0;
@@ -71,15 +68,10 @@ const CommandRegistrar reg("compose", "Cheapest playlist satisfying a script suc
         "Script: steps joined by '->', each a label of the clip set or a clip name, with optional durations\n"
         "(>=10s, <=90f, 2s..4s). The path starts at the first frame of a range of the first step, ends at the last\n"
         "frame of a range of the last step, and minimises the summed cut cost. Formats: docs/formats.md \"Playlist\".");
-    sub->add_option("CSV", o->csvs, "Skeleton CSVs (clip names = file stems; steps then name whole clips)");
-    sub->add_option("--clips", o->clips, "Clip set JSON (clips with labels) instead of CSVs");
+    AddClipCutArgs(sub, o->cut, "Skeleton CSVs (clip names = file stems; steps then name whole clips)",
+                   "Clip set JSON (clips with labels) instead of CSVs");
     sub->add_option("-s,--script", o->script, "The script text");
     sub->add_option("--script-file", o->script_file, "Read the script from a file (text or JSON)");
-    sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
-    sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
-    sub->add_option("--max-joint-m", o->max_joint, "Also require the mean joint distance S'/25 below this (metres; 0 = off)")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
     sub->add_option("--blend-margin", o->blend, "Crossfade frames on each side of a cut")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--cost-per-frame", o->cost_per_frame, "Meshing cost of one frame (any unit)")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("-o,--output", o->output, "Write the playlist JSON");

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
 #include "core/io/atomic_file.h"
 #include "core/matching/clip_set.h"
@@ -13,20 +14,14 @@ namespace sbmpd::cli {
 namespace {
 
 struct Options {
-  std::vector<std::string> csvs;
-  std::string clips, output, dot, png;
-  double fps = 30;
-  int window = 2;
-  double threshold = 0.3, max_joint = 0;
+  ClipCutArgs cut;
+  std::string output, dot, png;
   bool json = false, no_align = false;
 };
 
 int Run(const Options& o) {
-  const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
-  CutSearchOptions co;
-  co.window_m = o.window;
-  co.threshold = o.threshold;
-  co.max_mean_joint_distance_m = o.max_joint;
+  const ClipSet set = o.cut.Load();
+  CutSearchOptions co = o.cut.Search();
   co.distance.align = !o.no_align;
   const MotionGraph g = BuildMotionGraph(set, co);
   // Everything is computed before anything is written; each file atomically.
@@ -57,13 +52,8 @@ const CommandRegistrar reg("graph", "Motion graph of a clip set (frames + cuts),
         "Nodes are frames; edges are natural successors and the cuts of `sbmpd matchpoints` between every ordered\n"
         "pair of clips (scores normalised over the whole set). Pruned with Tarjan's algorithm so that no walk\n"
         "reaches a dead end. Formats: docs/formats.md \"Motion graph\".");
-    sub->add_option("CSV", o->csvs, "Skeleton CSVs (clip names = file stems)");
-    sub->add_option("--clips", o->clips, "Clip set JSON instead of CSVs (names, skeletons, fps, labels)");
-    sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
-    sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
-    sub->add_option("--max-joint-m", o->max_joint, "Also require the mean joint distance S'/25 below this (metres; 0 = off)")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    AddClipCutArgs(sub, o->cut, "Skeleton CSVs (clip names = file stems)",
+                   "Clip set JSON instead of CSVs (names, skeletons, fps, labels)");
     sub->add_option("-o,--output", o->output, "Write the graph as JSON");
     sub->add_option("--dot", o->dot, "Write the clip-level graph as Graphviz DOT");
     sub->add_option("--png", o->png, "Write the clip-level graph as a small PNG");

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
 #include "core/io/error.h"
 #include "core/matching/clip_set.h"
@@ -14,20 +15,15 @@ namespace sbmpd::cli {
 namespace {
 
 struct Options {
-  std::vector<std::string> csvs;
-  std::string clips;
-  double fps = 30, min_length = 0.5, max_length = -1;
-  int window = 2, top = 5;
-  double threshold = 0.3, max_joint = 0;
+  ClipCutArgs cut;
+  double min_length = 0.5, max_length = -1;
+  int top = 5;
   bool json = false;
 };
 
 int Run(const Options& o) {
-  const ClipSet set = LoadClips(o.csvs, o.clips, o.fps);
-  CutSearchOptions co;
-  co.window_m = o.window;
-  co.threshold = o.threshold;
-  co.max_mean_joint_distance_m = o.max_joint;
+  const ClipSet set = o.cut.Load();
+  CutSearchOptions co = o.cut.Search();
   const CutSearchResult found = FindCutsInClipSet(set, co);
   nlohmann::json clips = nlohmann::json::array();
   for (size_t c = 0; c < set.clips.size(); ++c) {
@@ -43,8 +39,8 @@ int Run(const Options& o) {
                        {"cut", {{"from", l.last}, {"to", l.first - 1}}}});
     clips.push_back({{"clip", set.clips[c].name}, {"fps", fps}, {"frames", set.clips[c].frames}, {"loops", loops}});
   }
-  const nlohmann::json j = {{"format", "sbmpd-loops"}, {"version", 1}, {"window_m", o.window},
-                            {"threshold", o.threshold}, {"min_length_s", o.min_length},
+  const nlohmann::json j = {{"format", "sbmpd-loops"}, {"version", 1}, {"window_m", o.cut.window},
+                            {"threshold", o.cut.threshold}, {"min_length_s", o.min_length},
                             {"max_length_s", o.max_length < 0 ? nlohmann::json() : nlohmann::json(o.max_length)},
                             {"max_filtered_distance_m", found.max_filtered_distance_m}, {"clips", clips}};
   if (o.json) {
@@ -66,16 +62,10 @@ const CommandRegistrar reg("loops", "Best loops within each clip (a cut back to 
     auto o = std::make_shared<Options>();
     sub->footer("A loop first..last plays those frames over and over: the cut last -> first - 1 of `sbmpd matchpoints`.\n"
                 "Scores are normalised over the whole clip set given.");
-    sub->add_option("CSV", o->csvs, "Skeleton CSVs (clip names = file stems)");
-    sub->add_option("--clips", o->clips, "Clip set JSON instead of CSVs");
-    sub->add_option("--fps", o->fps, "Frame rate of CSV clips")->capture_default_str()->check(CLI::PositiveNumber);
+    AddClipCutArgs(sub, o->cut, "Skeleton CSVs (clip names = file stems)", "Clip set JSON instead of CSVs");
     sub->add_option("--min-length", o->min_length, "Shortest loop, seconds")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--max-length", o->max_length, "Longest loop, seconds (default: no limit)");
     sub->add_option("--top", o->top, "Loops per clip (0 = all)")->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_option("-m,--window", o->window, "Temporal filter half-width m")->capture_default_str()->check(CLI::Range(0, 1000));
-    sub->add_option("--max-joint-m", o->max_joint, "Also require the mean joint distance S'/25 below this (metres; 0 = off)")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_option("-t,--threshold", o->threshold, "Cut threshold on the normalised score")->capture_default_str()->check(CLI::Range(0.0, 1.0));
     sub->add_flag("--json", o->json, "Print JSON");
     return [o] { return Run(*o); };
   });
