@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <opencv2/calib3d.hpp>
 
@@ -13,15 +12,10 @@
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/synthetic/synthetic.h"
+#include "core/io/test_dirs.h"
 
 namespace sbmpd {
 namespace {
-
-std::filesystem::path TempDir() {
-  auto d = std::filesystem::temp_directory_path() / ("sbmpd_cam_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(d);
-  return d;
-}
 
 TEST(Camera, ProjectionMatchesOpenCv) {
   const auto cams = MakeStudioRig(/*distorted=*/true);
@@ -84,7 +78,7 @@ TEST(Camera, PointBehindIsNotProjectedAndRaysPassThroughPoints) {
 
 TEST(Calibration, RoundTripIsExact) {
   const auto cams = MakeStudioRig(true);
-  const auto path = TempDir() / "rig.toml";
+  const auto path = TestDir("cam") / "rig.toml";
   WriteCalibrationToml(path, cams);
   const auto back = ReadCalibrationToml(path);
   ASSERT_EQ(back.size(), cams.size());
@@ -112,7 +106,7 @@ fisheye = false
 adjusted = false
 error = 0.0
 )";
-  const auto path = TempDir() / "p2s.toml";
+  const auto path = TestDir("cam") / "p2s.toml";
   WriteFileAtomic(path, text);
   const auto cams = ReadCalibrationToml(path);
   ASSERT_EQ(cams.size(), 1u);
@@ -123,7 +117,7 @@ error = 0.0
 }
 
 TEST(Calibration, MalformedFilesGiveOneLineErrors) {
-  const auto d = TempDir();
+  const auto d = TestDir("cam");
   auto expect_error = [&](const std::string& name, const std::string& text, const std::string& needle) {
     WriteFileAtomic(d / name, text);
     try {

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -10,21 +9,16 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/test_dirs.h"
 
 namespace sbmpd {
 namespace {
-
-std::filesystem::path TempDir() {
-  auto d = std::filesystem::temp_directory_path() / ("sbmpd_npy_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(d);
-  return d;
-}
 
 TEST(Npy, RoundTripFloat64AndFloat32) {
   MatrixRM m(3, 4);
   for (int i = 0; i < 12; ++i) m.data()[i] = i * 0.25 - 1.0;
   m(1, 2) = std::nan("");
-  const auto d = TempDir();
+  const auto d = TestDir("npy");
   WriteNpyMatrix(d / "a.npy", m);
   MatrixRM r = ReadNpyMatrix(d / "a.npy");
   ASSERT_EQ(r.rows(), 3);
@@ -49,7 +43,7 @@ TEST(Npy, HeaderIsAlignedAndParsable) {
 }
 
 TEST(Npy, RejectsTruncatedAndWrongDtype) {
-  const auto d = TempDir();
+  const auto d = TestDir("npy");
   const double v[4] = {1, 2, 3, 4};
   std::string bytes = EncodeNpy({2, 2}, v, false);
   WriteFileAtomic(d / "trunc.npy", bytes.substr(0, bytes.size() - 3));
@@ -68,7 +62,7 @@ TEST(Npy, RejectsTruncatedAndWrongDtype) {
 }
 
 TEST(AtomicFile, NothingLeftWithoutCommit) {
-  const auto d = TempDir() / "atomic";
+  const auto d = TestDir("npy") / "atomic";
   std::filesystem::create_directories(d);
   {
     AtomicFile f(d / "out.txt");

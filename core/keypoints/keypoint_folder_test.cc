@@ -4,21 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <unistd.h>
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/synthetic/synthetic.h"
+#include "core/io/test_dirs.h"
 
 namespace sbmpd {
 namespace {
-
-std::filesystem::path FreshDir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("sbmpd_kf_test_" + std::to_string(::getpid())) / name;
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
 
 std::string OnePerson(double x) {
   PersonKeypoints p(25);
@@ -42,7 +35,7 @@ TEST(KeypointFolder, NaturalLess) {
 
 TEST(KeypointFolder, FoldersNamedOtherwiseAreMatchedByNaturalOrder) {
   const auto cams = MakeStudioRig(false, 3);  // cam_00, cam_01, cam_02
-  const auto dir = FreshDir("order");
+  const auto dir = FreshTestDir("kf_order");
   // Natural order: c2_json, c10_json, c11_json (lexicographic would put c10 first).
   const char* names[3] = {"c10_json", "c2_json", "c11_json"};
   const double xs[3] = {10, 2, 11};
@@ -74,21 +67,21 @@ TEST(KeypointFolder, ExactNamesStayStrict) {
     }
   };
   // One folder named like a camera, one not: no fallback, the stray folder is an error.
-  const auto mixed = FreshDir("mixed");
+  const auto mixed = FreshTestDir("kf_mixed");
   for (const std::string n : {cams[0].name, std::string("cam01_json")}) {
     std::filesystem::create_directories(mixed / n);
     WriteFileAtomic(mixed / n / "a_1.json", OnePerson(1));
   }
   expect_error(mixed, "no camera named 'cam01_json'");
   // No names match and the counts differ: cannot match by order.
-  const auto three = FreshDir("three");
+  const auto three = FreshTestDir("kf_three");
   for (const char* n : {"a_json", "b_json", "c_json"}) {
     std::filesystem::create_directories(three / n);
     WriteFileAtomic(three / n / "a_1.json", OnePerson(1));
   }
   expect_error(three, "3 folders, 2 cameras");
   // Exact names: matched by name whatever the order.
-  const auto exact = FreshDir("exact");
+  const auto exact = FreshTestDir("kf_exact");
   for (int i : {1, 0}) {
     std::filesystem::create_directories(exact / cams[static_cast<size_t>(i)].name);
     WriteFileAtomic(exact / cams[static_cast<size_t>(i)].name / "a_1.json", OnePerson(i));
@@ -102,7 +95,7 @@ TEST(KeypointFolder, ExactNamesStayStrict) {
 
 TEST(KeypointFolder, LoadFramePeopleKeepsEveryoneAndMapsTheModel) {
   const auto cams = MakeStudioRig(false, 1);
-  const auto dir = FreshDir("people");
+  const auto dir = FreshTestDir("kf_people");
   std::filesystem::create_directories(dir / cams[0].name);
   PersonKeypoints a(25), b(25);
   for (int i = 0; i < 25; ++i) {

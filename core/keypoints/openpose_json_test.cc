@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <filesystem>
 
@@ -11,16 +10,10 @@
 #include "core/io/error.h"
 #include "core/keypoints/keypoint_folder.h"
 #include "core/synthetic/synthetic.h"
+#include "core/io/test_dirs.h"
 
 namespace sbmpd {
 namespace {
-
-std::filesystem::path FreshDir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("sbmpd_kp_test_" + std::to_string(::getpid())) / name;
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
 
 std::string Person(double conf, int values = 75) {
   std::string s = "{\"person_id\":[-1],\"pose_keypoints_2d\":[";
@@ -94,7 +87,7 @@ TEST(OpenPoseJson, FrameNumbersFromNames) {
 }
 
 TEST(KeypointFolder, NaturalFrameOrderAndMissingFolders) {
-  const auto dir = FreshDir("natural");
+  const auto dir = FreshTestDir("kp_natural");
   const auto cams = MakeStudioRig(false, 3);
   std::filesystem::create_directories(dir / cams[0].name);
   std::filesystem::create_directories(dir / cams[1].name);
@@ -122,15 +115,15 @@ TEST(KeypointFolder, BadLayoutsAreErrors) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
   };
-  expect_error(FreshDir("none") / "missing", "does not exist");
-  expect_error(FreshDir("empty"), "no camera subfolders");
-  const auto stray = FreshDir("stray");
+  expect_error(FreshTestDir("kp_none") / "missing", "does not exist");
+  expect_error(FreshTestDir("kp_empty"), "no camera subfolders");
+  const auto stray = FreshTestDir("kp_stray");
   std::filesystem::create_directories(stray / "cam_99");
   expect_error(stray, "no camera named 'cam_99'");
-  const auto nojson = FreshDir("nojson");
+  const auto nojson = FreshTestDir("kp_nojson");
   std::filesystem::create_directories(nojson / cams[0].name);
   expect_error(nojson, "holds no .json");
-  const auto dup = FreshDir("dup");
+  const auto dup = FreshTestDir("kp_dup");
   std::filesystem::create_directories(dup / cams[0].name);
   WriteFileAtomic(dup / cams[0].name / "a_1.json", "{}");
   WriteFileAtomic(dup / cams[0].name / "b_001.json", "{}");

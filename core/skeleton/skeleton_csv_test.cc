@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -8,15 +7,10 @@
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/skeleton/skeleton.h"
+#include "core/io/test_dirs.h"
 
 namespace sbmpd {
 namespace {
-
-std::filesystem::path TempDir() {
-  auto d = std::filesystem::temp_directory_path() / ("sbmpd_csv_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(d);
-  return d;
-}
 
 std::string Header() {
   std::string h = "frame";
@@ -34,7 +28,7 @@ TEST(SkeletonCsv, RoundTripWithMissingAndExtras) {
     s.frame_numbers.push_back(10 + f);
   }
   s.extras.push_back({"views", {3, 4, std::nan("")}});
-  const auto path = TempDir() / "s.csv";
+  const auto path = TestDir("csv") / "s.csv";
   WriteSkeletonCsv(path, s);
   const std::string text = ReadFile(path);
   EXPECT_EQ(text.substr(0, Header().size()), Header());
@@ -50,7 +44,7 @@ TEST(SkeletonCsv, RoundTripWithMissingAndExtras) {
 }
 
 TEST(SkeletonCsv, MalformedInputsNameTheFileAndLine) {
-  const auto d = TempDir();
+  const auto d = TestDir("csv");
   auto expect_error = [&](const std::string& name, const std::string& content, const std::string& needle) {
     WriteFileAtomic(d / name, content);
     try {
