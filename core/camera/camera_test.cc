@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-
 #include <opencv2/calib3d.hpp>
 
 #include <filesystem>
