@@ -19,6 +19,16 @@ std::string OnePerson(double x) {
   return EncodeOpenPoseJson({p});
 }
 
+// Expects ScanKeypointFolder(dir, cameras) to fail with a message containing `needle`.
+void ExpectScanError(const std::filesystem::path& dir, const std::vector<Camera>& cameras, const std::string& needle) {
+  try {
+    ScanKeypointFolder(dir, cameras);
+    ADD_FAILURE() << dir;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
 // The Pose2Sim demo trial, found beside the repository (../shared) when present.
 std::filesystem::path DemoTrial() {
   return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().parent_path() / "shared" /
@@ -58,28 +68,20 @@ TEST(KeypointFolder, FoldersNamedOtherwiseAreMatchedByNaturalOrder) {
 
 TEST(KeypointFolder, ExactNamesStayStrict) {
   const auto cams = MakeStudioRig(false, 2);
-  auto expect_error = [&](const std::filesystem::path& dir, const std::string& needle) {
-    try {
-      ScanKeypointFolder(dir, cams);
-      ADD_FAILURE() << dir;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
   // One folder named like a camera, one not: no fallback, the stray folder is an error.
   const auto mixed = FreshTestDir("kf_mixed");
   for (const std::string n : {cams[0].name, std::string("cam01_json")}) {
     std::filesystem::create_directories(mixed / n);
     WriteFileAtomic(mixed / n / "a_1.json", OnePerson(1));
   }
-  expect_error(mixed, "no camera named 'cam01_json'");
+  ExpectScanError(mixed, cams, "no camera named 'cam01_json'");
   // No names match and the counts differ: cannot match by order.
   const auto three = FreshTestDir("kf_three");
   for (const char* n : {"a_json", "b_json", "c_json"}) {
     std::filesystem::create_directories(three / n);
     WriteFileAtomic(three / n / "a_1.json", OnePerson(1));
   }
-  expect_error(three, "3 folders, 2 cameras");
+  ExpectScanError(three, cams, "3 folders, 2 cameras");
   // Exact names: matched by name whatever the order.
   const auto exact = FreshTestDir("kf_exact");
   for (int i : {1, 0}) {
@@ -144,6 +146,42 @@ TEST(KeypointFolder, FrameNumberDigitCounts) {
   EXPECT_EQ(FrameNumberFromFileName("walk.0012.json"), 12);                        // 4 digits
   EXPECT_EQ(FrameNumberFromFileName("Static_cam_01.00011.json"), 11);              // 5 digits
   EXPECT_EQ(FrameNumberFromFileName("cam_01_000000001234_keypoints.json"), 1234);  // 12 digits
+}
+
+TEST(KeypointFolder, NaturalFrameOrderAndMissingFolders) {
+  const auto dir = FreshTestDir("kp_natural");
+  const auto cams = MakeStudioRig(false, 3);
+  std::filesystem::create_directories(dir / cams[0].name);
+  std::filesystem::create_directories(dir / cams[1].name);
+  const std::string doc = OnePerson(1);
+  for (const char* f : {"x_9.json", "x_10.json", "x_100.json", "x_2.json"}) WriteFileAtomic(dir / cams[0].name / f, doc);
+  WriteFileAtomic(dir / cams[1].name / "y_0010.json", doc);
+  const KeypointFolder k = ScanKeypointFolder(dir, cams);
+  EXPECT_EQ(k.frame_numbers, (std::vector<long long>{2, 9, 10, 100}));
+  ASSERT_EQ(k.cameras_without_folder.size(), 1u);
+  EXPECT_EQ(k.cameras_without_folder[0], cams[2].name);
+  const auto det = LoadFrameDetections(k, cams.size(), 2);  // frame 10: both cameras
+  EXPECT_EQ(det[0].size(), 25u);
+  EXPECT_EQ(det[1].size(), 25u);
+  EXPECT_TRUE(det[2].empty());
+  EXPECT_TRUE(LoadFrameDetections(k, cams.size(), 0)[1].empty());  // frame 2: camera 1 has no file
+}
+
+TEST(KeypointFolder, BadLayoutsAreErrors) {
+  const auto cams = MakeStudioRig(false, 2);
+  ExpectScanError(FreshTestDir("kp_none") / "missing", cams, "does not exist");
+  ExpectScanError(FreshTestDir("kp_empty"), cams, "no camera subfolders");
+  const auto stray = FreshTestDir("kp_stray");
+  std::filesystem::create_directories(stray / "cam_99");
+  ExpectScanError(stray, cams, "no camera named 'cam_99'");
+  const auto nojson = FreshTestDir("kp_nojson");
+  std::filesystem::create_directories(nojson / cams[0].name);
+  ExpectScanError(nojson, cams, "holds no .json");
+  const auto dup = FreshTestDir("kp_dup");
+  std::filesystem::create_directories(dup / cams[0].name);
+  WriteFileAtomic(dup / cams[0].name / "a_1.json", "{}");
+  WriteFileAtomic(dup / cams[0].name / "b_001.json", "{}");
+  ExpectScanError(dup, cams, "frame number 1 also used");
 }
 
 }  // namespace

@@ -2,14 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
-#include "core/camera/calibration.h"
-#include "core/io/atomic_file.h"
 #include "core/io/error.h"
-#include "core/keypoints/keypoint_folder.h"
-#include "core/synthetic/synthetic.h"
-#include "core/io/test_dirs.h"
 
 namespace sbmpd {
 namespace {
@@ -83,50 +76,6 @@ TEST(OpenPoseJson, FrameNumbersFromNames) {
   EXPECT_EQ(FrameNumberFromFileName("walk.0012.json"), 12);
   EXPECT_EQ(FrameNumberFromFileName("frame7_keypoints.json"), 7);
   EXPECT_EQ(FrameNumberFromFileName("nodigits.json"), -1);
-}
-
-TEST(KeypointFolder, NaturalFrameOrderAndMissingFolders) {
-  const auto dir = FreshTestDir("kp_natural");
-  const auto cams = MakeStudioRig(false, 3);
-  std::filesystem::create_directories(dir / cams[0].name);
-  std::filesystem::create_directories(dir / cams[1].name);
-  const std::string doc = "{\"people\":[" + Person(0.9) + "]}";
-  for (const char* f : {"x_9.json", "x_10.json", "x_100.json", "x_2.json"}) WriteFileAtomic(dir / cams[0].name / f, doc);
-  WriteFileAtomic(dir / cams[1].name / "y_0010.json", doc);
-  const KeypointFolder k = ScanKeypointFolder(dir, cams);
-  EXPECT_EQ(k.frame_numbers, (std::vector<long long>{2, 9, 10, 100}));
-  ASSERT_EQ(k.cameras_without_folder.size(), 1u);
-  EXPECT_EQ(k.cameras_without_folder[0], cams[2].name);
-  const auto det = LoadFrameDetections(k, cams.size(), 2);  // frame 10: both cameras
-  EXPECT_EQ(det[0].size(), 25u);
-  EXPECT_EQ(det[1].size(), 25u);
-  EXPECT_TRUE(det[2].empty());
-  EXPECT_TRUE(LoadFrameDetections(k, cams.size(), 0)[1].empty());  // frame 2: camera 1 has no file
-}
-
-TEST(KeypointFolder, BadLayoutsAreErrors) {
-  const auto cams = MakeStudioRig(false, 2);
-  auto expect_error = [&](const std::filesystem::path& dir, const std::string& needle) {
-    try {
-      ScanKeypointFolder(dir, cams);
-      ADD_FAILURE() << dir;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
-  expect_error(FreshTestDir("kp_none") / "missing", "does not exist");
-  expect_error(FreshTestDir("kp_empty"), "no camera subfolders");
-  const auto stray = FreshTestDir("kp_stray");
-  std::filesystem::create_directories(stray / "cam_99");
-  expect_error(stray, "no camera named 'cam_99'");
-  const auto nojson = FreshTestDir("kp_nojson");
-  std::filesystem::create_directories(nojson / cams[0].name);
-  expect_error(nojson, "holds no .json");
-  const auto dup = FreshTestDir("kp_dup");
-  std::filesystem::create_directories(dup / cams[0].name);
-  WriteFileAtomic(dup / cams[0].name / "a_1.json", "{}");
-  WriteFileAtomic(dup / cams[0].name / "b_001.json", "{}");
-  expect_error(dup, "frame number 1 also used");
 }
 
 }  // namespace
