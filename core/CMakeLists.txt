@@ -3,7 +3,25 @@
 file(GLOB SBMPD_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
 list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "(_test|_bench)\\.cc$")
 list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/cli/")
-add_library(sbmpd_core STATIC ${SBMPD_CORE_SOURCES})
+# Project data compiled into the library (core/io/embedded_files.h): the one copy is the file in
+# the source tree; the generated source is rebuilt whenever one of them changes.
+set(SBMPD_EMBEDDED_FILES
+  core/keypoints/models/keypoint_models.json
+  rigs/studio53.json)
+set(SBMPD_EMBEDDED_PATHS "")
+foreach(rel IN LISTS SBMPD_EMBEDDED_FILES)
+  list(APPEND SBMPD_EMBEDDED_PATHS ${CMAKE_SOURCE_DIR}/${rel})
+endforeach()
+set(SBMPD_EMBEDDED_SOURCE ${CMAKE_BINARY_DIR}/generated/embedded_files.cc)
+add_custom_command(
+  OUTPUT ${SBMPD_EMBEDDED_SOURCE}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/generated
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${SBMPD_EMBEDDED_SOURCE}
+          "-DFILES=${SBMPD_EMBEDDED_FILES}" -P ${CMAKE_CURRENT_SOURCE_DIR}/io/embed_files.cmake
+  DEPENDS ${SBMPD_EMBEDDED_PATHS} ${CMAKE_CURRENT_SOURCE_DIR}/io/embed_files.cmake
+  COMMENT "Embedding project data files"
+  VERBATIM)
+add_library(sbmpd_core STATIC ${SBMPD_CORE_SOURCES} ${SBMPD_EMBEDDED_SOURCE})
 # Hot float kernels: let sqrt vectorise (no errno) and unroll.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matrix.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
@@ -23,6 +41,7 @@ set_target_properties(sbmpd PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_D
 file(GLOB SBMPD_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cc)
 add_executable(sbmpd_core_tests ${SBMPD_CORE_TESTS})
 target_link_libraries(sbmpd_core_tests PRIVATE sbmpd_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(sbmpd_core_tests PRIVATE SBMPD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(sbmpd_core_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 include(GoogleTest)
 gtest_discover_tests(sbmpd_core_tests DISCOVERY_TIMEOUT 60)

@@ -194,7 +194,7 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
     sub->add_option("--model", o->model, "Keypoint model of the JSON files: body25, body25b, or another in the models file")
         ->capture_default_str();
     sub->add_option("--models-file", o->models_file,
-                    "Keypoint models JSON (default: core/keypoints/models/keypoint_models.json near the executable, else built in)");
+                    "Keypoint models JSON (default: the built-in core/keypoints/models/keypoint_models.json)");
     sub->add_option("--min-confidence", o->tri.min_confidence, "Drop 2D joints below this confidence")->capture_default_str()->check(CLI::Range(0.0, 1.0));
     sub->add_option("--min-views", o->tri.min_views, "Fewest views for a joint")->capture_default_str()->check(CLI::Range(2, 1000));
     sub->add_option("--max-reprojection-px", o->tri.max_reprojection_px,

@@ -31,7 +31,7 @@ void ExpectScanError(const std::filesystem::path& dir, const std::vector<Camera>
 
 // The Pose2Sim demo trial, found beside the repository (../shared) when present.
 std::filesystem::path DemoTrial() {
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().parent_path() / "shared" /
+  return SourceDir().parent_path() / "shared" /
          "realdata" / "pose2sim_demo" / "S00_Demo_Session" / "S00_P00_SingleParticipant" / "S00_P00_T00_StaticTrial";
 }
 

@@ -1,57 +1,24 @@
 #include "core/keypoints/keypoint_model.h"
 
 #include <algorithm>
-#include <cstdlib>
-#include <system_error>
 
 #include <nlohmann/json.hpp>
 
 #include "core/io/atomic_file.h"
+#include "core/io/embedded_files.h"
 #include "core/io/error.h"
 
 namespace sbmpd {
 namespace {
 
-// The built-in copy of core/keypoints/models/keypoint_models.json (KeypointModel.EmbeddedCopyMatchesFile).
-constexpr std::string_view kEmbedded = R"json({
-  "format": "sbmpd-keypoint-models-1",
-  "comment": "2D keypoint models and their map onto sbmpd's internal BODY_25 skeleton. Each model lists its keypoint names in file order; to_body25 gives, for each BODY_25 joint, the source keypoints whose mean (all must be detected; confidence = their minimum) stands for it. BODY_25 joints not listed are missing. Add a model (e.g. COCO-17) here; no code change is needed.",
-  "models": {
-    "body25": {
-      "description": "OpenPose BODY_25 (sbmpd's internal order, method.md Conventions)",
-      "keypoints": ["Nose", "Neck", "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist",
-                    "MidHip", "RHip", "RKnee", "RAnkle", "LHip", "LKnee", "LAnkle", "REye", "LEye",
-                    "REar", "LEar", "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel"],
-      "to_body25": {
-        "Nose": ["Nose"], "Neck": ["Neck"], "RShoulder": ["RShoulder"], "RElbow": ["RElbow"],
-        "RWrist": ["RWrist"], "LShoulder": ["LShoulder"], "LElbow": ["LElbow"], "LWrist": ["LWrist"],
-        "MidHip": ["MidHip"], "RHip": ["RHip"], "RKnee": ["RKnee"], "RAnkle": ["RAnkle"],
-        "LHip": ["LHip"], "LKnee": ["LKnee"], "LAnkle": ["LAnkle"], "REye": ["REye"], "LEye": ["LEye"],
-        "REar": ["REar"], "LEar": ["LEar"], "LBigToe": ["LBigToe"], "LSmallToe": ["LSmallToe"],
-        "LHeel": ["LHeel"], "RBigToe": ["RBigToe"], "RSmallToe": ["RSmallToe"], "RHeel": ["RHeel"]
-      }
-    },
-    "body25b": {
-      "description": "OpenPose BODY_25B (Pose2Sim skeletons.py order); no MidHip (mean of the hips), Head has no BODY_25 counterpart",
-      "keypoints": ["Nose", "LEye", "REye", "LEar", "REar", "LShoulder", "RShoulder", "LElbow", "RElbow",
-                    "LWrist", "RWrist", "LHip", "RHip", "LKnee", "RKnee", "LAnkle", "RAnkle", "Neck", "Head",
-                    "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel"],
-      "to_body25": {
-        "Nose": ["Nose"], "Neck": ["Neck"], "RShoulder": ["RShoulder"], "RElbow": ["RElbow"],
-        "RWrist": ["RWrist"], "LShoulder": ["LShoulder"], "LElbow": ["LElbow"], "LWrist": ["LWrist"],
-        "MidHip": ["LHip", "RHip"], "RHip": ["RHip"], "RKnee": ["RKnee"], "RAnkle": ["RAnkle"],
-        "LHip": ["LHip"], "LKnee": ["LKnee"], "LAnkle": ["LAnkle"], "REye": ["REye"], "LEye": ["LEye"],
-        "REar": ["REar"], "LEar": ["LEar"], "LBigToe": ["LBigToe"], "LSmallToe": ["LSmallToe"],
-        "LHeel": ["LHeel"], "RBigToe": ["RBigToe"], "RSmallToe": ["RSmallToe"], "RHeel": ["RHeel"]
-      }
-    }
-  }
-}
-)json";
 
 }  // namespace
 
-std::string_view EmbeddedKeypointModelsJson() { return kEmbedded; }
+std::string_view EmbeddedKeypointModelsJson() {
+  const auto bytes = EmbeddedFile("core/keypoints/models/keypoint_models.json");
+  if (!bytes) throw Error("<built-in keypoint models>", "not embedded in this build (core/CMakeLists.txt)");
+  return *bytes;
+}
 
 std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, const std::string& source) {
   nlohmann::json doc;
@@ -102,29 +69,13 @@ std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, 
   return out;
 }
 
-std::filesystem::path FindKeypointModelsFile() {
-  namespace fs = std::filesystem;
-  if (const char* env = std::getenv("SBMPD_KEYPOINT_MODELS"); env && *env) return fs::path(env);
-  std::error_code ec;
-  fs::path dir = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return {};
-  dir = dir.parent_path();
-  for (int up = 0; up < 4 && !dir.empty(); ++up) {
-    const fs::path candidate = dir / "core" / "keypoints" / "models" / "keypoint_models.json";
-    if (fs::is_regular_file(candidate, ec)) return candidate;
-    if (dir == dir.parent_path()) break;
-    dir = dir.parent_path();
-  }
-  return {};
-}
-
 KeypointModel LoadKeypointModel(const std::string& name, const std::filesystem::path& models_file) {
-  const std::filesystem::path file = models_file.empty() ? FindKeypointModelsFile() : models_file;
+  const std::filesystem::path& file = models_file;
   std::map<std::string, KeypointModel> models;
   std::string source;
   if (file.empty()) {
     source = "<built-in keypoint models>";
-    models = ParseKeypointModels(kEmbedded, source);
+    models = ParseKeypointModels(EmbeddedKeypointModelsJson(), source);
   } else {
     source = file.string();
     models = ParseKeypointModels(ReadFile(file), source);

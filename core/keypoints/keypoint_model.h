@@ -33,19 +33,12 @@ struct KeypointModel {
 // not in the model's list.
 std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, const std::string& source);
 
-// The copy of core/keypoints/models/keypoint_models.json compiled into the binary, used when that
-// file is not found (a unit test checks that each built-in model is in the file, identically).
+// core/keypoints/models/keypoint_models.json as compiled into the library (core/io/embedded_files.h).
 std::string_view EmbeddedKeypointModelsJson();
 
-// Where the models file is looked for when none is given: $SBMPD_KEYPOINT_MODELS if set, else
-// core/keypoints/models/keypoint_models.json in the folder of the running executable or one of its
-// three parents (so build/sbmpd of a clone finds the clone's file). Empty when none exists (the
-// embedded copy is then used).
-std::filesystem::path FindKeypointModelsFile();
-
-// The model `name` ("body25", "body25b", ...) from `models_file`, or when that is empty from
-// FindKeypointModelsFile(), or else from the embedded copy. Throws sbmpd::Error naming the file and
-// listing the known models when `name` is not one of them.
+// The model `name` ("body25", "body25b", ...) from `models_file`, or when that is empty from the
+// built-in models file. Throws sbmpd::Error naming the file and listing the known models when
+// `name` is not one of them.
 KeypointModel LoadKeypointModel(const std::string& name, const std::filesystem::path& models_file = {});
 
 // Maps one detected person of `model` to BODY_25 (25 keypoints). A joint made of several sources

@@ -7,27 +7,22 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/test_dirs.h"
 
 namespace sbmpd {
 namespace {
 
 std::filesystem::path ModelsFileInSource() {
-  return std::filesystem::path(__FILE__).parent_path() / "models" / "keypoint_models.json";
+  return SourceDir() / "core" / "keypoints" / "models" / "keypoint_models.json";
 }
 
-TEST(KeypointModel, EmbeddedCopyMatchesFile) {
-  // Every built-in model is in the file, identically; the file may hold more (added as data).
+TEST(KeypointModel, BuiltInModelsAreTheSourceFile) {
+  // The library carries the source tree's file byte for byte (generated at build time).
   const auto file = ModelsFileInSource();
   if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " not found (built from another tree)";
-  const auto from_file = ParseKeypointModels(ReadFile(file), file.string());
-  const auto embedded = ParseKeypointModels(EmbeddedKeypointModelsJson(), "embedded");
-  for (const auto& [name, m] : embedded) {
-    ASSERT_TRUE(from_file.count(name)) << name << " missing from " << file;
-    const KeypointModel& f = from_file.at(name);
-    EXPECT_EQ(f.keypoints, m.keypoints) << name;
-    EXPECT_EQ(f.sources, m.sources) << name << ": update the embedded copy in keypoint_model.cc";
-  }
-  EXPECT_TRUE(embedded.count("body25") && embedded.count("body25b"));
+  EXPECT_EQ(ReadFile(file), std::string(EmbeddedKeypointModelsJson()));
+  const auto models = ParseKeypointModels(EmbeddedKeypointModelsJson(), "embedded");
+  EXPECT_TRUE(models.count("body25") && models.count("body25b"));
 }
 
 TEST(KeypointModel, Body25IsIdentity) {
