@@ -7,6 +7,7 @@
 
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
+#include "core/pipeline/options.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/matching/clip_set.h"
@@ -17,10 +18,11 @@ namespace sbmpd::cli {
 namespace {
 
 struct Options {
+  explicit Options(CLI::App* sub)
+      : cut(sub, "Skeleton CSVs (clip names = file stems; steps then name whole clips)",
+            "Clip set JSON (clips with labels) instead of CSVs") {}
   ClipCutArgs cut;
   std::string script, script_file, output, csv;
-  double cost_per_frame = 1.0;
-  int64_t blend = 4;
   bool json = false;
 };
 
@@ -28,21 +30,23 @@ int Run(const Options& o) {
   if (o.script.empty() == o.script_file.empty()) throw Error("--script", "give exactly one of --script TEXT or --script-file FILE");
   const std::string text = o.script.empty() ? ReadFile(o.script_file) : o.script;
   const auto steps = ParseScript(text, o.script.empty() ? o.script_file : "script");
-  const ClipSet set = o.cut.Load();
-  CutSearchOptions co = o.cut.Search();
-  const CutSearchResult found = FindCutsInClipSet(set, co);
+  const StudyConfig config = o.cut.config.Resolve();
+  const MatchingConfig& mc = config.matching;
+  const ClipSet set = o.cut.Load(config);
+  const CutSearchResult found = FindCutsInClipSet(set, ToCutSearchOptions(config));
   ComposeOptions opt;
-  opt.blend_margin_frames = o.blend;
+  opt.blend_margin_frames = mc.blend_margin;
   const Playlist p = Compose(set, found.cuts, steps, opt, text);
-  const MeshingCost m = ComputeMeshingCost(p, o.cost_per_frame);
+  const MeshingCost m = ComputeMeshingCost(p, mc.cost_per_frame);
   if (!o.output.empty()) WriteFileAtomic(o.output, PlaylistJson(p));
   if (!o.csv.empty()) WriteFileAtomic(o.csv, PlaylistCsv(p));
   if (o.json) {
     nlohmann::json j = {{"playlist", nlohmann::json::parse(PlaylistJson(p))},
                         {"meshing_cost", nlohmann::json::parse(MeshingCostJson(m))},
-                        {"window_m", o.cut.window}, {"threshold", o.cut.threshold},
-                        {"max_mean_joint_distance_m", o.cut.max_joint > 0 ? nlohmann::json(o.cut.max_joint) : nlohmann::json()},
-                        {"candidate_cuts", found.cuts.size()}, {"max_filtered_distance_m", found.max_filtered_distance_m}};
+                        {"window_m", config.similarity.window_m}, {"threshold", mc.threshold},
+                        {"max_mean_joint_distance_m", mc.max_mean_joint_m > 0 ? nlohmann::json(mc.max_mean_joint_m) : nlohmann::json()},
+                        {"candidate_cuts", found.cuts.size()}, {"max_filtered_distance_m", found.max_filtered_distance_m},
+                        {"config", StudyConfigJson(config)}};
     PrintJson(j.dump(2));
     return 0;
   }
@@ -63,17 +67,15 @@ int Run(const Options& o) {
 
 const CommandRegistrar reg("compose", "Cheapest playlist satisfying a script such as 'start_walk -> walk(>=10s) -> stop'",
   [](CLI::App* sub) -> Runner {
-    auto o = std::make_shared<Options>();
+    auto o = std::make_shared<Options>(sub);
     sub->footer(
         "Script: steps joined by '->', each a label of the clip set or a clip name, with optional durations\n"
         "(>=10s, <=90f, 2s..4s). The path starts at the first frame of a range of the first step, ends at the last\n"
         "frame of a range of the last step, and minimises the summed cut cost. Formats: docs/formats.md \"Playlist\".");
-    AddClipCutArgs(sub, o->cut, "Skeleton CSVs (clip names = file stems; steps then name whole clips)",
-                   "Clip set JSON (clips with labels) instead of CSVs");
     sub->add_option("-s,--script", o->script, "The script text");
     sub->add_option("--script-file", o->script_file, "Read the script from a file (text or JSON)");
-    sub->add_option("--blend-margin", o->blend, "Crossfade frames on each side of a cut")->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_option("--cost-per-frame", o->cost_per_frame, "Meshing cost of one frame (any unit)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    o->cut.config.Bind("--blend-margin", "matching.blend_margin");
+    o->cut.config.Bind("--cost-per-frame", "matching.cost_per_frame");
     sub->add_option("-o,--output", o->output, "Write the playlist JSON");
     sub->add_option("--csv", o->csv, "Write the playlist as an EDL-style CSV");
     sub->add_flag("--json", o->json, "Print the playlist and its meshing cost as JSON");

@@ -2,22 +2,29 @@
 #include <cstdio>
 #include <memory>
 
+#include <nlohmann/json.hpp>
+
 #include "core/cli/command.h"
+#include "core/cli/config_args.h"
 #include "core/matching/playlist.h"
 
 namespace sbmpd::cli {
 namespace {
 
 struct Options {
+  explicit Options(CLI::App* sub) : config(sub) {}
+  ConfigArgs config;
   std::string playlist;
-  double cost_per_frame = 1.0;
   bool json = false;
 };
 
 int Run(const Options& o) {
-  const MeshingCost m = ComputeMeshingCost(ReadPlaylistJson(o.playlist), o.cost_per_frame);
+  const StudyConfig config = o.config.Resolve();
+  const MeshingCost m = ComputeMeshingCost(ReadPlaylistJson(o.playlist), config.matching.cost_per_frame);
   if (o.json) {
-    PrintJson(MeshingCostJson(m));
+    nlohmann::json j = nlohmann::json::parse(MeshingCostJson(m));
+    j["config"] = StudyConfigJson(config);
+    PrintJson(j.dump(2));
     return 0;
   }
   for (const auto& c : m.clips)
@@ -32,9 +39,9 @@ int Run(const Options& o) {
 
 const CommandRegistrar reg("cost", "Meshing cost of a playlist: frames used (plus blend margins) vs all frames captured",
   [](CLI::App* sub) -> Runner {
-    auto o = std::make_shared<Options>();
+    auto o = std::make_shared<Options>(sub);
     sub->add_option("PLAYLIST", o->playlist, "Playlist JSON (sbmpd compose -o)")->required();
-    sub->add_option("--cost-per-frame", o->cost_per_frame, "Meshing cost of one frame (any unit)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    o->config.Bind("--cost-per-frame", "matching.cost_per_frame");
     sub->add_flag("--json", o->json, "Print JSON");
     return [o] { return Run(*o); };
   });

@@ -6,6 +6,7 @@
 
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
+#include "core/pipeline/options.h"
 #include "core/io/atomic_file.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/motion_graph.h"
@@ -14,16 +15,17 @@ namespace sbmpd::cli {
 namespace {
 
 struct Options {
+  explicit Options(CLI::App* sub)
+      : cut(sub, "Skeleton CSVs (clip names = file stems)", "Clip set JSON instead of CSVs (names, skeletons, fps, labels)") {}
   ClipCutArgs cut;
   std::string output, dot, png;
-  bool json = false, no_align = false;
+  bool json = false;
 };
 
 int Run(const Options& o) {
-  const ClipSet set = o.cut.Load();
-  CutSearchOptions co = o.cut.Search();
-  co.distance.align = !o.no_align;
-  const MotionGraph g = BuildMotionGraph(set, co);
+  const StudyConfig config = o.cut.config.Resolve();
+  const ClipSet set = o.cut.Load(config);
+  const MotionGraph g = BuildMotionGraph(set, ToCutSearchOptions(config));
   // Everything is computed before anything is written; each file atomically.
   const std::string json = MotionGraphJson(g);
   if (!o.output.empty()) WriteFileAtomic(o.output, json);
@@ -47,17 +49,14 @@ int Run(const Options& o) {
 
 const CommandRegistrar reg("graph", "Motion graph of a clip set (frames + cuts), pruned to its largest strongly connected component",
   [](CLI::App* sub) -> Runner {
-    auto o = std::make_shared<Options>();
+    auto o = std::make_shared<Options>(sub);
     sub->footer(
         "Nodes are frames; edges are natural successors and the cuts of `sbmpd matchpoints` between every ordered\n"
         "pair of clips (scores normalised over the whole set). Pruned with Tarjan's algorithm so that no walk\n"
         "reaches a dead end. Formats: docs/formats.md \"Motion graph\".");
-    AddClipCutArgs(sub, o->cut, "Skeleton CSVs (clip names = file stems)",
-                   "Clip set JSON instead of CSVs (names, skeletons, fps, labels)");
     sub->add_option("-o,--output", o->output, "Write the graph as JSON");
     sub->add_option("--dot", o->dot, "Write the clip-level graph as Graphviz DOT");
     sub->add_option("--png", o->png, "Write the clip-level graph as a small PNG");
-    sub->add_flag("--no-align", o->no_align, "Compare raw world coordinates (ablation)");
     sub->add_flag("--json", o->json, "Print the graph JSON");
     return [o] { return Run(*o); };
   });

@@ -7,6 +7,7 @@
 
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
+#include "core/pipeline/options.h"
 #include "core/io/error.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/loops.h"
@@ -15,23 +16,22 @@ namespace sbmpd::cli {
 namespace {
 
 struct Options {
+  explicit Options(CLI::App* sub)
+      : cut(sub, "Skeleton CSVs (clip names = file stems)", "Clip set JSON instead of CSVs") {}
   ClipCutArgs cut;
-  double min_length = 0.5, max_length = -1;
   int top = 5;
   bool json = false;
 };
 
 int Run(const Options& o) {
-  const ClipSet set = o.cut.Load();
-  CutSearchOptions co = o.cut.Search();
-  const CutSearchResult found = FindCutsInClipSet(set, co);
+  const StudyConfig config = o.cut.config.Resolve();
+  const MatchingConfig& mc = config.matching;
+  const ClipSet set = o.cut.Load(config);
+  const CutSearchResult found = FindCutsInClipSet(set, ToCutSearchOptions(config));
   nlohmann::json clips = nlohmann::json::array();
   for (size_t c = 0; c < set.clips.size(); ++c) {
     const double fps = set.clips[c].fps;
-    LoopOptions lo;
-    lo.min_frames = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(o.min_length * fps - 1e-9)));
-    lo.max_frames = o.max_length < 0 ? -1 : static_cast<int64_t>(std::floor(o.max_length * fps + 1e-9));
-    lo.top = o.top;
+    const LoopOptions lo = ToLoopOptions(mc, fps, o.top);
     nlohmann::json loops = nlohmann::json::array();
     for (const Loop& l : FindLoops(found.cuts, static_cast<int>(c), lo))
       loops.push_back({{"first", l.first}, {"last", l.last}, {"frames", l.length()}, {"seconds", l.length() / fps},
@@ -39,10 +39,11 @@ int Run(const Options& o) {
                        {"cut", {{"from", l.last}, {"to", l.first - 1}}}});
     clips.push_back({{"clip", set.clips[c].name}, {"fps", fps}, {"frames", set.clips[c].frames}, {"loops", loops}});
   }
-  const nlohmann::json j = {{"format", "sbmpd-loops"}, {"version", 1}, {"window_m", o.cut.window},
-                            {"threshold", o.cut.threshold}, {"min_length_s", o.min_length},
-                            {"max_length_s", o.max_length < 0 ? nlohmann::json() : nlohmann::json(o.max_length)},
-                            {"max_filtered_distance_m", found.max_filtered_distance_m}, {"clips", clips}};
+  const nlohmann::json j = {{"format", "sbmpd-loops"}, {"version", 1}, {"window_m", config.similarity.window_m},
+                            {"threshold", mc.threshold}, {"min_length_s", mc.loop_min_s},
+                            {"max_length_s", mc.loop_max_s <= 0 ? nlohmann::json() : nlohmann::json(mc.loop_max_s)},
+                            {"max_filtered_distance_m", found.max_filtered_distance_m}, {"clips", clips},
+                            {"config", StudyConfigJson(config)}};
   if (o.json) {
     PrintJson(j.dump(2));
     return 0;
@@ -59,12 +60,11 @@ int Run(const Options& o) {
 
 const CommandRegistrar reg("loops", "Best loops within each clip (a cut back to an earlier frame), between a minimum and maximum length",
   [](CLI::App* sub) -> Runner {
-    auto o = std::make_shared<Options>();
+    auto o = std::make_shared<Options>(sub);
     sub->footer("A loop first..last plays those frames over and over: the cut last -> first - 1 of `sbmpd matchpoints`.\n"
                 "Scores are normalised over the whole clip set given.");
-    AddClipCutArgs(sub, o->cut, "Skeleton CSVs (clip names = file stems)", "Clip set JSON instead of CSVs");
-    sub->add_option("--min-length", o->min_length, "Shortest loop, seconds")->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_option("--max-length", o->max_length, "Longest loop, seconds (default: no limit)");
+    o->cut.config.Bind("--min-length", "matching.loop_min_s");
+    o->cut.config.Bind("--max-length", "matching.loop_max_s");
     sub->add_option("--top", o->top, "Loops per clip (0 = all)")->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_flag("--json", o->json, "Print JSON");
     return [o] { return Run(*o); };

@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/cli/command.h"
+#include "core/cli/config_args.h"
 #include "core/evaluation/protocols.h"
 #include "core/groundtruth/tgt.h"
 #include "core/io/atomic_file.h"
@@ -27,11 +28,12 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Options {
+  explicit Options(CLI::App* sub) : config(sub) {}
+  ConfigArgs config;
   std::string score, truth, blocks, out, title, plot_script, save_score;
   int filter_window = -1;
-  double threshold = 0.3, strict_m = 0.05;
   bool truth_is_metres = false, json = false, no_plot = false;
-  int64_t exclude_band = 4;
+  int64_t exclude_band = -1;  // -1: 2m of the config's similarity window
   int max_points = 0;
 };
 
@@ -101,6 +103,9 @@ int RunScript(const std::vector<std::string>& args) {
 }
 
 int Run(const Options& o) {
+  const StudyConfig config = o.config.Resolve();
+  const double threshold = config.evaluation.tgt_threshold, strict_m = config.evaluation.strict_m;
+  const int64_t exclude_band = o.exclude_band >= 0 ? o.exclude_band : 2 * static_cast<int64_t>(config.similarity.window_m);
   MatrixRM score = ReadNpyMatrix(o.score);
   const MatrixRM truth = ReadNpyMatrix(o.truth);
   if (score.rows() != truth.rows() || score.cols() != truth.cols()) {
@@ -122,13 +127,13 @@ int Run(const Options& o) {
     // detector's temporal filter within each clip pair's block, as `similarity A B` would give.
     std::vector<int64_t> frames;
     for (const ClipBlock& b : blocks) frames.push_back(b.frames());
-    score = FilterClipBlocks(score, frames, o.filter_window);
+    score = TemporalFilterBlocks(score, frames, frames, o.filter_window);
   }
   ProtocolOptions po;
-  po.threshold = o.threshold;
+  po.threshold = threshold;
   po.truth_is_metres = o.truth_is_metres;
-  po.strict_m = o.strict_m;
-  po.exclude_band = o.exclude_band;
+  po.strict_m = strict_m;
+  po.exclude_band = exclude_band;
   ProtocolReport r;
   try {
     r = EvaluateProtocols(score, truth, blocks, po);
@@ -177,14 +182,15 @@ int Run(const Options& o) {
       {"protocol",
        {{"positive", o.truth_is_metres ? "truth (metres, not normalised) < strict_m"
                                        : "truth / max(truth over the matrix under study) < threshold"},
-        {"threshold", o.truth_is_metres ? nlohmann::json() : nlohmann::json(o.threshold)},
-        {"strict_m", o.truth_is_metres ? nlohmann::json(o.strict_m) : nlohmann::json()},
+        {"threshold", o.truth_is_metres ? nlohmann::json() : nlohmann::json(threshold)},
+        {"strict_m", o.truth_is_metres ? nlohmann::json(strict_m) : nlohmann::json()},
         {"truth_is_metres", o.truth_is_metres},
-        {"exclude_band", o.exclude_band},
+        {"exclude_band", exclude_band},
         {"score", o.truth_is_metres ? "lower = more similar; normalised by its maximum over the whole matrix (one scale for every clip)"
                                     : "lower = more similar; normalised by its maximum over the matrix under study"},
         {"matrix_under_study", "all_pairs: the whole matrix; self_similarity and per clip: each clip's block"},
         {"pairs", "unordered pairs i < j; NaN in score or truth: left out and counted"}}},
+      {"config", StudyConfigJson(config)},
       {"inputs", {{"score", o.score}, {"truth", o.truth}, {"blocks", o.blocks.empty() ? nlohmann::json() : nlohmann::json(o.blocks)},
                   {"frames", score.rows()}, {"clips", blocks.size()}}},
       {"outputs", {{"csv", csv.string()}, {"json", js.string()}, {"png", o.no_plot ? nlohmann::json() : nlohmann::json(png.string())}}}};
@@ -203,8 +209,8 @@ int Run(const Options& o) {
       int rc = -1;
       if (!script.empty()) {
         std::vector<std::string> args{script, "--out", png_tmp.string(), "--auc", js_tmp.string(), "--title",
-                                      o.title.empty() ? (o.truth_is_metres ? "ROC, strict protocol: similar when TGT < " + Compact(o.strict_m) + " m"
-                                                                           : "ROC, poster protocol: similar when normalised TGT < " + Compact(o.threshold))
+                                      o.title.empty() ? (o.truth_is_metres ? "ROC, strict protocol: similar when TGT < " + Compact(strict_m) + " m"
+                                                                           : "ROC, poster protocol: similar when normalised TGT < " + Compact(threshold))
                                                       : o.title};
         for (const char* c : {"all_pairs", "self_similarity", "self_similarity_off_band"}) {
           args.insert(args.end(), {"--curve", csv_tmp.string(), c, c});
@@ -233,8 +239,8 @@ int Run(const Options& o) {
     PrintJson(j.dump(2));
   } else {
     std::printf("roc: %lld frames, %zu clip(s), positive when %s\n", static_cast<long long>(score.rows()), blocks.size(),
-                o.truth_is_metres ? ("TGT < " + Compact(o.strict_m) + " m").c_str()
-                                  : ("normalised TGT < " + Compact(o.threshold)).c_str());
+                o.truth_is_metres ? ("TGT < " + Compact(strict_m) + " m").c_str()
+                                  : ("normalised TGT < " + Compact(threshold)).c_str());
     for (const auto& [name, p] : curves) {
       if (name.rfind("clip", 0) == 0) continue;
       std::printf("  %-26s AUC %.6f  (%lld similar, %lld dissimilar, %lld undefined, %lld excluded)\n", name.c_str(),
@@ -247,13 +253,16 @@ int Run(const Options& o) {
 
 const CommandRegistrar reg("roc", "ROC curve and exact AUC of a score matrix against the temporal ground truth",
   [](CLI::App* sub) -> Runner {
-    auto o = std::make_shared<Options>();
+    auto o = std::make_shared<Options>(sub);
     sub->add_option("--score", o->score, "Detector score S' (.npy, frames x frames; lower = more similar)")->required();
     sub->add_option("--truth", o->truth, "Temporal ground truth (.npy, same shape): normalised, or metres with --truth-is-metres")->required();
-    sub->add_option("--threshold", o->threshold, "Similar when the normalised truth is below this (poster protocol)")->capture_default_str();
+    o->config.Bind("--threshold", "evaluation.tgt_threshold");
     sub->add_flag("--truth-is-metres", o->truth_is_metres, "Strict protocol: similar when the truth in metres is below --strict-m");
-    sub->add_option("--strict-m", o->strict_m, "Strict protocol threshold in metres")->capture_default_str()->check(CLI::PositiveNumber);
-    sub->add_option("--exclude-band", o->exclude_band, "Off-band protocols leave out |i-j| <= K (2m)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    o->config.Bind("--strict-m", "evaluation.strict_m");
+    sub->add_option("--exclude-band", o->exclude_band,
+                    "Off-band protocols leave out |i-j| <= K (default 2m, m = [similarity] window_m)")
+        ->check(CLI::NonNegativeNumber);
+    o->config.Bind("-m,--window", "similarity.window_m", "The detector's temporal window m (sets the default band 2m)");
     sub->add_option("--blocks", o->blocks, "clips.json: the clips' frame ranges (self-similarity, per clip)");
     sub->add_option("-o,--out", o->out, "Output folder: roc.csv, auc.json, roc.png")->required();
     sub->add_option("--filter-window", o->filter_window,

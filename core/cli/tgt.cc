@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/cli/config_args.h"
 #include "core/groundtruth/gltf_skin.h"
 #include "core/groundtruth/tgt.h"
 #include "core/io/atomic_file.h"
@@ -22,9 +23,11 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Options {
+  explicit Options(CLI::App* sub) : config(sub) {}
+  ConfigArgs config;
   std::vector<std::string> inputs;
   std::string output, metres, clips;
-  int window = 2, threads = 0;
+  int threads = 0;
   double fps = 0;
   bool from_glb = false, json = false, quiet = false, float32 = false;
 };
@@ -81,6 +84,8 @@ Clip LoadClip(const std::string& input, const Options& o) {
 }
 
 int Run(const Options& o) {
+  const StudyConfig config = o.config.Resolve();
+  const int window = config.evaluation.tgt_window_m;
   std::vector<Clip> clips;
   for (const auto& in : o.inputs) clips.push_back(LoadClip(in, o));
   std::vector<VertexSequence> seqs;
@@ -100,7 +105,7 @@ int Run(const Options& o) {
   const int threads = o.threads > 0 ? o.threads : DefaultThreadCount();
   Progress progress("tgt", all.frames, "rows", !o.quiet && !o.json);
   const auto t0 = std::chrono::steady_clock::now();
-  const TemporalGroundTruth t = ComputeTgt(all, frames, o.window, threads, [&](int64_t n) { progress.Add(n); });
+  const TemporalGroundTruth t = ComputeTgt(all, frames, window, threads, [&](int64_t n) { progress.Add(n); });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.Finish();
   const double pairs = static_cast<double>(all.frames) * static_cast<double>(all.frames - 1) / 2.0;
@@ -119,17 +124,18 @@ int Run(const Options& o) {
   if (!o.clips.empty()) WriteFileAtomic(o.clips, nlohmann::json({{"clips", clip_list}}).dump(2) + "\n");
 
   nlohmann::json j = {{"frames", all.frames}, {"vertices", all.vertices}, {"clips", clip_list},
-                      {"window_m", o.window}, {"max_filtered_metres", t.max_metres},
+                      {"window_m", window}, {"max_filtered_metres", t.max_metres},
                       {"vertices_from", o.from_glb ? "avatar.glb (skin evaluated)" : "vertices.npy"},
                       {"kernel", TgtKernelName()}, {"threads", threads}, {"seconds", seconds},
                       {"vertex_pair_distances_per_second", rate}, {"output", o.output},
-                      {"metres", o.metres.empty() ? nlohmann::json() : nlohmann::json(o.metres)}};
+                      {"metres", o.metres.empty() ? nlohmann::json() : nlohmann::json(o.metres)},
+                      {"config", StudyConfigJson(config)}};
   if (o.json) {
     PrintJson(j.dump(2));
   } else if (!o.quiet) {
     std::printf("tgt: %lld frames (%zu clips) x %lld vertices, window m = %d, max filtered %.4f m, "
                 "%.3f s, %.3g vertex-pair distances/s (%s, %d threads)\n",
-                static_cast<long long>(all.frames), clips.size(), static_cast<long long>(all.vertices), o.window,
+                static_cast<long long>(all.frames), clips.size(), static_cast<long long>(all.vertices), window,
                 t.max_metres, seconds, rate, TgtKernelName(), threads);
   }
   return 0;
@@ -137,11 +143,11 @@ int Run(const Options& o) {
 
 const CommandRegistrar reg("tgt", "Temporal ground truth from avatar vertices: aligned mean vertex distance, filtered, normalised (.npy)",
   [](CLI::App* sub) -> Runner {
-    auto o = std::make_shared<Options>();
+    auto o = std::make_shared<Options>(sub);
     sub->add_option("INPUTS", o->inputs,
                     "Clip folders (their vertices.npy, or avatar.glb with --from-glb) or vertices .npy / .glb files; "
                     "rows and columns are all their frames concatenated in this order")->required();
-    sub->add_option("-m,--window", o->window, "Temporal filter half-width m (the detector's; 0 = none)")->capture_default_str()->check(CLI::Range(0, 1000));
+    o->config.Bind("-m,--window", "evaluation.tgt_window_m");
     sub->add_option("-o,--output", o->output, "Normalised TGT (filtered / its maximum), .npy")->required();
     sub->add_option("--metres", o->metres, "Also write the filtered TGT in metres (strict protocol), .npy");
     sub->add_option("--clips", o->clips, "Also write clips.json: each clip's name, source and [begin, end) frames");

@@ -7,10 +7,12 @@
 
 #include "core/camera/calibration.h"
 #include "core/cli/command.h"
+#include "core/cli/config_args.h"
 #include "core/io/error.h"
 #include "core/io/progress.h"
 #include "core/keypoints/keypoint_folder.h"
 #include "core/keypoints/keypoint_model.h"
+#include "core/pipeline/options.h"
 #include "core/skeleton/gaps.h"
 #include "core/skeleton/skeleton.h"
 #include "core/skeleton/trc.h"
@@ -20,11 +22,9 @@ namespace sbmpd::cli {
 namespace {
 
 struct Options {
-  std::string calib, keypoints, output, trc, model = "body25", models_file;
-  TriangulationOptions tri;
-  AssociationOptions association;
-  int max_gap = 5;
-  double fps = 30.0;
+  explicit Options(CLI::App* sub) : config(sub) {}
+  ConfigArgs config;
+  std::string calib, keypoints, output, trc, models_file;
   bool json = false, quiet = false;
 };
 
@@ -36,21 +36,15 @@ bool IsTrcPath(const std::string& path) {
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
-nlohmann::json SummaryJson(const Options& o, const KeypointFolder& folder, const std::vector<Camera>& cameras,
+nlohmann::json SummaryJson(const Options& o, const StudyConfig& config, const KeypointFolder& folder, const std::vector<Camera>& cameras,
                            const TriangulationSummary& s, const GapReport& gaps) {
   nlohmann::json j;
   j["calibration"] = o.calib;
   j["keypoints"] = o.keypoints;
   j["output"] = o.output;
   if (!o.trc.empty()) j["trc"] = o.trc;
-  j["parameters"] = {{"min_confidence", o.tri.min_confidence},
-                     {"min_views", o.tri.min_views},
-                     {"max_reprojection_px", o.tri.max_reprojection_px},
-                     {"weight_by_confidence", o.tri.weight_by_confidence},
-                     {"model", o.model},
-                     {"association_px", o.association.gate_px},
-                     {"max_gap", o.max_gap},
-                     {"fps", o.fps}};
+  j["parameters"] = StudyConfigJson(config)["triangulation"];
+  j["config"] = StudyConfigJson(config);
   j["camera_matching"] = folder.matched_by_order ? "order" : "name";
   nlohmann::json assignment = nlohmann::json::array();
   for (const auto& v : folder.views) {
@@ -121,7 +115,7 @@ void PrintHuman(const TriangulationSummary& s, const GapReport& gaps) {
 }
 
 // Why nothing was triangulated, in one line, from the counts.
-std::string NothingTriangulatedReason(const TriangulationSummary& s, const Options& o) {
+std::string NothingTriangulatedReason(const TriangulationSummary& s, const TriangulationConfig& t) {
   long long with_people = 0, seen = 0, offered = 0;
   for (const auto& c : s.cameras) {
     with_people += c.frames_with_people > 0;
@@ -131,15 +125,17 @@ std::string NothingTriangulatedReason(const TriangulationSummary& s, const Optio
   if (with_people == 0) return "no camera's files hold a person (empty \"people\" everywhere?)";
   if (seen < 2) return "the performer was found in fewer than 2 cameras (bystanders only, or --association-px too small?)";
   if (offered < 2) {
-    return "fewer than 2 cameras have joints at confidence >= " + std::to_string(o.tri.min_confidence) +
+    return "fewer than 2 cameras have joints at confidence >= " + std::to_string(t.min_confidence) +
            " (wrong --model, or --min-confidence too high?)";
   }
   return "the cameras' rays never agree (wrong calibration, or camera folders matched to the wrong cameras?)";
 }
 
 int Run(const Options& o) {
+  const StudyConfig config = o.config.Resolve();
+  const TriangulationConfig& t = config.triangulation;
   const std::vector<Camera> cameras = ReadCalibrationToml(o.calib);
-  const KeypointModel model = LoadKeypointModel(o.model, o.models_file);
+  const KeypointModel model = LoadKeypointModel(t.model, o.models_file);
   const KeypointFolder folder = ScanKeypointFolder(o.keypoints, cameras);
   if (folder.matched_by_order && !o.quiet) {
     std::fprintf(stderr, "sbmpd triangulate: folder names differ from the camera names: matched by order\n");
@@ -153,16 +149,17 @@ int Run(const Options& o) {
                  name.c_str(), o.keypoints.c_str());
   }
   Progress progress("triangulate", static_cast<int64_t>(folder.frame_numbers.size()), "frames", !o.quiet && !o.json);
-  SequenceTriangulation result = TriangulateKeypointFolder(cameras, folder, o.tri, &progress, &model, o.association);
-  const GapReport gaps = FillGaps(&result.skeleton, o.max_gap);
+  SequenceTriangulation result = TriangulateKeypointFolder(cameras, folder, ToTriangulationOptions(t), &progress,
+                                                              &model, ToAssociationOptions(t));
+  const GapReport gaps = FillGaps(&result.skeleton, t.max_gap);
   if (IsTrcPath(o.output)) {
-    WriteTrc(o.output, result.skeleton, o.fps);
+    WriteTrc(o.output, result.skeleton, t.fps);
   } else {
     WriteSkeletonCsv(o.output, result.skeleton);
   }
   if (!o.trc.empty()) {
     try {
-      WriteTrc(o.trc, result.skeleton, o.fps);
+      WriteTrc(o.trc, result.skeleton, t.fps);
     } catch (...) {
       std::error_code ec;
       std::filesystem::remove(o.output, ec);  // no partial outputs
@@ -171,42 +168,37 @@ int Run(const Options& o) {
   }
   if (result.summary.joints_triangulated == 0) {
     std::fprintf(stderr, "sbmpd triangulate: warning: no joint was triangulated: %s\n",
-                 NothingTriangulatedReason(result.summary, o).c_str());
+                 NothingTriangulatedReason(result.summary, t).c_str());
   }
   if (!result.summary.suspect_cameras.empty() && !o.quiet) {
     std::string names;
     for (const auto& n : result.summary.suspect_cameras) names += " " + n;
     std::fprintf(stderr, "sbmpd triangulate: warning: suspect cameras (badly calibrated?):%s\n", names.c_str());
   }
-  if (o.json) PrintJson(SummaryJson(o, folder, cameras, result.summary, gaps).dump(2));
+  if (o.json) PrintJson(SummaryJson(o, config, folder, cameras, result.summary, gaps).dump(2));
   else if (!o.quiet) PrintHuman(result.summary, gaps);
   return 0;
 }
 
 const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of calibrated cameras into 3D BODY_25 skeletons (CSV or TRC)",
   [](CLI::App* sub) -> Runner {
-    auto o = std::make_shared<Options>();
+    auto o = std::make_shared<Options>(sub);
     sub->add_option("--calib", o->calib, "Calibration TOML (Pose2Sim/anipose format)")->required();
     sub->add_option("--keypoints", o->keypoints,
                     "Folder with one subfolder of OpenPose JSON per camera (matched by name, else by order)")->required();
     sub->add_option("-o,--output", o->output, "Output skeleton: CSV, or TRC when the name ends in .trc")->required();
     sub->add_option("--trc", o->trc, "Also write the skeleton as TRC (OpenSim markers, Y up, metres)");
-    sub->add_option("--model", o->model, "Keypoint model of the JSON files: body25, body25b, or another in the models file")
-        ->capture_default_str();
+    o->config.Bind("--model", "triangulation.model");
     sub->add_option("--models-file", o->models_file,
                     "Keypoint models JSON (default: the built-in core/keypoints/models/keypoint_models.json)");
-    sub->add_option("--min-confidence", o->tri.min_confidence, "Drop 2D joints below this confidence")->capture_default_str()->check(CLI::Range(0.0, 1.0));
-    sub->add_option("--min-views", o->tri.min_views, "Fewest views for a joint")->capture_default_str()->check(CLI::Range(2, 1000));
-    sub->add_option("--max-reprojection-px", o->tri.max_reprojection_px,
-                    "Robust rejection bound in pixels (greedy worst-view removal); 0 = plain least squares")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_flag("--weight-by-confidence", o->tri.weight_by_confidence, "Weight each ray by its confidence");
-    sub->add_option("--association-px", o->association.gate_px,
-                    "With several people per view: a person is the performer when its neck/mid-hip reproject within this")
-        ->capture_default_str()->check(CLI::PositiveNumber);
-    sub->add_option("--max-gap", o->max_gap, "Interpolate gaps of up to this many frames (linear); longer ones stay missing; 0 = off")
-        ->capture_default_str()->check(CLI::Range(0, 1000000));
-    sub->add_option("--fps", o->fps, "Frame rate written to TRC")->capture_default_str()->check(CLI::PositiveNumber);
+    o->config.Bind("--min-confidence", "triangulation.min_confidence");
+    o->config.Bind("--min-views", "triangulation.min_views");
+    o->config.Bind("--max-reprojection-px", "triangulation.max_reprojection_px");
+    o->config.BindFlag("--weight-by-confidence", "triangulation.weight_by_confidence", true,
+                       "Weight each ray by its confidence");
+    o->config.Bind("--association-px", "triangulation.association_px");
+    o->config.Bind("--max-gap", "triangulation.max_gap");
+    o->config.Bind("--fps", "triangulation.fps", "Frame rate written to TRC");
     sub->add_flag("--json", o->json, "Print a JSON summary instead of the table");
     sub->add_flag("-q,--quiet", o->quiet, "No progress or summary");
     return [o] { return Run(*o); };

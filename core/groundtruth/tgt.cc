@@ -214,26 +214,10 @@ MatrixRM VertexDistanceMatrixReference(const VertexSequence& v) {
   return out;
 }
 
-MatrixRM FilterClipBlocks(const MatrixRM& C, const std::vector<int64_t>& clip_frames, int m) {
-  std::vector<int64_t> start{0};
-  for (int64_t f : clip_frames) start.push_back(start.back() + f);
-  if (start.back() != C.rows() || C.rows() != C.cols()) {
-    throw std::invalid_argument("FilterClipBlocks: clip frames do not add up to the matrix size");
-  }
-  MatrixRM out(C.rows(), C.cols());
-  for (size_t a = 0; a < clip_frames.size(); ++a) {
-    for (size_t b = 0; b < clip_frames.size(); ++b) {
-      const MatrixRM block = C.block(start[a], start[b], clip_frames[a], clip_frames[b]);
-      out.block(start[a], start[b], clip_frames[a], clip_frames[b]) = TemporalFilter(block, m);
-    }
-  }
-  return out;
-}
-
 TemporalGroundTruth ComputeTgt(const VertexSequence& v, const std::vector<int64_t>& clip_frames, int window_m,
                                int threads, const std::function<void(int64_t)>& progress_rows) {
   TemporalGroundTruth t;
-  t.metres = FilterClipBlocks(VertexDistanceMatrix(v, threads, progress_rows), clip_frames, window_m);
+  t.metres = TemporalFilterBlocks(VertexDistanceMatrix(v, threads, progress_rows), clip_frames, clip_frames, window_m);
   t.normalized = NormalizeByMax(t.metres, &t.max_metres);
   return t;
 }

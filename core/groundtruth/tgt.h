@@ -41,17 +41,13 @@ MatrixRM VertexDistanceMatrixReference(const VertexSequence& v);
 // C for one pair of frames (double precision, reference formula).
 double VertexFrameDistance(const float* frame_r, const float* frame_s, int64_t vertices);
 
-// The temporal filter (similarity/temporal_filter.h, window m) applied to each block
-// [clip a] x [clip b] of C separately; clip_frames are the clips' frame counts in order.
-MatrixRM FilterClipBlocks(const MatrixRM& C, const std::vector<int64_t>& clip_frames, int m);
-
 struct TemporalGroundTruth {
   MatrixRM metres;      // filtered, metres: the strict protocol's truth
   MatrixRM normalized;  // metres / max_metres: the poster's protocol's truth, in [0, 1]
   double max_metres = 0;
 };
 
-// C -> FilterClipBlocks -> NormalizeByMax.
+// C -> TemporalFilterBlocks (similarity/temporal_filter.h, the clips along both axes) -> NormalizeByMax.
 TemporalGroundTruth ComputeTgt(const VertexSequence& v, const std::vector<int64_t>& clip_frames, int window_m,
                                int threads = 0, const std::function<void(int64_t)>& progress_rows = nullptr);
 

@@ -189,25 +189,25 @@ CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>
   return Finish(std::move(raw), max_value, options);
 }
 
-CutSearchResult FindCutsInConcatenation(const MatrixRM& distance, const std::vector<int64_t>& clip_frames,
-                                        const CutSearchOptions& options, MatrixRM* filtered_out) {
-  const int window_m = options.window_m;
-  std::vector<int64_t> offset(clip_frames.size() + 1, 0);
-  for (size_t c = 0; c < clip_frames.size(); ++c) offset[c + 1] = offset[c] + clip_frames[c];
-  if (offset.back() != distance.rows() || distance.rows() != distance.cols())
-    throw Error("clip layout: " + std::to_string(offset.back()) + " frames in the clips but the matrix is " +
-                std::to_string(distance.rows()) + " x " + std::to_string(distance.cols()));
+CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int64_t>& row_frames,
+                                 const std::vector<int64_t>& col_frames, bool same_sequence,
+                                 const CutSearchOptions& options) {
+  std::vector<int64_t> row_start{0}, col_start{0};
+  for (int64_t f : row_frames) row_start.push_back(row_start.back() + f);
+  for (int64_t f : col_frames) col_start.push_back(col_start.back() + f);
+  if (row_start.back() != filtered.rows() || col_start.back() != filtered.cols())
+    throw Error("clip layout: the clips hold " + std::to_string(row_start.back()) + " x " +
+                std::to_string(col_start.back()) + " frames but the matrix is " + std::to_string(filtered.rows()) +
+                " x " + std::to_string(filtered.cols()));
   std::vector<ClipCut> raw;
   double max_value = 0;
-  if (filtered_out) filtered_out->resize(distance.rows(), distance.cols());
-  for (size_t p = 0; p < clip_frames.size(); ++p) {
-    for (size_t q = 0; q < clip_frames.size(); ++q) {
-      if (clip_frames[p] == 0 || clip_frames[q] == 0) continue;
-      const MatrixRM block = distance.block(offset[p], offset[q], clip_frames[p], clip_frames[q]);
-      const MatrixRM F = TemporalFilter(block, window_m);
-      if (filtered_out) filtered_out->block(offset[p], offset[q], clip_frames[p], clip_frames[q]) = F;
-      max_value = std::max(max_value, FiniteMax(F));
-      AppendBlockMinima(F, static_cast<int>(p), static_cast<int>(q), window_m, p == q, &raw);
+  for (size_t p = 0; p < row_frames.size(); ++p) {
+    for (size_t q = 0; q < col_frames.size(); ++q) {
+      if (row_frames[p] == 0 || col_frames[q] == 0) continue;
+      const MatrixRM block = filtered.block(row_start[p], col_start[q], row_frames[p], col_frames[q]);
+      max_value = std::max(max_value, FiniteMax(block));
+      AppendBlockMinima(block, static_cast<int>(p), static_cast<int>(q), options.window_m,
+                        same_sequence && p == q, &raw);
     }
   }
   return Finish(std::move(raw), max_value, options);

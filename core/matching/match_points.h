@@ -89,12 +89,14 @@ struct CutSearchResult {
 CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>& clips,
                                      const CutSearchOptions& options);
 
-// The same over one matrix whose rows and columns are the concatenation of clips of the given
-// lengths (the `--clips` layout of `sbmpd matchpoints`): blocks are filtered separately.
-// `distance` is the unfiltered S of the concatenation (NaN = undefined). `filtered_out`, when
-// given, receives the block-wise filtered S' (metres) at the concatenation's size.
-// Throws sbmpd::Error when the layout's frame count differs from the matrix's.
-CutSearchResult FindCutsInConcatenation(const MatrixRM& distance, const std::vector<int64_t>& clip_frames,
-                                        const CutSearchOptions& options, MatrixRM* filtered_out = nullptr);
+// The same over one filtered matrix S' (metres) whose rows are the concatenation of clips of
+// `row_frames` frames and whose columns that of `col_frames` (TemporalFilterBlocks makes it):
+// every block [row clip p] x [column clip q] is searched on its own and the scores are
+// normalised by the maximum over all blocks. With `same_sequence` the rows and columns are the
+// same clips, so the diagonal blocks are a clip against itself (the band |i - j| <= 2m is left
+// out). Throws sbmpd::Error when the layout's frame counts differ from the matrix's.
+CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int64_t>& row_frames,
+                                 const std::vector<int64_t>& col_frames, bool same_sequence,
+                                 const CutSearchOptions& options);
 
 }  // namespace sbmpd

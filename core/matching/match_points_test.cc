@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "core/io/error.h"
+#include "core/similarity/temporal_filter.h"
 #include "core/synthetic/synthetic.h"
 
 namespace sbmpd {
@@ -191,7 +192,8 @@ TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
   D(5, n0 + 20) = D(n0 + 20, 5) = 0.0;  // one excellent cross-clip pair
   CutSearchOptions o;
   o.window_m = 0;
-  const auto r = FindCutsInConcatenation(D, {n0, n1}, o);
+  const auto r = FindCutsInBlocks(TemporalFilterBlocks(D, {n0, n1}, {n0, n1}, o.window_m), {n0, n1}, {n0, n1},
+                                  /*same_sequence=*/true, o);
   ASSERT_EQ(r.cuts.size(), 2u);
   EXPECT_EQ(r.cuts[0].from_clip, 0);
   EXPECT_EQ(r.cuts[0].from_frame, 5);
@@ -199,7 +201,7 @@ TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
   EXPECT_EQ(r.cuts[0].to_frame, 20);
   EXPECT_EQ(r.cuts[1].from_clip, 1);
   EXPECT_EQ(r.cuts[1].to_frame, 5);
-  EXPECT_THROW(FindCutsInConcatenation(D, {n0, n1 + 1}, o), Error);
+  EXPECT_THROW(FindCutsInBlocks(D, {n0, n1 + 1}, {n0, n1 + 1}, true, o), Error);
 }
 
 }  // namespace

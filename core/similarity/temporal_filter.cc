@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/io/error.h"
 #include "core/io/parallel.h"
 
 namespace sbmpd {
@@ -40,6 +41,27 @@ MatrixRM TemporalFilter(const MatrixRM& S, int m) {
       out(i, j) = wsum > 0 ? sum / wsum : std::nan("");
     }
   }, 8);
+  return out;
+}
+
+MatrixRM TemporalFilterBlocks(const MatrixRM& S, const std::vector<int64_t>& row_frames,
+                              const std::vector<int64_t>& col_frames, int m) {
+  std::vector<int64_t> row_start{0}, col_start{0};
+  for (int64_t f : row_frames) row_start.push_back(row_start.back() + f);
+  for (int64_t f : col_frames) col_start.push_back(col_start.back() + f);
+  if (row_start.back() != S.rows() || col_start.back() != S.cols())
+    throw Error("clip layout: the clips hold " + std::to_string(row_start.back()) + " x " +
+                std::to_string(col_start.back()) + " frames but the matrix is " + std::to_string(S.rows()) + " x " +
+                std::to_string(S.cols()));
+  if (row_frames.size() == 1 && col_frames.size() == 1) return TemporalFilter(S, m);
+  MatrixRM out(S.rows(), S.cols());
+  for (size_t a = 0; a < row_frames.size(); ++a) {
+    for (size_t b = 0; b < col_frames.size(); ++b) {
+      if (row_frames[a] == 0 || col_frames[b] == 0) continue;
+      const MatrixRM block = S.block(row_start[a], col_start[b], row_frames[a], col_frames[b]);
+      out.block(row_start[a], col_start[b], row_frames[a], col_frames[b]) = TemporalFilter(block, m);
+    }
+  }
   return out;
 }
 

@@ -6,6 +6,7 @@
 // (the "no temporal filter" ablation).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "core/io/npy.h"
@@ -16,6 +17,13 @@ namespace sbmpd {
 std::vector<double> TemporalFilterWeights(int m);
 
 MatrixRM TemporalFilter(const MatrixRM& S, int m);
+
+// The temporal filter applied to each block [row clip a] x [column clip b] separately, so the
+// window never crosses from one clip into the next (a clip set's concatenated matrix: the
+// detector's S' and the ground truth alike). `row_frames` / `col_frames` are the clips' frame
+// counts in order; throws sbmpd::Error when they do not add up to the matrix's size.
+MatrixRM TemporalFilterBlocks(const MatrixRM& S, const std::vector<int64_t>& row_frames,
+                              const std::vector<int64_t>& col_frames, int m);
 
 // Divides by the maximum finite entry (the "matrix under study"), giving [0, 1]; NaN stays NaN.
 // Returns the maximum through `max_out` (0 leaves the matrix unchanged).

@@ -1,0 +1,54 @@
+#include "core/pipeline/compare.h"
+
+#include <cmath>
+
+#include "core/io/error.h"
+#include "core/pipeline/options.h"
+#include "core/similarity/distance_matrix.h"
+#include "core/similarity/temporal_filter.h"
+
+namespace sbmpd {
+
+MatrixRM Comparison::Normalized() const {
+  return max_filtered_m > 0 ? MatrixRM(filtered / max_filtered_m) : filtered;
+}
+
+Comparison CompareSkeletons(const std::vector<Pose>& a, const std::vector<Pose>* b,
+                            const std::vector<int64_t>& a_clips, const StudyConfig& config) {
+  if (!a_clips.empty() && b) throw Error("a clip layout describes the rows' clips only: compare A with itself");
+  Comparison c;
+  c.same_sequence = b == nullptr;
+  const std::vector<Pose>& columns = b ? *b : a;
+  c.row_clips = a_clips.empty() ? std::vector<int64_t>{static_cast<int64_t>(a.size())} : a_clips;
+  c.col_clips = b ? std::vector<int64_t>{static_cast<int64_t>(b->size())} : c.row_clips;
+  const MatrixRM S = DistanceMatrix(a, columns, ToDistanceOptions(config.similarity));
+  c.filtered = TemporalFilterBlocks(S, c.row_clips, c.col_clips, config.similarity.window_m);
+  c.max_filtered_m = 0;
+  for (int64_t k = 0; k < c.filtered.size(); ++k) {
+    const double v = c.filtered.data()[k];
+    if (std::isnan(v)) ++c.undefined;
+    else if (std::isfinite(v) && v > c.max_filtered_m) c.max_filtered_m = v;
+  }
+  return c;
+}
+
+ClipSet ReadClipLayout(const std::filesystem::path& clips_json, int64_t a_frames, const std::string& a_path) {
+  ClipSet layout = ReadClipSet(clips_json, /*load_skeletons=*/false);
+  if (layout.TotalFrames() != a_frames)
+    throw Error(clips_json.string(), "the clips hold " + std::to_string(layout.TotalFrames()) + " frames but " +
+                                         a_path + " has " + std::to_string(a_frames));
+  return layout;
+}
+
+std::vector<int64_t> ClipFrames(const ClipSet& layout) {
+  std::vector<int64_t> frames;
+  for (const Clip& c : layout.clips) frames.push_back(c.frames);
+  return frames;
+}
+
+CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config) {
+  return FindCutsInBlocks(comparison.filtered, comparison.row_clips, comparison.col_clips, comparison.same_sequence,
+                          ToCutSearchOptions(config));
+}
+
+}  // namespace sbmpd

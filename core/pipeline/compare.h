@@ -1,0 +1,48 @@
+// The detector's method, assembled once (method.md sections 4, 5 and 7): skeletons -> aligned
+// frame distance S -> temporal filter per clip block -> S' and its maximum -> match points.
+// `sbmpd similarity`, `sbmpd matchpoints`, the benchmark and the Python bindings all run this.
+// (The clip-set search behind graph / loops / compose, FindCutsInClipSet, computes the same per
+// pair of clips to hold one pair's matrix at a time.)
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/config/study_config.h"
+#include "core/io/npy.h"
+#include "core/matching/clip_set.h"
+#include "core/matching/match_points.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+struct Comparison {
+  MatrixRM filtered;                 // S' in metres (summed joint distance), NaN = undefined
+  std::vector<int64_t> row_clips;    // frame counts of the clips concatenated along the rows
+  std::vector<int64_t> col_clips;    // ... and along the columns
+  bool same_sequence = false;        // rows and columns are the same frames (a self-comparison)
+  double max_filtered_m = 0;         // the normaliser: max of S' over the whole matrix
+  int64_t undefined = 0;             // entries of S' that are NaN
+
+  // S' / max(S'), in [0, 1] (the poster's normalised score); NaN stays NaN.
+  MatrixRM Normalized() const;
+};
+
+// Compares `a` with `b`, or with itself when `b` is null. `a_clips` (optional) are the frame
+// counts of clips concatenated in `a` (a clip set laid end to end; then `b` must be null): the
+// temporal filter then runs within each block and never across a clip boundary. Throws
+// sbmpd::Error when a_clips does not add up to the frames of `a`.
+Comparison CompareSkeletons(const std::vector<Pose>& a, const std::vector<Pose>* b,
+                            const std::vector<int64_t>& a_clips, const StudyConfig& config);
+
+// The clip layout of a concatenated skeleton `a` (read from `a_path`): a clip set JSON
+// (ReadClipSet without skeletons) whose frame counts must add up to a's frames. Throws
+// sbmpd::Error naming the JSON file otherwise.
+ClipSet ReadClipLayout(const std::filesystem::path& clips_json, int64_t a_frames, const std::string& a_path);
+std::vector<int64_t> ClipFrames(const ClipSet& layout);
+
+// The match points of a comparison (method.md section 7): the local minima of each block of S',
+// normalised by max(S'), below matching.threshold and, when set, matching.max_mean_joint_m.
+CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config);
+
+}  // namespace sbmpd

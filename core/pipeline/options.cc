@@ -1,0 +1,47 @@
+#include "core/pipeline/options.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sbmpd {
+
+TriangulationOptions ToTriangulationOptions(const TriangulationConfig& c) {
+  TriangulationOptions o;
+  o.min_confidence = c.min_confidence;
+  o.min_views = c.min_views;
+  o.max_reprojection_px = c.max_reprojection_px;
+  o.weight_by_confidence = c.weight_by_confidence;
+  return o;
+}
+
+AssociationOptions ToAssociationOptions(const TriangulationConfig& c) {
+  AssociationOptions o;
+  o.gate_px = c.association_px;
+  return o;
+}
+
+DistanceOptions ToDistanceOptions(const SimilarityConfig& c) {
+  DistanceOptions o;
+  o.align = c.align;
+  o.min_common_joints = c.min_common_joints;
+  return o;
+}
+
+CutSearchOptions ToCutSearchOptions(const StudyConfig& c) {
+  CutSearchOptions o;
+  o.window_m = c.similarity.window_m;
+  o.threshold = c.matching.threshold;
+  o.max_mean_joint_distance_m = c.matching.max_mean_joint_m;
+  o.distance = ToDistanceOptions(c.similarity);
+  return o;
+}
+
+LoopOptions ToLoopOptions(const MatchingConfig& c, double fps, int top) {
+  LoopOptions o;
+  o.min_frames = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(c.loop_min_s * fps - 1e-9)));
+  o.max_frames = c.loop_max_s <= 0 ? -1 : static_cast<int64_t>(std::floor(c.loop_max_s * fps + 1e-9));
+  o.top = top;
+  return o;
+}
+
+}  // namespace sbmpd

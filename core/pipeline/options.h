@@ -1,0 +1,26 @@
+// The library's option structs filled from the study config (core/config/study_config.h), so
+// every command, the clip-set search and the bindings turn the same parameters into the same
+// options.
+#pragma once
+
+#include <cstdint>
+
+#include "core/config/study_config.h"
+#include "core/keypoints/person_association.h"
+#include "core/matching/loops.h"
+#include "core/matching/match_points.h"
+#include "core/similarity/distance_matrix.h"
+#include "core/triangulation/triangulation.h"
+
+namespace sbmpd {
+
+TriangulationOptions ToTriangulationOptions(const TriangulationConfig& c);
+AssociationOptions ToAssociationOptions(const TriangulationConfig& c);
+DistanceOptions ToDistanceOptions(const SimilarityConfig& c);
+// The cut search of method.md section 7: the similarity's window and distance, the matching's
+// thresholds.
+CutSearchOptions ToCutSearchOptions(const StudyConfig& c);
+// Loop lengths in frames at `fps` (the shortest loop is at least one frame); `top` loops per clip.
+LoopOptions ToLoopOptions(const MatchingConfig& c, double fps, int top);
+
+}  // namespace sbmpd
