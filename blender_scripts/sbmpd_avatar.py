@@ -1,8 +1,21 @@
-"""The avatar: built from rigs/avatar.json.
+"""The avatar: built from rigs/avatar.json, in one of its named body shapes.
 
 `load_avatar` (plain numpy, no Blender) returns the armature (bone rest frames), the mesh
 (vertices, faces, <= 4 skin weights per vertex) and the BODY_25 landmarks as bone-fixed points.
 `build_blender_avatar` turns that data into a Blender armature and a skinned mesh object.
+
+Shapes (the description's "shapes", parameters defined in its "shape_parameters"; docs/avatars.md):
+a shape rewrites the base description before the mesh is built, so every shape has the same
+bones, vertex count, vertex order and faces. Each parameter multiplies the bone-local scale
+s_b = (sx, sy, sz) of the bones it names (y along the bone, x and z across it); bone b's attached
+points p (its tail and children's heads, its segments' ends and centres, its landmarks) move to
+head'_b + M_b @ (p - head_b) with M_b = B_b diag(s_b) B_b^T, where head'_b is where the parent's
+map puts head_b (the root keeps its place), so bone directions and rest frames are unchanged.
+Segment radii scale by |M e| along their cross-section axes e (averaged with the blend bone's at a
+blended end, so neighbouring segments still meet), landmark occlusion tolerances by the bone's
+mean cross scale (sx + sz) / 2. Then the body is moved so its lowest vertex is on z = 0 and, with
+`height_m`, scaled uniformly about the origin to that stature. The "default" shape has no
+parameters and is the base description itself.
 
 Rest frames: a bone's rest matrix B (3x3, armature space = world at rest) has its Y axis along
 head -> tail and its Z axis as close as possible to the description's z_axis, as Blender's
@@ -68,7 +81,9 @@ class Avatar:
     pass
 
 
-def _capsule(seg):
+def _capsule_axes(seg):
+    """A capsule's start a, end b, length L, unit axis u and cross-section axes e1 (the side axis
+    made perpendicular to u; radius component 0) and e2 = u x e1 (component 1)."""
     a = np.asarray(seg["start"], float)
     b = np.asarray(seg["end"], float)
     L = np.linalg.norm(b - a)
@@ -77,6 +92,11 @@ def _capsule(seg):
     e1 = side - np.dot(side, u) * u
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(u, e1)
+    return a, b, L, u, e1, e2
+
+
+def _capsule(seg):
+    a, b, L, u, e1, e2 = _capsule_axes(seg)
     ra = np.asarray(seg["radius_start"], float)
     rb = np.asarray(seg["radius_end"], float)
     ca = seg.get("cap_start", float(ra.mean()))
@@ -148,10 +168,137 @@ def _ellipsoid(seg):
     return verts, faces, None
 
 
-def load_avatar(path):
-    """Builds the avatar data from its description file (see module docstring)."""
-    with open(path) as f:
-        desc = json.load(f)
+class AvatarError(ValueError):
+    """A bad avatar description or an unknown shape; the message names the file."""
+
+
+def read_description(path):
+    """The avatar description (rigs/avatar.json) as a dict."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        raise AvatarError(f"{path}: cannot read avatar description: {e}")
+
+
+def shape_names(desc):
+    """The names of the description's shapes, in file order ("default" first)."""
+    return list(desc.get("shapes", {"default": {}}))
+
+
+def shape_parameters(desc, shape, path):
+    """The parameters of shape `shape` (a dict, empty for the base description); AvatarError
+    listing the known shapes when there is no such shape, or naming a bad parameter."""
+    shapes = desc.get("shapes", {"default": {}})
+    if shape not in shapes:
+        raise AvatarError(f"{path}: unknown avatar shape '{shape}' (known: {', '.join(shapes)})")
+    params = {k: v for k, v in shapes[shape].items() if k != "doc"}
+    known = [k for k in desc.get("shape_parameters", {}) if k != "doc"]
+    for k, v in params.items():
+        if k != "height_m" and k not in known:
+            raise AvatarError(f"{path}: shape '{shape}': unknown parameter '{k}' "
+                              f"(known: height_m, {', '.join(known)})")
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 < v < 10:
+            raise AvatarError(f"{path}: shape '{shape}': parameter '{k}' must be a number in (0, 10), got {v!r}")
+    return params
+
+
+def _bone_scales(desc, params, path):
+    """Per base bone, the bone-local scale s_b = (sx, sy, sz): the product of the shape
+    parameters whose "bones" name it, on their "axes"."""
+    scales = {b["name"]: np.ones(3) for b in desc["bones"]}
+    for k, v in params.items():
+        if k == "height_m":
+            continue
+        spec = desc["shape_parameters"][k]
+        for bone in spec["bones"]:
+            if bone not in scales:
+                raise AvatarError(f"{path}: shape parameter '{k}' names unknown bone '{bone}'")
+            for axis in spec["axes"]:
+                scales[bone]["xyz".index(axis)] *= v
+    return scales
+
+
+def _transform_description(desc, new_head, M):
+    """The description with bone b's attached points p moved to new_head[b] + M[b] @ (p - head_b),
+    segment radii and caps scaled by |M e| along their cross-section axes (averaged with the blend
+    bone's at a blended end) and landmark tolerances by the bone's mean cross scale (module
+    docstring). new_head and M are keyed by base bone name."""
+    bones = {b["name"]: b for b in desc["bones"]}
+    head = {n: np.asarray(b["head"], float) for n, b in bones.items()}
+
+    def move(bone, p):
+        return (new_head[bone] + M[bone] @ (np.asarray(p, float) - head[bone])).tolist()
+
+    def stretch(bones_at_end, e):
+        return float(np.mean([np.linalg.norm(M[b] @ e) for b in bones_at_end]))
+
+    out = dict(desc)
+    out["bones"] = [dict(b, head=new_head[b["name"]].tolist(), tail=move(b["name"], b["tail"])) for b in desc["bones"]]
+    segs = []
+    for seg in desc["segments"]:
+        n = dict(seg)
+        own = seg["bone"]
+        if seg["shape"] == "capsule":
+            _, _, _, _, e1, e2 = _capsule_axes(seg)
+            for end in ("start", "end"):
+                at = [own] + ([seg["blend_" + end]] if seg.get("blend_" + end) else [])
+                f = np.array([stretch(at, e1), stretch(at, e2)])
+                n[end] = move(own, seg[end])
+                n["radius_" + end] = (np.asarray(seg["radius_" + end], float) * f).tolist()
+                if "cap_" + end in seg:
+                    n["cap_" + end] = float(seg["cap_" + end] * f.mean())
+        elif seg["shape"] == "ellipsoid":
+            n["centre"] = move(own, seg["centre"])
+            n["radii"] = [float(r * stretch([own], e)) for r, e in zip(seg["radii"], np.eye(3))]
+        segs.append(n)
+    out["segments"] = segs
+    lms = []
+    for lm in desc["landmarks"]:
+        b = bones[lm["bone"]]
+        B = bone_rest_matrix(b["head"], b["tail"], b["z_axis"])
+        cross = 0.5 * (np.linalg.norm(M[lm["bone"]] @ B[:, 0]) + np.linalg.norm(M[lm["bone"]] @ B[:, 2]))
+        lms.append(dict(lm, rest=move(lm["bone"], lm["rest"]),
+                        occlusion_tolerance_m=float(lm["occlusion_tolerance_m"] * cross)))
+    out["landmarks"] = lms
+    return out
+
+
+def _shaped_description(desc, params, path):
+    """The base description rewritten for a shape's parameters (module docstring): bone-local
+    scales, lowest vertex onto z = 0, then the uniform scale to height_m."""
+    scales = _bone_scales(desc, params, path)
+    head = {b["name"]: np.asarray(b["head"], float) for b in desc["bones"]}
+    M, new_head = {}, {}
+    for b in desc["bones"]:
+        n, p = b["name"], b["parent"]
+        B = bone_rest_matrix(b["head"], b["tail"], b["z_axis"])
+        M[n] = B @ np.diag(scales[n]) @ B.T
+        if p is not None and p not in new_head:
+            raise AvatarError(f"{path}: bone '{n}' must come after its parent")
+        new_head[n] = head[n] if p is None else new_head[p] + M[p] @ (head[n] - head[p])
+    warped = _transform_description(desc, new_head, M)
+    verts = _build(warped, path).vertices
+    low, top = verts[:, 2].min(), verts[:, 2].max()
+    s = params["height_m"] / (top - low) if "height_m" in params else 1.0
+    eye = {n: s * np.eye(3) for n in M}
+    moved = {b["name"]: s * (np.asarray(b["head"], float) - [0.0, 0.0, low]) for b in warped["bones"]}
+    return _transform_description(warped, moved, eye)
+
+
+def load_avatar(path, shape="default"):
+    """Builds the avatar data from its description file in body shape `shape` (see module
+    docstring); av.shape_name and av.shape_parameters record the shape."""
+    desc = read_description(path)
+    params = shape_parameters(desc, shape, path)
+    av = _build(_shaped_description(desc, params, path) if params else desc, path)
+    av.shape_name = shape
+    av.shape_parameters = params
+    return av
+
+
+def _build(desc, path):
+    """The avatar data (bones, skinned mesh, landmarks) of one description dict."""
     av = Avatar()
     av.path = str(path)
     av.description = desc
@@ -220,6 +367,20 @@ def load_avatar(path):
     foot = [av.bone_index[fb] for fb in desc["foot_bones"]]
     av.foot_vertices = np.where((np.isin(av.weight_bones, foot) & (av.weight_values > 0)).any(axis=1))[0]
     return av
+
+
+def rest_measurements(av):
+    """The rest (T-pose) body in metres: stature (lowest to highest vertex), shoulder and hip
+    width (distance between the left and right shoulder / hip joint landmarks), leg length (hip
+    joint to ankle joint landmark, left) and head height (the head segment's vertical extent)."""
+    lm = {n: av.landmark_rest[i] for i, n in enumerate(BODY25_NAMES)}
+    z = av.vertices[:, 2]
+    head = av.vertices[slice(*av.segment_ranges["head"]), 2]
+    return {"height_m": round(float(z.max() - z.min()), 6),
+            "shoulder_width_m": round(float(np.linalg.norm(lm["LShoulder"] - lm["RShoulder"])), 6),
+            "hip_width_m": round(float(np.linalg.norm(lm["LHip"] - lm["RHip"])), 6),
+            "leg_length_m": round(float(np.linalg.norm(lm["LHip"] - lm["LAnkle"])), 6),
+            "head_height_m": round(float(head.max() - head.min()), 6)}
 
 
 def skin_points(av, vertex_index, heads, rots):

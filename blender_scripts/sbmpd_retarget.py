@@ -1,4 +1,4 @@
-"""Retargeting a BVH take onto the one avatar (plain numpy, no Blender).
+"""Retargeting a BVH take onto the avatar, in any of its body shapes (plain numpy, no Blender).
 
 Per family, a mapping file in rigs/ (family_*.json) names for every avatar bone a source
 segment (`from` joint -> `to` joint or End Site, or the mean of several) and a `twist` joint.
@@ -13,7 +13,7 @@ frame (needed where a segment spans several source joints). So every avatar bone
 its source segment points, and the twist follows the source.
 
 Root: the avatar's pelvis head follows the source root horizontally, scaled by
-avatar leg length / source leg length (less foot sliding), after centring the take's root path
+avatar leg length / source leg length (less foot sliding; the shape's own thigh + shin length), after centring the take's root path
 (the whole take, not only the exported frames) on the origin, then yaw about Z and the floor
 offset. Vertically, the root follows the source root (scaled, above the source floor) plus a
 correction: on support frames (some source foot is slow, < CONTACT_SPEED m/s, and low, less than
