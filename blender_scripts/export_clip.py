@@ -3,7 +3,7 @@
     blender -b --factory-startup --python-exit-code 1 -P blender_scripts/export_clip.py -- \
         --bvh CLIP.bvh --out DIR [--frames N] [--noise openpose-like|perfect] [--seed S]
         [--rig FILE] [--yaw DEG] [--offset X,Y] [--noise-scale K] [--cameras N]
-        [--render CAMS:FRAMES] [--debug-projections]
+        [--render CAMS:FRAMES] [--debug-projections] [--avatar SHAPE]
 
 Writes into DIR (built in a temporary sibling folder, renamed at the end; on failure nothing is
 left and the process exits 1 with one line "export_clip: error: <file>: <problem>"):
@@ -16,7 +16,8 @@ OpenPose writes it); frame f of every output is source time f/30 s after the fam
 leading frames (every k-th row for k*30 fps sources, interpolated otherwise); avatar.glb carries
 per vertex the attribute _VERTEX_ID, its index in vertices.npy (the exporter reorders vertices);
 --cameras N follows the rule in the rig file's "subset" section (evenly spaced file positions for a
-calibration TOML given as --rig).
+calibration TOML given as --rig); --avatar SHAPE picks a body shape of rigs/avatar.json (default
+"default"; docs/avatars.md), recorded in clip.json "avatar" with its parameters and measurements.
 
 Pipeline: BVH (sbmpd_bvh) -> family mapping + retarget onto the avatar (sbmpd_retarget) ->
 Blender armature keyed per frame (sbmpd_avatar) -> per frame: evaluated mesh -> vertices,
@@ -96,6 +97,7 @@ def parse_args(argv):
     ap.add_argument("--render", default=None, help="CAMS:FRAMES, e.g. all:0 or cam_00,cam_10:0,10")
     ap.add_argument("--debug-projections", action="store_true",
                     help="write debug/projections.json (Blender's world_to_camera_view of test points)")
+    ap.add_argument("--avatar", default="default", help="body shape in rigs/avatar.json (docs/avatars.md)")
     # "--offset -0.5,0.2" would read as an option to argparse: glue such values on.
     argv = list(argv)
     for i in range(len(argv) - 1):
@@ -111,6 +113,10 @@ def parse_args(argv):
         raise ExportError("--frames must be positive")
     if args.noise_scale < 0:
         raise ExportError("--noise-scale must be >= 0")
+    try:
+        sbmpd_avatar.shape_parameters(sbmpd_avatar.read_description(AVATAR_FILE), args.avatar, rel(AVATAR_FILE))
+    except sbmpd_avatar.AvatarError as e:
+        raise ExportError(str(e))
     return args
 
 
@@ -306,7 +312,7 @@ def export(args, tmp):
         cams = sbmpd_rig.select_cameras(rig, all_cams, args.cameras)
     except ValueError as e:
         raise ExportError(str(e))
-    av = sbmpd_avatar.load_avatar(AVATAR_FILE)
+    av = sbmpd_avatar.load_avatar(AVATAR_FILE, args.avatar)
     rt = sbmpd_retarget.retarget(bvh, family, av, args.frames, args.yaw, args.offset_xy)
     N = rt["rots"].shape[0]
     render_req = parse_render_spec(args.render, [c.name for c in cams], N) if args.render else None
@@ -480,6 +486,8 @@ def export(args, tmp):
         "camera_count": len(cams),
         "camera_names": [c.name for c in cams],
         "rig_file": rel(rig_path),
+        "avatar": {"shape": av.shape_name, "parameters": av.shape_parameters, "file": rel(AVATAR_FILE),
+                   "rest_m": sbmpd_avatar.rest_measurements(av)},
         "vertex_count": V,
         "script_version": SCRIPT_VERSION,
         "files_sha256": {rel(p): sha256_file(p) for p in used},
@@ -547,7 +555,8 @@ def main(argv):
         if old.exists() and not out.exists():
             old.rename(out)
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        if isinstance(e, (sbmpd_bvh.BvhError, sbmpd_retarget.RetargetError, ExportError, Interrupted)):
+        if isinstance(e, (sbmpd_bvh.BvhError, sbmpd_retarget.RetargetError, sbmpd_avatar.AvatarError, ExportError,
+                          Interrupted)):
             print(f"export_clip: error: {msg}", file=sys.stderr)
         else:
             print(f"export_clip: error: {type(e).__name__}: {msg}", file=sys.stderr)
