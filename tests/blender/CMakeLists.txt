@@ -3,7 +3,7 @@
 # it is missing) and of a built-in clip (harness/make_motions; always available), each export
 # checked against the file contract, Blender's own projection, `sbmpd triangulate`, occlusion,
 # feet on the floor and the source's limb directions, and its avatar.glb re-imported in Blender
-# against vertices.npy.
+# against vertices.npy; the built-in clip again in every body shape of rigs/avatar.json.
 set(SBMPD_BLENDER_PYTHON /usr/bin/python3)
 set(SBMPD_BLENDER_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 set(_here ${CMAKE_CURRENT_SOURCE_DIR})
@@ -36,6 +36,20 @@ endfunction()
 sbmpd_blender_clip(family_a ${SBMPD_SHARED_DIR}/mocap/131_01.bvh)
 sbmpd_blender_clip(family_b ${SBMPD_SHARED_DIR}/mocap/10_04.bvh)
 sbmpd_blender_clip(builtin_jump builtin:builtin_jump --yaw 30 --offset 0.4,-0.2 --render cam_03,cam_48:0)
+
+# Body shapes (rigs/avatar.json "shapes", docs/avatars.md): each exports the built-in jump (20
+# standing frames, 12 cameras) and passes every export check; blender_shapes then compares the
+# shapes' measured statures, shoulder widths, girths and head ratios across the exports.
+set(_shapes default tall-slim short-heavy broad-shoulders child)
+set(_shape_fixtures)
+foreach(shape ${_shapes})
+  string(REPLACE "-" "_" tag "shape_${shape}")
+  sbmpd_blender_clip(${tag} builtin:builtin_jump --cameras 12 --avatar ${shape})
+  list(APPEND _shape_fixtures blender_clip_${tag})
+endforeach()
+add_test(NAME blender_shapes
+  COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_shapes.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK} ${_shapes})
+set_tests_properties(blender_shapes PROPERTIES FIXTURES_REQUIRED "${_shape_fixtures}" SKIP_RETURN_CODE 77 TIMEOUT 120)
 
 add_test(NAME blender_determinism
   COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_determinism.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/determinism)

@@ -13,7 +13,11 @@ Checks, printing the measured numbers:
 - standing frames: lowest vertex within 3 cm of z = 0; no frame sinks below -3 cm;
 - limbs point where the source's limbs point (angle between landmark limb directions and the
   source BVH's segment directions, recomputed here from the BVH);
-- no frame explodes (finite, no vertex jumps > 0.5 m between frames, no edge stretched > 2x).
+- landmarks on the mesh: in every frame each landmark's nearest mesh vertex is within its
+  occlusion tolerance (which scales with the body shape);
+- no frame explodes (finite, no vertex jumps > 0.5 m between frames, no edge stretched > 2x, body
+  height below 2.3 m scaled by the shape's rest height / 1.75 m).
+The avatar is rebuilt in the body shape clip.json names ("avatar" "shape"; "default" without one).
 Exits 77 when the clip folder is missing because its export was skipped."""
 
 import json
@@ -101,7 +105,11 @@ lm_rows = np.genfromtxt(os.path.join(CLIP, "landmarks.csv"), delimiter=",", skip
 check(lm_rows.shape == (N, 76) and np.array_equal(lm_rows[:, 0], np.arange(N)), f"landmarks.csv: {N} rows, frames 0..N-1")
 lm = lm_rows[:, 1:].reshape(N, 25, 3)
 verts = np.load(os.path.join(CLIP, "vertices.npy"))
-av = sbmpd_avatar.load_avatar(os.path.join(SOURCE, "rigs", "avatar.json"))
+shape = clip.get("avatar", {}).get("shape", "default")
+av = sbmpd_avatar.load_avatar(os.path.join(SOURCE, "rigs", "avatar.json"), shape)
+rest = sbmpd_avatar.rest_measurements(av)
+check(clip.get("avatar", {}).get("rest_m") == rest and clip["avatar"]["parameters"] == av.shape_parameters,
+      f"clip.json records avatar shape '{shape}', its parameters and rest measurements {rest}")
 check(verts.dtype == np.float32 and verts.shape == (N, len(av.vertices), 3),
       f"vertices.npy float32 {verts.shape} (avatar has {len(av.vertices)} vertices)")
 with open(os.path.join(CLIP, "avatar.glb"), "rb") as fh:
@@ -252,7 +260,15 @@ ok = rest_len > 1e-6
 stretch = np.linalg.norm(verts[:, e[ok, 0]] - verts[:, e[ok, 1]], axis=2) / rest_len[ok]
 check(stretch.max() < 2.0, f"no edge stretched beyond 2x its rest length (max {stretch.max():.2f}x, min {stretch.min():.2f}x)")
 extent = verts.max(axis=1) - verts.min(axis=1)
-check(extent[:, 2].max() < 2.3, f"body height in every frame below 2.3 m (max {extent[:, 2].max():.2f} m)")
+max_h = 2.3 * rest["height_m"] / 1.75
+check(extent[:, 2].max() < max_h, f"body height in every frame below {max_h:.2f} m (max {extent[:, 2].max():.2f} m)")
+
+# --- landmarks on the mesh ------------------------------------------------------------------
+near = np.array([np.linalg.norm(verts[f][None, :, :] - lm[f][:, None, :], axis=2).min(axis=1) for f in range(N)])
+ratio = near / av.landmark_tolerance[None, :]
+worst_j = int(np.argmax(ratio.max(axis=0)))
+check(ratio.max() <= 1.0, f"landmarks on the mesh: nearest vertex within the landmark's occlusion tolerance in every frame "
+      f"(worst {det.BODY25_NAMES[worst_j]}: {1000 * near[:, worst_j].max():.1f} mm of {1000 * av.landmark_tolerance[worst_j]:.0f} mm)")
 
 print(f"{len(failures)} failure(s)")
 sys.exit(1 if failures else 0)

@@ -44,6 +44,8 @@ cases = [
     ("not a BVH", ["--bvh", garbage], ["garbage.bvh", "HIERARCHY"]),
     ("missing BVH", ["--bvh", os.path.join(WORK, "nope.bvh")], ["nope.bvh", "cannot read"]),
     ("unknown noise profile", ["--bvh", broken, "--noise", "bogus"], ["noise_profiles.json", "bogus"]),
+    ("unknown avatar shape", ["--bvh", broken, "--avatar", "giant"],
+     ["avatar.json", "'giant'", "known: default, tall-slim, short-heavy, broad-shoulders, child"]),
 ]
 for what, args, needles in cases:
     out = os.path.join(WORK, "out_" + what.replace(" ", "_"))

@@ -291,6 +291,117 @@ class Avatar(unittest.TestCase):
         self.assertGreater(len(av.foot_vertices), 100)
 
 
+def rest_fingerprint(av):
+    """sha256 of the rest avatar (vertices, bones, landmarks, tolerances and skin weights rounded
+    to 1e-9, faces, weight bones)."""
+    import hashlib
+    h = hashlib.sha256()
+    for a in (av.vertices, av.head, av.tail, av.landmark_rest, av.landmark_tolerance, av.weight_values):
+        h.update((np.round(a, 9) + 0.0).tobytes())
+    h.update(str(av.faces).encode())
+    h.update(av.weight_bones.astype(np.int64).tobytes())
+    return h.hexdigest()
+
+
+class AvatarShapes(unittest.TestCase):
+    """rigs/avatar.json "shapes" (docs/avatars.md): one topology, feet on the floor, the stature
+    each asks for, the default unchanged."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.path = os.path.join(RIGS, "avatar.json")
+        cls.desc = sbmpd_avatar.read_description(cls.path)
+        cls.shapes = {n: sbmpd_avatar.load_avatar(cls.path, n) for n in sbmpd_avatar.shape_names(cls.desc)}
+
+    def test_default_is_the_avatar_of_commit_6ac013d(self):
+        # The fingerprint of the one avatar before shapes existed (load_avatar at 6ac013d).
+        self.assertEqual(rest_fingerprint(self.shapes["default"]),
+                         "828b75a50765e8b6aff04d39ad90f0354831a129974491fa94466d83e5df09d6")
+        self.assertEqual(rest_fingerprint(sbmpd_avatar.load_avatar(self.path)), rest_fingerprint(self.shapes["default"]))
+        self.assertEqual(self.shapes["default"].shape_parameters, {})
+
+    def test_at_least_four_shapes_besides_default(self):
+        self.assertEqual(list(self.shapes)[0], "default")
+        self.assertGreaterEqual(len(self.shapes), 5)
+        for n in ("tall-slim", "short-heavy", "broad-shoulders", "child"):
+            self.assertIn(n, self.shapes)
+
+    def test_one_topology_feet_on_floor_stature(self):
+        base = self.shapes["default"]
+        for name, av in self.shapes.items():
+            with self.subTest(shape=name):
+                self.assertEqual(av.vertices.shape, base.vertices.shape)
+                self.assertEqual(av.faces, base.faces)
+                self.assertEqual(av.bone_names, base.bone_names)
+                self.assertEqual(av.parent, base.parent)
+                np.testing.assert_array_equal(av.landmark_bone, base.landmark_bone)
+                np.testing.assert_array_equal(av.foot_vertices, base.foot_vertices)
+                np.testing.assert_allclose(av.rest, base.rest, atol=1e-12)  # bone directions kept
+                np.testing.assert_allclose(av.weight_values.sum(axis=1), 1.0, atol=1e-12)
+                z = av.vertices[:, 2]
+                self.assertAlmostEqual(z.min(), 0.0, delta=1e-5)
+                want = av.shape_parameters.get("height_m", 1.75)
+                self.assertAlmostEqual(z.max() - z.min(), want, delta=1e-5)
+                # Rest FK, landmarks and skinning still agree (the shaped bones are consistent).
+                heads = sbmpd_avatar.forward_kinematics(av, av.head[None, 0], av.rest[None].copy())
+                np.testing.assert_allclose(heads[0], av.head, atol=1e-12)
+                np.testing.assert_allclose(sbmpd_avatar.skin_points(av, np.arange(len(av.vertices)), heads,
+                                                                    av.rest[None])[0], av.vertices, atol=1e-12)
+                # Landmarks stay symmetric and on their body part: each within its (scaled)
+                # occlusion tolerance of the rest mesh.
+                i, j = det.BODY25_NAMES.index("LWrist"), det.BODY25_NAMES.index("RWrist")
+                np.testing.assert_allclose(av.landmark_rest[j], av.landmark_rest[i] * [-1, 1, 1], atol=1e-12)
+                near = np.linalg.norm(av.vertices[None] - av.landmark_rest[:, None], axis=2).min(axis=1)
+                self.assertTrue(np.all(near <= av.landmark_tolerance), (near / av.landmark_tolerance).max())
+
+    def test_parameters_act_as_documented(self):
+        m = {n: sbmpd_avatar.rest_measurements(av) for n, av in self.shapes.items()}
+        d = m["default"]
+        per = lambda n, k: (m[n][k] / m[n]["height_m"]) / (d[k] / d["height_m"])
+        self.assertGreater(per("broad-shoulders", "shoulder_width_m"), 1.2)
+        self.assertGreater(per("short-heavy", "hip_width_m"), 1.2)
+        self.assertGreater(per("child", "head_height_m"), 1.25)
+        self.assertLess(per("child", "leg_length_m"), 0.95)
+        # girth: a shape with only girth_scale g keeps the skeleton and scales the tolerances of
+        # landmarks on girth bones by g, of the head not at all.
+        import json
+        import tempfile
+        with tempfile.TemporaryDirectory() as tmp:
+            with open(os.path.join(tmp, "g.json"), "w") as f:
+                json.dump(dict(self.desc, shapes={"default": {}, "g": {"girth_scale": 1.2}}), f)
+            g = sbmpd_avatar.load_avatar(os.path.join(tmp, "g.json"), "g")
+        base = self.shapes["default"]
+        ratio = g.landmark_tolerance / base.landmark_tolerance
+        names = det.BODY25_NAMES
+        self.assertAlmostEqual(ratio[names.index("LElbow")], 1.2)
+        self.assertAlmostEqual(ratio[names.index("Nose")], 1.0)
+        self.assertAlmostEqual(ratio[names.index("LHeel")], 1.0)
+        # The skeleton keeps its heights (up to the floor shift that puts the lowest vertex on
+        # z = 0); across, the pelvis and chest widen, so the hip joints and the clavicles' roots
+        # move out by 0.2 x their offset from the body's axis (0.09 m, 0.02 m) and the limbs with them.
+        dz = g.head[:, 2] - base.head[:, 2]
+        np.testing.assert_allclose(dz, dz[0], atol=1e-12)
+        self.assertLess(abs(dz[0]), 1e-4)
+        np.testing.assert_allclose(g.head[:, 1], base.head[:, 1], atol=1e-12)
+        part = lambda names: [i for i, n in enumerate(base.bone_names) if n.split(".")[0] in names]
+        dx = np.abs(g.head[:, 0]) - np.abs(base.head[:, 0])
+        np.testing.assert_allclose(dx[part(("thigh", "shin", "foot"))], 0.2 * 0.09, atol=1e-12)
+        np.testing.assert_allclose(dx[part(("shoulder", "upper_arm", "forearm", "hand"))], 0.2 * 0.02, atol=1e-12)
+        np.testing.assert_allclose(dx[part(("pelvis", "spine", "chest", "neck", "head"))], 0.0, atol=1e-12)
+
+    def test_errors(self):
+        with self.assertRaises(sbmpd_avatar.AvatarError) as cm:
+            sbmpd_avatar.load_avatar(self.path, "giant")
+        msg = str(cm.exception)
+        self.assertIn("avatar.json", msg)
+        self.assertIn("'giant'", msg)
+        for n in self.shapes:
+            self.assertIn(n, msg)
+        for bad in ({"nose_scale": 2.0}, {"girth_scale": -1.0}, {"girth_scale": "big"}):
+            with self.assertRaises(sbmpd_avatar.AvatarError, msg=str(bad)):
+                sbmpd_avatar.shape_parameters(dict(self.desc, shapes={"x": bad}), "x", "a.json")
+
+
 class RetargetMath(unittest.TestCase):
     def test_smallest_rotation(self):
         rng = np.random.default_rng(1)
