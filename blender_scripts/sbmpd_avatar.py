@@ -308,7 +308,7 @@ def _build(desc, path):
     av.parent = [av.bone_index[b["parent"]] if b["parent"] else -1 for b in bones]
     for i, p in enumerate(av.parent):
         if p >= i:
-            raise ValueError(f"{path}: bone '{av.bone_names[i]}' must come after its parent")
+            raise AvatarError(f"{path}: bone '{av.bone_names[i]}' must come after its parent")
     av.head = np.array([b["head"] for b in bones], float)
     av.tail = np.array([b["tail"] for b in bones], float)
     av.z_axis = np.array([b["z_axis"] for b in bones], float)
@@ -326,7 +326,7 @@ def _build(desc, path):
         elif seg["shape"] == "ellipsoid":
             v, fcs, t = _ellipsoid(seg)
         else:
-            raise ValueError(f"{path}: segment '{seg['name']}': unknown shape '{seg['shape']}'")
+            raise AvatarError(f"{path}: segment '{seg['name']}': unknown shape '{seg['shape']}'")
         w = np.zeros((len(v), len(av.bone_names)))
         own = av.bone_index[seg["bone"]]
         w[:, own] = 1.0
@@ -359,7 +359,7 @@ def _build(desc, path):
     by_name = {l["name"]: l for l in lms}
     missing = [n for n in BODY25_NAMES if n not in by_name]
     if missing:
-        raise ValueError(f"{path}: landmarks missing: {', '.join(missing)}")
+        raise AvatarError(f"{path}: landmarks missing: {', '.join(missing)}")
     av.landmark_bone = np.array([av.bone_index[by_name[n]["bone"]] for n in BODY25_NAMES])
     av.landmark_rest = np.array([by_name[n]["rest"] for n in BODY25_NAMES], float)
     av.landmark_tolerance = np.array([by_name[n]["occlusion_tolerance_m"] for n in BODY25_NAMES])
