@@ -7,7 +7,8 @@ list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/cli/")
 # the source tree; the generated source is rebuilt whenever one of them changes.
 set(SBMPD_EMBEDDED_FILES
   core/keypoints/models/keypoint_models.json
-  rigs/studio53.json)
+  rigs/studio53.json
+  rigs/joint_weights.json)
 set(SBMPD_EMBEDDED_PATHS "")
 foreach(rel IN LISTS SBMPD_EMBEDDED_FILES)
   list(APPEND SBMPD_EMBEDDED_PATHS ${CMAKE_SOURCE_DIR}/${rel})
