@@ -20,6 +20,22 @@ Pose Transform(const Pose& p, const Eigen::Matrix3d& R, const Eigen::Vector3d& t
 
 Eigen::Matrix3d Rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
 
+// Seeded random weights in [0, 1], a few exactly zero, not normalised (the type normalises).
+JointWeights RandomWeights(uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::array<double, kNumJoints> w{};
+  for (int j = 0; j < kNumJoints; ++j) w[j] = j % 7 == 3 ? 0.0 : u(rng);
+  return JointWeights("random", "test", "test", w);
+}
+
+// The same weights times k (the formulas are invariant to the scale).
+JointWeights Scaled(const JointWeights& w, double k) {
+  std::array<double, kNumJoints> s{};
+  for (int j = 0; j < kNumJoints; ++j) s[j] = k * w.weight(j);
+  return JointWeights("scaled", "test", "test", s);
+}
+
 TEST(Alignment, TurnAboutUpAxisAndFloorMoveGiveZeroDistance) {
   const auto poses = MakeWalkingSkeleton(40, 5);
   std::mt19937 rng(1);
@@ -93,6 +109,123 @@ TEST(Alignment, MissingJointsAreExcludedAndTheSumRescaled) {
   EXPECT_TRUE(std::isnan(AlignedDistance(a, b)));
 }
 
+// Weighted sum over the joints present in both: sum_j w_j ||a_j - T(b_j)||^2 with T mapping the
+// weighted centroid of b to that of a, for a given angle (what the weighted closed form minimises).
+double WeightedSquaredCost(const Pose& a, const Pose& b, const JointWeights& w, double theta,
+                           const Eigen::Vector2d& offset = Eigen::Vector2d::Zero()) {
+  Eigen::Vector2d ca(0, 0), cb(0, 0);
+  double ws = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (!JointPresent(a, j) || !JointPresent(b, j)) continue;
+    ca += w.weight(j) * a[j].head<2>();
+    cb += w.weight(j) * b[j].head<2>();
+    ws += w.weight(j);
+  }
+  ca /= ws;
+  cb /= ws;
+  double c = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (!JointPresent(a, j) || !JointPresent(b, j)) continue;
+    const Eigen::Vector2d q = Eigen::Rotation2Dd(theta) * (b[j].head<2>() - cb) + ca + offset;
+    c += w.weight(j) * (a[j].head<2>() - q).squaredNorm();
+  }
+  return c;
+}
+
+TEST(Alignment, WeightedClosedFormAngleAgreesWithBruteForce) {
+  auto poses = MakeWalkingSkeleton(60, 0);
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const JointWeights w = trial % 2 ? RandomWeights(trial) : BuiltInJointWeights("body-surface");
+    Pose a = poses[rng() % 60];
+    Pose b = Transform(poses[rng() % 60], Rz(0.3 * trial), Eigen::Vector3d(0.1 * trial, -0.2, 0));
+    if (trial % 3 == 0) {
+      a[rng() % 25] = Eigen::Vector3d::Constant(std::nan(""));
+      b[rng() % 25] = Eigen::Vector3d::Constant(std::nan(""));
+    }
+    const YawAlignment t = AlignYaw(a, b, kMinCommonJoints, w);
+    ASSERT_TRUE(t.valid);
+    // Brute force: a 0.05 degree grid over the circle, then a 1e-6 rad grid around its best (the
+    // cost is c0 - A cos(theta - phi): one minimum, so the fine grid brackets it).
+    double best = 0, best_cost = 1e300;
+    auto scan = [&](double from, double step, int count) {
+      for (int i = 0; i < count; ++i) {
+        const double th = from + step * i;
+        const double c = WeightedSquaredCost(a, b, w, th);
+        if (c < best_cost) { best_cost = c; best = th; }
+      }
+    };
+    scan(-kPi, 2 * kPi / 7200, 7200);
+    scan(best - 2 * kPi / 7200, 1e-6, static_cast<int>(4 * kPi / 7200 / 1e-6) + 1);
+    EXPECT_NEAR(std::remainder(t.theta - best, 2 * kPi), 0.0, 1e-4) << trial;
+    const double at_closed_form = WeightedSquaredCost(a, b, w, t.theta);
+    EXPECT_LE(at_closed_form, best_cost + 1e-12) << trial;
+    // The weighted centroids are the best translation: any floor offset costs more.
+    for (const Eigen::Vector2d d : {Eigen::Vector2d(1e-3, 0), Eigen::Vector2d(0, -1e-3), Eigen::Vector2d(-7e-4, 7e-4)})
+      EXPECT_GT(WeightedSquaredCost(a, b, w, t.theta, d), at_closed_form) << trial;
+    // The uniform closed form minimises another cost: with these weights its angle is worse.
+    const YawAlignment u = AlignYaw(a, b);
+    EXPECT_GE(WeightedSquaredCost(a, b, w, u.theta), at_closed_form - 1e-15) << trial;
+  }
+}
+
+TEST(Alignment, WeightedDistanceIsTheWeightedMeanOverTheCommonJoints) {
+  const auto poses = MakeWalkingSkeleton(20, 0);
+  Pose a = poses[3], b = Transform(poses[12], Rz(2.0), Eigen::Vector3d(0.5, 1.0, 0));
+  for (int j : {0, 4, 7, 20}) a[j] = Eigen::Vector3d::Constant(std::nan(""));
+  b[22] = Eigen::Vector3d::Constant(std::nan(""));
+  for (const JointWeights& w : {BuiltInJointWeights("body-surface"), BuiltInJointWeights("segment-mass"), RandomWeights(9)}) {
+    const YawAlignment t = AlignYaw(a, b, kMinCommonJoints, w);
+    ASSERT_TRUE(t.valid);
+    EXPECT_EQ(t.common_joints, 20);
+    double sum = 0, ws = 0;
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (!JointPresent(a, j) || !JointPresent(b, j)) continue;
+      sum += w.weight(j) * (a[j] - t.Apply(b[j])).norm();
+      ws += w.weight(j);
+    }
+    const double s = AlignedDistance(a, b, true, kMinCommonJoints, w);
+    EXPECT_NEAR(s, 25.0 * sum / ws, 1e-12) << w.name();
+    EXPECT_NEAR(AlignedDistance(a, b, true, kMinCommonJoints, Scaled(w, 1e6)), s, 1e-12) << w.name();
+    EXPECT_NE(s, AlignedDistance(a, b));
+    // Without alignment: the same weighted mean of the raw distances.
+    double raw = 0;
+    for (int j = 0; j < kNumJoints; ++j)
+      if (JointPresent(a, j) && JointPresent(b, j)) raw += w.weight(j) * (a[j] - b[j]).norm();
+    EXPECT_NEAR(AlignedDistance(a, b, false, kMinCommonJoints, w), 25.0 * raw / ws, 1e-12) << w.name();
+  }
+  // A rigid floor move and turn is still free under any weights.
+  const Pose moved = Transform(poses[5], Rz(-2.5), Eigen::Vector3d(1.5, -0.7, 0));
+  EXPECT_NEAR(AlignedDistance(poses[5], moved, true, kMinCommonJoints, RandomWeights(4)), 0.0, 1e-9);
+}
+
+TEST(Alignment, ZeroWeightJointsAreIgnoredAndUniformWeightsChangeNothing) {
+  const auto poses = MakeWalkingSkeleton(20, 0);
+  const JointWeights w = RandomWeights(5);  // joints 3, 10, 17, 24 weigh 0
+  Pose a = poses[2], b = poses[9];
+  const double s = AlignedDistance(a, b, true, kMinCommonJoints, w);
+  const double theta = AlignYaw(a, b, kMinCommonJoints, w).theta;
+  for (int j : {3, 10, 17, 24}) b[j] += Eigen::Vector3d(3.0, -2.0, 1.0);
+  EXPECT_NEAR(AlignedDistance(a, b, true, kMinCommonJoints, w), s, 1e-12);
+  EXPECT_NEAR(AlignYaw(a, b, kMinCommonJoints, w).theta, theta, 1e-12);
+  // A zero-weight joint still counts towards min_common; only zero weights over J: undefined.
+  std::array<double, kNumJoints> only_nose{};
+  only_nose[0] = 1.0;
+  const JointWeights nose("nose", "test", "test", only_nose);
+  EXPECT_TRUE(std::isfinite(AlignedDistance(a, b, true, kMinCommonJoints, nose)));
+  a[0] = Eigen::Vector3d::Constant(std::nan(""));
+  EXPECT_TRUE(std::isnan(AlignedDistance(a, b, true, kMinCommonJoints, nose)));
+  EXPECT_FALSE(AlignYaw(a, b, kMinCommonJoints, nose).valid);
+  // Uniform weights, built in or by default: the unweighted numbers, exactly.
+  const JointWeights uniform = BuiltInJointWeights("uniform");
+  for (int f = 0; f < 20; ++f) {
+    Pose c = poses[f];
+    if (f % 4 == 0) c[f] = Eigen::Vector3d::Constant(std::nan(""));
+    EXPECT_EQ(AlignedDistance(poses[0], c, true, kMinCommonJoints, uniform), AlignedDistance(poses[0], c));
+    EXPECT_EQ(AlignYaw(poses[0], c, kMinCommonJoints, uniform).theta, AlignYaw(poses[0], c).theta);
+  }
+}
+
 TEST(DistanceMatrix, FastKernelMatchesReferenceAndIsSymmetric) {
   auto poses = MakeWalkingSkeleton(50, 5, 0.7);
   poses[10][3] = Eigen::Vector3d::Constant(std::nan(""));  // exercises the slow path
@@ -114,6 +247,32 @@ TEST(DistanceMatrix, FastKernelMatchesReferenceAndIsSymmetric) {
   raw.align = false;
   const MatrixRM noalign = DistanceMatrix(poses, other, raw);
   EXPECT_GT(noalign(0, 0), ab(0, 0));
+}
+
+TEST(DistanceMatrix, WeightedFastKernelMatchesWeightedReference) {
+  auto poses = MakeWalkingSkeleton(50, 5, 0.7);
+  poses[10][3] = Eigen::Vector3d::Constant(std::nan(""));  // exercises the slow path
+  const auto other = MakeWalkingSkeleton(40, 0, 2.0);
+  for (const JointWeights& w : {BuiltInJointWeights("body-surface"), RandomWeights(11)}) {
+    DistanceOptions o;
+    o.weights = w;
+    const MatrixRM self = DistanceMatrix(poses, poses, o), self_ref = DistanceMatrixReference(poses, poses, o);
+    const MatrixRM ab = DistanceMatrix(poses, other, o), ab_ref = DistanceMatrixReference(poses, other, o);
+    for (int i = 0; i < 50; ++i) {
+      for (int j = 0; j < 50; ++j) {
+        EXPECT_NEAR(self(i, j), self_ref(i, j), 1e-5 * (1 + self_ref(i, j))) << w.name();
+        EXPECT_EQ(self(i, j), self(j, i));
+      }
+      for (int j = 0; j < 40; ++j) EXPECT_NEAR(ab(i, j), ab_ref(i, j), 1e-5 * (1 + ab_ref(i, j))) << w.name();
+    }
+    EXPECT_GT((ab - DistanceMatrix(poses, other)).cwiseAbs().maxCoeff(), 1e-3) << w.name();
+    o.align = false;
+    EXPECT_LT((DistanceMatrix(poses, other, o) - DistanceMatrixReference(poses, other, o)).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  DistanceOptions u;
+  u.weights = BuiltInJointWeights("uniform");
+  const MatrixRM by_name = DistanceMatrix(poses, other, u), by_default = DistanceMatrix(poses, other);
+  for (int64_t k = 0; k < by_name.size(); ++k) EXPECT_EQ(by_name.data()[k], by_default.data()[k]);
 }
 
 }  // namespace

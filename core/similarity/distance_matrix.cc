@@ -19,23 +19,48 @@ constexpr int kLanes = 32;
 struct CentredFrame {
   bool full = false;
   float x[kNumJoints], y[kNumJoints], z[kNumJoints];
+  float wx[kNumJoints], wy[kNumJoints];  // r_j x_j, r_j y_j: a row's terms of the yaw sums
 };
 
-CentredFrame Centre(const Pose& p) {
+// The relative joint weights r_j (exactly 1 when uniform) and the factor 25 / sum_j r_j turning the
+// weighted sum over the 25 joints into S (docs/joint-weights.md).
+struct KernelWeights {
+  float r[kNumJoints];
+  float scale;
+};
+
+KernelWeights MakeKernelWeights(const JointWeights& weights) {
+  KernelWeights k;
+  double sum = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    k.r[j] = static_cast<float>(weights.relative(j));
+    sum += weights.relative(j);
+  }
+  k.scale = static_cast<float>(kNumJoints / sum);
+  return k;
+}
+
+// A frame with all 25 joints, centred on its weighted x-y centroid (as AlignYaw centres it).
+CentredFrame Centre(const Pose& p, const JointWeights& weights) {
   CentredFrame f;
-  double cx = 0, cy = 0;
+  double cx = 0, cy = 0, wsum = 0;
   for (int j = 0; j < kNumJoints; ++j) {
     if (!JointPresent(p, j)) return f;
-    cx += p[j].x();
-    cy += p[j].y();
+    const double w = weights.relative(j);
+    cx += w * p[j].x();
+    cy += w * p[j].y();
+    wsum += w;
   }
   f.full = true;
-  cx /= kNumJoints;
-  cy /= kNumJoints;
+  cx /= wsum;
+  cy /= wsum;
   for (int j = 0; j < kNumJoints; ++j) {
     f.x[j] = static_cast<float>(p[j].x() - cx);
     f.y[j] = static_cast<float>(p[j].y() - cy);
     f.z[j] = static_cast<float>(p[j].z());
+    const float r = static_cast<float>(weights.relative(j));
+    f.wx[j] = r * f.x[j];
+    f.wy[j] = r * f.y[j];
   }
   return f;
 }
@@ -45,12 +70,13 @@ struct alignas(64) ColumnBlock {
 };
 
 // out[l] = aligned distance of frame a to lane l of the block (same math as AlignedDistance:
-// closed-form yaw from the centred x-y sums, then the sum of unsquared 3D distances).
+// closed-form weighted yaw from the centred x-y sums, then the weighted sum of unsquared 3D
+// distances, scaled by 25 / sum_j r_j). The weights of the yaw sums are folded into a's wx, wy.
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void RowAgainstBlock(const CentredFrame& a, const ColumnBlock& b, float* out) {
+void RowAgainstBlock(const CentredFrame& a, const ColumnBlock& b, const KernelWeights& w, float* out) {
   float sxx[kLanes] = {}, sxy[kLanes] = {};
   for (int j = 0; j < kNumJoints; ++j) {
-    const float ax = a.x[j], ay = a.y[j];
+    const float ax = a.wx[j], ay = a.wy[j];
     for (int l = 0; l < kLanes; ++l) {
       sxx[l] += ax * b.x[j][l] + ay * b.y[j][l];
       sxy[l] += ay * b.x[j][l] - ax * b.y[j][l];
@@ -64,15 +90,15 @@ void RowAgainstBlock(const CentredFrame& a, const ColumnBlock& b, float* out) {
     s[l] = sxy[l] * inv;
   }
   for (int j = 0; j < kNumJoints; ++j) {
-    const float ax = a.x[j], ay = a.y[j], az = a.z[j];
+    const float ax = a.x[j], ay = a.y[j], az = a.z[j], r = w.r[j];
     for (int l = 0; l < kLanes; ++l) {
       const float dx = ax - (c[l] * b.x[j][l] - s[l] * b.y[j][l]);
       const float dy = ay - (s[l] * b.x[j][l] + c[l] * b.y[j][l]);
       const float dz = az - b.z[j][l];
-      sum[l] += std::sqrt(dx * dx + dy * dy + dz * dz);
+      sum[l] += r * std::sqrt(dx * dx + dy * dy + dz * dz);
     }
   }
-  for (int l = 0; l < kLanes; ++l) out[l] = sum[l];
+  for (int l = 0; l < kLanes; ++l) out[l] = sum[l] * w.scale;
 }
 
 }  // namespace
@@ -82,8 +108,10 @@ MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, 
   const int64_t n = static_cast<int64_t>(a.size()), m = static_cast<int64_t>(b.size());
   MatrixRM out(n, m);
   std::vector<CentredFrame> ca(a.size()), cb(b.size());
-  for (size_t i = 0; i < a.size(); ++i) ca[i] = Centre(a[i]);
-  for (size_t i = 0; i < b.size(); ++i) cb[i] = Centre(b[i]);
+  const JointWeights& weights = options.weights;
+  const KernelWeights kernel_weights = MakeKernelWeights(weights);
+  for (size_t i = 0; i < a.size(); ++i) ca[i] = Centre(a[i], weights);
+  for (size_t i = 0; i < b.size(); ++i) cb[i] = Centre(b[i], weights);
   // Column blocks of b (unused lanes and incomplete frames are zero: their results are ignored).
   const int64_t blocks = (m + kLanes - 1) / kLanes;
   std::vector<ColumnBlock> packed(static_cast<size_t>(blocks));
@@ -108,7 +136,7 @@ MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, 
     float lane_out[kLanes];
     for (int64_t blk = first_block; blk < blocks; ++blk) {
       const bool use_fast = fast_ok && ca[static_cast<size_t>(i)].full;
-      if (use_fast) RowAgainstBlock(ca[static_cast<size_t>(i)], packed[static_cast<size_t>(blk)], lane_out);
+      if (use_fast) RowAgainstBlock(ca[static_cast<size_t>(i)], packed[static_cast<size_t>(blk)], kernel_weights, lane_out);
       for (int l = 0; l < kLanes; ++l) {
         const int64_t j = blk * kLanes + l;
         if (j >= m) break;
@@ -116,7 +144,7 @@ MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, 
         row[j] = (use_fast && cb[static_cast<size_t>(j)].full)
                      ? static_cast<double>(lane_out[l])
                      : AlignedDistance(a[static_cast<size_t>(i)], b[static_cast<size_t>(j)], options.align,
-                                       options.min_common_joints);
+                                       options.min_common_joints, weights);
       }
     }
   }, 4, options.threads);
@@ -131,7 +159,7 @@ MatrixRM DistanceMatrixReference(const std::vector<Pose>& a, const std::vector<P
   MatrixRM out(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i)
     for (size_t j = 0; j < b.size(); ++j)
-      out(i, j) = AlignedDistance(a[i], b[j], options.align, options.min_common_joints);
+      out(i, j) = AlignedDistance(a[i], b[j], options.align, options.min_common_joints, options.weights);
   return out;
 }
 

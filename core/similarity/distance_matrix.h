@@ -1,4 +1,5 @@
-// The frame-to-frame distance matrix S(a, b) of two skeleton sequences (method.md section 4),
+// The frame-to-frame distance matrix S(a, b) of two skeleton sequences (method.md section 4, with
+// the per-joint weights of docs/joint-weights.md),
 // computed multithreaded with a vectorised float kernel for frame pairs whose 25 joints are all
 // present (the common case) and the exact double-precision AlignedDistance otherwise.
 #pragma once
@@ -6,6 +7,7 @@
 #include <vector>
 
 #include "core/io/npy.h"
+#include "core/similarity/joint_weights.h"
 #include "core/skeleton/skeleton.h"
 
 namespace sbmpd {
@@ -14,6 +16,7 @@ struct DistanceOptions {
   bool align = true;  // false: the "no alignment" ablation (raw world distances)
   int min_common_joints = 10;
   int threads = 0;    // 0 = DefaultThreadCount()
+  JointWeights weights;  // per-joint weights of the alignment and the distance (default uniform)
 };
 
 // Rows = frames of a, columns = frames of b; NaN where undefined (< min_common_joints common).
