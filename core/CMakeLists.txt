@@ -8,6 +8,7 @@ list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/cli/")
 set(SBMPD_EMBEDDED_FILES
   core/keypoints/models/keypoint_models.json
   rigs/studio53.json
+  rigs/joint_weights.json
   sbmpd.toml)
 set(SBMPD_EMBEDDED_PATHS "")
 foreach(rel IN LISTS SBMPD_EMBEDDED_FILES)
