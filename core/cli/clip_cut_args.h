@@ -14,8 +14,8 @@
 namespace sbmpd::cli {
 
 struct ClipCutArgs {
-  // Adds CSV..., --clips, --config, --fps, -m/--window, -t/--threshold, --max-joint-m and
-  // --no-align to `sub`.
+  // Adds CSV..., --clips, --config, --fps, -m/--window, -t/--threshold, --max-joint-m,
+  // --no-align and --joint-weights to `sub`.
   ClipCutArgs(CLI::App* sub, const std::string& csv_help, const std::string& clips_help) : config(sub) {
     sub->add_option("CSV", csvs, csv_help);
     sub->add_option("--clips", clips, clips_help);
@@ -24,6 +24,7 @@ struct ClipCutArgs {
     config.Bind("--max-joint-m", "matching.max_mean_joint_m");
     config.Bind("-t,--threshold", "matching.threshold");
     config.BindFlag("--no-align", "similarity.align", false, "Compare raw world coordinates (ablation)");
+    config.Bind("--joint-weights", "similarity.joint_weights");
   }
 
   ConfigArgs config;

@@ -9,6 +9,8 @@
 #include "core/cli/config_args.h"
 #include "core/io/error.h"
 #include "core/pipeline/compare.h"
+#include "core/pipeline/options.h"
+#include "core/similarity/joint_weights.h"
 #include "core/similarity/heatmap.h"
 #include "core/skeleton/skeleton.h"
 
@@ -73,7 +75,8 @@ int Run(const Options& o) {
                         {"normalization", o.clips.empty() ? "max of S' over the A-B matrix"
                                                           : "max of S' over all clip blocks"},
                         {"max_filtered_distance_m", found.max_filtered_distance_m}, {"cuts", cuts},
-                        {"config", StudyConfigJson(config)}};
+                        {"config", StudyConfigJson(config)},
+                        {"joint_weights", JointWeightsRecord(ToDistanceOptions(config.similarity).weights)}};
     if (!o.clips.empty()) {
       nlohmann::json jl = nlohmann::json::array();
       for (size_t c = 0; c < layout.clips.size(); ++c)
@@ -111,6 +114,7 @@ const CommandRegistrar reg("matchpoints", "Candidate cuts A[i] -> B[j]: true loc
                     "(blocks are filtered and searched separately; the band applies within each clip)");
     sub->add_option("--heatmap", o->heatmap, "Write a heatmap PNG of the normalised score with the cuts circled");
     o->config.BindFlag("--no-align", "similarity.align", false, "Compare raw world coordinates (ablation)");
+    o->config.Bind("--joint-weights", "similarity.joint_weights");
     sub->add_flag("--json", o->json, "Print the cuts as JSON (stable; see docs)");
     return [o] { return Run(*o); };
   });

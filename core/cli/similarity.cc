@@ -9,6 +9,8 @@
 #include "core/io/error.h"
 #include "core/io/npy.h"
 #include "core/pipeline/compare.h"
+#include "core/pipeline/options.h"
+#include "core/similarity/joint_weights.h"
 #include "core/similarity/heatmap.h"
 #include "core/skeleton/skeleton.h"
 
@@ -40,7 +42,8 @@ int Run(const Options& o) {
                       {"clips", o.clips.empty() ? nlohmann::json() : nlohmann::json(o.clips)},
                       {"window_m", config.similarity.window_m}, {"align", config.similarity.align},
                       {"max_filtered_distance_m", c.max_filtered_m}, {"undefined_entries", c.undefined},
-                      {"output", o.output}, {"config", StudyConfigJson(config)}};
+                      {"output", o.output}, {"config", StudyConfigJson(config)},
+                      {"joint_weights", JointWeightsRecord(ToDistanceOptions(config.similarity).weights)}};
   if (o.json) PrintJson(j.dump(2));
   else std::printf("similarity: %lld x %lld frames, window m = %d, max filtered distance %.4f m, %lld undefined\n",
                    static_cast<long long>(c.filtered.rows()), static_cast<long long>(c.filtered.cols()),
@@ -62,6 +65,7 @@ const CommandRegistrar reg("similarity", "Aligned frame distance matrix of skele
     o->config.Bind("-m,--window", "similarity.window_m");
     o->config.Bind("--threshold", "matching.threshold", "Threshold of the heatmap's second panel");
     o->config.BindFlag("--no-align", "similarity.align", false, "Compare raw world coordinates (ablation)");
+    o->config.Bind("--joint-weights", "similarity.joint_weights");
     sub->add_flag("--float32", o->float32, "Write float32 instead of float64");
     sub->add_flag("--json", o->json, "Print a JSON summary");
     return [o] { return Run(*o); };

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/similarity/joint_weights.h"
+
 namespace sbmpd {
 
 TriangulationOptions ToTriangulationOptions(const TriangulationConfig& c) {
@@ -24,6 +26,7 @@ DistanceOptions ToDistanceOptions(const SimilarityConfig& c) {
   DistanceOptions o;
   o.align = c.align;
   o.min_common_joints = c.min_common_joints;
+  o.weights = ResolveJointWeights(c.joint_weights);
   return o;
 }
 

@@ -16,6 +16,8 @@ namespace sbmpd {
 
 TriangulationOptions ToTriangulationOptions(const TriangulationConfig& c);
 AssociationOptions ToAssociationOptions(const TriangulationConfig& c);
+// The joint weights are resolved from c.joint_weights (a built-in set or a file; throws
+// sbmpd::Error naming the file for a bad one).
 DistanceOptions ToDistanceOptions(const SimilarityConfig& c);
 // The cut search of method.md section 7: the similarity's window and distance, the matching's
 // thresholds.
