@@ -19,7 +19,7 @@
 #include "core/camera/camera.h"
 #include "core/io/progress.h"
 #include "core/keypoints/keypoint_folder.h"
-#include "core/keypoints/person_association.h"
+#include "core/triangulation/person_association.h"
 #include "core/skeleton/skeleton.h"
 #include "core/triangulation/triangulation.h"
 

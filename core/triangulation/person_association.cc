@@ -1,4 +1,4 @@
-#include "core/keypoints/person_association.h"
+#include "core/triangulation/person_association.h"
 
 #include <algorithm>
 #include <cmath>

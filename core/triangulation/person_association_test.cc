@@ -1,5 +1,5 @@
 // Bystanders: the performer is found across views and followed; bystanders never pull the skeleton.
-#include "core/keypoints/person_association.h"
+#include "core/triangulation/person_association.h"
 
 #include <gtest/gtest.h>
 
