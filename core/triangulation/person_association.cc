@@ -84,7 +84,6 @@ int TriangulateAnchors(const std::vector<Camera>& cameras, const std::vector<std
   return solved;
 }
 
-// Acquisition: the best 2-view hypothesis (see the header). Returns false when none has support >= 2.
 // Mean distance between the anchors both sets have; infinity when none.
 double AnchorDistance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
   double sum = 0;
@@ -97,6 +96,37 @@ double AnchorDistance(const std::vector<Eigen::Vector3d>& a, const std::vector<E
   return n ? sum / n : kInf;
 }
 
+// Horizontal distance (world XY) from the mean of the solved anchors to `centre`; infinity when
+// no anchor is solved.
+double HorizontalDistance(const std::vector<Eigen::Vector3d>& anchors, const Eigen::Vector2d& centre) {
+  Eigen::Vector2d sum(0, 0);
+  int n = 0;
+  for (const auto& a : anchors) {
+    if (!a.allFinite()) continue;
+    sum += a.head<2>();
+    ++n;
+  }
+  return n ? (sum / n - centre).norm() : kInf;
+}
+
+// The best hypothesis seen so far: most support, then least mean anchor reprojection error.
+struct Best {
+  int support = 1;
+  double error = kInf;
+  bool have = false;
+  std::vector<Eigen::Vector3d> anchors;
+  void Offer(int s, double e, const std::vector<Eigen::Vector3d>& a) {
+    if (s > support || (s == support && e < error)) {
+      support = s;
+      error = e;
+      anchors = a;
+      have = true;
+    }
+  }
+};
+
+// Acquisition: the best 2-view hypothesis by the rule in the header. Returns false when none has
+// support >= 2.
 bool Acquire(const std::vector<Camera>& cameras, const std::vector<std::vector<PersonKeypoints>>& people,
              const TriangulationOptions& triangulation, const AssociationOptions& options,
              const PerformerTrack& track, std::vector<Eigen::Vector3d>* best_anchors) {
@@ -115,10 +145,19 @@ bool Acquire(const std::vector<Camera>& cameras, const std::vector<std::vector<P
     for (int i = 0; i < k; ++i) spread.push_back(views[static_cast<size_t>(i) * views.size() / static_cast<size_t>(k)]);
     views = spread;
   }
+  // At first acquisition, hypotheses near the centre (the hint, else the volume's) beat the rest.
+  bool has_centre = false;
+  Eigen::Vector2d centre(0, 0);
+  if (!near_track && options.performer_floor_hint) {
+    has_centre = true;
+    centre = *options.performer_floor_hint;
+  } else if (!near_track) {
+    const std::optional<Eigen::Vector3d> volume_centre = CaptureVolumeCentre(cameras);
+    has_centre = volume_centre.has_value();
+    if (has_centre) centre = volume_centre->head<2>();
+  }
   const size_t na = options.anchor_joints.size();
-  int best_support = 1;
-  double best_error = kInf;
-  bool have = false;
+  Best anywhere, central;
   std::vector<Eigen::Vector3d> anchors(na);
   std::vector<int> chosen;
   std::vector<RayObservation> pair(2);
@@ -147,20 +186,32 @@ bool Acquire(const std::vector<Camera>& cameras, const std::vector<std::vector<P
           const int support = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
           if (support < 2) continue;
           const double mean = err / support;
-          if (support > best_support || (support == best_support && mean < best_error)) {
-            best_support = support;
-            best_error = mean;
-            *best_anchors = anchors;
-            have = true;
+          anywhere.Offer(support, mean, anchors);
+          if (has_centre && HorizontalDistance(anchors, centre) <= options.acquisition_radius_m) {
+            central.Offer(support, mean, anchors);
           }
         }
       }
     }
   }
-  return have;
+  const Best& best = central.have ? central : anywhere;
+  if (best.have) *best_anchors = best.anchors;
+  return best.have;
 }
 
 }  // namespace
+
+std::optional<Eigen::Vector3d> CaptureVolumeCentre(const std::vector<Camera>& cameras) {
+  std::vector<RayObservation> axes(cameras.size());
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    axes[c].camera = static_cast<int>(c);
+    axes[c].origin = cameras[c].CenterInWorld();
+    axes[c].direction = cameras[c].cam_from_world_R.row(2).transpose().normalized();  // camera +Z in world
+  }
+  Eigen::Vector3d centre;
+  if (!IntersectRays(axes, {}, TriangulationOptions().min_eigen_ratio, &centre)) return std::nullopt;
+  return centre;
+}
 
 void UpdateTrackFromPose(const Pose& pose, const AssociationOptions& options, PerformerTrack* track) {
   std::vector<Eigen::Vector3d> anchors(options.anchor_joints.size(), Eigen::Vector3d::Constant(std::nan("")));

@@ -11,18 +11,25 @@
 //   then re-triangulated from the chosen views (robust, as in method.md section 3): the track.
 // - Acquisition (first frame, or fewer than 2 views within the gate): for each pair of views
 //   (at most `max_hypothesis_views` views, spread over the rig) and each pair of candidates, the
-//   anchors are triangulated from the two rays; the hypothesis supported by the most views (a view
-//   supports it when one of its candidates lies within the gate) wins, ties broken by the lower
-//   mean anchor reprojection error; while a track lives, only hypotheses within
-//   `reacquire_radius_m` of its anchors count (3D proximity). It is refined and used as in a
-//   tracked frame.
+//   anchors are triangulated from the two rays; a hypothesis' support is the number of views with
+//   a candidate within the gate of it. While a track lives, only hypotheses within
+//   `reacquire_radius_m` of its anchors count (3D proximity), and the best supported wins.
+//   At first acquisition (no live track) the performer is the person seen by the most views
+//   *near the capture volume's centre*: when some hypothesis stands near it, only those count.
+//   "Near": the mean of the hypothesis' anchors lies within `acquisition_radius_m` of the centre,
+//   horizontally (world Z up, method.md). The centre is the user's `performer_floor_hint` when
+//   given (the user names the performer by where they stand), else CaptureVolumeCentre(cameras),
+//   the point the cameras look at. When no hypothesis stands near it (or the rig has no common
+//   look-at point) the best supported one anywhere wins. Ties: the lower mean anchor reprojection
+//   error. The winner is refined and used as in a tracked frame.
 // A bystander is never mixed into the skeleton: in each view one candidate at most is kept, and
-// only when it agrees with the performer's 3D anchors. (A bystander seen by more views than the
-// performer at acquisition would be taken for the performer: the rule needs the performer to be
-// the person most views agree on.)
+// only when it agrees with the performer's 3D anchors. A bystander seen by more views than the
+// performer is not taken for them at first acquisition as long as the bystander stands outside
+// the central disc and the performer inside it (or the user names the performer).
 #pragma once
 
 #include <array>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -44,6 +51,14 @@ struct AssociationOptions {
   // over the anchors) of where the performer was last seen, so a bystander left alone in the
   // scene is not taken for the performer. 1 m: ~1 s of walking.
   double reacquire_radius_m = 1.0;
+  // First acquisition: a hypothesis is near the volume's centre (or the hint) when its anchors'
+  // mean lies within this horizontal distance of it. 1.4 m: the radius of the studio's capture
+  // volume (2.8 m across, rigs/studio53.json); a person further out stands outside the volume.
+  double acquisition_radius_m = 1.4;
+  // The user naming the performer: where they stand at first acquisition (world x, y, metres);
+  // replaces the volume's centre in the rule above (also when a dropped track is acquired anew,
+  // so it names where the performer is when they appear). Unset: the volume's centre.
+  std::optional<Eigen::Vector2d> performer_floor_hint;
   int max_hypothesis_views = 12;
   std::vector<int> anchor_joints = {1, 8};  // BODY_25 Neck, MidHip
 };
@@ -61,6 +76,11 @@ struct PerformerSelection {
   bool found = false;                       // the performer was located in >= 2 views
   bool acquired = false;                    // by the acquisition search (not by the track)
 };
+
+// The capture volume's centre: the point nearest (least squares) to every camera's optical axis,
+// i.e. the cameras' common look-at point; nullopt for fewer than 2 cameras or (nearly) parallel
+// axes, where there is none.
+std::optional<Eigen::Vector3d> CaptureVolumeCentre(const std::vector<Camera>& cameras);
 
 // Picks the performer in each view of one frame. `people[c]` are camera c's candidates (BODY_25).
 // Updates `track` (found: anchors re-triangulated; not found: frames_since_seen grows, and the

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 
 #include "core/synthetic/synthetic.h"
 #include "core/triangulation/sequence.h"
@@ -116,6 +117,7 @@ TEST(PersonAssociation, TrackFollowsOnePersonWhenBothAreEverywhere) {
     if (f == 0) followed = who;
     EXPECT_EQ(who, followed) << "frame " << f << ": switched person";
   }
+  EXPECT_EQ(followed, 0);  // the one near the volume's centre
 }
 
 TEST(PersonAssociation, ABystanderLeftAloneIsNotTakenForThePerformer) {
@@ -138,10 +140,9 @@ TEST(PersonAssociation, ABystanderLeftAloneIsNotTakenForThePerformer) {
     }
     ASSERT_TRUE(sel.found) << f;
     const Pose pose = TriangulateFrame(s.cams, sel.detections, tri).pose;
-    if (f == 0) {
-      // Both are seen everywhere at the first frame: make sure we start on the performer.
-      if (MaxJointError(pose, s.performer[f]) >= 0.02) GTEST_SKIP() << "acquired the bystander first";
-    }
+    // Frame 0: both are seen everywhere; the performer stands near the volume's centre, the
+    // bystander (2.3 m out) does not, so the acquisition starts on the performer.
+    if (f == 0) ASSERT_LT(MaxJointError(pose, s.performer[f]), 0.02) << "acquired the bystander first";
     EXPECT_LT(MaxJointError(pose, s.performer[f]), 0.02) << f;
   }
   AssociationOptions forgetful;
@@ -157,6 +158,81 @@ TEST(PersonAssociation, ABystanderLeftAloneIsNotTakenForThePerformer) {
     if (sel.found && f >= 8 && MaxJointError(TriangulateFrame(s.cams, sel.detections, tri).pose, s.bystander[f]) < 0.02) ++bystander_frames;
   }
   EXPECT_GT(bystander_frames, 0);  // ...then the one person left is acquired: the radius is what protects
+}
+
+// One frame: the bystander (listed first) in every view, the performer in the views of
+// `performer_views` only.
+std::vector<std::vector<PersonKeypoints>> BystanderEverywhere(const std::vector<Camera>& cams, const Pose& performer,
+                                                              const Pose& bystander, size_t performer_views) {
+  const auto a = ProjectPose(cams, performer, 1.0, 1, 0);
+  const auto b = ProjectPose(cams, bystander, 1.0, 2, 0);
+  std::vector<std::vector<PersonKeypoints>> people(cams.size());
+  for (size_t c = 0; c < cams.size(); ++c) {
+    people[c].push_back(b[c]);
+    if (c < performer_views) people[c].push_back(a[c]);
+  }
+  return people;
+}
+
+// How many views hold one anchor (Neck or MidHip) of the person at least.
+size_t ViewsWithAnAnchor(const std::vector<PersonKeypoints>& views) {
+  return static_cast<size_t>(std::count_if(views.begin(), views.end(), [](const PersonKeypoints& p) {
+    return p[1].confidence > 0 || p[8].confidence > 0;
+  }));
+}
+
+// Whom a fresh acquisition picks: 0 the performer, 1 the bystander, 2 nobody or a mixture.
+int FirstAcquisition(const std::vector<Camera>& cams, const std::vector<std::vector<PersonKeypoints>>& people,
+                     const Pose& performer, const Pose& bystander, const AssociationOptions& options) {
+  PerformerTrack track;
+  const TriangulationOptions tri;
+  const PerformerSelection sel = SelectPerformer(cams, people, tri, options, &track);
+  if (!sel.found || !sel.acquired) return 2;
+  const Pose pose = TriangulateFrame(cams, sel.detections, tri).pose;
+  if (MaxJointError(pose, performer) < 0.02) return 0;
+  return MaxJointError(pose, bystander) < 0.02 ? 1 : 2;
+}
+
+TEST(PersonAssociation, VolumeCentreIsWhereTheCamerasLook) {
+  const auto centre = CaptureVolumeCentre(MakeStudioRig());
+  ASSERT_TRUE(centre.has_value());
+  EXPECT_LT(centre->head<2>().norm(), 1e-9);  // on the volume's axis (the rig is symmetric about it)
+  EXPECT_GT(centre->z(), 0.5);                // between the overhead aim points and the towers'
+  EXPECT_LT(centre->z(), 1.2);
+  std::vector<Camera> pair = MakeStudioRig(false, 2);
+  pair[1] = pair[0];
+  pair[1].cam_from_world_t.x() += 0.5;  // same orientation: parallel axes, no common point
+  EXPECT_FALSE(CaptureVolumeCentre(pair).has_value());
+}
+
+TEST(PersonAssociation, ABystanderSeenByMoreViewsOutsideTheCentreIsNotAcquired) {
+  const Crowd s;
+  const Pose& performer = s.performer[0];  // 0.8 m from the volume's axis
+  const Pose& bystander = s.bystander[0];  // 2.3 m from it: outside the 1.4 m disc
+  // The performer in 3 views fewer than see the bystander (some cameras cannot see that far out).
+  const size_t bystander_views = ViewsWithAnAnchor(ProjectPose(s.cams, bystander, 0, 2, 0));
+  ASSERT_GE(bystander_views, 7u);
+  const auto people = BystanderEverywhere(s.cams, performer, bystander, bystander_views - 3);
+  EXPECT_EQ(FirstAcquisition(s.cams, people, performer, bystander, AssociationOptions()), 0);
+  // Control: with every position counting as central, the most views win: the bystander.
+  AssociationOptions anywhere;
+  anywhere.acquisition_radius_m = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(FirstAcquisition(s.cams, people, performer, bystander, anywhere), 1);
+}
+
+TEST(PersonAssociation, TheUserCanNameThePerformer) {
+  const Crowd s;
+  const Pose& performer = s.performer[0];                             // at (0.8, 0)
+  const Pose bystander = Shifted(performer, Eigen::Vector3d(-1.7, 0.2, 0));  // at (-0.9, 0.2): central too
+  const auto people = BystanderEverywhere(s.cams, performer, bystander, 10);
+  // Both stand near the centre: the one seen by more views is taken...
+  EXPECT_EQ(FirstAcquisition(s.cams, people, performer, bystander, AssociationOptions()), 1);
+  // ...unless the user says where the performer stands.
+  AssociationOptions named;
+  named.performer_floor_hint = Eigen::Vector2d(0.8, 0.0);
+  EXPECT_EQ(FirstAcquisition(s.cams, people, performer, bystander, named), 0);
+  named.performer_floor_hint = Eigen::Vector2d(-0.9, 0.2);
+  EXPECT_EQ(FirstAcquisition(s.cams, people, performer, bystander, named), 1);
 }
 
 TEST(PersonAssociation, NobodyAgreesIsNotFound) {
