@@ -244,7 +244,11 @@ PerformerSelection SelectPerformer(const std::vector<Camera>& cameras,
   std::vector<int> chosen;
   double err = 0;
   int matched = 0;
-  if (track->valid && track->anchors_in_world.size() == options.anchor_joints.size()) {
+  // A track seen in the previous frame is projected; an older one (the performer was lost for a
+  // while and has moved since) only bounds the acquisition (reacquire_radius_m): its projections
+  // would match the few views that look along the performer's path, and a bystander lined up
+  // with the old position in another view.
+  if (track->valid && track->frames_since_seen == 0 && track->anchors_in_world.size() == options.anchor_joints.size()) {
     anchors = track->anchors_in_world;
     matched = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
   }

@@ -5,12 +5,14 @@
 // exponential in the number of views, so we hypothesise from pairs of views instead.
 //
 // Anchor joints (default Neck and MidHip) stand for a person.
-// - Tracked frame: the performer's 3D anchors of the previous frame are projected into each view;
-//   the candidate whose anchors lie nearest (mean pixel distance over the anchors both have) is
-//   the performer in that view when within `gate_px`, else the view is dropped. The anchors are
-//   then re-triangulated from the chosen views (robust, as in method.md section 3): the track.
-// - Acquisition (first frame, or fewer than 2 views within the gate): for each pair of views
-//   (at most `max_hypothesis_views` views, spread over the rig) and each pair of candidates, the
+// - Tracked frame (the performer was found in the previous frame): their 3D anchors of that
+//   frame are projected into each view; the candidate whose anchors lie nearest (mean pixel
+//   distance over the anchors both have) is the performer in that view when within `gate_px`,
+//   else the view is dropped. The anchors are then re-triangulated from the chosen views (robust,
+//   as in method.md section 3): the track.
+// - Acquisition (first frame, the performer missed in the previous frame, or fewer than 2 views
+//   within the gate): for each pair of views (at most `max_hypothesis_views` views, spread over
+//   the rig) and each pair of candidates, the
 //   anchors are triangulated from the two rays; a hypothesis' support is the number of views with
 //   a candidate within the gate of it. While a track lives, only hypotheses within
 //   `reacquire_radius_m` of its anchors count (3D proximity), and the best supported wins.
