@@ -7,6 +7,7 @@
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/io/parallel.h"
+#include "core/synthetic/rig_layout.h"
 
 namespace sbmpd {
 namespace {
@@ -29,50 +30,10 @@ struct SplitMix64 {
   }
 };
 
-Camera LookAt(const std::string& name, const Eigen::Vector3d& eye, const Eigen::Vector3d& target, double f) {
-  Camera c;
-  c.name = name;
-  c.width = c.height = 2048;
-  c.K << f, 0, 1023.5, 0, f, 1023.5, 0, 0, 1;
-  const Eigen::Vector3d z = (target - eye).normalized();  // camera +Z: viewing direction
-  Eigen::Vector3d up(0, 0, 1);
-  if (std::abs(z.dot(up)) > 0.99) up = Eigen::Vector3d(0, 1, 0);  // looking straight down
-  const Eigen::Vector3d x = z.cross(up).normalized();           // camera +X: image right
-  const Eigen::Vector3d y = z.cross(x);                          // camera +Y: image down
-  Eigen::Matrix3d R;
-  R.row(0) = x.transpose();
-  R.row(1) = y.transpose();
-  R.row(2) = z.transpose();
-  c.cam_from_world_R = R;
-  c.cam_from_world_t = -R * eye;
-  return c;
-}
-
 }  // namespace
 
 std::vector<Camera> MakeStudioRig(bool distorted, int num_cameras) {
-  std::vector<Camera> cams;
-  const double radius = 3.2;
-  const double heights[6] = {0.3, 0.72, 1.14, 1.56, 1.98, 2.4};
-  for (int t = 0; t < 8; ++t) {
-    const double a = 2 * kPi * t / 8;
-    for (int h = 0; h < 6; ++h) {
-      const Eigen::Vector3d eye(radius * std::cos(a), radius * std::sin(a), heights[h]);
-      char name[16];
-      std::snprintf(name, sizeof name, "cam_%02d", t * 6 + h);
-      cams.push_back(LookAt(name, eye, Eigen::Vector3d(0, 0, 1.0), 1500.0));
-    }
-  }
-  for (int o = 0; o < 5; ++o) {
-    Eigen::Vector3d eye(0, 0, 3.5);
-    if (o > 0) {
-      const double a = 2 * kPi * (o - 1) / 4 + kPi / 4;
-      eye += Eigen::Vector3d(1.0 * std::cos(a), 1.0 * std::sin(a), 0);
-    }
-    char name[16];
-    std::snprintf(name, sizeof name, "cam_%02d", 48 + o);
-    cams.push_back(LookAt(name, eye, Eigen::Vector3d(0, 0, 0.0), 900.0));
-  }
+  std::vector<Camera> cams = StudioRigLayout().cameras;
   if (distorted) {
     SplitMix64 rng{12345};
     for (auto& c : cams) {
@@ -80,12 +41,9 @@ std::vector<Camera> MakeStudioRig(bool distorted, int num_cameras) {
                 0.001 * (rng.Uniform() - 0.5), 0.002 * rng.Uniform()};
     }
   }
-  if (num_cameras < static_cast<int>(cams.size())) {
-    std::vector<Camera> subset;
-    for (int i = 0; i < num_cameras; ++i) subset.push_back(cams[static_cast<size_t>(i * 53 / num_cameras)]);
-    cams = subset;
-  }
-  return cams;
+  std::vector<Camera> subset;
+  for (int i : RigSubsetIndices(StudioRigLayout(), num_cameras)) subset.push_back(cams[static_cast<size_t>(i)]);
+  return subset;
 }
 
 std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames, double yaw) {

@@ -1,5 +1,5 @@
-// A self-contained synthetic capture, made without Blender: a 53-camera rig (8 towers x 6 +
-// 5 overhead, 2048x2048, method.md section 1), a procedural walking BODY_25 skeleton, and its
+// A self-contained synthetic capture, made without Blender: the 53-camera studio rig
+// (rigs/studio53.json, method.md section 1), a procedural walking BODY_25 skeleton, and its
 // projections as OpenPose JSON with seeded Gaussian pixel noise. No occlusion model: that is the
 // Blender export's job (blender_scripts/). Used by the main job on a fresh clone, the end-to-end
 // tests and the benchmarks.
@@ -15,9 +15,12 @@
 
 namespace sbmpd {
 
-// The studio rig: 8 towers on a circle of radius 3.2 m, 6 cameras each at 0.3-2.4 m, aimed at
-// the volume axis (1.0 m high); 5 overhead cameras at 3.5 m looking down. Distortion zero unless
-// `distorted` (then small, realistic k1, k2, p1, p2, k3 per camera). Names cam_00 .. cam_52.
+// The studio rig of rigs/studio53.json (as compiled in; laid out like blender_scripts/
+// sbmpd_rig.py, see rig_layout.h): 8 towers x 6 cameras on a circle of radius 4.5 m, 5 overhead
+// cameras, 2048x2048, 56 degrees across; the same centres, orientations and names (cam_00 ..
+// cam_52) as the Blender export. Distortion zero unless `distorted` (then small, realistic k1, k2,
+// p1, p2, k3 per camera, the same for a camera whatever `num_cameras`). `num_cameras` < 53 keeps
+// the rig file's --cameras subset (RigSubsetIndices), as the Blender export does.
 std::vector<Camera> MakeStudioRig(bool distorted = false, int num_cameras = 53);
 
 // A walk on a circle of radius 0.8 m at ~1.1 m/s (30 fps), with a standing phase of

@@ -238,10 +238,13 @@ TEST(PersonAssociation, TheUserCanNameThePerformer) {
 TEST(PersonAssociation, NobodyAgreesIsNotFound) {
   const Crowd s;
   PerformerTrack track;
-  // Two views, each with a different person: no pair of views agrees on anyone but by chance.
+  // Two views 90 degrees apart (cam_01, cam_14), each with a different person: their rays meet
+  // nowhere near both. (Rays of two different people can meet by chance, a 2-view ghost that
+  // support 2 cannot tell from a person seen twice: for this frame, 49 of the 240 ordered view
+  // pairs of the 16-camera rig, among them cam_01 with the opposite cam_28.)
   std::vector<std::vector<PersonKeypoints>> people(s.cams.size());
   people[0] = {ProjectPose(s.cams, s.performer[0], 0, 1, 0)[0]};
-  people[8] = {ProjectPose(s.cams, s.bystander[0], 0, 1, 0)[8]};
+  people[4] = {ProjectPose(s.cams, s.bystander[0], 0, 1, 0)[4]};
   const PerformerSelection sel = SelectPerformer(s.cams, people, TriangulationOptions(), AssociationOptions(), &track);
   EXPECT_FALSE(sel.found);
   EXPECT_FALSE(track.valid);

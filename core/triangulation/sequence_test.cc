@@ -44,7 +44,7 @@ TEST(TriangulationDiagnostics, CleanRigHasNoSuspects) {
 TEST(TriangulationDiagnostics, MiscalibratedCameraIsFlagged) {
   const auto truth = MakeStudioRig(false, 16);
   const size_t bad = 5;
-  const auto rig = RotatedCamera(truth, bad, 1.0);  // 1 degree: ~26 px at f = 1500
+  const auto rig = RotatedCamera(truth, bad, 1.0);  // 1 degree: ~34 px at f = 1926 (the studio rig)
   for (double bound : {20.0, 0.0}) {
     TriangulationOptions o;
     o.max_reprojection_px = bound;

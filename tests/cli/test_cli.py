@@ -14,6 +14,7 @@ import unittest
 import numpy as np
 
 SBMPD = None
+SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def run(*args, check=True):
@@ -109,6 +110,26 @@ class Cli(unittest.TestCase):
             f.write("\n".join(lines[:26]) + "\n")
         run("similarity", out, b_csv, "--window", 1, "-o", s_path)
         self.assertEqual(np.load(s_path).shape, (40, 25))
+
+    def test_synth_rig_is_the_blender_rig(self):
+        """`sbmpd synth` writes the cameras blender_scripts/sbmpd_rig.py makes of rigs/studio53.json:
+        same names, intrinsics and poses, and the same --cameras subset."""
+        sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
+        import sbmpd_rig
+        rig, cams = sbmpd_rig.load_rig(os.path.join(SOURCE, "rigs", "studio53.json"))
+        sixteen = os.path.join(self.tmp, "sixteen")
+        run("synth", "-o", sixteen, "--frames", 1, "--cameras", 16)
+        for folder, expected in ((self.noisy, cams), (sixteen, sbmpd_rig.select_cameras(rig, cams, 16))):
+            with open(os.path.join(folder, "calibration.toml")) as f:
+                written = sbmpd_rig.parse_calibration_toml(f.read())
+            self.assertEqual([c["name"] for c in written], [c.name for c in expected])
+            for w, e in zip(written, expected):
+                np.testing.assert_allclose(w["K"], e.K, atol=1e-9, err_msg=e.name)
+                np.testing.assert_allclose(w["R"], e.R, atol=1e-9, err_msg=e.name)
+                np.testing.assert_allclose(w["t"], e.t, atol=1e-9, err_msg=e.name)
+                np.testing.assert_allclose(-w["R"].T @ w["t"], e.centre, atol=1e-9, err_msg=e.name)
+                self.assertEqual([float(v) for v in w["size"]], [2048.0, 2048.0])
+                self.assertFalse(any(w["dist"]), e.name)
 
     def test_deterministic_outputs(self):
         a, b = os.path.join(self.tmp, "d1"), os.path.join(self.tmp, "d2")
