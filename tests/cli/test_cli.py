@@ -14,6 +14,8 @@ import unittest
 import numpy as np
 
 SBMPD = None
+# Every subcommand sbmpd must offer (a command that fails to register drops out of `sbmpd --help`).
+COMMANDS = ["compose", "cost", "graph", "loops", "matchpoints", "roc", "similarity", "synth", "tgt", "triangulate"]
 SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -65,9 +67,30 @@ class Cli(unittest.TestCase):
             self.assertFalse([f for f in os.listdir(folder) if ".tmp-" in f], "temporary file left behind")
 
     def test_help_for_every_command(self):
-        for cmd in ["triangulate", "similarity", "synth"]:
-            p = run(cmd, "--help")
-            self.assertIn("Usage", p.stdout)
+        """Every subcommand `sbmpd --help` lists answers --help with exit 0, its description, its
+        usage line and its options; a command of COMMANDS missing from the list fails."""
+        p = run("--help")
+        listed = {}
+        section = None
+        for line in p.stdout.splitlines():
+            if line and not line[0].isspace():
+                section = line.strip()
+            elif section == "Subcommands:" and line.strip():
+                name, _, description = line.strip().partition(" ")
+                listed[name] = description.strip()
+        missing = sorted(set(COMMANDS) - set(listed))
+        self.assertEqual(missing, [], f"commands missing from `sbmpd --help`: {missing}\n{p.stdout}")
+        for cmd, description in sorted(listed.items()):
+            with self.subTest(command=cmd):
+                h = run(cmd, "--help")
+                self.assertEqual(h.stderr, "")
+                lines = h.stdout.splitlines()
+                self.assertEqual(lines[0], description)
+                self.assertTrue(any(l.startswith("Usage:") and f"sbmpd {cmd}" in l for l in lines), h.stdout)
+                self.assertIn("Options:", lines)
+                options = [l.split()[0] for l in lines[lines.index("Options:") + 1:] if l.lstrip().startswith("-")]
+                self.assertIn("-h,--help", options)
+                self.assertGreater(len(options), 1, f"{cmd} --help lists no option of its own:\n{h.stdout}")
 
     def test_perfect_detections_triangulate_exactly(self):
         out = os.path.join(self.tmp, "perfect.csv")
