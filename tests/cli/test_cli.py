@@ -14,6 +14,9 @@ import unittest
 import numpy as np
 
 SBMPD = None
+# Every subcommand sbmpd must offer (a command that fails to register drops out of `sbmpd --help`).
+COMMANDS = ["compose", "cost", "graph", "loops", "matchpoints", "roc", "similarity", "synth", "tgt", "triangulate"]
+SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def run(*args, check=True):
@@ -64,9 +67,30 @@ class Cli(unittest.TestCase):
             self.assertFalse([f for f in os.listdir(folder) if ".tmp-" in f], "temporary file left behind")
 
     def test_help_for_every_command(self):
-        for cmd in ["triangulate", "similarity", "synth"]:
-            p = run(cmd, "--help")
-            self.assertIn("Usage", p.stdout)
+        """Every subcommand `sbmpd --help` lists answers --help with exit 0, its description, its
+        usage line and its options; a command of COMMANDS missing from the list fails."""
+        p = run("--help")
+        listed = {}
+        section = None
+        for line in p.stdout.splitlines():
+            if line and not line[0].isspace():
+                section = line.strip()
+            elif section == "Subcommands:" and line.strip():
+                name, _, description = line.strip().partition(" ")
+                listed[name] = description.strip()
+        missing = sorted(set(COMMANDS) - set(listed))
+        self.assertEqual(missing, [], f"commands missing from `sbmpd --help`: {missing}\n{p.stdout}")
+        for cmd, description in sorted(listed.items()):
+            with self.subTest(command=cmd):
+                h = run(cmd, "--help")
+                self.assertEqual(h.stderr, "")
+                lines = h.stdout.splitlines()
+                self.assertEqual(lines[0], description)
+                self.assertTrue(any(l.startswith("Usage:") and f"sbmpd {cmd}" in l for l in lines), h.stdout)
+                self.assertIn("Options:", lines)
+                options = [l.split()[0] for l in lines[lines.index("Options:") + 1:] if l.lstrip().startswith("-")]
+                self.assertIn("-h,--help", options)
+                self.assertGreater(len(options), 1, f"{cmd} --help lists no option of its own:\n{h.stdout}")
 
     def test_perfect_detections_triangulate_exactly(self):
         out = os.path.join(self.tmp, "perfect.csv")
@@ -109,6 +133,26 @@ class Cli(unittest.TestCase):
             f.write("\n".join(lines[:26]) + "\n")
         run("similarity", out, b_csv, "--window", 1, "-o", s_path)
         self.assertEqual(np.load(s_path).shape, (40, 25))
+
+    def test_synth_rig_is_the_blender_rig(self):
+        """`sbmpd synth` writes the cameras blender_scripts/sbmpd_rig.py makes of rigs/studio53.json:
+        same names, intrinsics and poses, and the same --cameras subset."""
+        sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
+        import sbmpd_rig
+        rig, cams = sbmpd_rig.load_rig(os.path.join(SOURCE, "rigs", "studio53.json"))
+        sixteen = os.path.join(self.tmp, "sixteen")
+        run("synth", "-o", sixteen, "--frames", 1, "--cameras", 16)
+        for folder, expected in ((self.noisy, cams), (sixteen, sbmpd_rig.select_cameras(rig, cams, 16))):
+            with open(os.path.join(folder, "calibration.toml")) as f:
+                written = sbmpd_rig.parse_calibration_toml(f.read())
+            self.assertEqual([c["name"] for c in written], [c.name for c in expected])
+            for w, e in zip(written, expected):
+                np.testing.assert_allclose(w["K"], e.K, atol=1e-9, err_msg=e.name)
+                np.testing.assert_allclose(w["R"], e.R, atol=1e-9, err_msg=e.name)
+                np.testing.assert_allclose(w["t"], e.t, atol=1e-9, err_msg=e.name)
+                np.testing.assert_allclose(-w["R"].T @ w["t"], e.centre, atol=1e-9, err_msg=e.name)
+                self.assertEqual([float(v) for v in w["size"]], [2048.0, 2048.0])
+                self.assertFalse(any(w["dist"]), e.name)
 
     def test_deterministic_outputs(self):
         a, b = os.path.join(self.tmp, "d1"), os.path.join(self.tmp, "d2")
