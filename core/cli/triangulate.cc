@@ -25,6 +25,7 @@ struct Options {
   explicit Options(CLI::App* sub) : config(sub) {}
   ConfigArgs config;
   std::string calib, keypoints, output, trc, models_file;
+  std::vector<double> performer_at;  // floor x, y (metres) of the performer at first sight
   bool json = false, quiet = false;
 };
 
@@ -45,6 +46,7 @@ nlohmann::json SummaryJson(const Options& o, const StudyConfig& config, const Ke
   if (!o.trc.empty()) j["trc"] = o.trc;
   j["parameters"] = StudyConfigJson(config)["triangulation"];
   j["config"] = StudyConfigJson(config);
+  if (!o.performer_at.empty()) j["performer_at"] = o.performer_at;
   j["camera_matching"] = folder.matched_by_order ? "order" : "name";
   nlohmann::json assignment = nlohmann::json::array();
   for (const auto& v : folder.views) {
@@ -149,8 +151,10 @@ int Run(const Options& o) {
                  name.c_str(), o.keypoints.c_str());
   }
   Progress progress("triangulate", static_cast<int64_t>(folder.frame_numbers.size()), "frames", !o.quiet && !o.json);
+  AssociationOptions association = ToAssociationOptions(t);
+  if (!o.performer_at.empty()) association.performer_floor_hint = Eigen::Vector2d(o.performer_at[0], o.performer_at[1]);
   SequenceTriangulation result = TriangulateKeypointFolder(cameras, folder, ToTriangulationOptions(t), &progress,
-                                                              &model, ToAssociationOptions(t));
+                                                              &model, association);
   const GapReport gaps = FillGaps(&result.skeleton, t.max_gap);
   if (IsTrcPath(o.output)) {
     WriteTrc(o.output, result.skeleton, t.fps);
@@ -197,6 +201,11 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
     o->config.BindFlag("--weight-by-confidence", "triangulation.weight_by_confidence", true,
                        "Weight each ray by its confidence");
     o->config.Bind("--association-px", "triangulation.association_px");
+    o->config.Bind("--acquisition-radius-m", "triangulation.acquisition_radius_m");
+    sub->add_option("--performer-at", o->performer_at,
+                    "With several people: the performer stands near this floor point at first sight (X,Y metres; "
+                    "default: the capture volume's centre)")
+        ->expected(2)->delimiter(',')->check(CLI::Range(-1e6, 1e6));
     o->config.Bind("--max-gap", "triangulation.max_gap");
     o->config.Bind("--fps", "triangulation.fps", "Frame rate written to TRC");
     sub->add_flag("--json", o->json, "Print a JSON summary instead of the table");

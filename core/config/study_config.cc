@@ -88,6 +88,7 @@ std::vector<ConfigField> ConfigFields(StudyConfig& c) {
       {"triangulation", "weight_by_confidence", &t.weight_by_confidence},
       {"triangulation", "max_gap", &t.max_gap, 0, 1000000},
       {"triangulation", "association_px", &t.association_px, 1e-6, 1e6},
+      {"triangulation", "acquisition_radius_m", &t.acquisition_radius_m, 0, 1e6},
       {"triangulation", "model", &t.model},
       {"triangulation", "fps", &t.fps, 1e-3, 1e4},
       {"similarity", "window_m", &s.window_m, 0, 100},

@@ -25,6 +25,7 @@ struct TriangulationConfig {  // method.md section 3
   bool weight_by_confidence;
   int max_gap;
   double association_px;
+  double acquisition_radius_m;
   std::string model;
   double fps;
 };

@@ -19,6 +19,7 @@ TriangulationOptions ToTriangulationOptions(const TriangulationConfig& c) {
 AssociationOptions ToAssociationOptions(const TriangulationConfig& c) {
   AssociationOptions o;
   o.gate_px = c.association_px;
+  o.acquisition_radius_m = c.acquisition_radius_m;
   return o;
 }
 

@@ -6,7 +6,7 @@
 #include <cstdint>
 
 #include "core/config/study_config.h"
-#include "core/keypoints/person_association.h"
+#include "core/triangulation/person_association.h"
 #include "core/matching/loops.h"
 #include "core/matching/match_points.h"
 #include "core/similarity/distance_matrix.h"
