@@ -1,4 +1,4 @@
-"""Physical-plausibility measurements of a BVH clip, by forward kinematics (harness/bvh_fk.py).
+"""Physical-plausibility measurements of a BVH clip, by forward kinematics (sbmpd_harness.bvh).
 
 All lengths in metres, Y up (the BVH's own axes)."""
 
@@ -7,8 +7,7 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "harness"))
-import bvh_fk  # noqa: E402
+from sbmpd_harness import bvh as bvh_fk
 
 CONTACT_HEIGHT = 0.03  # a foot point this close to the floor is in contact
 
@@ -49,10 +48,10 @@ def floor_level(heights):
 
 def measure(path):
     bvh = bvh_fk.parse_bvh(path)
-    fam = bvh_fk.family(bvh)
+    fam = bvh_fk.family_name(bvh)
     pos = bvh_fk.positions_m(bvh)
     names = [j.name for j in bvh.joints]
-    if fam == "A":
+    if fam == bvh_fk.FAMILY_A:
         toes = [names.index(n) for n in ("LeftToe", "RightToe", "LeftToe_end", "RightToe_end")]
         ankles = [names.index("LeftAnkle"), names.index("RightAnkle")]
     else:

@@ -1,30 +1,16 @@
 #!/usr/bin/python3
-"""harness/bvh_fk.py: channel-order semantics, parsing robustness, and the Euler decomposition
-of harness/make_motions (round trip through bvh_fk's composition)."""
+"""sbmpd_harness.bvh: channel-order semantics, parsing robustness, and the Euler decomposition
+of sbmpd_harness.motions (round trip through the BVH composition). Needs harness/ on PYTHONPATH
+(tests/motions/CMakeLists.txt sets it)."""
 
-import importlib.machinery
-import importlib.util
-import math
-import os
 import random
 import sys
 import unittest
 
 import numpy as np
 
-SOURCE = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else \
-    os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-sys.path.insert(0, os.path.join(SOURCE, "harness"))
-import bvh_fk  # noqa: E402
-
-
-def load_make_motions():
-    path = os.path.join(SOURCE, "harness", "make_motions")
-    loader = importlib.machinery.SourceFileLoader("make_motions", path)
-    spec = importlib.util.spec_from_loader("make_motions", loader)
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    return mod
+from sbmpd_harness import bvh as bvh_fk
+from sbmpd_harness import motions as mm
 
 
 def tiny_bvh(root_channels, joint_channels, values, newline="\n"):
@@ -75,7 +61,6 @@ class ChannelOrder(unittest.TestCase):
 
 class EulerRoundTrip(unittest.TestCase):
     def test_make_motions_decomposition_matches_bvh_composition(self):
-        mm = load_make_motions()
         rng = random.Random(1)
         for _ in range(200):
             m = mm.mat_mul(mm.rot_y(rng.uniform(-3, 3)),

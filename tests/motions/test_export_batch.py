@@ -5,8 +5,6 @@ and derives the strict protocol's per-clip yaw / offset deterministically.
 
 Usage: test_export_batch.py SOURCE_DIR WORK_DIR"""
 
-import importlib.machinery
-import importlib.util
 import json
 import math
 import os
@@ -17,6 +15,8 @@ import sys
 import tempfile
 import time
 import unittest
+
+from sbmpd_harness import batch
 
 SOURCE = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else \
     os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
@@ -43,14 +43,6 @@ MOTION
 Frames: %d
 Frame Time: .0083333
 """ 
-
-
-def load_batch():
-    loader = importlib.machinery.SourceFileLoader("export_batch", BATCH)
-    spec = importlib.util.spec_from_loader("export_batch", loader)
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    return mod
 
 
 class ExportBatch(unittest.TestCase):
@@ -227,7 +219,6 @@ class ExportBatch(unittest.TestCase):
         self.assert_clean()
 
     def test_strict_seed_yaw_and_offset(self):
-        batch = load_batch()
         poses = {s: batch.strict_pose(5, s, 1.0) for s in ("walk", "jump", "idle", "131_01")}
         self.assertEqual(poses, {s: batch.strict_pose(5, s, 1.0) for s in poses})
         self.assertEqual(len(set(poses.values())), len(poses))

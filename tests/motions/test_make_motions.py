@@ -18,9 +18,7 @@ WORK = os.path.abspath(sys.argv[2]) if len(sys.argv) > 2 else "/tmp/sbmpd_test_m
 # a folder of its own per run: several ctest runs may share one build tree
 os.makedirs(WORK, exist_ok=True)
 WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
-sys.path.insert(0, os.path.join(SOURCE, "harness"))
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bvh_fk  # noqa: E402
+from sbmpd_harness import bvh as bvh_fk  # noqa: E402
 import motion_metrics  # noqa: E402
 from skeleton_a import EXPECTED_JOINTS, EXPECTED_PARENTS, expected_channels  # noqa: E402
 
@@ -65,7 +63,7 @@ class MakeMotions(unittest.TestCase):
             self.assertEqual(sorted(ends), sorted(["LeftToe", "RightToe", "Head", "LFingers",
                                                    "LThumb", "RFingers", "RThumb"]), c)
             self.assertEqual(bvh.motion.shape[1], 96)
-            self.assertEqual(bvh_fk.family(bvh), "A")
+            self.assertEqual(bvh_fk.family_name(bvh), bvh_fk.FAMILY_A)
             with open(path) as f:
                 text = f.read()
             self.assertIn("\nFrame Time: .0083333\n", text)

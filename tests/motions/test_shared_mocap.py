@@ -21,9 +21,8 @@ if not os.path.isfile(os.path.join(MOCAP, "131_01.bvh")):
 # a folder of its own per run: several ctest runs may share one build tree
 os.makedirs(WORK, exist_ok=True)
 WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
-sys.path.insert(0, os.path.join(SOURCE, "harness"))
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bvh_fk  # noqa: E402
+from sbmpd_harness import bvh as bvh_fk  # noqa: E402
+from sbmpd_harness.units import MOCAP_UNIT_M  # noqa: E402
 from skeleton_a import EXPECTED_JOINTS, EXPECTED_PARENTS, expected_channels  # noqa: E402
 
 
@@ -36,7 +35,7 @@ def layout(bvh):
 class SharedMocap(unittest.TestCase):
     def test_131_01_is_skeleton_a_as_documented(self):
         bvh = bvh_fk.parse_bvh(os.path.join(MOCAP, "131_01.bvh"))
-        self.assertEqual(bvh_fk.family(bvh), "A")
+        self.assertEqual(bvh_fk.family_name(bvh), bvh_fk.FAMILY_A)
         joints = [j for j in bvh.joints if not j.is_end]
         self.assertEqual([j.name for j in joints], EXPECTED_JOINTS)
         names = [j.name for j in bvh.joints]
@@ -55,7 +54,7 @@ class SharedMocap(unittest.TestCase):
         self.assertTrue(0.9 < np.median(pos[:, 0, 1]) < 1.0)
         self.assertTrue(0.45 < pos[:, 0, 1].min() < 0.55)
         self.assertTrue(1.25 < np.median(pos[:, names.index("Head"), 1]) < 1.40)
-        low = pos[::20, :, 1].min(axis=1) / bvh_fk.MOCAP_UNIT_M
+        low = pos[::20, :, 1].min(axis=1) / MOCAP_UNIT_M
         self.assertGreater(low.min(), -0.6)
         self.assertLess(low.max(), 1.5)
         # rest pose: arms hang down along -Y
@@ -82,7 +81,7 @@ class SharedMocap(unittest.TestCase):
             if not f.endswith(".bvh") or f.startswith("131_"):
                 continue
             bvh = bvh_fk.parse_bvh(os.path.join(MOCAP, f))
-            self.assertEqual(bvh_fk.family(bvh), "B", f)
+            self.assertEqual(bvh_fk.family_name(bvh), bvh_fk.FAMILY_B, f)
             self.assertEqual(bvh.motion.shape[1], 132, f)
             pos = bvh_fk.positions_m(bvh)
             low = pos[::20, :, 1].min(axis=1)
