@@ -19,3 +19,6 @@ add_test(NAME evaluation_benchmark_gate
 set_tests_properties(evaluation_benchmark_builtin evaluation_benchmark_gate PROPERTIES SKIP_RETURN_CODE 77)
 set_tests_properties(evaluation_benchmark_builtin PROPERTIES TIMEOUT 600)
 set_tests_properties(evaluation_benchmark_gate PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
+# The tests import the harness package (sbmpd_harness.skeleton_io) from harness/.
+set_tests_properties(evaluation_tgt_roc evaluation_benchmark_builtin evaluation_benchmark_gate
+  PROPERTIES ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)

@@ -2,7 +2,9 @@
 
   test_benchmark.py builtin SBMPD_EXE SOURCE_DIR WORK_DIR
       three built-in motions (harness/make_motions), 30 frames each, every ablation: checks the
-      outputs the issue lists, and that a second run (exports reused) gives identical numbers.
+      outputs the issue lists, AUC floors, summary.md against summary.json, that a second run
+      (exports reused) gives identical numbers, and that a third (--config with another
+      min_confidence, --window 3) changes the detector but not the ground truth.
   test_benchmark.py gate SBMPD_EXE SOURCE_DIR WORK_DIR SHARED_DIR
       the CI gate: --quick on SHARED_DIR/mocap; fails when the default all-pairs AUC < 0.95.
 """
@@ -11,8 +13,11 @@ import os
 import shutil
 import subprocess
 import sys
+import tomllib
 
 import numpy as np
+
+from sbmpd_harness import skeleton_io
 
 mode, exe, source, work_base = sys.argv[1:5]
 # A work folder of its own per run (several ctest runs may share one build tree); removed on success.
@@ -64,21 +69,37 @@ run1 = os.path.join(work, "run1")
 rc = run_bench(motions, run1, "--frames", "30", "--gate", "0")
 check(rc == 0, "benchmark exit %d" % rc)
 s = json.load(open(os.path.join(run1, "summary.json")))
-for k in ("self_similarity", "self_similarity_off_band", "all_pairs"):
-    check(s["auc"][k] is not None and 0 <= s["auc"][k] <= 1, "auc.%s = %r" % (k, s["auc"][k]))
-for k in ("self_similarity_off_band", "all_pairs"):
-    check(k in s["auc_strict"], "auc_strict.%s present" % k)
+# Floors, from measurement (this run, 3 clips x 30 frames, seeds 1/1; deterministic): default
+# poster all pairs 0.9993, self 0.9981, self off band 0.9944; strict all pairs 0.9994. What they
+# catch, measured in the same run: no alignment gives 0.887 (poster) / 0.719 (strict) all pairs,
+# plain least squares a poster self off band of 0.953; a broken filter, truth or ROC falls further.
+floors = {("auc", "all_pairs"): 0.98, ("auc", "self_similarity"): 0.98, ("auc", "self_similarity_off_band"): 0.97,
+          ("auc_strict", "all_pairs"): 0.98}
+for (group, k), floor in floors.items():
+    v = s[group][k]
+    check(v is not None and v >= floor, "%s.%s = %r >= %g" % (group, k, v, floor))
+ab = s["ablations"]
+check(s["auc_strict"]["all_pairs"] - ab["no_alignment"]["auc_strict"]["all_pairs"] > 0.1,
+      "alignment matters under the strict protocol (%r vs %r)" % (s["auc_strict"]["all_pairs"],
+                                                                   ab["no_alignment"]["auc_strict"]["all_pairs"]))
+check(s["auc"]["self_similarity_off_band"] > ab["plain_least_squares"]["auc"]["self_similarity_off_band"],
+      "robust triangulation beats plain least squares off band")
 check(set(s["auc"]["per_clip"]) == {"builtin_walk", "builtin_jump", "builtin_idle"}, "per clip names")
 check("cut_precision_strict" in s, "cut_precision_strict key")
 for name in ("perfect_noise", "plain_least_squares", "no_alignment", "no_temporal_filter", "ground_truth_landmarks",
              "noise_scale_0", "noise_scale_4", "cameras_8", "cameras_4"):
-    check(name in s["ablations"], "ablation %s" % name)
+    check(name in ab, "ablation %s" % name)
 check(s["curves_strict"]["cameras"]["x"] == [53, 24, 12, 8, 4], "camera curve x")
 check(s["curves_strict"]["noise"]["x"] == [0.0, 0.5, 1.0, 2.0, 4.0], "noise curve x")
+check(s["curves_strict"]["noise"]["auc_strict"]["all_pairs"][2] == s["auc_strict"]["all_pairs"],
+      "the noise curve's x = 1 point is the default")
 m = s["metadata"]
 check(m["seed"] == 1 and m["strict_seed"] == 1 and len(m["clips"]) == 3, "metadata seeds and clips")
 check(all(len(c["bvh_sha256"]) == 64 for c in m["clips"]), "clip hashes")
-check("git_revision" in m and m["parameters"]["window_m"] == 2, "metadata revision and parameters")
+cfg = tomllib.load(open(os.path.join(source, "sbmpd.toml"), "rb"))
+check("git_revision" in m and m["parameters"]["window_m"] == cfg["similarity"]["window_m"]
+      and m["parameters"]["truth_window_m"] == cfg["evaluation"]["tgt_window_m"]
+      and m["parameters"]["min_confidence"] == cfg["triangulation"]["min_confidence"], "metadata parameters = sbmpd.toml")
 clips = json.load(open(os.path.join(run1, "clips.json")))["clips"]
 n = clips[-1]["end"]
 check(n == 90, "90 frames in all (%d)" % n)
@@ -90,12 +111,47 @@ check(abs(np.nanmax(score) - 1) < 1e-12, "all-pairs score is normalised")
 check(np.allclose(score, score.T, equal_nan=True), "all-pairs score is symmetric")
 truth_m = np.load(os.path.join(run1, "strict", "truth_m.npy"))
 check(np.nanmax(truth_m) > 0.05 and np.nanmin(truth_m) >= 0, "strict truth in metres")
-for png in ("plots/roc_poster_pooled.png", "plots/roc_poster_per_clip.png", "plots/roc_strict_ablations.png",
-            "plots/auc_vs_noise.png", "plots/auc_vs_cameras.png", "heatmaps/builtin_jump__builtin_walk.png"):
+for protocol in ("poster", "strict"):
+    for kind in ("pooled", "per_clip", "ablations"):
+        pngs = "plots/roc_%s_%s.png" % (protocol, kind)
+        p = os.path.join(run1, pngs)
+        check(os.path.exists(p) and open(p, "rb").read(8) == b"\x89PNG\r\n\x1a\n", "%s written" % pngs)
+    check(not os.path.exists(os.path.join(run1, "roc", "default_%s" % protocol, "roc.png")),
+          "sbmpd roc writes numbers only (the benchmark draws the plots)")
+for png in ("plots/auc_vs_noise.png", "plots/auc_vs_cameras.png", "heatmaps/builtin_jump__builtin_walk.png"):
     p = os.path.join(run1, png)
-    check(os.path.exists(p) and open(p, "rb").read(4) == b"\x89PNG", "%s written" % png)
+    check(os.path.exists(p) and open(p, "rb").read(8) == b"\x89PNG\r\n\x1a\n", "%s written" % png)
+
+
+def table_rows(md, first_cell):
+    """The cells of summary.md table rows whose first cell is `first_cell`."""
+    return [[c.strip() for c in line.strip().strip("|").split("|")] for line in md.splitlines()
+            if line.startswith("| %s |" % first_cell)]
+
+
+def same(cell, value):
+    return cell == ("—" if value is None else "%.4f" % value)
+
+
 md = open(os.path.join(run1, "summary.md")).read()
-check("0.988" in md and "0.972" in md, "summary.md shows the poster's numbers")
+poster_rows = table_rows(md, "all pairs")
+check(len(poster_rows) == 2 and poster_rows[0][1] == "0.972" and same(poster_rows[0][2], s["auc"]["all_pairs"])
+      and same(poster_rows[1][1], s["auc_strict"]["all_pairs"]), "summary.md all-pairs rows = summary.json")
+row = table_rows(md, "self-similarity (pooled)")
+check(len(row) == 1 and row[0][1] == "0.988" and same(row[0][2], s["auc"]["self_similarity"]),
+      "summary.md self-similarity row = summary.json")
+for c in m["clips"]:
+    row = table_rows(md, c["name"])
+    want = [str(c["frames"]), s["auc"]["per_clip"].get(c["name"]), s["auc"]["per_clip_off_band"].get(c["name"]),
+            s["auc_strict"]["per_clip_off_band"].get(c["name"])]
+    check(len(row) == 1 and row[0][1] == want[0] and all(same(a, b) for a, b in zip(row[0][2:], want[1:])),
+          "summary.md row of %s = summary.json (%s)" % (c["name"], row))
+for name, a in ab.items():
+    row = table_rows(md, name)
+    want = [a.get("auc", {}).get("self_similarity"), a.get("auc", {}).get("all_pairs"),
+            a["auc_strict"]["self_similarity_off_band"], a["auc_strict"]["all_pairs"]]
+    check(len(row) == 1 and all(same(x, y) for x, y in zip(row[0][1:], want)),
+          "summary.md ablation row %s = summary.json (%s)" % (name, row))
 
 # The skin of avatar.glb, evaluated by `sbmpd tgt --from-glb`, gives the same TGT as vertices.npy
 # (its vertex order and seam duplicates differ, which the mean over vertices barely notices).
@@ -120,6 +176,29 @@ check(rc == 0 and s2["auc"] == s["auc"] and s2["auc_strict"] == s["auc_strict"],
       "second run gives identical AUCs")
 check(np.array_equal(np.load(os.path.join(run2, "all_pairs", "score.npy")), score, equal_nan=True),
       "second run gives an identical score matrix")
+
+# A study config and a swept detector window: the config's triangulation setting reaches
+# `sbmpd triangulate` (and the metadata), the detector's m moves, the ground truth's m does not.
+study = os.path.join(work, "study.toml")
+with open(study, "w") as f:
+    f.write("[triangulation]\nmin_confidence = 0.6\n")
+run3 = os.path.join(work, "run3")
+rc = run_bench(motions, run3, "--frames", "30", "--gate", "0", "--no-ablations", "--window", "3", "--config", study)
+s3 = json.load(open(os.path.join(run3, "summary.json")))
+p3 = s3["metadata"]["parameters"]
+check(rc == 0 and p3["min_confidence"] == 0.6 and p3["window_m"] == 3 and p3["truth_window_m"] == 2,
+      "run 3 metadata: %r" % {k: p3.get(k) for k in ("min_confidence", "window_m", "truth_window_m")})
+check(np.array_equal(np.load(os.path.join(run3, "all_pairs", "truth.npy")),
+                     np.load(os.path.join(run1, "all_pairs", "truth.npy")), equal_nan=True),
+      "the ground truth keeps the method's m when the detector's window is swept")
+check(not np.array_equal(np.load(os.path.join(run3, "all_pairs", "score.npy")), score, equal_nan=True),
+      "the detector's score moves with --window 3")
+skel = "skeletons/poster_openpose_triangulated/builtin_walk.csv"
+views = {}
+for label, r in (("0.3", run1), ("0.6", run3)):
+    t = skeleton_io.read_skeleton(os.path.join(r, skel))
+    views[label] = np.nansum([t.column(c) for c in t.columns if c.endswith("_views")])
+check(views["0.6"] < 0.9 * views["0.3"], "min_confidence 0.6 drops views (%s)" % views)
 
 if failures:
     sys.exit("%d check(s) failed (outputs kept in %s)" % (len(failures), work))

@@ -18,6 +18,8 @@ import sys
 
 import numpy as np
 
+from sbmpd_harness import skeleton_io
+
 exe, source, work_base = sys.argv[1], sys.argv[2], sys.argv[3]
 # A work folder of its own per run (several ctest runs may share one build tree); removed on success.
 work = os.path.join(work_base, "run-%d" % os.getpid())
@@ -49,8 +51,7 @@ sbmpd("triangulate", "--calib", w("cap", "calibration.toml"), "--keypoints", w("
       "-o", w("skel.csv"), "-q")
 sbmpd("similarity", w("skel.csv"), "--window", "2", "-o", w("S.npy"))
 
-rows = list(csv.reader(open(w("cap", "landmarks.csv"))))
-L = np.array([[float(x) if x else np.nan for x in r[1:76]] for r in rows[1:]]).reshape(-1, 25, 3)
+L = skeleton_io.read_skeleton(w("cap", "landmarks.csv")).joints
 assert np.isfinite(L).all()
 rng = np.random.default_rng(0)
 cloud = rng.normal(0, 0.04, (30, 3))
