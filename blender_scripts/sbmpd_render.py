@@ -1,7 +1,9 @@
 """Headless renders of the rig's views and contact sheets of them.
 
 Imported by export_clip.py inside Blender (`--render CAMS:FRAMES`); the PNG and contact-sheet
-functions are plain Python + numpy + zlib and work outside Blender too (no PIL needed).
+functions use numpy and Pillow (matplotlib's image library, python3-pil; Debian's Blender runs the
+system Python, which has both) and work outside Blender too. Labels are set in matplotlib's
+DejaVu Sans Mono, without antialiasing.
 
 - render_views(scene, camera_objects, frames, out_dir, resolution, engine): one PNG per
   (camera, frame), `out_dir/<camera name>_<frame:06d>.png`.
@@ -13,8 +15,6 @@ functions are plain Python + numpy + zlib and work outside Blender too (no PIL n
 import math
 import os
 import re
-import struct
-import zlib
 
 import numpy as np
 
@@ -97,121 +97,55 @@ def paths_for_frame(image_paths, frame):
 
 
 # ---------------------------------------------------------------------------------------------
-# PNG I/O (8-bit greyscale, grey+alpha, RGB, RGBA; non-interlaced), numpy arrays H x W x 3|4.
+# PNG I/O (8-bit greyscale, grey+alpha, RGB, RGBA), numpy arrays H x W x C, rows top to bottom.
 
-_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_MODES = {1: "L", 2: "LA", 3: "RGB", 4: "RGBA"}
 
 
 def write_png(path, pixels):
-    """Writes an H x W x 3 (or x 4, or H x W) uint8 array as a PNG (filter 0, zlib level 6),
-    atomically (temporary file, then rename). Output bytes depend on the pixels only."""
+    """Writes an H x W x 3 (or x 4, x 2, or H x W) uint8 array as a PNG with Pillow, atomically
+    (temporary file, then rename). Output bytes depend on the pixels only."""
+    from PIL import Image
+
     a = np.ascontiguousarray(pixels, dtype=np.uint8)
-    if a.ndim == 2:
-        a = a[:, :, None]
-    h, w, c = a.shape
-    colour_type = {1: 0, 2: 4, 3: 2, 4: 6}[c]
-    raw = np.concatenate([np.zeros((h, 1), np.uint8), a.reshape(h, w * c)], axis=1).tobytes()
-
-    def chunk(kind, data):
-        return struct.pack(">I", len(data)) + kind + data + \
-            struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-
-    data = _PNG_SIGNATURE + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour_type, 0, 0, 0)) + \
-        chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+    if a.ndim == 3 and a.shape[2] == 1:
+        a = a[:, :, 0]
+    mode = _MODES[1 if a.ndim == 2 else a.shape[2]]
     path = os.path.abspath(path)
     os.makedirs(os.path.dirname(path), exist_ok=True)
     tmp = path + ".tmp-%d" % os.getpid()
-    with open(tmp, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
+    try:
+        Image.fromarray(a, mode).save(tmp, format="PNG")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
     return path
 
 
 def read_png(path):
-    """Reads an 8-bit non-interlaced PNG into an H x W x C uint8 array (C = 1, 2, 3 or 4;
-    palette images are expanded to RGB)."""
-    with open(path, "rb") as f:
-        data = f.read()
-    if data[:8] != _PNG_SIGNATURE:
-        raise ValueError("%s: not a PNG file" % path)
-    pos, idat, palette = 8, [], None
-    w = h = depth = ctype = interlace = None
-    while pos < len(data):
-        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        body = data[pos + 8:pos + 8 + n]
-        pos += 12 + n
-        if kind == b"IHDR":
-            w, h, depth, ctype, _, _, interlace = struct.unpack(">IIBBBBB", body)
-        elif kind == b"PLTE":
-            palette = np.frombuffer(body, np.uint8).reshape(-1, 3)
-        elif kind == b"IDAT":
-            idat.append(body)
-        elif kind == b"IEND":
-            break
-    if depth != 8 or interlace:
-        raise ValueError("%s: only 8-bit non-interlaced PNGs are supported" % path)
-    c = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}[ctype]
-    raw = np.frombuffer(zlib.decompress(b"".join(idat)), np.uint8)
-    stride = w * c
-    rows = raw.reshape(h, stride + 1)
-    out = np.zeros((h, stride), np.uint8)
-    prev = np.zeros(stride, np.int32)
-    for y in range(h):
-        ft = rows[y, 0]
-        line = rows[y, 1:].astype(np.int32)
-        if ft == 0:
-            cur = line
-        elif ft == 1:  # Sub: a running sum per channel
-            cur = (np.cumsum(line.reshape(w, c), axis=0) & 255).reshape(stride)
-        elif ft == 2:
-            cur = (line + prev) & 255
-        elif ft == 3:
-            cur = line.copy()
-            for x in range(stride):
-                left = cur[x - c] if x >= c else 0
-                cur[x] = (cur[x] + ((left + prev[x]) >> 1)) & 255
-        elif ft == 4:
-            cur = line.copy()
-            pl = prev.tolist()
-            cl = cur.tolist()
-            for x in range(stride):
-                a = cl[x - c] if x >= c else 0
-                b = pl[x]
-                cc = pl[x - c] if x >= c else 0
-                p = a + b - cc
-                pa, pb, pc = abs(p - a), abs(p - b), abs(p - cc)
-                pred = a if (pa <= pb and pa <= pc) else (b if pb <= pc else cc)
-                cl[x] = (cl[x] + pred) & 255
-            cur = np.array(cl, np.int32)
-        else:
-            raise ValueError("%s: bad PNG filter type %d" % (path, ft))
-        out[y] = cur
-        prev = cur
-    img = out.reshape(h, w, c)
-    if ctype == 3:
-        img = palette[img[:, :, 0]]
-    return img
+    """Reads an 8-bit PNG into an H x W x C uint8 array (C = 1, 2, 3 or 4; palette images are
+    expanded to RGB, or RGBA when they carry transparency). ValueError naming the file when it is
+    not a readable 8-bit PNG."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as im:
+            if im.format != "PNG":
+                raise ValueError("%s: not a PNG file" % path)
+            if im.mode == "P":
+                im = im.convert("RGBA" if "transparency" in im.info else "RGB")
+            if im.mode not in _MODES.values():
+                raise ValueError("%s: only 8-bit PNGs are supported (mode %s)" % (path, im.mode))
+            a = np.array(im, dtype=np.uint8)
+    except UnidentifiedImageError:
+        raise ValueError("%s: not a PNG file" % path) from None
+    return a[:, :, None] if a.ndim == 2 else a
 
 
 def _load_image(path):
-    """H x W x 3 uint8 from a PNG: Blender's loader inside Blender, read_png outside."""
-    try:
-        import bpy
-    except ImportError:
-        bpy = None
-    if bpy is not None:
-        im = bpy.data.images.load(os.path.abspath(path), check_existing=False)
-        try:
-            w, h = im.size
-            ch = im.channels
-            buf = np.empty(w * h * ch, np.float32)
-            im.pixels.foreach_get(buf)
-        finally:
-            bpy.data.images.remove(im)
-        a = buf.reshape(h, w, ch)[::-1]
-        a = np.clip(np.round(a * 255.0), 0, 255).astype(np.uint8)
-    else:
-        a = read_png(path)
+    """H x W x 3 uint8 from a PNG (grey expanded, alpha dropped)."""
+    a = read_png(path)
     if a.shape[2] in (1, 2):
         a = np.repeat(a[:, :, :1], 3, axis=2)
     return np.ascontiguousarray(a[:, :, :3])
@@ -220,39 +154,35 @@ def _load_image(path):
 # ---------------------------------------------------------------------------------------------
 # Contact sheets.
 
-# A 3 x 5 pixel font: each glyph is 5 rows of 3 bits (MSB = left column).
-_FONT = {
-    "0": (7, 5, 5, 5, 7), "1": (2, 6, 2, 2, 7), "2": (7, 1, 7, 4, 7), "3": (7, 1, 7, 1, 7),
-    "4": (5, 5, 7, 1, 1), "5": (7, 4, 7, 1, 7), "6": (7, 4, 7, 5, 7), "7": (7, 1, 1, 2, 2),
-    "8": (7, 5, 7, 5, 7), "9": (7, 5, 7, 1, 7),
-    "A": (2, 5, 7, 5, 5), "B": (6, 5, 6, 5, 6), "C": (3, 4, 4, 4, 3), "D": (6, 5, 5, 5, 6),
-    "E": (7, 4, 6, 4, 7), "F": (7, 4, 6, 4, 4), "G": (3, 4, 5, 5, 3), "H": (5, 5, 7, 5, 5),
-    "I": (7, 2, 2, 2, 7), "J": (1, 1, 1, 5, 2), "K": (5, 5, 6, 5, 5), "L": (4, 4, 4, 4, 7),
-    "M": (5, 7, 7, 5, 5), "N": (6, 5, 5, 5, 5), "O": (2, 5, 5, 5, 2), "P": (6, 5, 6, 4, 4),
-    "Q": (2, 5, 5, 6, 3), "R": (6, 5, 6, 5, 5), "S": (3, 4, 2, 1, 6), "T": (7, 2, 2, 2, 2),
-    "U": (5, 5, 5, 5, 7), "V": (5, 5, 5, 5, 2), "W": (5, 5, 7, 7, 5), "X": (5, 5, 2, 5, 5),
-    "Y": (5, 5, 2, 2, 2), "Z": (7, 1, 2, 4, 7),
-    "_": (0, 0, 0, 0, 7), "-": (0, 0, 7, 0, 0), ".": (0, 0, 0, 0, 2), " ": (0, 0, 0, 0, 0),
-    ":": (0, 2, 0, 2, 0), "/": (1, 1, 2, 4, 4),
-}
+def label_font(pixels):
+    """A font `pixels` high: matplotlib's DejaVu Sans Mono Bold, or Pillow's built-in bitmap font
+    when matplotlib is missing."""
+    from PIL import ImageFont
+
+    try:
+        import matplotlib
+
+        path = os.path.join(matplotlib.get_data_path(), "fonts", "ttf", "DejaVuSansMono-Bold.ttf")
+        return ImageFont.truetype(path, max(6, int(pixels)))
+    except (ImportError, OSError):
+        return ImageFont.load_default()
 
 
-def draw_text(img, text, x, y, scale=2, colour=(255, 255, 255)):
-    """Draws `text` (upper-cased; unknown characters as '?' boxes) into img at (x, y) = the
-    top-left corner, in the 3 x 5 font scaled by `scale`. Clipped at the image border."""
-    h, w = img.shape[:2]
-    cx = x
-    for ch in text.upper():
-        glyph = _FONT.get(ch, (7, 5, 5, 5, 7))
-        for row, bits in enumerate(glyph):
-            for col in range(3):
-                if bits & (4 >> col):
-                    y0, x0 = y + row * scale, cx + col * scale
-                    y1, x1 = min(h, y0 + scale), min(w, x0 + scale)
-                    if y0 < h and x0 < w and y1 > 0 and x1 > 0:
-                        img[max(0, y0):y1, max(0, x0):x1] = colour
-        cx += 4 * scale
-    return img
+def draw_label(tile, text, scale, colour=(255, 255, 255)):
+    """Draws `text` at the top-left of `tile` (H x W x 3 uint8, changed in place) on a black
+    strip, the letters about 5 * scale pixels high, not antialiased (every letter pixel is
+    `colour`). Clipped at the tile's border."""
+    from PIL import Image, ImageDraw
+
+    im = Image.fromarray(tile)
+    draw = ImageDraw.Draw(im)
+    draw.fontmode = "1"
+    font = label_font(7 * scale)
+    left, top, right, bottom = draw.textbbox((scale, scale), text, font=font)
+    draw.rectangle((0, 0, right + scale - 1, bottom + scale - 1), fill=(0, 0, 0))
+    draw.text((scale, scale), text, font=font, fill=tuple(colour))
+    tile[:] = np.asarray(im)
+    return tile
 
 
 def label_for(path):
@@ -287,11 +217,7 @@ def contact_sheet(image_paths, out_path, columns=8, labels=True, gap=2, backgrou
         y0, x0 = gap + r * (th + gap), gap + c * (tw + gap)
         sheet[y0:y0 + th, x0:x0 + tw] = tile
         if labels:
-            text = label_for(path)
-            strip_h = 5 * scale + 2 * scale
-            strip_w = min(tw, len(text) * 4 * scale + scale)
-            sheet[y0:y0 + strip_h, x0:x0 + strip_w] = (0, 0, 0)
-            draw_text(sheet[y0:y0 + th, x0:x0 + tw], text, scale, scale, scale)
+            draw_label(sheet[y0:y0 + th, x0:x0 + tw], label_for(path), scale)
     return write_png(out_path, sheet)
 
 

@@ -1,5 +1,5 @@
 # Tests of blender_scripts/sbmpd_render.py: headless renders of a tiny scene (a cube, two
-# cameras) inside Debian's Blender, and the PNG / contact-sheet code in plain Python.
+# cameras) inside Debian's Blender, and the PNG / contact-sheet code (numpy + Pillow) outside it.
 set(SBMPD_RENDER_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 add_test(NAME render_contact_sheet
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_contact_sheet.py

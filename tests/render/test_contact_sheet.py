@@ -1,15 +1,13 @@
 #!/usr/bin/python3
-"""sbmpd_render's PNG I/O and contact sheet outside Blender (plain Python + numpy + zlib).
+"""sbmpd_render's PNG I/O and contact sheet outside Blender (numpy + Pillow).
 
 Usage: test_contact_sheet.py SOURCE_DIR WORK_DIR"""
 
 import os
 import shutil
-import struct
 import sys
 import tempfile
 import unittest
-import zlib
 
 import numpy as np
 
@@ -22,55 +20,26 @@ sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
 import sbmpd_render  # noqa: E402
 
 
-def filtered_png(path, img, filters):
-    """A PNG whose row r uses filter filters[r % len]: exercises every unfilter branch."""
-    h, w, c = img.shape
-    a = img.astype(np.int32).reshape(h, w * c)
-    out = []
-    prev = np.zeros(w * c, np.int32)
-    for y in range(h):
-        ft = filters[y % len(filters)]
-        cur = a[y]
-        left = np.concatenate([np.zeros(c, np.int32), cur[:-c]])
-        upleft = np.concatenate([np.zeros(c, np.int32), prev[:-c]])
-        if ft == 0:
-            f = cur
-        elif ft == 1:
-            f = cur - left
-        elif ft == 2:
-            f = cur - prev
-        elif ft == 3:
-            f = cur - (left + prev) // 2
-        else:
-            p = left + prev - upleft
-            pa, pb, pc = abs(p - left), abs(p - prev), abs(p - upleft)
-            pred = np.where((pa <= pb) & (pa <= pc), left, np.where(pb <= pc, prev, upleft))
-            f = cur - pred
-        out.append(bytes([ft]) + (f & 255).astype(np.uint8).tobytes())
-        prev = cur
-
-    def chunk(k, d):
-        return struct.pack(">I", len(d)) + k + d + struct.pack(">I", zlib.crc32(k + d) & 0xFFFFFFFF)
-
-    with open(path, "wb") as fh:
-        fh.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6 if c == 4 else 2, 0, 0, 0))
-                 + chunk(b"IDAT", zlib.compress(b"".join(out))) + chunk(b"IEND", b""))
-
-
 class ContactSheet(unittest.TestCase):
     def setUp(self):
         shutil.rmtree(WORK, ignore_errors=True)
         os.makedirs(WORK)
         self.rng = np.random.default_rng(3)
 
-    def test_png_round_trip_and_filters(self):
-        for c in (3, 4):
+    def test_png_round_trip_and_errors(self):
+        for c in (1, 2, 3, 4):
             img = self.rng.integers(0, 256, (17, 23, c), dtype=np.uint8)
             p = sbmpd_render.write_png(os.path.join(WORK, "a%d.png" % c), img)
+            with open(p, "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
             self.assertTrue(np.array_equal(sbmpd_render.read_png(p), img))
-            q = os.path.join(WORK, "f%d.png" % c)
-            filtered_png(q, img, [0, 1, 2, 3, 4])
-            self.assertTrue(np.array_equal(sbmpd_render.read_png(q), img))
+        self.assertEqual(sorted(os.listdir(WORK)), ["a%d.png" % c for c in (1, 2, 3, 4)])  # no temporaries
+        bad = os.path.join(WORK, "bad.png")
+        with open(bad, "wb") as f:
+            f.write(b"not a png")
+        with self.assertRaises(ValueError) as e:
+            sbmpd_render.read_png(bad)
+        self.assertIn(bad, str(e.exception))
 
     def test_grid_labels_and_determinism(self):
         paths = []

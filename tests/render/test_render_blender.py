@@ -56,10 +56,15 @@ assert scene.render.engine == "BLENDER_EEVEE", scene.render.engine  # factory de
 
 imgs = {}
 for p in paths:
-    a = sbmpd_render.read_png(p)   # the plain reader on Blender's own PNGs (filtered rows)
-    b = sbmpd_render._load_image(p)  # Blender's loader
+    a = sbmpd_render.read_png(p)   # our reader (Pillow) on Blender's own PNGs (filtered rows)
+    im = bpy.data.images.load(os.path.abspath(p), check_existing=False)  # Blender's loader
+    w, h = im.size
+    buf = np.empty(w * h * im.channels, np.float32)
+    im.pixels.foreach_get(buf)
+    b = np.clip(np.round(buf.reshape(h, w, im.channels)[::-1] * 255.0), 0, 255).astype(np.uint8)
+    bpy.data.images.remove(im)
     assert a.shape == (48, 64, 3), (p, a.shape)
-    assert np.array_equal(a[:, :, :3], b), p
+    assert np.array_equal(a[:, :, :3], b[:, :, :3]), p
     imgs[os.path.basename(p)] = a.astype(int)
 front1 = imgs["cam_front_000001.png"]
 # the cube is in the middle of the front view, not in its corner
