@@ -98,6 +98,8 @@ def bvh_output_frames(path, frames_cap):
 
 
 class Clip:
+    """One clip of the batch: its BVH, export arguments and inputs, and the state of its export."""
+
     def __init__(self, stem, bvh):
         self.stem = stem
         self.bvh = bvh
@@ -113,6 +115,8 @@ class Clip:
 
 
 def collect_clips(items):
+    """Clips from BVH files and folders of them (sorted), one per file stem; ValueError on a
+    missing path or two clips of one name."""
     clips, seen = [], {}
     for item in items:
         if os.path.isdir(item):
@@ -148,6 +152,7 @@ def missing_outputs(d, args=()):
 
 
 def output_complete(d, args=()):
+    """True when folder d holds every output of the export contract."""
     return not missing_outputs(d, args)
 
 
@@ -173,6 +178,8 @@ def clip_json_consistent(d, bvh_sha, repo):
 
 
 def up_to_date(clip, out_dir, repo):
+    """(True, why) when OUTDIR/CLIP/ is complete and was made from the clip's current inputs, else
+    (False, why)."""
     d = os.path.join(out_dir, clip.stem)
     if not output_complete(d, clip.args):
         return False, "outputs incomplete or missing"
@@ -189,6 +196,7 @@ def up_to_date(clip, out_dir, repo):
 
 
 def read_frames(d, fallback):
+    """The frame count clip.json records in folder d, else `fallback`."""
     try:
         with open(os.path.join(d, "clip.json")) as f:
             n = json.load(f).get("frames")
@@ -216,6 +224,7 @@ def frames_in_progress(stage_dir):
 
 
 def last_error_line(log_path):
+    """The last log line mentioning an error (else the last line; '' without a log)."""
     try:
         with open(log_path, errors="replace") as f:
             lines = [l.strip() for l in f if l.strip()]
@@ -228,6 +237,7 @@ def last_error_line(log_path):
 
 
 def fmt_duration(s):
+    """Seconds as M:SS or H:MM:SS ('?' when unknown or infinite)."""
     if s is None or s != s or s == float("inf"):
         return "?"
     s = int(round(s))
@@ -236,6 +246,8 @@ def fmt_duration(s):
 
 
 class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived during the batch."""
+
     def __init__(self, signum):
         super().__init__(signum)
         self.signum = signum
@@ -309,6 +321,8 @@ def child_environment():
 
 
 def exporter_prefix(args):
+    """The exporter command before its arguments: --exporter-cmd, else headless Blender running
+    export_clip.py."""
     if args.exporter_cmd:
         return shlex.split(args.exporter_cmd)
     blender = os.environ.get("SBMPD_BLENDER", "blender")
@@ -462,6 +476,7 @@ class Batch:
         self.running.clear()
 
     def failed_any(self):
+        """True when a clip has failed."""
         return any(c.state == "failed" for c in self.clips)
 
     def loop(self):
@@ -489,6 +504,7 @@ class Batch:
                 time.sleep(0.1)
 
     def remove_empty_staging(self):
+        """Removes OUTDIR/.batch-staging/ when nothing is left in it."""
         try:
             if os.path.isdir(self.stage_root) and not os.listdir(self.stage_root):
                 os.rmdir(self.stage_root)

@@ -96,54 +96,66 @@ STAND_KNEE_FLEX = math.radians(6.0)
 # Small vector / matrix helpers on tuples (row-major 3x3 as a tuple of 3 row tuples).
 
 def add(a, b):
+    """a + b."""
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 def sub(a, b):
+    """a - b."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 def scale(a, s):
+    """a * s."""
     return (a[0] * s, a[1] * s, a[2] * s)
 
 
 def dot(a, b):
+    """a . b."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def cross(a, b):
+    """a x b."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def norm(a):
+    """|a|."""
     return math.sqrt(dot(a, a))
 
 
 def normalise(a):
+    """a / |a|."""
     n = norm(a)
     return (a[0] / n, a[1] / n, a[2] / n)
 
 
 def lerp(a, b, u):
+    """a + (b - a) u."""
     return (a[0] + (b[0] - a[0]) * u, a[1] + (b[1] - a[1]) * u, a[2] + (b[2] - a[2]) * u)
 
 
 def mat_mul(a, b):
+    """The 3x3 product a b."""
     return tuple(tuple(a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]
                        for j in range(3)) for i in range(3))
 
 
 def mat_vec(m, v):
+    """The 3x3 matrix m times v."""
     return (m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
             m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
             m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2])
 
 
 def transpose(m):
+    """m transposed."""
     return tuple(tuple(m[j][i] for j in range(3)) for i in range(3))
 
 
 def from_columns(c0, c1, c2):
+    """The 3x3 matrix with these columns."""
     return tuple((c0[i], c1[i], c2[i]) for i in range(3))
 
 
@@ -151,16 +163,19 @@ IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 def rot_x(a):
+    """Rotation by a radians about +X."""
     c, s = math.cos(a), math.sin(a)
     return ((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c))
 
 
 def rot_y(a):
+    """Rotation by a radians about +Y."""
     c, s = math.cos(a), math.sin(a)
     return ((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c))
 
 
 def rot_z(a):
+    """Rotation by a radians about +Z."""
     c, s = math.cos(a), math.sin(a)
     return ((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0))
 
@@ -182,6 +197,7 @@ def smoothstep(u):
 
 
 def ramp(t, t0, t1):
+    """smoothstep from 0 at t0 to 1 at t1 (a step at t1 when t1 <= t0)."""
     if t1 <= t0:
         return 1.0 if t >= t1 else 0.0
     return smoothstep((t - t0) / (t1 - t0))
@@ -258,10 +274,12 @@ def foot_flat(ground_point, psi):
 
 
 def toe_of(foot):
+    """The toe (ball) joint position of a foot pose."""
     return add(foot.ankle, mat_vec(foot.rotation(), ANKLE_TO_TOE))
 
 
 def heel_of(foot):
+    """The heel point under a foot pose."""
     return add(foot.ankle, mat_vec(foot.rotation(), ANKLE_TO_HEEL))
 
 
@@ -427,6 +445,9 @@ def cadence(v):
 
 
 class Step:
+    """One footstep: the side, lift and strike times, the foothold and heading, and the previous
+    foothold."""
+
     __slots__ = ("side", "lift", "strike", "foothold", "psi", "prev")
 
     def __init__(self, side, lift, strike, foothold, psi, prev):
@@ -657,6 +678,7 @@ def foot_flat_point(foot):
 
 
 def next_strike(steps, side, t):
+    """The next step of `side` striking after t, if it lifts within 0.2 s of t (else None)."""
     for s in steps:
         if s.side == side and s.strike > t:
             return s if s.lift <= t + 0.2 else None
@@ -687,6 +709,7 @@ SOFT_REACH = 0.05
 # Standing, jumping.
 
 def standing_feet(centre, psi):
+    """Both feet flat, hip width apart, about floor point `centre` facing heading psi."""
     hw = HIP_OFFSET[0] + 0.005
     return {"Left": foot_flat(add(centre, scale(left_vec(psi), hw)), psi),
             "Right": foot_flat(add(centre, scale(left_vec(psi), -hw)), psi)}
@@ -858,9 +881,14 @@ def idle_clip(duration):
 WALK_SPEED = 1.25
 
 
-def start_walk_stop(seconds):
-    walk = max(1.5, seconds - 6.2)
-    t_acc0, t_acc1 = 1.0, 2.3
+T_ACCELERATE = (1.0, 2.3)  # stand still, then reach walking speed over this interval (s)
+
+
+def start_stop_walk(walk, heading, go_delay=0.1):
+    """Stand, accelerate over T_ACCELERATE, walk `walk` s at WALK_SPEED, decelerate over 1.3 s,
+    stand 1.6 s, along `heading` (a function of time); the first step `go_delay` s after the
+    acceleration starts."""
+    t_acc0, t_acc1 = T_ACCELERATE
     t_dec0 = t_acc1 + walk
     t_dec1 = t_dec0 + 1.3
     duration = t_dec1 + 1.6
@@ -868,10 +896,17 @@ def start_walk_stop(seconds):
     def speed(t):
         return WALK_SPEED * (ramp(t, t_acc0, t_acc1) - ramp(t, t_dec0, t_dec1))
 
-    return walk_clip(duration, speed, lambda t: 0.0, t_acc0 + 0.1, t_dec1)
+    return walk_clip(duration, speed, heading, t_acc0 + go_delay, t_dec1)
+
+
+def start_walk_stop(seconds):
+    """Stand, walk straight ahead, stop: about `seconds` long (at least 1.5 s of walking)."""
+    return start_stop_walk(max(1.5, seconds - 6.2), lambda t: 0.0)
 
 
 def steady_walk(seconds):
+    """A steady walk of max(3, 0.4 * seconds) s, already at speed in frame 0 (the lead-in is
+    cut)."""
     seconds = max(3.0, 0.4 * seconds)
     lead_in = 4.0
     duration = seconds + lead_in + 3.0
@@ -886,21 +921,15 @@ def steady_walk(seconds):
 
 
 def turn_walk(seconds):
+    """Stand, walk, turn 60 degrees to the left over 1.6 s while walking, walk on, stop."""
     walk = max(2.5, seconds - 5.7)
-    t_acc0, t_acc1 = 1.0, 2.3
-    t_dec0 = t_acc1 + walk
-    t_dec1 = t_dec0 + 1.3
-    duration = t_dec1 + 1.6
-    t_turn0 = t_acc1 + 0.3 * walk
+    t_turn0 = T_ACCELERATE[1] + 0.3 * walk
     t_turn1 = t_turn0 + 1.6
-
-    def speed(t):
-        return WALK_SPEED * (ramp(t, t_acc0, t_acc1) - ramp(t, t_dec0, t_dec1))
 
     def heading(t):
         return math.radians(60.0) * ramp(t, t_turn0, t_turn1)
 
-    return walk_clip(duration, speed, heading, t_acc0 + 0.1, t_dec1)
+    return start_stop_walk(walk, heading)
 
 
 def centred(poses):
@@ -928,11 +957,13 @@ CLIPS = {
 # Writing.
 
 def fmt(x):
+    """A channel value as written (4 decimals, no negative zero)."""
     s = "%.4f" % x
     return "0.0000" if s == "-0.0000" else s
 
 
 def hierarchy_text():
+    """The HIERARCHY block of SKELETON (offsets in mocap units), as lines."""
     lines = ["HIERARCHY"]
     children = {}
     for name, parent, *_ in SKELETON:
@@ -962,6 +993,7 @@ def hierarchy_text():
 
 
 def bvh_text(poses):
+    """The BVH file of a clip's poses (angles unwrapped frame to frame)."""
     lines = hierarchy_text()
     lines.append("MOTION")
     lines.append("Frames: %d" % len(poses))
@@ -975,6 +1007,7 @@ def bvh_text(poses):
 
 
 def main(argv):
+    """make_motions' command line: writes the clips to --out."""
     ap = argparse.ArgumentParser(prog="make_motions", description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="output folder (created if missing)")

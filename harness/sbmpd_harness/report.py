@@ -42,6 +42,7 @@ def draw_plots(args, run_dir, clips, results):
     os.makedirs(out, exist_ok=True)
 
     def draw(fn, path, *a, **kw):
+        """Draws one plot; a failure is logged as a warning."""
         try:
             fn(path, *a, **kw)
         except (OSError, ValueError) as e:

@@ -24,6 +24,7 @@ T0 = time.monotonic()
 
 
 class StageError(Exception):
+    """A benchmark stage that failed; the message names the command or file."""
     pass
 
 

@@ -31,6 +31,7 @@ function(sbmpd_blender_clip name bvh)
     SKIP_RETURN_CODE 77 TIMEOUT 300)
   set_tests_properties(blender_check_${name} blender_glb_${name} PROPERTIES FIXTURES_REQUIRED blender_clip_${name}
     SKIP_RETURN_CODE 77 TIMEOUT 120)
+  set_tests_properties(blender_check_${name} PROPERTIES ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
 endfunction()
 
 sbmpd_blender_clip(family_a ${SBMPD_SHARED_DIR}/mocap/131_01.bvh)
@@ -42,6 +43,8 @@ add_test(NAME blender_determinism
 add_test(NAME blender_errors
   COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_errors.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/errors)
 set_tests_properties(blender_determinism blender_errors PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# The checks read skeleton CSVs with the harness package (sbmpd_harness.skeleton_io).
+set_tests_properties(blender_determinism PROPERTIES ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
 add_test(NAME blender_toml_rig
   COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_toml_rig.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/toml_rig ${SBMPD_EXE})
 set_tests_properties(blender_toml_rig PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

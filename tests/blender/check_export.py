@@ -33,6 +33,7 @@ import sbmpd_bvh  # noqa: E402
 import sbmpd_detections as det  # noqa: E402
 import sbmpd_retarget  # noqa: E402
 import sbmpd_rig  # noqa: E402
+from sbmpd_harness import skeleton_io  # noqa: E402
 
 if not os.path.isdir(CLIP):
     print(f"skipped: {CLIP} was not exported (its export test was skipped or failed)")
@@ -93,13 +94,12 @@ for ci, n in enumerate(names):
             assert d["people"][0]["person_id"] == [-1]
             kp[ci, f] = np.array(d["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
 check(bad == 0, f"{N} keypoint files per camera named <cam>_<frame:012d>_keypoints.json")
-with open(os.path.join(CLIP, "landmarks.csv")) as fh:
-    header = fh.readline().strip().split(",")
+landmarks = skeleton_io.read_skeleton(os.path.join(CLIP, "landmarks.csv"))
 want_header = ["frame"] + [f"{n}_{a}" for n in det.BODY25_NAMES for a in "xyz"]
-check(header == want_header, "landmarks.csv header")
-lm_rows = np.genfromtxt(os.path.join(CLIP, "landmarks.csv"), delimiter=",", skip_header=1, ndmin=2)
-check(lm_rows.shape == (N, 76) and np.array_equal(lm_rows[:, 0], np.arange(N)), f"landmarks.csv: {N} rows, frames 0..N-1")
-lm = lm_rows[:, 1:].reshape(N, 25, 3)
+check(landmarks.columns == want_header, "landmarks.csv header")
+check(landmarks.table.shape == (N, 76) and np.array_equal(landmarks.frame, np.arange(N)),
+      f"landmarks.csv: {N} rows, frames 0..N-1")
+lm = landmarks.joints
 verts = np.load(os.path.join(CLIP, "vertices.npy"))
 av = sbmpd_avatar.load_avatar(os.path.join(SOURCE, "rigs", "avatar.json"))
 check(verts.dtype == np.float32 and verts.shape == (N, len(av.vertices), 3),
@@ -183,7 +183,7 @@ else:
         if p.returncode != 0:
             check(False, f"sbmpd triangulate failed ({p.returncode}): {p.stderr.strip()[:300]}")
         else:
-            tri = np.genfromtxt(out, delimiter=",", skip_header=1, ndmin=2)[:, 1:76].reshape(-1, 25, 3)
+            tri = skeleton_io.read_skeleton(out).joints
             present = np.isfinite(tri).all(axis=2)
             err = np.linalg.norm(tri - lm, axis=2)[present]
             check(tri.shape[0] == N and present.mean() > 0.95 and err.max() < 1e-3,

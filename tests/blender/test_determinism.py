@@ -17,6 +17,8 @@ import sys
 
 import numpy as np
 
+from sbmpd_harness import skeleton_io
+
 SOURCE, WORK = sys.argv[1], os.path.abspath(sys.argv[2])
 RUN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "run_export.py")
 if not shutil.which("blender"):
@@ -67,8 +69,8 @@ check(filecmp.cmp(os.path.join(a, "landmarks.csv"), os.path.join(c, "landmarks.c
 ca, cr = json.load(open(os.path.join(a, "clip.json"))), json.load(open(os.path.join(r, "clip.json")))
 check(cr["yaw_deg"] == 90.0 and cr["offset_xy"] == [-0.5, 0.3] and cr["seed"] == 11 and cr["noise_scale"] == 1.0
       and cr["camera_count"] == 12, "clip.json records yaw, offset, seed, noise scale, camera count")
-la = np.genfromtxt(os.path.join(a, "landmarks.csv"), delimiter=",", skip_header=1)[:, 1:].reshape(-1, 25, 3)
-lr = np.genfromtxt(os.path.join(r, "landmarks.csv"), delimiter=",", skip_header=1)[:, 1:].reshape(-1, 25, 3)
+la = skeleton_io.read_skeleton(os.path.join(a, "landmarks.csv")).joints
+lr = skeleton_io.read_skeleton(os.path.join(r, "landmarks.csv")).joints
 Rz = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
 want = la @ Rz.T + [-0.5, 0.3, 0]
 err = np.abs(lr - want).max()

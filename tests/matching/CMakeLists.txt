@@ -1,11 +1,13 @@
 # End-to-end tests of the match-point subcommands (matchpoints, graph, loops, compose, cost) on
-# synthetic captures made by `sbmpd synth`. Plain Python 3 (standard library only).
+# synthetic captures made by `sbmpd synth`. Debian's Python 3 with the harness package
+# (sbmpd_harness.skeleton_io, numpy) on PYTHONPATH.
 set(SBMPD_MATCHING_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 foreach(case matchpoints graph loops compose cost)
   add_test(NAME matching_${case}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_matching_cli.py
             ${SBMPD_EXE} ${SBMPD_MATCHING_WORK}/${case} ${case})
-  set_tests_properties(matching_${case} PROPERTIES TIMEOUT 120)
+  set_tests_properties(matching_${case} PROPERTIES TIMEOUT 120
+    ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
 endforeach()
 
 # The playlist preview (blender_scripts/preview_playlist.py): its plain functions with the system

@@ -10,6 +10,8 @@ import shutil
 import subprocess
 import sys
 
+from sbmpd_harness import skeleton_io
+
 
 def run(args, expect_rc=0):
     p = subprocess.run(args, capture_output=True, text=True)
@@ -32,21 +34,8 @@ def synth(sbmpd, work, name, frames, stand, yaw=0.0):
     return csv
 
 
-def read_csv_rows(path):
-    with open(path) as f:
-        lines = f.read().splitlines()
-    return lines[0], lines[1:]
-
-
 def concatenate(paths, out):
-    header, rows = None, []
-    for p in paths:
-        h, r = read_csv_rows(p)
-        check(header is None or h == header, "headers differ")
-        header = h
-        rows += r
-    with open(out, "w") as f:
-        f.write("\n".join([header] + rows) + "\n")
+    skeleton_io.concatenate(paths, out)
     return out
 
 

@@ -26,4 +26,5 @@ set_tests_properties(realdata_pose2sim_associated_vs_reference realdata_pose2sim
 # The real-data features of `sbmpd triangulate` on synthetic captures (no shared data needed).
 add_test(NAME realdata_triangulate_cli
          COMMAND ${SBMPD_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_triangulate_cli.py --sbmpd ${SBMPD_EXE})
-set_tests_properties(realdata_triangulate_cli PROPERTIES TIMEOUT 120)
+set_tests_properties(realdata_triangulate_cli PROPERTIES TIMEOUT 120
+                     ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)

@@ -3,7 +3,6 @@
 (`sbmpd synth`): bystanders, suspect cameras, "nothing triangulated" diagnostics, gap policy,
 TRC output, keypoint-model errors. Needs no shared data."""
 import argparse
-import csv
 import json
 import math
 import os
@@ -13,6 +12,10 @@ import subprocess
 import sys
 import tempfile
 import unittest
+
+import numpy as np
+
+from sbmpd_harness import skeleton_io
 
 SBMPD = None
 
@@ -25,17 +28,10 @@ def run(*args, check=True):
 
 
 def read_csv(path):
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    header, body = rows[0], rows[1:]
-    out = []
-    for r in body:
-        joints = []
-        for j in range(25):
-            cells = r[1 + 3 * j: 4 + 3 * j]
-            joints.append([float(c) for c in cells] if all(cells) else None)
-        out.append(joints)
-    return header, body, out
+    """The skeleton CSV (skeleton_io) and its joints as lists, None where a joint is missing."""
+    skel = skeleton_io.read_skeleton(path)
+    poses = [[None if np.isnan(j).any() else [float(v) for v in j] for j in frame] for frame in skel.joints]
+    return skel, poses
 
 
 def slurp(path):
@@ -62,7 +58,7 @@ class RealDataCli(unittest.TestCase):
         cls.tmp = tempfile.mkdtemp(prefix="sbmpd_rd_cli_")
         cls.cap = os.path.join(cls.tmp, "cap")
         run("synth", "-o", cls.cap, "--frames", 24, "--cameras", 12, "--noise-px", 1, "--stand-frames", 4)
-        _, _, cls.truth = read_csv(os.path.join(cls.cap, "landmarks.csv"))
+        _, cls.truth = read_csv(os.path.join(cls.cap, "landmarks.csv"))
 
     @classmethod
     def tearDownClass(cls):
@@ -101,7 +97,7 @@ class RealDataCli(unittest.TestCase):
         s = json.loads(self.triangulate(cap, out, "--json").stdout)
         self.assertEqual(s["frames_multi_person"], 24)
         self.assertEqual(s["frames_performer_lost"], 0)
-        _, _, poses = read_csv(out)
+        _, poses = read_csv(out)
         self.assertLess(self.max_error(poses), 0.02)
 
     def test_miscalibrated_camera_is_suspect(self):
@@ -155,21 +151,20 @@ class RealDataCli(unittest.TestCase):
         filled, off = os.path.join(self.tmp, "filled.csv"), os.path.join(self.tmp, "off.csv")
         s = json.loads(self.triangulate(cap, filled, "--json").stdout)
         self.assertEqual(s["gaps"]["joints_filled"], 3)
-        header, body, poses = read_csv(filled)
-        views = header.index("Neck_views")
+        skel, poses = read_csv(filled)
         for f in (10, 11, 12):
             self.assertIsNotNone(poses[f][1])
-            self.assertEqual(float(body[f][views]), 0.0)  # interpolated: no views
+            self.assertEqual(skel.column("Neck_views")[f], 0.0)  # interpolated: no views
             self.assertLess(math.dist(poses[f][1], self.truth[f][1]), 0.03)
         self.triangulate(cap, off, "--max-gap", 2)
-        _, _, poses_off = read_csv(off)
+        _, poses_off = read_csv(off)
         for f in (10, 11, 12):
             self.assertIsNone(poses_off[f][1])
 
     def test_trc_output_is_y_up(self):
         csv_out, trc_out = os.path.join(self.tmp, "both.csv"), os.path.join(self.tmp, "both.trc")
         self.triangulate(self.cap, csv_out, "--trc", trc_out, "--fps", 30)
-        _, _, poses = read_csv(csv_out)
+        _, poses = read_csv(csv_out)
         lines = slurp(trc_out).split("\n")
         self.assertEqual(lines[2].split("\t")[:5], ["30", "30", "24", "25", "m"])
         row = lines[5].split("\t")
