@@ -283,6 +283,11 @@ def parse_args(argv):
     ap.add_argument("--extra-args", nargs=argparse.REMAINDER, default=[],
                     help="everything after this is passed to export_clip.py unchanged")
     args = ap.parse_args(argv)
+    try:
+        args.config_args = config_export_arguments(cfg, args.config)
+    except config.ConfigError as e:
+        print("export_batch: error: %s" % e, file=sys.stderr)
+        raise SystemExit(2) from None
     if args.jobs < 1:
         ap.error("--jobs must be >= 1")
     if args.frames is not None and args.frames < 1:
@@ -330,6 +335,30 @@ def exporter_prefix(args):
     return [blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--"]
 
 
+# [export] keys of the study config -> the export_clip.py option that sets them (None: no option yet)
+EXPORT_OPTIONS = {"rig": "--rig", "cameras": "--cameras", "noise_scale": "--noise-scale", "noise": None,
+                  "avatar": None, "fps": None}
+
+
+def config_export_arguments(cfg, path):
+    """export_clip.py options for the [export] values a --config file changes from sbmpd.toml (the
+    defaults export_clip.py has itself); `noise` is --noise's default. ConfigError for a changed
+    value export_clip.py has no option for."""
+    base = config.load()["export"]
+    out = []
+    for key, value in cfg["export"].items():
+        if value == base[key] or key == "noise":
+            continue
+        option = EXPORT_OPTIONS.get(key)
+        if option is None:
+            raise config.ConfigError("%s: [export] %s cannot be passed to export_clip.py (no option for it)"
+                                     % (path, key))
+        if key == "cameras" and value == 0:
+            continue  # 0 = every camera, export_clip.py's default
+        out += [option, os.path.join(REPO, value) if key == "rig" else str(value)]
+    return out
+
+
 def clip_arguments(args, clip):
     """export_clip.py's arguments for one clip (all but --bvh and --out)."""
     a = []
@@ -343,7 +372,7 @@ def clip_arguments(args, clip):
         yaw, (x, y) = strict_pose(args.strict_seed, clip.stem, args.offset_radius)
         # "=" form: an offset such as -0.5,0.3 would otherwise read as an option
         a += ["--yaw=%.6f" % yaw, "--offset=%.6f,%.6f" % (x, y)]
-    return a + list(args.extra_args)
+    return a + args.config_args + list(args.extra_args)
 
 
 def plan(args, clips, out_dir, repo):

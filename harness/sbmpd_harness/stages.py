@@ -92,6 +92,8 @@ def export_all(args, clips, exports_root):
             "--out", out, "--noise", noise, "--seed", str(args.seed), "--jobs", str(args.jobs)]
         if args.frames:
             cmd += ["--frames", str(args.frames)]
+        if args.config:
+            cmd += ["--config", os.path.abspath(args.config)]
         if protocol == "strict":
             cmd += ["--strict-seed", str(args.strict_seed)]
         if scale != 1.0:

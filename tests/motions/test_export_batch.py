@@ -246,6 +246,23 @@ class ExportBatch(unittest.TestCase):
         r = self.run_batch("--yaw-seed", "5", "--dry-run")
         self.assertEqual(r.stdout.count("skip"), 3, r.stdout)
 
+    def test_config_export_section(self):
+        cfg = os.path.join(self.dir, "study.toml")
+        with open(cfg, "w") as f:
+            f.write("[export]\ncameras = 3\nnoise = \"perfect\"\n")
+        r = self.run_batch("--config", cfg)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(len(os.listdir(os.path.join(self.out, "walk", "keypoints"))), 3)
+        with open(self.calls) as f:
+            argv = [json.loads(line)["argv"] for line in f]
+        self.assertTrue(all("--cameras" in a and a[a.index("--noise") + 1] == "perfect" for a in argv), argv)
+        with open(cfg, "w") as f:
+            f.write("[export]\navatar = \"other.json\"\n")  # export_clip.py has no option for it
+        r = self.run_batch("--config", cfg)
+        self.assertEqual(r.returncode, 2)
+        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+        self.assertIn(cfg, r.stderr)
+
     def test_extra_args_and_bad_arguments(self):
         r = self.run_batch("--extra-args", "--cameras", "3")
         self.assertEqual(r.returncode, 0, r.stderr)
