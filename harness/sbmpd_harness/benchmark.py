@@ -81,14 +81,15 @@ def parse_args(argv):
 
 
 def input_clips(args):
-    """The clips of --mocap (sorted file names) with their hashes; exits 2 on a bad folder or build."""
+    """The clips of --mocap (sorted file names) with their hashes; StageError on a bad folder or
+    a missing build."""
     if not os.path.isdir(args.mocap):
-        raise SystemExit("benchmark: error: %s: no such folder" % args.mocap)
+        raise StageError("%s: no such folder" % args.mocap)
     if not os.access(args.sbmpd, os.X_OK):
-        raise SystemExit("benchmark: error: %s: not built (run harness/build)" % args.sbmpd)
+        raise StageError("%s: not built (run harness/build)" % args.sbmpd)
     bvhs = sorted(f for f in os.listdir(args.mocap) if f.lower().endswith(".bvh"))
     if not bvhs:
-        raise SystemExit("benchmark: error: %s: no .bvh files" % args.mocap)
+        raise StageError("%s: no .bvh files" % args.mocap)
     return [{"name": os.path.splitext(f)[0], "bvh": os.path.abspath(os.path.join(args.mocap, f)),
              "bvh_sha256": sha256_file(os.path.join(args.mocap, f))} for f in bvhs]
 
@@ -98,8 +99,8 @@ def main(argv):
     args = parse_args(argv)
     try:
         clips = input_clips(args)
-    except SystemExit as e:
-        print(e.code, file=sys.stderr)
+    except StageError as e:
+        print("benchmark: error: %s" % e, file=sys.stderr)
         return 2
     exports_root = args.exports or os.path.join(REPO, "results", "cache", "exports",
                                                 "frames%d" % args.frames if args.frames else "all")
