@@ -12,18 +12,15 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 import unittest
 
-from sbmpd_harness import batch
+from sbmpd_harness import batch, testing
 
 SOURCE = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else \
     os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 WORK = os.path.abspath(sys.argv[2]) if len(sys.argv) > 2 else "/tmp/sbmpd_test_export_batch"
-# a folder of its own per run: several ctest runs may share one build tree
-os.makedirs(WORK, exist_ok=True)
-WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
+WORK = testing.run_folder(WORK)
 HERE = os.path.dirname(os.path.abspath(__file__))
 BATCH = os.path.join(SOURCE, "harness", "export_batch")
 FAKE = os.path.join(HERE, "fake_exporter.py")
@@ -276,7 +273,4 @@ class ExportBatch(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
-    if result.wasSuccessful():
-        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
-    sys.exit(0 if result.wasSuccessful() else 1)
+    sys.exit(testing.unittest_main(WORK))

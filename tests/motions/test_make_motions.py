@@ -7,20 +7,18 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import unittest
 
 import numpy as np
 
+from sbmpd_harness import bvh as bvh_fk, testing
+import motion_metrics  # tests/motions/
+from skeleton_a import EXPECTED_JOINTS, EXPECTED_PARENTS, expected_channels  # tests/motions/
+
 SOURCE = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else \
     os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 WORK = os.path.abspath(sys.argv[2]) if len(sys.argv) > 2 else "/tmp/sbmpd_test_make_motions"
-# a folder of its own per run: several ctest runs may share one build tree
-os.makedirs(WORK, exist_ok=True)
-WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
-from sbmpd_harness import bvh as bvh_fk  # noqa: E402
-import motion_metrics  # noqa: E402
-from skeleton_a import EXPECTED_JOINTS, EXPECTED_PARENTS, expected_channels  # noqa: E402
+WORK = testing.run_folder(WORK)
 
 CLIPS = ["builtin_start_walk_stop", "builtin_walk", "builtin_jump", "builtin_idle",
          "builtin_turn_walk"]
@@ -148,7 +146,4 @@ class MakeMotions(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
-    if result.wasSuccessful():
-        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
-    sys.exit(0 if result.wasSuccessful() else 1)
+    sys.exit(testing.unittest_main(WORK))

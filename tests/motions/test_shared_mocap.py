@@ -6,24 +6,21 @@ Usage: test_shared_mocap.py SOURCE_DIR SHARED_DIR WORK_DIR"""
 
 import os
 import subprocess
-import shutil
 import sys
-import tempfile
 import unittest
 
 import numpy as np
+
+from sbmpd_harness import bvh as bvh_fk, testing
+from sbmpd_harness.units import MOCAP_UNIT_M
+from skeleton_a import EXPECTED_JOINTS, EXPECTED_PARENTS, expected_channels  # tests/motions/
 
 SOURCE, SHARED, WORK = (os.path.abspath(a) for a in sys.argv[1:4])
 MOCAP = os.path.join(SHARED, "mocap")
 if not os.path.isfile(os.path.join(MOCAP, "131_01.bvh")):
     print("skipped: %s/131_01.bvh not found" % MOCAP)
     sys.exit(77)
-# a folder of its own per run: several ctest runs may share one build tree
-os.makedirs(WORK, exist_ok=True)
-WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
-from sbmpd_harness import bvh as bvh_fk  # noqa: E402
-from sbmpd_harness.units import MOCAP_UNIT_M  # noqa: E402
-from skeleton_a import EXPECTED_JOINTS, EXPECTED_PARENTS, expected_channels  # noqa: E402
+WORK = testing.run_folder(WORK)
 
 
 def layout(bvh):
@@ -93,7 +90,4 @@ class SharedMocap(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
-    if result.wasSuccessful():
-        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
-    sys.exit(0 if result.wasSuccessful() else 1)
+    sys.exit(testing.unittest_main(WORK))

@@ -6,22 +6,19 @@ and .skeleton_io (the skeleton CSV reader and writer round-trip every value).
 Usage: test_units_config.py WORK_DIR"""
 
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
 import types
 import unittest
 
 import numpy as np
 
-from sbmpd_harness import REPO, config, skeleton_io, units
+from sbmpd_harness import REPO, config, skeleton_io, testing, units
 
 import sbmpd_retarget  # blender_scripts/, on sys.path through the package
 
 WORK = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "/tmp/sbmpd_test_units_config"
-os.makedirs(WORK, exist_ok=True)
-WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
+WORK = testing.run_folder(WORK)
 
 
 def write(name, text):
@@ -129,7 +126,4 @@ class SkeletonIo(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
-    if result.wasSuccessful():
-        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
-    sys.exit(0 if result.wasSuccessful() else 1)
+    sys.exit(testing.unittest_main(WORK))

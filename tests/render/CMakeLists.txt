@@ -4,7 +4,7 @@ set(SBMPD_RENDER_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 add_test(NAME render_contact_sheet
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_contact_sheet.py
           ${SBMPD_SOURCE_DIR} ${SBMPD_RENDER_WORK}/contact_sheet)
-set_tests_properties(render_contact_sheet PROPERTIES TIMEOUT 60)
+set_tests_properties(render_contact_sheet PROPERTIES TIMEOUT 60 ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
 
 find_program(SBMPD_BLENDER blender)
 if(SBMPD_BLENDER)

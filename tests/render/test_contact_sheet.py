@@ -6,16 +6,15 @@ Usage: test_contact_sheet.py SOURCE_DIR WORK_DIR"""
 import os
 import shutil
 import sys
-import tempfile
 import unittest
 
 import numpy as np
 
+from sbmpd_harness import testing
+
 SOURCE = os.path.abspath(sys.argv[1])
 WORK = os.path.abspath(sys.argv[2])
-# a folder of its own per run: several ctest runs may share one build tree
-os.makedirs(WORK, exist_ok=True)
-WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
+WORK = testing.run_folder(WORK)
 sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
 import sbmpd_render  # noqa: E402
 
@@ -89,7 +88,4 @@ class ContactSheet(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
-    if result.wasSuccessful():
-        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
-    sys.exit(0 if result.wasSuccessful() else 1)
+    sys.exit(testing.unittest_main(WORK))

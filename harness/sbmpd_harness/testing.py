@@ -1,0 +1,23 @@
+"""Helpers of the Python tests under tests/ (registered with CTest, harness/ on PYTHONPATH)."""
+
+import os
+import shutil
+import sys
+import tempfile
+import unittest
+
+
+def run_folder(base):
+    """A new empty folder of its own under `base` (created if missing): several ctest runs may
+    share one build tree."""
+    os.makedirs(base, exist_ok=True)
+    return tempfile.mkdtemp(prefix="run-", dir=base)
+
+
+def unittest_main(work):
+    """Runs the calling script's unittest cases (verbose); removes `work` when all pass (kept for
+    a look when one failed). Returns the exit status."""
+    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
+    if result.wasSuccessful():
+        shutil.rmtree(work, ignore_errors=True)
+    return 0 if result.wasSuccessful() else 1
