@@ -10,6 +10,10 @@ add_test(NAME evaluation_tgt_roc
           ${SBMPD_EXE} ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/tgt_roc)
 set_tests_properties(evaluation_tgt_roc PROPERTIES TIMEOUT 120)
 
+add_test(NAME evaluation_plots
+  COMMAND ${SBMPD_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/plots)
+set_tests_properties(evaluation_plots PROPERTIES TIMEOUT 60)
+
 add_test(NAME evaluation_benchmark_builtin
   COMMAND ${SBMPD_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_benchmark.py builtin
           ${SBMPD_EXE} ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/benchmark_builtin)
@@ -19,6 +23,6 @@ add_test(NAME evaluation_benchmark_gate
 set_tests_properties(evaluation_benchmark_builtin evaluation_benchmark_gate PROPERTIES SKIP_RETURN_CODE 77)
 set_tests_properties(evaluation_benchmark_builtin PROPERTIES TIMEOUT 600)
 set_tests_properties(evaluation_benchmark_gate PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
-# The tests import the harness package (sbmpd_harness.skeleton_io) from harness/.
-set_tests_properties(evaluation_tgt_roc evaluation_benchmark_builtin evaluation_benchmark_gate
+# The tests import the harness package (sbmpd_harness) from harness/.
+set_tests_properties(evaluation_tgt_roc evaluation_plots evaluation_benchmark_builtin evaluation_benchmark_gate
   PROPERTIES ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
