@@ -5,8 +5,6 @@ and derives the strict protocol's per-clip yaw / offset deterministically.
 
 Usage: test_export_batch.py SOURCE_DIR WORK_DIR"""
 
-import importlib.machinery
-import importlib.util
 import json
 import math
 import os
@@ -14,16 +12,15 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 import unittest
+
+from sbmpd_harness import batch, testing
 
 SOURCE = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else \
     os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 WORK = os.path.abspath(sys.argv[2]) if len(sys.argv) > 2 else "/tmp/sbmpd_test_export_batch"
-# a folder of its own per run: several ctest runs may share one build tree
-os.makedirs(WORK, exist_ok=True)
-WORK = tempfile.mkdtemp(prefix="run-", dir=WORK)
+WORK = testing.run_folder(WORK)
 HERE = os.path.dirname(os.path.abspath(__file__))
 BATCH = os.path.join(SOURCE, "harness", "export_batch")
 FAKE = os.path.join(HERE, "fake_exporter.py")
@@ -43,14 +40,6 @@ MOTION
 Frames: %d
 Frame Time: .0083333
 """ 
-
-
-def load_batch():
-    loader = importlib.machinery.SourceFileLoader("export_batch", BATCH)
-    spec = importlib.util.spec_from_loader("export_batch", loader)
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    return mod
 
 
 class ExportBatch(unittest.TestCase):
@@ -227,7 +216,6 @@ class ExportBatch(unittest.TestCase):
         self.assert_clean()
 
     def test_strict_seed_yaw_and_offset(self):
-        batch = load_batch()
         poses = {s: batch.strict_pose(5, s, 1.0) for s in ("walk", "jump", "idle", "131_01")}
         self.assertEqual(poses, {s: batch.strict_pose(5, s, 1.0) for s in poses})
         self.assertEqual(len(set(poses.values())), len(poses))
@@ -255,6 +243,23 @@ class ExportBatch(unittest.TestCase):
         r = self.run_batch("--yaw-seed", "5", "--dry-run")
         self.assertEqual(r.stdout.count("skip"), 3, r.stdout)
 
+    def test_config_export_section(self):
+        cfg = os.path.join(self.dir, "study.toml")
+        with open(cfg, "w") as f:
+            f.write("[export]\ncameras = 3\nnoise = \"perfect\"\n")
+        r = self.run_batch("--config", cfg)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(len(os.listdir(os.path.join(self.out, "walk", "keypoints"))), 3)
+        with open(self.calls) as f:
+            argv = [json.loads(line)["argv"] for line in f]
+        self.assertTrue(all("--cameras" in a and a[a.index("--noise") + 1] == "perfect" for a in argv), argv)
+        with open(cfg, "w") as f:
+            f.write("[export]\navatar = \"other.json\"\n")  # export_clip.py has no option for it
+        r = self.run_batch("--config", cfg)
+        self.assertEqual(r.returncode, 2)
+        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+        self.assertIn(cfg, r.stderr)
+
     def test_extra_args_and_bad_arguments(self):
         r = self.run_batch("--extra-args", "--cameras", "3")
         self.assertEqual(r.returncode, 0, r.stderr)
@@ -268,7 +273,4 @@ class ExportBatch(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    result = unittest.main(argv=[sys.argv[0]], verbosity=2, exit=False).result
-    if result.wasSuccessful():
-        shutil.rmtree(WORK, ignore_errors=True)  # kept for a look when a test failed
-    sys.exit(0 if result.wasSuccessful() else 1)
+    sys.exit(testing.unittest_main(WORK))
