@@ -50,6 +50,9 @@ def parse_args(argv):
     ap.add_argument("--window", type=int, default=sim["window_m"],
                     help="the detector's temporal filter m (default %(default)s); the ground truth keeps the "
                          "config's [evaluation] tgt_window_m")
+    ap.add_argument("--joint-weights", default=sim["joint_weights"],
+                    help="per-joint weights of the detector's alignment and distance (default %(default)s); the "
+                         "ablation table also shows the other of uniform / body-surface")
     ap.add_argument("--threshold", type=float, default=ev["tgt_threshold"],
                     help="poster protocol: similar when normalised TGT < this (default %(default)s)")
     ap.add_argument("--strict-m", type=float, default=ev["strict_m"],

@@ -126,6 +126,7 @@ def metadata(args, argv, sbmpd, clips, exports, truth, ev, stage_seconds):
         "parameters": {"frames": args.frames, "window_m": args.window, "truth_window_m": args.truth_window,
                        "threshold": args.threshold, "strict_m": args.strict_m, "exclude_band": 2 * args.window,
                        "cut_threshold": args.cut_threshold, "cut_max_joint_m": args.cut_max_joint_m,
+                       "joint_weights": args.joint_weights,
                        "max_reprojection_px": args.max_reprojection_px, "min_confidence": args.min_confidence,
                        "min_views": args.min_views, "noise_scales": NOISE_SCALES, "camera_counts": CAMERA_COUNTS,
                        "quick": args.quick},

@@ -220,7 +220,18 @@ def skeletons(args, sbmpd, export, clips, source, robust, cameras, run_dir, cach
 
 
 # ---------------------------------------------------------------- 3. scores
-def score_matrix(args, sbmpd, csvs, frames, window, align, heatmap_dir=None):
+def detector_flags(args, window, align, weights):
+    """The `sbmpd similarity` / `matchpoints` flags of one detector variant (the rest of the method
+    comes from the study config, passed on with --config)."""
+    flags = ["--window", str(window), "--joint-weights", weights]
+    if not align:
+        flags.append("--no-align")
+    if args.config:
+        flags += ["--config", os.path.abspath(args.config)]
+    return flags
+
+
+def score_matrix(args, sbmpd, csvs, frames, window, align, weights, heatmap_dir=None):
     """The filtered distance over all clips concatenated, one `sbmpd similarity` per clip pair
     (with a heatmap per pair in `heatmap_dir`)."""
     starts = np.concatenate([[0], np.cumsum(frames)])
@@ -232,9 +243,7 @@ def score_matrix(args, sbmpd, csvs, frames, window, align, heatmap_dir=None):
             for b in range(a, len(csvs)):
                 out = os.path.join(tmp, "%d_%d.npy" % (a, b))
                 cmd = [sbmpd, "similarity", csvs[a]] + ([] if a == b else [csvs[b]]) + [
-                    "--window", str(window), "-o", out]
-                if not align:
-                    cmd.append("--no-align")
+                    "-o", out] + detector_flags(args, window, align, weights)
                 if heatmap_dir:
                     stems = [os.path.splitext(os.path.basename(p))[0] for p in (csvs[a], csvs[b])]
                     cmd += ["--heatmap", os.path.join(heatmap_dir, "%s__%s.png" % tuple(stems)),
@@ -251,19 +260,15 @@ def score_matrix(args, sbmpd, csvs, frames, window, align, heatmap_dir=None):
     return S
 
 
-def roc(args, sbmpd, score_path, truth_path, blocks, out_dir, strict, filter_window=None, save_score=None):
+def roc(args, sbmpd, score_path, truth_path, blocks, out_dir, strict):
     """`sbmpd roc` of one score against one truth (numbers only: roc.csv and auc.json; the
     benchmark draws every plot itself, plots.py); its JSON summary."""
     cmd = [sbmpd, "roc", "--score", score_path, "--truth", truth_path, "--blocks", blocks, "-o", out_dir,
-           "--exclude-band", str(2 * args.window), "--max-points", "1500", "--json", "--no-plot"]
+           "--exclude-band", str(2 * args.window), "--max-points", "1500", "--json"]
     if strict:
         cmd += ["--truth-is-metres", "--strict-m", str(args.strict_m)]
     else:
         cmd += ["--threshold", str(args.threshold)]
-    if filter_window is not None:
-        cmd += ["--filter-window", str(filter_window)]
-    if save_score:
-        cmd += ["--save-score", save_score]
     return json.loads(run(cmd, capture=True))
 
 
@@ -276,9 +281,8 @@ def cut_precision(args, sbmpd, csvs, clips, truth_m, truth_norm, max_joint_m=0.0
     for a in range(len(csvs)):
         for b in range(a, len(csvs)):
             cmd = [sbmpd, "matchpoints", csvs[a]] + ([] if a == b else [csvs[b]]) + [
-                "--window", str(args.window), "--threshold", str(args.cut_threshold), "--json"]
-            if max_joint_m > 0:
-                cmd += ["--max-joint-m", str(max_joint_m)]
+                "--threshold", str(args.cut_threshold), "--max-joint-m", str(max_joint_m), "--json"] + (
+                detector_flags(args, args.window, True, args.joint_weights))
             jobs.append((a, b, cmd))
     outs = [json.loads(o) for o in run_all(args.jobs, [j[2] for j in jobs], capture=True)]
     values, values_norm, per_pair = [], [], {}
@@ -298,17 +302,28 @@ def cut_precision(args, sbmpd, csvs, clips, truth_m, truth_norm, max_joint_m=0.0
 
 
 # ---------------------------------------------------------------- 2-3, 5: variants
+def other_weights(args):
+    """The joint weights the ablation table sets beside the default: uniform (the poster's) when
+    the default is another set, else body-surface."""
+    return "body-surface" if args.joint_weights == "uniform" else "uniform"
+
+
 def variants(args):
-    """(name, export key, skeleton source, robust, cameras, align, detector window) of the default
-    and, unless --no-ablations, every ablation; both protocols each."""
-    full = CAMERA_COUNTS[0]
-    out = [("default", "openpose", "triangulated", True, full, True, args.window)]
+    """(name, export key, skeleton source, robust, cameras, align, detector window, joint weights)
+    of the default and, unless --no-ablations, every ablation; both protocols each."""
+    full, w = CAMERA_COUNTS[0], args.joint_weights
+    out = [("default", "openpose", "triangulated", True, full, True, args.window, w)]
     if not args.no_ablations:
-        out += [("perfect_noise", "perfect", "triangulated", True, full, True, args.window),
-                ("plain_least_squares", "openpose", "triangulated", False, full, True, args.window),
-                ("no_alignment", "openpose", "triangulated", True, full, False, args.window),
-                ("no_temporal_filter", "openpose", "triangulated", True, full, True, 0),
-                ("ground_truth_landmarks", "openpose", "landmarks", True, full, True, args.window)]
+        other = other_weights(args)
+        out += [("perfect_noise", "perfect", "triangulated", True, full, True, args.window, w),
+                ("plain_least_squares", "openpose", "triangulated", False, full, True, args.window, w),
+                ("no_alignment", "openpose", "triangulated", True, full, False, args.window, w),
+                ("no_temporal_filter", "openpose", "triangulated", True, full, True, 0, w),
+                ("ground_truth_landmarks", "openpose", "landmarks", True, full, True, args.window, w),
+                ("%s_weights" % other.replace("-", "_"), "openpose", "triangulated", True, full, True,
+                 args.window, other),
+                ("ground_truth_landmarks_%s_weights" % other.replace("-", "_"), "openpose", "landmarks", True,
+                 full, True, args.window, other)]
     return out
 
 
@@ -336,29 +351,29 @@ class Evaluation:
         self.cache, self.results, self.cuts = {}, {}, {}
         self.consistency = {"tgt_from_glb_vs_npy_max_abs_m": glb_diff}
 
-    def evaluate(self, name, protocol, export_key, source, robust, cameras, align, window):
+    def evaluate(self, name, protocol, export_key, source, robust, cameras, align, window, weights):
         """One variant under one protocol."""
         args, sbmpd, run_dir = self.args, self.sbmpd, self.run_dir
         e = self.exports["%s_%s" % (protocol, export_key)]
         csvs = skeletons(args, sbmpd, e, self.clips, source, robust, cameras, run_dir, self.cache)
         d = os.path.join(run_dir, "roc", "%s_%s" % (name, protocol))
         os.makedirs(d, exist_ok=True)
-        # One `similarity --window 0` over all clips concatenated, then the detector's filter
-        # within each clip pair's block (sbmpd roc --filter-window): the same numbers as one
-        # `similarity A B --window m` per clip pair, in two processes instead of one per pair.
+        # The path a user runs: one `sbmpd similarity ALL.csv --clips clips.json` over all clips
+        # concatenated (the temporal filter within each clip pair's block), normalised by its
+        # maximum, scored by `sbmpd roc`.
         all_csv = os.path.join(d, "all_clips.csv")
         skeleton_io.concatenate(csvs, all_csv)
-        raw = os.path.join(d, "unfiltered.npy")
-        run([sbmpd, "similarity", all_csv, "--window", "0", "-o", raw] + ([] if align else ["--no-align"]))
+        filtered = os.path.join(d, "filtered.npy")
         score_path = os.path.join(d, "score.npy")
+        run([sbmpd, "similarity", all_csv, "--clips", self.blocks, "-o", filtered, "--normalized", score_path]
+            + detector_flags(args, window, align, weights))
         strict = protocol == "strict"
         truth = self.truth[protocol]
-        r = roc(args, sbmpd, raw, truth["metres" if strict else "normalized"], self.blocks, d, strict,
-                filter_window=window, save_score=score_path)
-        os.remove(raw)
+        r = roc(args, sbmpd, score_path, truth["metres" if strict else "normalized"], self.blocks, d, strict)
+        os.remove(filtered)
         os.remove(all_csv)
         if name == "default" and protocol == "poster":
-            self.check_per_pair_route(csvs, window, align, score_path)
+            self.check_per_pair_route(csvs, window, align, weights, score_path)
         self.results.setdefault(name, {})[protocol] = r
         a = r["auc"]
         log("%-24s %-6s all pairs %s  self %s  self off-band %s" % (
@@ -374,12 +389,12 @@ class Evaluation:
         else:
             os.remove(score_path)  # ablation matrices are not kept (roc.csv and auc.json are)
 
-    def check_per_pair_route(self, csvs, window, align, score_path):
+    def check_per_pair_route(self, csvs, window, align, weights, score_path):
         """Heatmaps per clip pair, and a check that the per-pair route gives the same matrix as the
         concatenated one."""
         heat = os.path.join(self.run_dir, "heatmaps")
         os.makedirs(heat, exist_ok=True)
-        S = score_matrix(self.args, self.sbmpd, csvs, self.frames, window, align, heat)
+        S = score_matrix(self.args, self.sbmpd, csvs, self.frames, window, align, weights, heat)
         diff = np.nanmax(np.abs(S / np.nanmax(S) - np.load(score_path)))
         self.consistency["per_pair_vs_concatenated_max_abs_diff"] = float(diff)
         if not diff < 1e-9:
@@ -403,8 +418,9 @@ class Evaluation:
 
     def run(self):
         """Every variant under both protocols, then the strict sweeps."""
-        for name, export_key, source, robust, cameras, align, window in variants(self.args):
+        for name, export_key, source, robust, cameras, align, window, weights in variants(self.args):
             for protocol in PROTOCOLS:
-                self.evaluate(name, protocol, export_key, source, robust, cameras, align, window)
+                self.evaluate(name, protocol, export_key, source, robust, cameras, align, window, weights)
         for name, export_key, cameras, _ in curve_variants(self.args):
-            self.evaluate(name, "strict", export_key, "triangulated", True, cameras, True, self.args.window)
+            self.evaluate(name, "strict", export_key, "triangulated", True, cameras, True, self.args.window,
+                          self.args.joint_weights)

@@ -106,39 +106,29 @@ check(abs(auc["all_pairs"] - mann_whitney(S, Ta, 0.3)) < 1e-12,
       "poster AUC %r vs pair counting %r" % (auc["all_pairs"], mann_whitney(S, Ta, 0.3)))
 check(abs(auc["self_similarity_off_band"] - mann_whitney(S, Ta, 0.3, 4)) < 1e-12, "off-band AUC vs pair counting")
 check(auc["all_pairs"] > 0.8, "the detector is informative (AUC %r)" % auc["all_pairs"])
-for f in ("roc.csv", "auc.json", "roc.png"):
+for f in ("roc.csv", "auc.json"):
     check(os.path.getsize(w("roc", f)) > 0, "roc wrote %s" % f)
-with open(w("roc", "roc.png"), "rb") as f:
-    check(f.read(8) == b"\x89PNG\r\n\x1a\n", "roc.png is a PNG")
+check(not os.path.exists(w("roc", "roc.png")), "roc writes numbers only (plots: harness/plot_roc)")
 pts = [r for r in csv.DictReader(open(w("roc", "roc.csv"))) if r["curve"] == "all_pairs"]
 check(float(pts[0]["fpr"]) == 0 and float(pts[-1]["tpr"]) == 1, "curve runs from (0,0) to (1,1)")
 fpr = np.array([float(r["fpr"]) for r in pts])
 check((np.diff(fpr) >= 0).all(), "FPR is monotone")
 
 p = sbmpd("roc", "--score", w("S.npy"), "--truth", w("Tam.npy"), "--truth-is-metres", "--strict-m", "0.05",
-          "-o", w("roc_strict"), "--json", "--no-plot")
+          "-o", w("roc_strict"), "--json")
 auc_s = json.loads(p.stdout)["auc"]
 i, j = np.triu_indices(n, 1)
 pos = Tam[i, j] < 0.05
 sp, sn = S[i, j][pos], S[i, j][~pos]
 ref = ((sp[:, None] < sn[None, :]).sum() + 0.5 * (sp[:, None] == sn[None, :]).sum()) / (len(sp) * len(sn))
 check(abs(auc_s["all_pairs"] - ref) < 1e-12, "strict AUC %r vs pair counting %r" % (auc_s["all_pairs"], ref))
-check(not os.path.exists(w("roc_strict", "roc.png")), "--no-plot writes no PNG")
 
 # --- the truth as its own score is perfect; a reversed score (max - truth) is exactly wrong
 np.save(w("rev.npy"), np.nanmax(Ta) - Ta)
-p = sbmpd("roc", "--score", w("Ta.npy"), "--truth", w("Ta.npy"), "-o", w("roc_self"), "--json", "--no-plot")
+p = sbmpd("roc", "--score", w("Ta.npy"), "--truth", w("Ta.npy"), "-o", w("roc_self"), "--json")
 check(json.loads(p.stdout)["auc"]["all_pairs"] == 1.0, "truth as score: AUC 1")
-p = sbmpd("roc", "--score", w("rev.npy"), "--truth", w("Ta.npy"), "-o", w("roc_rev"), "--json", "--no-plot")
+p = sbmpd("roc", "--score", w("rev.npy"), "--truth", w("Ta.npy"), "-o", w("roc_rev"), "--json")
 check(json.loads(p.stdout)["auc"]["all_pairs"] == 0.0, "reversed score: AUC 0")
-
-# --- --filter-window: an unfiltered S filtered inside roc equals `similarity --window 2`
-sbmpd("similarity", w("skel.csv"), "--window", "0", "-o", w("S0.npy"))
-p = sbmpd("roc", "--score", w("S0.npy"), "--truth", w("Ta.npy"), "--filter-window", "2", "--save-score",
-          w("S_saved.npy"), "-o", w("roc_fw"), "--json", "--no-plot")
-check(np.allclose(np.load(w("S_saved.npy")), S / np.nanmax(S), rtol=0, atol=1e-12),
-      "roc --filter-window reproduces the detector's filtered, normalised score")
-check(json.loads(p.stdout)["auc"]["all_pairs"] == auc["all_pairs"], "same AUC through --filter-window")
 
 # --- errors: one line naming the file, non-zero, no outputs
 np.save(w("small.npy"), np.zeros((5, 5)))
