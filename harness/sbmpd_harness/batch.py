@@ -264,6 +264,9 @@ def parse_args(argv):
     ap.add_argument("--frames", type=int, help="keep the first N frames (at 30 fps)")
     ap.add_argument("--noise", default=cfg["export"]["noise"],
                     help="noise profile (default: the config's [export] noise, %(default)s)")
+    ap.add_argument("--avatar", default=cfg["export"]["avatar"],
+                    help="body shape of the avatar (rigs/avatar.json shapes; default: the config's [export] "
+                         "avatar, %(default)s)")
     ap.add_argument("--seed", type=int, help="detection noise seed")
     ap.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
                     help="exports at once (default: the core count, %(default)s)")
@@ -337,7 +340,7 @@ def exporter_prefix(args):
 
 # [export] keys of the study config -> the export_clip.py option that sets them (None: no option yet)
 EXPORT_OPTIONS = {"rig": "--rig", "cameras": "--cameras", "noise_scale": "--noise-scale", "noise": None,
-                  "avatar": None, "fps": None}
+                  "avatar": None, "fps": None}  # noise and avatar: the defaults of --noise and --avatar
 
 
 def config_export_arguments(cfg, path):
@@ -347,7 +350,7 @@ def config_export_arguments(cfg, path):
     base = config.load()["export"]
     out = []
     for key, value in cfg["export"].items():
-        if value == base[key] or key == "noise":
+        if value == base[key] or key in ("noise", "avatar"):
             continue
         option = EXPORT_OPTIONS.get(key)
         if option is None:
@@ -368,6 +371,8 @@ def clip_arguments(args, clip):
         a += ["--noise", args.noise]
     if args.seed is not None:
         a += ["--seed", str(args.seed)]
+    if args.avatar != "default":  # the default shape adds no argument (cached exports stay valid)
+        a += ["--avatar", args.avatar]
     if args.strict_seed is not None:
         yaw, (x, y) = strict_pose(args.strict_seed, clip.stem, args.offset_radius)
         # "=" form: an offset such as -0.5,0.3 would otherwise read as an option

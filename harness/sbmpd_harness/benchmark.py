@@ -50,6 +50,9 @@ def parse_args(argv):
     ap.add_argument("--window", type=int, default=sim["window_m"],
                     help="the detector's temporal filter m (default %(default)s); the ground truth keeps the "
                          "config's [evaluation] tgt_window_m")
+    ap.add_argument("--avatar", default=exp["avatar"],
+                    help="body shape of the avatar every clip is exported with (rigs/avatar.json; default "
+                         "%(default)s); harness/benchmark_shapes runs several")
     ap.add_argument("--joint-weights", default=sim["joint_weights"],
                     help="per-joint weights of the detector's alignment and distance (default %(default)s); the "
                          "ablation table also shows the other of uniform / body-surface")
@@ -68,7 +71,7 @@ def parse_args(argv):
     ap.add_argument("--exports", help="export cache folder (default: results/cache/exports/<frames>)")
     ap.add_argument("--sbmpd", default=os.path.join(REPO, "build", "sbmpd"), help="the sbmpd executable")
     ap.add_argument("--gate", type=float, default=0.95, help="fail when the default all-pairs AUC is below (default 0.95)")
-    ap.add_argument("--no-ablations", action="store_true", help="only the default configuration")
+    ap.add_argument("--no-ablations", action="store_true", help="only the default configuration and the joint-weights comparison (no extra exports)")
     ap.add_argument("--publish", help="also copy the small outputs (summary.json, summary.md, plots/) to this "
                                       "folder, e.g. results/benchmark/mocap (large arrays stay in --out)")
     config.add_argument(ap)
@@ -107,6 +110,8 @@ def main(argv):
         return 2
     exports_root = args.exports or os.path.join(REPO, "results", "cache", "exports",
                                                 "frames%d" % args.frames if args.frames else "all")
+    if args.avatar != "default":
+        exports_root = os.path.join(exports_root, "avatar-" + args.avatar)
     run_dir = os.path.abspath(args.out)
     os.makedirs(run_dir, exist_ok=True)
     sbmpd = os.path.abspath(args.sbmpd)

@@ -86,11 +86,13 @@ def summary(args, argv, sbmpd, clips, exports, truth, ev, curves, stage_seconds)
                 "self_similarity_off_band": poster["self_similarity_off_band"],
                 "all_pairs": poster["all_pairs"],
                 "per_clip": {k: v["auc"] for k, v in poster["per_clip"].items()},
-                "per_clip_off_band": {k: v["auc_off_band"] for k, v in poster["per_clip"].items()}},
+                "per_clip_off_band": {k: v["auc_off_band"] for k, v in poster["per_clip"].items()},
+                "self_similarity_mean_of_clips": mean_of_clips(poster["per_clip"], "auc")},
         "auc_strict": {"self_similarity_off_band": strict["self_similarity_off_band"],
                        "all_pairs": strict["all_pairs"],
                        "self_similarity": strict["self_similarity"],
-                       "per_clip_off_band": {k: v["auc_off_band"] for k, v in strict["per_clip"].items()}},
+                       "per_clip_off_band": {k: v["auc_off_band"] for k, v in strict["per_clip"].items()},
+                       "self_similarity_off_band_mean_of_clips": mean_of_clips(strict["per_clip"], "auc_off_band")},
         "cut_precision_strict": ev.cuts.get("strict", {}).get("precision_strict"),
         "cuts_strict": ev.cuts.get("strict"),
         "cut_precision_strict_threshold_only": ev.cuts.get("threshold_only", {}).get("precision_strict"),
@@ -107,10 +109,21 @@ def summary(args, argv, sbmpd, clips, exports, truth, ev, curves, stage_seconds)
         entry = {}
         if "poster" in per:
             entry["auc"] = {k: per["poster"]["auc"][k] for k in ABLATION_AUCS}
+            entry["auc"]["self_similarity_mean_of_clips"] = mean_of_clips(per["poster"]["auc"]["per_clip"], "auc")
         entry["auc_strict"] = {k: per["strict"]["auc"][k] for k in ABLATION_AUCS}
+        if "strict_" + name in ev.cuts:
+            entry["cut_precision_strict"] = ev.cuts["strict_" + name]["precision_strict"]
+            entry["cuts_strict"] = ev.cuts["strict_" + name]
         s["ablations"][name] = entry
     s["metadata"] = metadata(args, argv, sbmpd, clips, exports, truth, ev, stage_seconds)
     return s
+
+
+def mean_of_clips(per_clip, key):
+    """The mean of the clips' own AUCs (each clip's block scored alone; docs/formats.md): beside
+    the pooled AUC, which also compares pairs of one clip with pairs of another."""
+    values = [v[key] for v in per_clip.values() if v.get(key) is not None]
+    return sum(values) / len(values) if values else None
 
 
 def metadata(args, argv, sbmpd, clips, exports, truth, ev, stage_seconds):
@@ -126,7 +139,7 @@ def metadata(args, argv, sbmpd, clips, exports, truth, ev, stage_seconds):
         "parameters": {"frames": args.frames, "window_m": args.window, "truth_window_m": args.truth_window,
                        "threshold": args.threshold, "strict_m": args.strict_m, "exclude_band": 2 * args.window,
                        "cut_threshold": args.cut_threshold, "cut_max_joint_m": args.cut_max_joint_m,
-                       "joint_weights": args.joint_weights,
+                       "joint_weights": args.joint_weights, "avatar": args.avatar,
                        "max_reprojection_px": args.max_reprojection_px, "min_confidence": args.min_confidence,
                        "min_views": args.min_views, "noise_scales": NOISE_SCALES, "camera_counts": CAMERA_COUNTS,
                        "quick": args.quick},
@@ -162,6 +175,7 @@ def markdown(s):
              "## Poster protocol (method.md 6: similar when normalised TGT < %g)" % p["threshold"], "",
              "| measure | poster | ours |", "|---|---|---|",
              "| self-similarity (pooled) | %.3f | %s |" % (s["poster"]["self_similarity"], fmt(s["auc"]["self_similarity"])),
+             "| self-similarity (mean of clips) | — | %s |" % fmt(s["auc"]["self_similarity_mean_of_clips"]),
              "| self-similarity, band \\|i-j\\| <= %d excluded | — | %s |" % (p["exclude_band"],
                                                                         fmt(s["auc"]["self_similarity_off_band"])),
              "| all pairs | %.3f | %s |" % (s["poster"]["all_pairs"], fmt(s["auc"]["all_pairs"])), "",
@@ -170,6 +184,8 @@ def markdown(s):
              "## Strict protocol (method.md 6b: per-clip yaw and offset; similar when TGT < %g m)" % p["strict_m"], "",
              "| measure | AUC |", "|---|---|",
              "| self-similarity off band | %s |" % fmt(s["auc_strict"]["self_similarity_off_band"]),
+             "| self-similarity off band (mean of clips) | %s |" % fmt(
+                 s["auc_strict"]["self_similarity_off_band_mean_of_clips"]),
              "| all pairs | %s |" % fmt(s["auc_strict"]["all_pairs"]),
              "| cut precision (TGT < strict_m) | %s |" % fmt(s["cut_precision_strict"]), "",
              "Cuts chosen by `sbmpd matchpoints` (threshold %g, mean joint distance < %g m) on the strict "
@@ -186,16 +202,19 @@ def markdown(s):
                                                    fmt(s["auc_strict"]["per_clip_off_band"].get(c["name"]))))
     if s["ablations"]:
         lines += ["", "## Ablations", "",
-                  "| variant | poster self | poster all pairs | strict self off band | strict all pairs |",
-                  "|---|---|---|---|---|",
-                  "| default | %s | %s | %s | %s |" % (fmt(s["auc"]["self_similarity"]), fmt(s["auc"]["all_pairs"]),
-                                                     fmt(s["auc_strict"]["self_similarity_off_band"]),
-                                                     fmt(s["auc_strict"]["all_pairs"]))]
+                  "| variant | poster self | poster all pairs | strict self off band | strict all pairs | "
+                  "cut precision |",
+                  "|---|---|---|---|---|---|",
+                  "| default (%s weights) | %s | %s | %s | %s | %s |" % (
+                      p["joint_weights"], fmt(s["auc"]["self_similarity"]), fmt(s["auc"]["all_pairs"]),
+                      fmt(s["auc_strict"]["self_similarity_off_band"]), fmt(s["auc_strict"]["all_pairs"]),
+                      fmt(s["cut_precision_strict"]))]
         for name, a in s["ablations"].items():
             q = a.get("auc", {})
-            lines.append("| %s | %s | %s | %s | %s |" % (name, fmt(q.get("self_similarity")), fmt(q.get("all_pairs")),
-                                                       fmt(a["auc_strict"]["self_similarity_off_band"]),
-                                                       fmt(a["auc_strict"]["all_pairs"])))
+            lines.append("| %s | %s | %s | %s | %s | %s |" % (
+                name, fmt(q.get("self_similarity")), fmt(q.get("all_pairs")),
+                fmt(a["auc_strict"]["self_similarity_off_band"]), fmt(a["auc_strict"]["all_pairs"]),
+                fmt(a.get("cut_precision_strict"))))
     lines += ["", "Plots: plots/*.png (ROC pooled, per clip, ablations; AUC vs noise and vs cameras); heatmaps/ "
               "per clip pair. TGT rate: %.3g vertex-pair distances/s (%s, %d threads)." % (
                   m["tgt"]["vertex_pair_distances_per_second"], m["tgt"]["kernel"], m["tgt"]["threads"]), ""]

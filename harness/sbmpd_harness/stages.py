@@ -89,7 +89,8 @@ def export_all(args, clips, exports_root):
     for name, (protocol, noise, scale) in export_configs(args).items():
         out = os.path.join(exports_root, name)
         cmd = [os.path.join(REPO, "harness", "export_batch"), "--clips"] + [c["bvh"] for c in clips] + [
-            "--out", out, "--noise", noise, "--seed", str(args.seed), "--jobs", str(args.jobs)]
+            "--out", out, "--noise", noise, "--seed", str(args.seed), "--jobs", str(args.jobs),
+            "--avatar", args.avatar]
         if args.frames:
             cmd += ["--frames", str(args.frames)]
         if args.config:
@@ -272,7 +273,7 @@ def roc(args, sbmpd, score_path, truth_path, blocks, out_dir, strict):
     return json.loads(run(cmd, capture=True))
 
 
-def cut_precision(args, sbmpd, csvs, clips, truth_m, truth_norm, max_joint_m=0.0):
+def cut_precision(args, sbmpd, csvs, clips, truth_m, truth_norm, max_joint_m=0.0, weights=None):
     """The cuts `sbmpd matchpoints` chooses for every clip pair (a <= b; the score is symmetric)
     and the share whose filtered TGT is below strict_m (and below the normalised threshold).
     max_joint_m > 0 adds matchpoints' absolute criterion (mean joint distance S'/25 below it)."""
@@ -282,7 +283,7 @@ def cut_precision(args, sbmpd, csvs, clips, truth_m, truth_norm, max_joint_m=0.0
         for b in range(a, len(csvs)):
             cmd = [sbmpd, "matchpoints", csvs[a]] + ([] if a == b else [csvs[b]]) + [
                 "--threshold", str(args.cut_threshold), "--max-joint-m", str(max_joint_m), "--json"] + (
-                detector_flags(args, args.window, True, args.joint_weights))
+                detector_flags(args, args.window, True, weights or args.joint_weights))
             jobs.append((a, b, cmd))
     outs = [json.loads(o) for o in run_all(args.jobs, [j[2] for j in jobs], capture=True)]
     values, values_norm, per_pair = [], [], {}
@@ -313,15 +314,15 @@ def variants(args):
     of the default and, unless --no-ablations, every ablation; both protocols each."""
     full, w = CAMERA_COUNTS[0], args.joint_weights
     out = [("default", "openpose", "triangulated", True, full, True, args.window, w)]
+    # The joint-weights comparison needs no extra export: it is run even with --no-ablations.
+    other = other_weights(args)
+    out += [("%s_weights" % other.replace("-", "_"), "openpose", "triangulated", True, full, True, args.window, other)]
     if not args.no_ablations:
-        other = other_weights(args)
         out += [("perfect_noise", "perfect", "triangulated", True, full, True, args.window, w),
                 ("plain_least_squares", "openpose", "triangulated", False, full, True, args.window, w),
                 ("no_alignment", "openpose", "triangulated", True, full, False, args.window, w),
                 ("no_temporal_filter", "openpose", "triangulated", True, full, True, 0, w),
                 ("ground_truth_landmarks", "openpose", "landmarks", True, full, True, args.window, w),
-                ("%s_weights" % other.replace("-", "_"), "openpose", "triangulated", True, full, True,
-                 args.window, other),
                 ("ground_truth_landmarks_%s_weights" % other.replace("-", "_"), "openpose", "landmarks", True,
                  full, True, args.window, other)]
     return out
@@ -386,6 +387,14 @@ class Evaluation:
                             os.path.join(target, "truth.npy" if protocol == "poster" else "truth_m.npy"))
             if strict:
                 self.measure_cuts(csvs)
+        elif strict and name == "%s_weights" % other_weights(args).replace("-", "_"):
+            truth_s = self.truth["strict"]
+            try:
+                self.cuts["strict_" + name] = cut_precision(args, sbmpd, csvs, self.clips, truth_s["metres"],
+                                                            truth_s["normalized"], args.cut_max_joint_m, weights)
+            except StageError as e:
+                log("warning: cut precision (%s) not measured: %s" % (name, e))
+            os.remove(score_path)
         else:
             os.remove(score_path)  # ablation matrices are not kept (roc.csv and auc.json are)
 

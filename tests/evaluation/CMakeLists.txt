@@ -20,9 +20,14 @@ add_test(NAME evaluation_benchmark_builtin
 add_test(NAME evaluation_benchmark_gate
   COMMAND ${SBMPD_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_benchmark.py gate
           ${SBMPD_EXE} ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/benchmark_gate ${SBMPD_SHARED_DIR})
-set_tests_properties(evaluation_benchmark_builtin evaluation_benchmark_gate PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME evaluation_benchmark_shapes
+  COMMAND ${SBMPD_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_benchmark_shapes.py
+          ${SBMPD_EXE} ${SBMPD_SOURCE_DIR} ${SBMPD_EVAL_WORK}/benchmark_shapes)
+set_tests_properties(evaluation_benchmark_builtin evaluation_benchmark_gate evaluation_benchmark_shapes
+  PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(evaluation_benchmark_shapes PROPERTIES TIMEOUT 600)
 set_tests_properties(evaluation_benchmark_builtin PROPERTIES TIMEOUT 600)
 set_tests_properties(evaluation_benchmark_gate PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
 # The tests import the harness package (sbmpd_harness) from harness/.
 set_tests_properties(evaluation_tgt_roc evaluation_plots evaluation_benchmark_builtin evaluation_benchmark_gate
-  PROPERTIES ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
+  evaluation_benchmark_shapes PROPERTIES ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)

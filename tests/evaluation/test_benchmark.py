@@ -100,6 +100,17 @@ cfg = tomllib.load(open(os.path.join(source, "sbmpd.toml"), "rb"))
 check("git_revision" in m and m["parameters"]["window_m"] == cfg["similarity"]["window_m"]
       and m["parameters"]["truth_window_m"] == cfg["evaluation"]["tgt_window_m"]
       and m["parameters"]["min_confidence"] == cfg["triangulation"]["min_confidence"], "metadata parameters = sbmpd.toml")
+# The joint weights: the default set is the config's, the other of uniform / body-surface is an
+# ablation with its own cut precision (a different detector: its AUCs differ).
+weights = cfg["similarity"]["joint_weights"]
+other = "body_surface" if weights == "uniform" else "uniform"
+check(m["parameters"]["joint_weights"] == weights, "metadata joint weights = sbmpd.toml")
+for name in ("%s_weights" % other, "ground_truth_landmarks_%s_weights" % other):
+    check(name in ab, "ablation %s" % name)
+w = ab.get("%s_weights" % other, {})
+check(w.get("auc_strict", {}).get("all_pairs") not in (None, s["auc_strict"]["all_pairs"])
+      and w.get("cut_precision_strict") is not None,
+      "the %s weights are scored as their own detector, with a cut precision (%r)" % (other, w))
 clips = json.load(open(os.path.join(run1, "clips.json")))["clips"]
 n = clips[-1]["end"]
 check(n == 90, "90 frames in all (%d)" % n)
