@@ -2,7 +2,7 @@
 # and the CLI. Each concern folder holds foo.h / foo.cc / foo_test.cc side by side.
 file(GLOB SBMPD_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
 list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "(_test|_bench)\\.cc$")
-list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/cli/")
+list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/(cli|python)/")
 # Project data compiled into the library (core/io/embedded_files.h): the one copy is the file in
 # the source tree; the generated source is rebuilt whenever one of them changes.
 set(SBMPD_EMBEDDED_FILES
@@ -24,6 +24,7 @@ add_custom_command(
   COMMENT "Embedding project data files"
   VERBATIM)
 add_library(sbmpd_core STATIC ${SBMPD_CORE_SOURCES} ${SBMPD_EMBEDDED_SOURCE})
+set_target_properties(sbmpd_core PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
 # Hot float kernels: let sqrt vectorise (no errno) and unroll.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matrix.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
@@ -54,4 +55,17 @@ if(SBMPD_BENCHES)
   add_executable(sbmpd_bench ${SBMPD_BENCHES})
   target_link_libraries(sbmpd_bench PRIVATE sbmpd_core benchmark::benchmark benchmark::benchmark_main)
   set_target_properties(sbmpd_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()
+
+# `import sbmpd`: Python bindings over the pipeline layer (pybind11 from Debian), for Debian's
+# Python (the one with numpy): build/python/sbmpd*.so, used with PYTHONPATH=build/python.
+set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the bindings are built for")
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG)
+if(pybind11_FOUND AND Python3_FOUND)
+  pybind11_add_module(sbmpd_python NO_EXTRAS ${CMAKE_CURRENT_SOURCE_DIR}/python/sbmpd_module.cc)
+  target_link_libraries(sbmpd_python PRIVATE sbmpd_core)
+  set_target_properties(sbmpd_python PROPERTIES OUTPUT_NAME sbmpd LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+else()
+  message(STATUS "pybind11 or Python 3 development files not found: no Python bindings")
 endif()

@@ -14,6 +14,7 @@
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/io/npy.h"
+#include "core/pipeline/options.h"
 
 namespace sbmpd::cli {
 namespace {
@@ -45,7 +46,6 @@ nlohmann::json Counts(const ProtocolRoc& p) {
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
   const double threshold = config.evaluation.tgt_threshold, strict_m = config.evaluation.strict_m;
-  const int64_t exclude_band = o.exclude_band >= 0 ? o.exclude_band : 2 * static_cast<int64_t>(config.similarity.window_m);
   const MatrixRM score = ReadNpyMatrix(o.score);
   const MatrixRM truth = ReadNpyMatrix(o.truth);
   if (score.rows() != truth.rows() || score.cols() != truth.cols()) {
@@ -62,11 +62,8 @@ int Run(const Options& o) {
     throw Error(o.blocks, "clips cover " + std::to_string(blocks.back().end) + " frames but " + o.score + " has " +
                               std::to_string(score.rows()));
   }
-  ProtocolOptions po;
-  po.threshold = threshold;
-  po.truth_is_metres = o.truth_is_metres;
-  po.strict_m = strict_m;
-  po.exclude_band = exclude_band;
+  const ProtocolOptions po = ToProtocolOptions(config, o.truth_is_metres, o.exclude_band);
+  const int64_t exclude_band = po.exclude_band;
   ProtocolReport r;
   try {
     r = EvaluateProtocols(score, truth, blocks, po);

@@ -81,35 +81,45 @@ std::vector<ConfigField> ConfigFields(StudyConfig& c) {
   auto& m = c.matching;
   auto& e = c.evaluation;
   auto& x = c.export_;
+  // A field: its TOML place, its storage and (numbers) its closed range.
+  const auto F = [](const char* section, const char* key, ConfigFieldRef ref, double min = 0, double max = 0) {
+    ConfigField f;
+    f.section = section;
+    f.key = key;
+    f.ref = ref;
+    f.min = min;
+    f.max = max;
+    return f;
+  };
   std::vector<ConfigField> fields = {
-      {"triangulation", "min_confidence", &t.min_confidence, 0, 1},
-      {"triangulation", "min_views", &t.min_views, 2, 1000},
-      {"triangulation", "max_reprojection_px", &t.max_reprojection_px, 0, 1e6},
-      {"triangulation", "weight_by_confidence", &t.weight_by_confidence},
-      {"triangulation", "max_gap", &t.max_gap, 0, 1000000},
-      {"triangulation", "association_px", &t.association_px, 1e-6, 1e6},
-      {"triangulation", "acquisition_radius_m", &t.acquisition_radius_m, 0, 1e6},
-      {"triangulation", "model", &t.model},
-      {"triangulation", "fps", &t.fps, 1e-3, 1e4},
-      {"similarity", "window_m", &s.window_m, 0, 100},
-      {"similarity", "align", &s.align},
-      {"similarity", "min_common_joints", &s.min_common_joints, 1, 25},
-      {"similarity", "joint_weights", &s.joint_weights},
-      {"matching", "threshold", &m.threshold, 0, 1},
-      {"matching", "max_mean_joint_m", &m.max_mean_joint_m, 0, 10},
-      {"matching", "loop_min_s", &m.loop_min_s, 0, 1e6},
-      {"matching", "loop_max_s", &m.loop_max_s, 0, 1e6},
-      {"matching", "blend_margin", &m.blend_margin, 0, 1000000},
-      {"matching", "cost_per_frame", &m.cost_per_frame, 0, 1e12},
-      {"evaluation", "tgt_window_m", &e.tgt_window_m, 0, 100},
-      {"evaluation", "tgt_threshold", &e.tgt_threshold, 0, 1},
-      {"evaluation", "strict_m", &e.strict_m, 1e-9, 10},
-      {"export", "rig", &x.rig},
-      {"export", "cameras", &x.cameras, 0, 100000},
-      {"export", "noise", &x.noise},
-      {"export", "noise_scale", &x.noise_scale, 0, 1000},
-      {"export", "avatar", &x.avatar},
-      {"export", "fps", &x.fps, 1e-3, 1e4},
+      F("triangulation", "min_confidence", &t.min_confidence, 0, 1),
+      F("triangulation", "min_views", &t.min_views, 2, 1000),
+      F("triangulation", "max_reprojection_px", &t.max_reprojection_px, 0, 1e6),
+      F("triangulation", "weight_by_confidence", &t.weight_by_confidence),
+      F("triangulation", "max_gap", &t.max_gap, 0, 1000000),
+      F("triangulation", "association_px", &t.association_px, 1e-6, 1e6),
+      F("triangulation", "acquisition_radius_m", &t.acquisition_radius_m, 0, 1e6),
+      F("triangulation", "model", &t.model),
+      F("triangulation", "fps", &t.fps, 1e-3, 1e4),
+      F("similarity", "window_m", &s.window_m, 0, 100),
+      F("similarity", "align", &s.align),
+      F("similarity", "min_common_joints", &s.min_common_joints, 1, 25),
+      F("similarity", "joint_weights", &s.joint_weights),
+      F("matching", "threshold", &m.threshold, 0, 1),
+      F("matching", "max_mean_joint_m", &m.max_mean_joint_m, 0, 10),
+      F("matching", "loop_min_s", &m.loop_min_s, 0, 1e6),
+      F("matching", "loop_max_s", &m.loop_max_s, 0, 1e6),
+      F("matching", "blend_margin", &m.blend_margin, 0, 1000000),
+      F("matching", "cost_per_frame", &m.cost_per_frame, 0, 1e12),
+      F("evaluation", "tgt_window_m", &e.tgt_window_m, 0, 100),
+      F("evaluation", "tgt_threshold", &e.tgt_threshold, 0, 1),
+      F("evaluation", "strict_m", &e.strict_m, 1e-9, 10),
+      F("export", "rig", &x.rig),
+      F("export", "cameras", &x.cameras, 0, 100000),
+      F("export", "noise", &x.noise),
+      F("export", "noise_scale", &x.noise_scale, 0, 1000),
+      F("export", "avatar", &x.avatar),
+      F("export", "fps", &x.fps, 1e-3, 1e4),
   };
   for (ConfigField& f : fields) {
     const auto it = FieldHelp().find(f.name());

@@ -40,6 +40,15 @@ CutSearchOptions ToCutSearchOptions(const StudyConfig& c) {
   return o;
 }
 
+ProtocolOptions ToProtocolOptions(const StudyConfig& c, bool strict, int64_t exclude_band) {
+  ProtocolOptions o;
+  o.threshold = c.evaluation.tgt_threshold;
+  o.truth_is_metres = strict;
+  o.strict_m = c.evaluation.strict_m;
+  o.exclude_band = exclude_band >= 0 ? exclude_band : 2 * static_cast<int64_t>(c.similarity.window_m);
+  return o;
+}
+
 LoopOptions ToLoopOptions(const MatchingConfig& c, double fps, int top) {
   LoopOptions o;
   o.min_frames = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(c.loop_min_s * fps - 1e-9)));

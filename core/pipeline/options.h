@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "core/config/study_config.h"
+#include "core/evaluation/protocols.h"
 #include "core/triangulation/person_association.h"
 #include "core/matching/loops.h"
 #include "core/matching/match_points.h"
@@ -22,6 +23,11 @@ DistanceOptions ToDistanceOptions(const SimilarityConfig& c);
 // The cut search of method.md section 7: the similarity's window and distance, the matching's
 // thresholds.
 CutSearchOptions ToCutSearchOptions(const StudyConfig& c);
+// The ROC protocols of method.md sections 6 and 6b: the poster's (normalised truth below
+// evaluation.tgt_threshold) or, with `strict`, the truth in metres below evaluation.strict_m; the
+// off-band protocols leave out |i - j| <= `exclude_band`, by default (< 0) 2m of the detector.
+ProtocolOptions ToProtocolOptions(const StudyConfig& c, bool strict, int64_t exclude_band = -1);
+
 // Loop lengths in frames at `fps` (the shortest loop is at least one frame); `top` loops per clip.
 LoopOptions ToLoopOptions(const MatchingConfig& c, double fps, int top);
 

@@ -1,0 +1,270 @@
+// `import sbmpd`: Python bindings over the pipeline layer (core/pipeline/), on numpy arrays.
+// Every function takes the study config the CLI takes: `config` (a sbmpd.toml-format file, laid
+// over the defaults) and `overrides` ({"similarity": {"window_m": 3}, ...}, laid over that), so a
+// notebook computes exactly what the commands compute. Errors are sbmpd.Error (a ValueError) with
+// the CLI's one-line message.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/camera/calibration.h"
+#include "core/config/study_config.h"
+#include "core/evaluation/protocols.h"
+#include "core/groundtruth/tgt.h"
+#include "core/groundtruth/vertices.h"
+#include "core/io/error.h"
+#include "core/keypoints/keypoint_folder.h"
+#include "core/keypoints/keypoint_model.h"
+#include "core/matching/clip_set.h"
+#include "core/matching/composition.h"
+#include "core/matching/motion_graph.h"
+#include "core/matching/playlist.h"
+#include "core/pipeline/compare.h"
+#include "core/pipeline/options.h"
+#include "core/skeleton/gaps.h"
+#include "core/skeleton/skeleton.h"
+#include "core/triangulation/sequence.h"
+
+namespace py = pybind11;
+
+namespace sbmpd {
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// The config a call asks for: defaults, or `path` laid over them, then `overrides`.
+StudyConfig Resolve(const std::string& path, const py::dict& overrides) {
+  StudyConfig c = path.empty() ? DefaultStudyConfig() : LoadStudyConfig(path);
+  if (overrides.empty()) return c;
+  std::vector<ConfigField> fields = ConfigFields(c);
+  for (const auto& [section_obj, keys_obj] : overrides) {
+    const std::string section = py::str(section_obj);
+    if (!py::isinstance<py::dict>(keys_obj)) throw Error("overrides", "'" + section + "' must map keys to values");
+    for (const auto& [key_obj, value] : keys_obj.cast<py::dict>()) {
+      const std::string name = section + "." + std::string(py::str(key_obj));
+      bool found = false;
+      for (ConfigField& f : fields) {
+        if (f.name() != name) continue;
+        found = true;
+        try {
+          std::visit([&](auto* target) { *target = value.cast<std::remove_pointer_t<decltype(target)>>(); }, f.ref);
+        } catch (const py::cast_error&) {
+          throw Error("overrides", name + ": wrong type");
+        }
+      }
+      if (!found) throw Error("overrides", "unknown key " + name);
+    }
+  }
+  CheckStudyConfig(c, "overrides");
+  c.source += " + overrides";
+  return c;
+}
+
+py::object Json(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+py::object Json(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+
+// frames x 25 x 3 (NaN = missing) <-> poses.
+py::array_t<double> PosesArray(const std::vector<Pose>& poses) {
+  py::array_t<double> out({static_cast<py::ssize_t>(poses.size()), static_cast<py::ssize_t>(kNumJoints),
+                           static_cast<py::ssize_t>(3)});
+  auto m = out.mutable_unchecked<3>();
+  for (size_t f = 0; f < poses.size(); ++f)
+    for (int j = 0; j < kNumJoints; ++j)
+      for (int k = 0; k < 3; ++k) m(f, j, k) = poses[f][j][k];
+  return out;
+}
+
+std::vector<Pose> Poses(const Array& a, const char* what) {
+  if (a.ndim() != 3 || a.shape(1) != kNumJoints || a.shape(2) != 3)
+    throw Error(what, "expected an array of shape (frames, 25, 3)");
+  auto m = a.unchecked<3>();
+  std::vector<Pose> poses(static_cast<size_t>(a.shape(0)));
+  for (py::ssize_t f = 0; f < a.shape(0); ++f)
+    for (int j = 0; j < kNumJoints; ++j) poses[f][j] = Eigen::Vector3d(m(f, j, 0), m(f, j, 1), m(f, j, 2));
+  return poses;
+}
+
+py::array_t<double> MatrixArray(const MatrixRM& m) {
+  py::array_t<double> out({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
+  std::copy(m.data(), m.data() + m.size(), out.mutable_data());
+  return out;
+}
+
+MatrixRM Matrix(const Array& a, const char* what) {
+  if (a.ndim() != 2) throw Error(what, "expected a 2-D array");
+  MatrixRM m(a.shape(0), a.shape(1));
+  std::copy(a.data(), a.data() + m.size(), m.data());
+  return m;
+}
+
+py::list CutsList(const CutSearchResult& r) {
+  py::list out;
+  for (const ClipCut& c : r.cuts) {
+    py::dict d;
+    d["from_clip"] = c.from_clip;
+    d["from"] = c.from_frame;
+    d["to_clip"] = c.to_clip;
+    d["to"] = c.to_frame;
+    d["cost"] = c.cost;
+    d["distance_m"] = c.distance_m;
+    out.append(d);
+  }
+  return out;
+}
+
+}  // namespace
+}  // namespace sbmpd
+
+PYBIND11_MODULE(sbmpd, m) {
+  using namespace sbmpd;
+  m.doc() = "sbmpd: skeleton-based match point detection (the C++ pipeline on numpy arrays)";
+  m.attr("__version__") = SBMPD_VERSION;
+  static py::exception<Error> error(m, "Error", PyExc_ValueError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Error& e) {
+      error(e.what());
+    }
+  });
+
+  m.def("config", [](const std::string& path, const py::dict& overrides) {
+        return Json(StudyConfigJson(Resolve(path, overrides)));
+      }, py::arg("config") = "", py::arg("overrides") = py::dict(),
+      "The resolved study config as a dict (sbmpd.toml's defaults, `config` and `overrides` laid over them).");
+
+  m.def("read_skeleton", [](const std::filesystem::path& path) { return PosesArray(ReadSkeletonCsv(path).poses); },
+        py::arg("path"), "A skeleton CSV as an array (frames, 25, 3), metres, NaN = missing.");
+
+  m.def("write_skeleton", [](const std::filesystem::path& path, const Array& joints) {
+        SkeletonSequence s;
+        s.poses = Poses(joints, "joints");
+        for (size_t f = 0; f < s.poses.size(); ++f) s.frame_numbers.push_back(static_cast<long long>(f));
+        WriteSkeletonCsv(path, s);
+      }, py::arg("path"), py::arg("joints"), "Writes (frames, 25, 3) as a skeleton CSV (frames numbered from 0).");
+
+  m.def("triangulate", [](const std::filesystem::path& calibration, const std::filesystem::path& keypoints,
+                          const std::string& config, const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        const auto cameras = ReadCalibrationToml(calibration);
+        const KeypointModel model = LoadKeypointModel(c.triangulation.model);
+        const KeypointFolder folder = ScanKeypointFolder(keypoints, cameras);
+        SequenceTriangulation r;
+        {
+          py::gil_scoped_release release;
+          r = TriangulateKeypointFolder(cameras, folder, ToTriangulationOptions(c.triangulation), nullptr, &model,
+                                        ToAssociationOptions(c.triangulation));
+          FillGaps(&r.skeleton, c.triangulation.max_gap);
+        }
+        return PosesArray(r.skeleton.poses);
+      }, py::arg("calibration"), py::arg("keypoints"), py::arg("config") = "", py::arg("overrides") = py::dict(),
+      "OpenPose JSON folders + calibration -> (frames, 25, 3), as `sbmpd triangulate` (gaps filled).");
+
+  m.def("similarity", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
+                         const std::string& config, const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        const std::vector<Pose> pa = Poses(a, "a");
+        std::vector<Pose> pb;
+        if (b) pb = Poses(*b, "b");
+        Comparison cmp;
+        {
+          py::gil_scoped_release release;
+          cmp = CompareSkeletons(pa, b ? &pb : nullptr, clips, c);
+        }
+        return py::make_tuple(MatrixArray(cmp.filtered), cmp.max_filtered_m);
+      }, py::arg("a"), py::arg("b") = py::none(), py::arg("clips") = std::vector<int64_t>{},
+      py::arg("config") = "", py::arg("overrides") = py::dict(),
+      "(S', max S'): the filtered aligned distance (metres), as `sbmpd similarity`; `clips` = frame counts of "
+      "clips concatenated in `a` (the filter runs per block).");
+
+  m.def("match_points", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
+                           const std::string& config, const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        const std::vector<Pose> pa = Poses(a, "a");
+        std::vector<Pose> pb;
+        if (b) pb = Poses(*b, "b");
+        CutSearchResult r;
+        {
+          py::gil_scoped_release release;
+          r = FindCuts(CompareSkeletons(pa, b ? &pb : nullptr, clips, c), c);
+        }
+        return CutsList(r);
+      }, py::arg("a"), py::arg("b") = py::none(), py::arg("clips") = std::vector<int64_t>{},
+      py::arg("config") = "", py::arg("overrides") = py::dict(),
+      "The cuts of `sbmpd matchpoints`: dicts with from_clip, from, to_clip, to, cost, distance_m.");
+
+  m.def("tgt", [](const std::vector<std::filesystem::path>& vertices_npy, const std::string& config,
+                  const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        std::vector<VertexSequence> seqs;
+        std::vector<std::string> names;
+        std::vector<int64_t> frames;
+        for (const auto& p : vertices_npy) {
+          seqs.push_back(ReadVerticesNpy(p));
+          names.push_back(p.string());
+          frames.push_back(seqs.back().frames);
+        }
+        TemporalGroundTruth t;
+        {
+          py::gil_scoped_release release;
+          t = ComputeTgt(Concatenate(seqs, names), frames, c.evaluation.tgt_window_m);
+        }
+        return py::make_tuple(MatrixArray(t.normalized), MatrixArray(t.metres));
+      }, py::arg("vertices"), py::arg("config") = "", py::arg("overrides") = py::dict(),
+      "(normalised TGT, TGT in metres) of vertices.npy files concatenated, as `sbmpd tgt`.");
+
+  m.def("auc", [](const Array& score, const Array& truth, const std::vector<int64_t>& clips, bool strict,
+                  const std::string& config, const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        const MatrixRM s = Matrix(score, "score"), t = Matrix(truth, "truth");
+        std::vector<ClipBlock> blocks;
+        int64_t begin = 0;
+        for (size_t k = 0; k < clips.size(); ++k) {
+          blocks.push_back({"clip" + std::to_string(k), begin, begin + clips[k]});
+          begin += clips[k];
+        }
+        if (blocks.empty()) blocks = SingleBlock(s.rows());
+        const ProtocolReport r = EvaluateProtocols(s, t, blocks, ToProtocolOptions(c, strict), false);
+        py::dict d;
+        d["all_pairs"] = r.all_pairs.roc.auc;
+        d["self_similarity"] = r.self_similarity.roc.auc;
+        d["self_similarity_off_band"] = r.self_similarity_off_band.roc.auc;
+        py::list per;
+        for (const auto& name : r.clip_order) per.append(r.per_clip.at(name).roc.auc);
+        d["per_clip"] = per;
+        return d;
+      }, py::arg("score"), py::arg("truth"), py::arg("clips") = std::vector<int64_t>{}, py::arg("strict") = false,
+      py::arg("config") = "", py::arg("overrides") = py::dict(),
+      "Exact AUCs of `sbmpd roc` (poster protocol, or strict: truth in metres).");
+
+  m.def("graph", [](const std::vector<std::string>& csvs, const std::string& clip_set, const std::string& config,
+                    const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        const ClipSet set = LoadClips(csvs, clip_set, c.triangulation.fps);
+        return Json(MotionGraphJson(BuildMotionGraph(set, ToCutSearchOptions(c))));
+      }, py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "", py::arg("config") = "",
+      py::arg("overrides") = py::dict(), "The motion graph of `sbmpd graph` as a dict.");
+
+  m.def("compose", [](const std::string& script, const std::vector<std::string>& csvs, const std::string& clip_set,
+                      const std::string& config, const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        const ClipSet set = LoadClips(csvs, clip_set, c.triangulation.fps);
+        const CutSearchResult found = FindCutsInClipSet(set, ToCutSearchOptions(c));
+        ComposeOptions opt;
+        opt.blend_margin_frames = c.matching.blend_margin;
+        const Playlist p = Compose(set, found.cuts, ParseScript(script), opt, script);
+        py::dict d;
+        d["playlist"] = Json(PlaylistJson(p));
+        d["meshing_cost"] = Json(MeshingCostJson(ComputeMeshingCost(p, c.matching.cost_per_frame)));
+        return d;
+      }, py::arg("script"), py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "",
+      py::arg("config") = "", py::arg("overrides") = py::dict(),
+      "The cheapest playlist of `sbmpd compose` and its meshing cost.");
+}

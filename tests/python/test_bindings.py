@@ -1,0 +1,116 @@
+"""`import sbmpd` against the sbmpd commands on one synthetic capture (no Blender).
+
+  test_bindings.py SBMPD_EXE WORK_DIR
+
+Each binding must give exactly what its command gives (same config, same numbers), take the same
+study config (a file and overrides), and raise sbmpd.Error with the command's one-line message.
+"""
+import json
+import os
+import subprocess
+import sys
+import unittest
+
+import numpy as np
+
+import sbmpd
+from sbmpd_harness import testing
+
+exe, work_base = sys.argv[1:3]
+work = testing.run_folder(work_base)
+
+
+def cli(*args):
+    p = subprocess.run([exe] + [str(a) for a in args], capture_output=True, text=True)
+    if p.returncode != 0:
+        raise AssertionError("sbmpd %s: %s" % (" ".join(map(str, args)), p.stderr))
+    return p.stdout
+
+
+def w(*parts):
+    return os.path.join(work, *parts)
+
+
+cli("synth", "-o", w("cap_a"), "--frames", "90", "--cameras", "12", "--seed", "1")
+cli("synth", "-o", w("cap_b"), "--frames", "70", "--cameras", "12", "--seed", "2", "--yaw-deg", "50")
+for name in ("a", "b"):
+    cli("triangulate", "--calib", w("cap_%s" % name, "calibration.toml"), "--keypoints", w("cap_%s" % name, "keypoints"),
+        "-o", w("%s.csv" % name), "-q")
+
+
+class Bindings(unittest.TestCase):
+    def test_config_is_the_commands(self):
+        self.assertEqual(sbmpd.config(), json.loads(cli("config", "--json")))
+        with open(w("study.toml"), "w") as f:
+            f.write("[similarity]\nwindow_m = 3\n")
+        c = sbmpd.config(w("study.toml"), {"matching": {"threshold": 0.2}})
+        self.assertEqual((c["similarity"]["window_m"], c["matching"]["threshold"]), (3, 0.2))
+
+    def test_triangulate_and_skeleton_io(self):
+        joints = sbmpd.triangulate(w("cap_a", "calibration.toml"), w("cap_a", "keypoints"))
+        self.assertEqual(joints.shape, (90, 25, 3))
+        from_csv = sbmpd.read_skeleton(w("a.csv"))
+        # The CSV keeps 10 significant digits (docs/formats.md): below a nanometre here.
+        np.testing.assert_allclose(joints, from_csv, rtol=0, atol=1e-8)
+        sbmpd.write_skeleton(w("copy.csv"), from_csv)
+        np.testing.assert_array_equal(sbmpd.read_skeleton(w("copy.csv")), from_csv)
+
+    def test_similarity_equals_the_command(self):
+        a, b = sbmpd.read_skeleton(w("a.csv")), sbmpd.read_skeleton(w("b.csv"))
+        for extra, kwargs in ((["-m", "3"], {"overrides": {"similarity": {"window_m": 3}}}),
+                              (["--joint-weights", "body-surface"],
+                               {"overrides": {"similarity": {"joint_weights": "body-surface"}}})):
+            cli("similarity", w("a.csv"), w("b.csv"), "-o", w("s.npy"), *extra)
+            S, mx = sbmpd.similarity(a, b, **kwargs)
+            np.testing.assert_array_equal(S, np.load(w("s.npy")))
+            self.assertEqual(mx, np.nanmax(S))
+
+    def test_match_points_equal_the_command(self):
+        a = sbmpd.read_skeleton(w("a.csv"))
+        ref = json.loads(cli("matchpoints", w("a.csv"), "--max-joint-m", "0", "--json"))["cuts"]
+        got = sbmpd.match_points(a, overrides={"matching": {"max_mean_joint_m": 0.0}})
+        self.assertGreater(len(ref), 0)
+        self.assertEqual([(c["from"], c["to"], c["cost"]) for c in got], [(c["from"], c["to"], c["cost"]) for c in ref])
+
+    def test_auc_equals_the_command(self):
+        a = sbmpd.read_skeleton(w("a.csv"))
+        S, mx = sbmpd.similarity(a)
+        score = S / mx
+        truth = np.abs(np.subtract.outer(np.arange(90), np.arange(90))) / 89.0  # a truth to score against
+        np.save(w("score.npy"), score)
+        np.save(w("truth.npy"), truth)
+        ref = json.loads(cli("roc", "--score", w("score.npy"), "--truth", w("truth.npy"), "-o", w("roc"), "--json"))
+        got = sbmpd.auc(score, truth)
+        for k in ("all_pairs", "self_similarity", "self_similarity_off_band"):
+            self.assertEqual(got[k], ref["auc"][k], k)
+
+    def test_graph_and_compose_equal_the_commands(self):
+        g = sbmpd.graph([w("a.csv"), w("b.csv")])
+        cli("graph", w("a.csv"), w("b.csv"), "-o", w("graph.json"))
+        self.assertEqual(g, json.load(open(w("graph.json"))))
+        script = "a -> b"
+        try:
+            ref = json.loads(cli("compose", w("a.csv"), w("b.csv"), "--script", script, "--json"))
+        except AssertionError as e:  # no composable path: the binding must fail the same way
+            with self.assertRaises(sbmpd.Error):
+                sbmpd.compose(script, [w("a.csv"), w("b.csv")])
+            self.assertIn("step", str(e))
+            return
+        got = sbmpd.compose(script, [w("a.csv"), w("b.csv")])
+        self.assertEqual(got["playlist"], ref["playlist"])
+
+    def test_errors_are_the_commands_messages(self):
+        with self.assertRaises(sbmpd.Error) as e:
+            sbmpd.read_skeleton(w("missing.csv"))
+        self.assertIn("missing.csv", str(e.exception))
+        with self.assertRaises(sbmpd.Error) as e:
+            sbmpd.config(overrides={"similarity": {"window": 3}})
+        self.assertIn("unknown key similarity.window", str(e.exception))
+        with self.assertRaises(sbmpd.Error):
+            sbmpd.similarity(np.zeros((4, 24, 3)))
+        with self.assertRaises(ValueError):  # sbmpd.Error is a ValueError
+            sbmpd.config(overrides={"matching": {"threshold": float("nan")}})
+
+
+if __name__ == "__main__":
+    sys.exit(testing.unittest_main(work))
