@@ -26,7 +26,6 @@ numpy) -> files. Frame f of every output is the armature's Blender frame f, i.e.
 """
 
 import argparse
-import hashlib
 import json
 import os
 import shutil
@@ -44,6 +43,7 @@ import numpy as np  # noqa: E402
 import sbmpd_avatar  # noqa: E402
 import sbmpd_bvh  # noqa: E402
 import sbmpd_detections as det  # noqa: E402
+from sbmpd_hashing import sha256_file  # noqa: E402
 import sbmpd_retarget  # noqa: E402
 import sbmpd_rig  # noqa: E402
 
@@ -64,14 +64,6 @@ class Interrupted(Exception):
 
 def _on_signal(signum, frame):
     raise Interrupted(f"interrupted by signal {signum}")
-
-
-def sha256_file(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def rel(path):
@@ -460,7 +452,8 @@ def export(args, tmp):
     t_json = writer.wait()
 
     used = [Path(__file__).resolve()] + [SCRIPT_DIR / f"{m}.py" for m in
-                                         ("sbmpd_bvh", "sbmpd_rig", "sbmpd_avatar", "sbmpd_retarget", "sbmpd_detections")]
+                                         ("sbmpd_bvh", "sbmpd_rig", "sbmpd_avatar", "sbmpd_retarget", "sbmpd_detections",
+                                          "sbmpd_hashing")]
     if args.render:
         used.append(SCRIPT_DIR / "sbmpd_render.py")
     used += [rig_path.resolve(), AVATAR_FILE, PROFILES_FILE, Path(family["path"]).resolve()]

@@ -1,12 +1,5 @@
-"""The one file hash of the harness: hex sha256 of a file's bytes."""
+"""The one file hash: blender_scripts/sbmpd_hashing.py (the export records the same hashes)."""
 
-import hashlib
+from sbmpd_hashing import sha256_file  # (blender_scripts/ is on sys.path: __init__.py)
 
-
-def sha256_file(path):
-    """Hex sha256 of the file at `path`, read in 1 MiB chunks."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+__all__ = ["sha256_file"]
