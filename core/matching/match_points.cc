@@ -37,40 +37,6 @@ double FiniteMax(const MatrixRM& m) {
   return best;
 }
 
-// Local minima of one filtered block (metres), no threshold; appended with raw values.
-void AppendBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip, int window_m,
-                       bool same_clip, std::vector<ClipCut>* out) {
-  LocalMinimaOptions lo;
-  lo.window_m = window_m;
-  lo.below = std::numeric_limits<double>::infinity();
-  lo.band = same_clip ? 2 * window_m : -1;
-  lo.plateau_tolerance = 1e-9 * FiniteMax(filtered);
-  for (const Cut& c : LocalMinima(filtered, lo)) {
-    ClipCut cc;
-    cc.from_clip = from_clip;
-    cc.from_frame = c.from;
-    cc.to_clip = to_clip;
-    cc.to_frame = c.to;
-    cc.distance_m = c.cost;
-    out->push_back(cc);
-  }
-}
-
-CutSearchResult Finish(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options) {
-  CutSearchResult result;
-  result.max_filtered_distance_m = max_value;
-  for (ClipCut& c : raw) {
-    c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
-    if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
-      result.cuts.push_back(c);
-  }
-  std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
-    return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
-           std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);
-  });
-  return result;
-}
-
 }  // namespace
 
 std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
@@ -168,25 +134,72 @@ std::vector<Cut> FindMatchPoints(const MatrixRM& normalized, const MatchPointOpt
   return LocalMinima(normalized, lo);
 }
 
+BlockMinima FindBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip, int window_m, bool same_clip) {
+  BlockMinima out;
+  out.max_filtered_distance_m = FiniteMax(filtered);
+  LocalMinimaOptions lo;
+  lo.window_m = window_m;
+  lo.below = std::numeric_limits<double>::infinity();
+  lo.band = same_clip ? 2 * window_m : -1;
+  lo.plateau_tolerance = 1e-9 * out.max_filtered_distance_m;
+  for (const Cut& c : LocalMinima(filtered, lo)) {
+    ClipCut cc;
+    cc.from_clip = from_clip;
+    cc.from_frame = c.from;
+    cc.to_clip = to_clip;
+    cc.to_frame = c.to;
+    cc.distance_m = c.cost;
+    out.cuts.push_back(cc);
+  }
+  return out;
+}
+
+ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<Pose>* b, int a_clip, int b_clip,
+                                  const CutSearchOptions& options) {
+  ClipPairMinima out;
+  if (a.empty() || (b && b->empty())) return out;
+  const MatrixRM S = b ? DistanceMatrix(a, *b, options.distance) : DistanceMatrix(a, a, options.distance);
+  const MatrixRM F = TemporalFilter(S, options.window_m);
+  out.a_to_b = FindBlockMinima(F, a_clip, b ? b_clip : a_clip, options.window_m, b == nullptr);
+  if (b) {
+    const MatrixRM Ft = F.transpose();
+    out.b_to_a = FindBlockMinima(Ft, b_clip, a_clip, options.window_m, false);
+  }
+  return out;
+}
+
+CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options) {
+  CutSearchResult result;
+  result.max_filtered_distance_m = max_value;
+  for (ClipCut& c : raw) {
+    c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
+    if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
+      result.cuts.push_back(c);
+  }
+  std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
+    return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
+           std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);
+  });
+  return result;
+}
+
 CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>& clips,
                                      const CutSearchOptions& options) {
   std::vector<ClipCut> raw;
   double max_value = 0;
+  auto append = [&](BlockMinima&& block) {
+    max_value = std::max(max_value, block.max_filtered_distance_m);
+    raw.insert(raw.end(), block.cuts.begin(), block.cuts.end());
+  };
   for (size_t p = 0; p < clips.size(); ++p) {
     for (size_t q = p; q < clips.size(); ++q) {
-      if (clips[p]->empty() || clips[q]->empty()) continue;
-      const MatrixRM S = p == q ? DistanceMatrix(*clips[p], *clips[p], options.distance)
-                                : DistanceMatrix(*clips[p], *clips[q], options.distance);
-      const MatrixRM F = TemporalFilter(S, options.window_m);
-      max_value = std::max(max_value, FiniteMax(F));
-      AppendBlockMinima(F, static_cast<int>(p), static_cast<int>(q), options.window_m, p == q, &raw);
-      if (p != q) {
-        const MatrixRM Ft = F.transpose();
-        AppendBlockMinima(Ft, static_cast<int>(q), static_cast<int>(p), options.window_m, false, &raw);
-      }
+      ClipPairMinima pair = FindClipPairMinima(*clips[p], p == q ? nullptr : clips[q], static_cast<int>(p),
+                                               static_cast<int>(q), options);
+      append(std::move(pair.a_to_b));
+      append(std::move(pair.b_to_a));
     }
   }
-  return Finish(std::move(raw), max_value, options);
+  return NormalizeCuts(std::move(raw), max_value, options);
 }
 
 CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int64_t>& row_frames,
@@ -205,12 +218,13 @@ CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int
     for (size_t q = 0; q < col_frames.size(); ++q) {
       if (row_frames[p] == 0 || col_frames[q] == 0) continue;
       const MatrixRM block = filtered.block(row_start[p], col_start[q], row_frames[p], col_frames[q]);
-      max_value = std::max(max_value, FiniteMax(block));
-      AppendBlockMinima(block, static_cast<int>(p), static_cast<int>(q), options.window_m,
-                        same_sequence && p == q, &raw);
+      BlockMinima b = FindBlockMinima(block, static_cast<int>(p), static_cast<int>(q), options.window_m,
+                                      same_sequence && p == q);
+      max_value = std::max(max_value, b.max_filtered_distance_m);
+      raw.insert(raw.end(), b.cuts.begin(), b.cuts.end());
     }
   }
-  return Finish(std::move(raw), max_value, options);
+  return NormalizeCuts(std::move(raw), max_value, options);
 }
 
 }  // namespace sbmpd

@@ -89,6 +89,33 @@ struct CutSearchResult {
 CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>& clips,
                                      const CutSearchOptions& options);
 
+// The raw candidate cuts of one filtered block S' (metres) of clip `from_clip` (rows) against
+// clip `to_clip` (columns): its local minima with no threshold (distance_m = S', cost 0; the
+// band |i - j| <= 2m left out when `same_clip`), and the block's largest finite S'. These are
+// what FindCutsBetweenClips and FindCutsInBlocks collect per block before NormalizeCuts; a take
+// library stores them per take pair (core/library/library.h).
+struct BlockMinima {
+  std::vector<ClipCut> cuts;           // sorted by (from_frame, to_frame)
+  double max_filtered_distance_m = 0;  // 0 when the block holds no finite value
+};
+BlockMinima FindBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip, int window_m, bool same_clip);
+
+// The raw minima of clip a against clip b and of b against a, from one distance matrix
+// S = DistanceMatrix(a, b) filtered (the b-against-a block is its transpose), as
+// FindCutsBetweenClips computes every pair p < q; with `b` null, a against itself (one block,
+// same-clip band). Either clip empty: no cuts and a maximum of 0.
+struct ClipPairMinima {
+  BlockMinima a_to_b, b_to_a;  // b_to_a is empty when b is null
+};
+ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<Pose>* b, int a_clip, int b_clip,
+                                  const CutSearchOptions& options);
+
+// The cut search's last step: each raw cut's cost = distance_m / max_filtered_distance_m (0 when
+// the maximum is 0), kept when cost < threshold and it passes the mean joint distance criterion;
+// sorted by (from_clip, from_frame, to_clip, to_frame).
+CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_filtered_distance_m,
+                              const CutSearchOptions& options);
+
 // The same over one filtered matrix S' (metres) whose rows are the concatenation of clips of
 // `row_frames` frames and whose columns that of `col_frames` (TemporalFilterBlocks makes it):
 // every block [row clip p] x [column clip q] is searched on its own and the scores are

@@ -204,5 +204,71 @@ TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
   EXPECT_THROW(FindCutsInBlocks(D, {n0, n1 + 1}, {n0, n1 + 1}, true, o), Error);
 }
 
+TEST(MatchPoints, BlockMinimaAreRawAndUnthresholded) {
+  MatrixRM F = Filled(30, 40, 2.0);
+  F(3, 4) = 7.5;   // the block's maximum
+  F(10, 20) = 0.5;  // a deep minimum
+  F(20, 30) = 1.9;  // a shallow one, far above any normalised threshold of 0.3 * 7.5
+  F(0, 39) = std::nan("");
+  const BlockMinima b = FindBlockMinima(F, 3, 5, 2, false);
+  EXPECT_EQ(b.max_filtered_distance_m, 7.5);
+  ASSERT_EQ(b.cuts.size(), 2u);
+  EXPECT_EQ(b.cuts[0].from_clip, 3);
+  EXPECT_EQ(b.cuts[0].to_clip, 5);
+  EXPECT_EQ(b.cuts[0].from_frame, 10);
+  EXPECT_EQ(b.cuts[0].to_frame, 20);
+  EXPECT_EQ(b.cuts[0].distance_m, 0.5);
+  EXPECT_EQ(b.cuts[0].cost, 0.0);
+  EXPECT_EQ(b.cuts[1].from_frame, 20);
+  EXPECT_EQ(b.cuts[1].distance_m, 1.9);
+  // Same clip: the band |i - j| <= 2m holds no cut.
+  MatrixRM G(30, 30);
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) G(i, j) = 2.0 + 0.01 * std::abs(i - j);  // a ramp into the diagonal
+  G(10, 12) = 0.5;
+  G(10, 25) = 0.6;
+  const BlockMinima g = FindBlockMinima(G, 1, 1, 2, true);
+  ASSERT_EQ(g.cuts.size(), 1u);
+  EXPECT_EQ(g.cuts[0].to_frame, 25);
+  // Nothing finite: no cuts, maximum 0.
+  const BlockMinima empty = FindBlockMinima(Filled(5, 5, std::nan("")), 0, 0, 2, false);
+  EXPECT_TRUE(empty.cuts.empty());
+  EXPECT_EQ(empty.max_filtered_distance_m, 0.0);
+}
+
+TEST(MatchPoints, PairMinimaNormalisedGiveTheClipSetSearch) {
+  // Stored per pair and normalised later (a take library's query) = the clip-set search.
+  const auto a = MakeWalkingSkeleton(90, 10, 0.0);
+  const auto b = MakeWalkingSkeleton(70, 0, 1.0);
+  const auto c = MakeWalkingSkeleton(50, 20, 2.0);
+  const std::vector<const std::vector<Pose>*> clips{&a, &b, &c};
+  CutSearchOptions o;
+  o.max_mean_joint_distance_m = 0.08;
+  std::vector<ClipCut> raw;
+  double max_m = 0;
+  for (int p = 0; p < 3; ++p) {
+    for (int q = p; q < 3; ++q) {
+      const ClipPairMinima pm = FindClipPairMinima(*clips[p], p == q ? nullptr : clips[q], p, q, o);
+      if (p == q) EXPECT_TRUE(pm.b_to_a.cuts.empty());
+      EXPECT_EQ(pm.a_to_b.max_filtered_distance_m, p == q ? pm.a_to_b.max_filtered_distance_m : pm.b_to_a.max_filtered_distance_m);
+      for (const BlockMinima* bm : {&pm.a_to_b, &pm.b_to_a}) {
+        max_m = std::max(max_m, bm->max_filtered_distance_m);
+        raw.insert(raw.end(), bm->cuts.begin(), bm->cuts.end());
+      }
+    }
+  }
+  const CutSearchResult expected = FindCutsBetweenClips(clips, o);
+  const CutSearchResult got = NormalizeCuts(raw, max_m, o);
+  ASSERT_FALSE(expected.cuts.empty());
+  EXPECT_EQ(got.max_filtered_distance_m, expected.max_filtered_distance_m);
+  EXPECT_EQ(got.cuts, expected.cuts);
+  // The raw minima hold more than survive the thresholds; an empty clip adds nothing.
+  EXPECT_GT(raw.size(), expected.cuts.size());
+  const std::vector<Pose> none;
+  const ClipPairMinima e = FindClipPairMinima(a, &none, 0, 1, o);
+  EXPECT_TRUE(e.a_to_b.cuts.empty() && e.b_to_a.cuts.empty());
+  EXPECT_EQ(e.a_to_b.max_filtered_distance_m, 0.0);
+}
+
 }  // namespace
 }  // namespace sbmpd
