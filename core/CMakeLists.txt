@@ -23,6 +23,8 @@ add_custom_command(
   COMMENT "Embedding project data files"
   VERBATIM)
 add_library(sbmpd_core STATIC ${SBMPD_CORE_SOURCES} ${SBMPD_EMBEDDED_SOURCE})
+# The take library (core/library/) is an SQLite database: Debian's libsqlite3-dev.
+find_package(SQLite3 REQUIRED)
 # Hot float kernels: let sqrt vectorise (no errno) and unroll.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matrix.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
@@ -30,7 +32,7 @@ target_include_directories(sbmpd_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(sbmpd_core PRIVATE -Wall -Wextra)
 target_compile_definitions(sbmpd_core PUBLIC SBMPD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sbmpd_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  tomlplusplus::tomlplusplus simdjson::simdjson TinyGLTF::TinyGLTF Threads::Threads)
+  tomlplusplus::tomlplusplus simdjson::simdjson TinyGLTF::TinyGLTF Threads::Threads SQLite::SQLite3)
 
 # The executable: a thin CLI, one file per subcommand (self-registering, see cli/command.h).
 file(GLOB SBMPD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)

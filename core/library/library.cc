@@ -1,0 +1,548 @@
+#include "core/library/library.h"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "core/io/error.h"
+#include "core/io/parallel.h"
+#include "core/library/sha256.h"
+#include "core/pipeline/options.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+namespace {
+
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the library's blobs are little-endian");
+
+constexpr const char* kFormat = "sbmpd-take-library";
+constexpr const char* kVersion = "1";
+
+constexpr const char* kSchema = R"sql(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE takes(
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  skeleton TEXT NOT NULL,
+  sha256 TEXT NOT NULL,
+  frames INTEGER NOT NULL,
+  fps REAL NOT NULL,
+  labels TEXT NOT NULL);
+CREATE TABLE skeletons(take INTEGER PRIMARY KEY REFERENCES takes(id), poses BLOB NOT NULL);
+CREATE TABLE blocks(
+  from_take INTEGER NOT NULL REFERENCES takes(id),
+  to_take INTEGER NOT NULL REFERENCES takes(id),
+  max_filtered_m REAL NOT NULL,
+  min_m REAL,
+  minima_count INTEGER NOT NULL,
+  minima BLOB NOT NULL,
+  UNIQUE(from_take, to_take));
+)sql";
+
+// One raw minimum in a block's blob: from_frame, to_frame (int32), distance_m (float64).
+constexpr size_t kMinimumBytes = 16;
+
+// A prepared statement, finalised on scope exit; errors name the library file.
+class Statement {
+ public:
+  Statement(sqlite3* db, const std::string& where, const char* sql) : db_(db), where_(where) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) Fail("prepare");
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& Bind(int k, int64_t v) { return Check(sqlite3_bind_int64(stmt_, k, v)); }
+  Statement& Bind(int k, double v) { return Check(sqlite3_bind_double(stmt_, k, v)); }
+  Statement& Bind(int k, const std::string& v) {
+    return Check(sqlite3_bind_text(stmt_, k, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
+  }
+  Statement& BindBlob(int k, const std::string& v) {
+    return Check(sqlite3_bind_blob64(stmt_, k, v.data(), v.size(), SQLITE_STATIC));
+  }
+  Statement& BindNull(int k) { return Check(sqlite3_bind_null(stmt_, k)); }
+
+  // True while a row is available.
+  bool Step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc != SQLITE_DONE) Fail("step");
+    return false;
+  }
+  void Run() {
+    while (Step()) {
+    }
+    Reset();
+  }
+  void Reset() {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+  }
+  int64_t Int(int c) const { return sqlite3_column_int64(stmt_, c); }
+  double Real(int c) const { return sqlite3_column_double(stmt_, c); }
+  bool Null(int c) const { return sqlite3_column_type(stmt_, c) == SQLITE_NULL; }
+  std::string Text(int c) const {
+    const auto* p = sqlite3_column_text(stmt_, c);
+    return p ? std::string(reinterpret_cast<const char*>(p), sqlite3_column_bytes(stmt_, c)) : std::string();
+  }
+  std::pair<const char*, size_t> Blob(int c) const {
+    const void* p = sqlite3_column_blob(stmt_, c);
+    return {static_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(stmt_, c))};
+  }
+
+ private:
+  Statement& Check(int rc) {
+    if (rc != SQLITE_OK) Fail("bind");
+    return *this;
+  }
+  [[noreturn]] void Fail(const char* what) const {
+    throw Error(where_, std::string("database error (") + what + "): " + sqlite3_errmsg(db_));
+  }
+  sqlite3* db_;
+  std::string where_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+void Exec(sqlite3* db, const std::string& where, const char* sql) {
+  char* message = nullptr;
+  if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+    const std::string m = message ? message : sqlite3_errmsg(db);
+    sqlite3_free(message);
+    throw Error(where, "database error: " + m);
+  }
+}
+
+// A transaction rolled back unless committed (an exception, a kill: the state before it).
+class Transaction {
+ public:
+  Transaction(sqlite3* db, const std::string& where, bool write) : db_(db), where_(where) {
+    Exec(db, where, write ? "BEGIN IMMEDIATE" : "BEGIN");
+  }
+  ~Transaction() {
+    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  void Commit() {
+    Exec(db_, where_, "COMMIT");
+    done_ = true;
+  }
+
+ private:
+  sqlite3* db_;
+  std::string where_;
+  bool done_ = false;
+};
+
+std::string SimilarityJson(const StudyConfig& config) { return StudyConfigJson(config)["similarity"].dump(); }
+
+nlohmann::json LabelsJson(const std::map<std::string, std::vector<FrameRange>>& labels) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, ranges] : labels)
+    for (const FrameRange& r : ranges) j[name].push_back({r.first, r.last});
+  return j;
+}
+
+std::map<std::string, std::vector<FrameRange>> ParseLabels(const std::string& text) {
+  std::map<std::string, std::vector<FrameRange>> labels;
+  const nlohmann::json j = nlohmann::json::parse(text);
+  for (const auto& [name, ranges] : j.items())
+    for (const auto& r : ranges) labels[name].push_back({r[0].get<int64_t>(), r[1].get<int64_t>()});
+  return labels;
+}
+
+std::string PosesBlob(const std::vector<Pose>& poses) {
+  std::string blob(poses.size() * kNumJoints * 3 * sizeof(double), '\0');
+  char* out = blob.data();
+  for (const Pose& p : poses)
+    for (const Eigen::Vector3d& joint : p) {
+      std::memcpy(out, joint.data(), 3 * sizeof(double));
+      out += 3 * sizeof(double);
+    }
+  return blob;
+}
+
+std::vector<Pose> PosesFromBlob(const char* data, size_t bytes, int64_t frames, const std::string& where) {
+  constexpr size_t kPoseBytes = kNumJoints * 3 * sizeof(double);
+  if (bytes != static_cast<size_t>(frames) * kPoseBytes)
+    throw Error(where, "stored skeleton has " + std::to_string(bytes) + " bytes, expected " +
+                           std::to_string(frames) + " frames of " + std::to_string(kPoseBytes));
+  std::vector<Pose> poses(static_cast<size_t>(frames));
+  for (Pose& p : poses)
+    for (Eigen::Vector3d& joint : p) {
+      std::memcpy(joint.data(), data, 3 * sizeof(double));
+      data += 3 * sizeof(double);
+    }
+  return poses;
+}
+
+std::string MinimaBlob(const std::vector<ClipCut>& cuts) {
+  std::string blob(cuts.size() * kMinimumBytes, '\0');
+  char* out = blob.data();
+  for (const ClipCut& c : cuts) {
+    const int32_t from = static_cast<int32_t>(c.from_frame), to = static_cast<int32_t>(c.to_frame);
+    std::memcpy(out, &from, 4);
+    std::memcpy(out + 4, &to, 4);
+    std::memcpy(out + 8, &c.distance_m, 8);
+    out += kMinimumBytes;
+  }
+  return blob;
+}
+
+std::vector<LibraryTake> ReadTakes(sqlite3* db, const std::string& where) {
+  Statement s(db, where, "SELECT id, name, skeleton, sha256, frames, fps, labels FROM takes ORDER BY id");
+  std::vector<LibraryTake> takes;
+  while (s.Step()) {
+    LibraryTake t;
+    t.id = s.Int(0);
+    t.name = s.Text(1);
+    t.skeleton_path = s.Text(2);
+    t.sha256 = s.Text(3);
+    t.frames = s.Int(4);
+    t.fps = s.Real(5);
+    t.labels = ParseLabels(s.Text(6));
+    takes.push_back(std::move(t));
+  }
+  return takes;
+}
+
+// Throws naming the take when its CSV is missing or no longer has the recorded SHA-256.
+void VerifyChecksums(const std::vector<LibraryTake>& takes, const std::string& where) {
+  std::vector<std::string> problems(takes.size());
+  ParallelFor(0, static_cast<int64_t>(takes.size()), [&](int64_t k) {
+    const LibraryTake& t = takes[k];
+    std::string sha;
+    try {
+      sha = Sha256FileHex(t.skeleton_path);
+    } catch (const Error&) {
+      problems[k] = "take '" + t.name + "': cannot read its skeleton " + t.skeleton_path.string();
+      return;
+    }
+    if (sha != t.sha256)
+      problems[k] = "take '" + t.name + "': its skeleton " + t.skeleton_path.string() +
+                    " changed since it was added (SHA-256 " + sha.substr(0, 12) + "..., recorded " +
+                    t.sha256.substr(0, 12) + "...); re-add it with --replace";
+  });
+  for (const std::string& p : problems)
+    if (!p.empty()) throw Error(where, p);
+}
+
+std::string Show(const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
+
+}  // namespace
+
+void TakeLibrary::Create(const std::filesystem::path& path, const StudyConfig& config) {
+  const std::string where = path.string();
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) throw Error(where, "already exists (a library is created once)");
+  // Built under a temporary name and renamed into place: never a half-made library.
+  const std::filesystem::path tmp = path.string() + ".tmp-init";
+  std::filesystem::remove(tmp, ec);
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(tmp.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+  try {
+    if (rc != SQLITE_OK) throw Error(where, std::string("cannot create: ") + (db ? sqlite3_errmsg(db) : "out of memory"));
+    Exec(db, where, "PRAGMA journal_mode=WAL");
+    Exec(db, where, "BEGIN");
+    Exec(db, where, kSchema);
+    Statement meta(db, where, "INSERT INTO meta(key, value) VALUES (?, ?)");
+    for (const auto& [k, v] : std::vector<std::pair<std::string, std::string>>{
+             {"format", kFormat}, {"version", kVersion}, {"similarity", SimilarityJson(config)}}) {
+      meta.Bind(1, k).Bind(2, v);
+      meta.Run();
+    }
+    Exec(db, where, "COMMIT");
+  } catch (...) {
+    sqlite3_close(db);
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+  sqlite3_close(db);
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw Error(where, "cannot create: " + ec.message());
+  }
+}
+
+TakeLibrary::TakeLibrary(const std::filesystem::path& path, bool writable) : path_(path) {
+  const std::string where = path.string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(where, "no take library here (create one with `sbmpd library init`)");
+  const int flags = writable ? SQLITE_OPEN_READWRITE : SQLITE_OPEN_READONLY;
+  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
+    const std::string m = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw Error(where, "cannot open: " + m);
+  }
+  sqlite3_busy_timeout(db_, 120000);  // a concurrent add holds the write lock for seconds
+  // A committed add survives a crash of the machine too, not only of the process.
+  if (writable) sqlite3_exec(db_, "PRAGMA synchronous=FULL", nullptr, nullptr, nullptr);
+  std::string format, version;
+  try {
+    Statement s(db_, where, "SELECT key, value FROM meta WHERE key IN ('format', 'version')");
+    while (s.Step()) (s.Text(0) == "format" ? format : version) = s.Text(1);
+  } catch (const Error&) {
+    format.clear();
+  }
+  if (format != kFormat) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw Error(where, "not an sbmpd take library");
+  }
+  if (version != kVersion) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw Error(where, "take library format version " + version + " (this sbmpd reads version " + kVersion + ")");
+  }
+}
+
+TakeLibrary::~TakeLibrary() { sqlite3_close(db_); }
+
+SimilarityConfig TakeLibrary::Similarity() const {
+  Statement s(db_, path_.string(), "SELECT value FROM meta WHERE key = 'similarity'");
+  if (!s.Step()) throw Error(path_.string(), "no similarity section recorded");
+  const nlohmann::json j = nlohmann::json::parse(s.Text(0));
+  StudyConfig c = DefaultStudyConfig();
+  for (const ConfigField& f : ConfigFields(c)) {
+    if (f.section != "similarity") continue;
+    if (!j.contains(f.key)) throw Error(path_.string(), "recorded similarity lacks " + f.name());
+    std::visit([&](auto* v) { *v = j[f.key].get<std::remove_pointer_t<decltype(v)>>(); }, f.ref);
+  }
+  return c.similarity;
+}
+
+std::vector<LibraryTake> TakeLibrary::Takes() const { return ReadTakes(db_, path_.string()); }
+
+AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const std::function<void()>& before_commit) {
+  const std::string where = path_.string();
+  const std::filesystem::path csv = std::filesystem::absolute(take.skeleton_path).lexically_normal();
+  LibraryTake row;
+  row.name = take.name.empty() ? csv.stem().string() : take.name;
+  row.skeleton_path = csv;
+  row.fps = take.fps;
+  row.labels = take.labels;
+  if (row.name.empty()) throw Error(csv.string(), "empty take name");
+  if (!(take.fps > 0)) throw Error(csv.string(), "fps must be positive");
+  row.sha256 = Sha256FileHex(csv);
+  const std::vector<Pose> poses = ReadSkeletonCsv(csv).poses;
+  row.frames = static_cast<int64_t>(poses.size());
+  if (row.frames == 0) throw Error(csv.string(), "no frames");
+  if (row.frames > std::numeric_limits<int32_t>::max()) throw Error(csv.string(), "too many frames for a take");
+  for (const auto& [label, ranges] : row.labels)
+    for (const FrameRange& r : ranges)
+      if (r.first < 0 || r.last < r.first || r.last >= row.frames)
+        throw Error(csv.string(), "label '" + label + "': range [" + std::to_string(r.first) + ", " +
+                                      std::to_string(r.last) + "] is outside the take's " +
+                                      std::to_string(row.frames) + " frames");
+
+  Transaction txn(db_, where, /*write=*/true);
+  {
+    const nlohmann::json stored = nlohmann::json::parse([&] {
+      Statement s(db_, where, "SELECT value FROM meta WHERE key = 'similarity'");
+      if (!s.Step()) throw Error(where, "no similarity section recorded");
+      return s.Text(0);
+    }());
+    const nlohmann::json given = nlohmann::json::parse(SimilarityJson(config));
+    for (const auto& [key, value] : given.items())
+      if (!stored.contains(key) || stored[key] != value)
+        throw Error(where, "the library was built with similarity." + key + " = " +
+                               (stored.contains(key) ? Show(stored[key]) : "(none)") + " but the config gives " +
+                               Show(value) + " (one library, one similarity: init another library for another)");
+  }
+  std::vector<LibraryTake> takes = ReadTakes(db_, where);
+  AddReport report;
+  int64_t replaced_id = -1;
+  for (const LibraryTake& t : takes) {
+    if (t.name != row.name) continue;
+    if (!take.replace)
+      throw Error(where, "take '" + row.name + "' exists (from " + t.skeleton_path.string() +
+                             "); give --replace to replace it");
+    replaced_id = t.id;
+  }
+  std::vector<LibraryTake> others;
+  for (const LibraryTake& t : takes)
+    if (t.id != replaced_id) others.push_back(t);
+  VerifyChecksums(others, where);
+  row.id = replaced_id >= 0 ? replaced_id : (takes.empty() ? 1 : takes.back().id + 1);
+
+  // The earlier takes' skeletons, as stored when they were added (their CSVs match, checked above).
+  std::vector<std::vector<Pose>> other_poses(others.size());
+  {
+    Statement s(db_, where, "SELECT poses FROM skeletons WHERE take = ?");
+    for (size_t k = 0; k < others.size(); ++k) {
+      s.Bind(1, others[k].id);
+      if (!s.Step()) throw Error(where, "take '" + others[k].name + "': no stored skeleton");
+      const auto [data, bytes] = s.Blob(0);
+      other_poses[k] = PosesFromBlob(data, bytes, others[k].frames, where + ": take '" + others[k].name + "'");
+      s.Reset();
+    }
+  }
+
+  // Blocks: the new take against each other take (the lower id is the distance matrix's rows, as
+  // FindCutsBetweenClips orders a pair) and against itself. In parallel over takes when there are
+  // enough of them, else each distance matrix is parallel; the result is the same either way.
+  CutSearchOptions options = ToCutSearchOptions(config);
+  const int64_t jobs = static_cast<int64_t>(others.size()) + 1;
+  const bool parallel_blocks = jobs >= DefaultThreadCount();
+  if (parallel_blocks) options.distance.threads = 1;
+  struct Block {
+    int64_t from_take, to_take;
+    BlockMinima minima;
+  };
+  std::vector<std::vector<Block>> blocks(static_cast<size_t>(jobs));
+  ParallelFor(
+      0, jobs,
+      [&](int64_t k) {
+        if (k == jobs - 1) {
+          ClipPairMinima self = FindClipPairMinima(poses, nullptr, 0, 0, options);
+          blocks[k].push_back({row.id, row.id, std::move(self.a_to_b)});
+          return;
+        }
+        const int64_t other = others[k].id;
+        const bool other_first = other < row.id;
+        ClipPairMinima pair = other_first ? FindClipPairMinima(other_poses[k], &poses, 0, 1, options)
+                                          : FindClipPairMinima(poses, &other_poses[k], 0, 1, options);
+        const int64_t a = other_first ? other : row.id, b = other_first ? row.id : other;
+        blocks[k].push_back({a, b, std::move(pair.a_to_b)});
+        blocks[k].push_back({b, a, std::move(pair.b_to_a)});
+      },
+      1, parallel_blocks ? 0 : 1);
+
+  if (replaced_id >= 0) {
+    Statement del(db_, where, "DELETE FROM blocks WHERE from_take = ? OR to_take = ?");
+    del.Bind(1, row.id).Bind(2, row.id);
+    del.Run();
+    Statement up(db_, where, "UPDATE takes SET skeleton = ?, sha256 = ?, frames = ?, fps = ?, labels = ? WHERE id = ?");
+    up.Bind(1, row.skeleton_path.string()).Bind(2, row.sha256).Bind(3, row.frames).Bind(4, row.fps);
+    up.Bind(5, LabelsJson(row.labels).dump()).Bind(6, row.id);
+    up.Run();
+  } else {
+    Statement ins(db_, where, "INSERT INTO takes(id, name, skeleton, sha256, frames, fps, labels) VALUES (?, ?, ?, ?, ?, ?, ?)");
+    ins.Bind(1, row.id).Bind(2, row.name).Bind(3, row.skeleton_path.string()).Bind(4, row.sha256);
+    ins.Bind(5, row.frames).Bind(6, row.fps).Bind(7, LabelsJson(row.labels).dump());
+    ins.Run();
+  }
+  {
+    const std::string blob = PosesBlob(poses);
+    Statement sk(db_, where, "INSERT OR REPLACE INTO skeletons(take, poses) VALUES (?, ?)");
+    sk.Bind(1, row.id).BindBlob(2, blob);
+    sk.Run();
+  }
+  Statement ins(db_, where,
+                "INSERT INTO blocks(from_take, to_take, max_filtered_m, min_m, minima_count, minima) VALUES (?, ?, ?, ?, ?, ?)");
+  for (const auto& job : blocks) {
+    for (const Block& b : job) {
+      const std::string blob = MinimaBlob(b.minima.cuts);
+      ins.Bind(1, b.from_take).Bind(2, b.to_take).Bind(3, b.minima.max_filtered_distance_m);
+      if (b.minima.cuts.empty()) ins.BindNull(4);
+      else {
+        double lowest = std::numeric_limits<double>::infinity();
+        for (const ClipCut& c : b.minima.cuts) lowest = std::min(lowest, c.distance_m);
+        ins.Bind(4, lowest);
+      }
+      ins.Bind(5, static_cast<int64_t>(b.minima.cuts.size())).BindBlob(6, blob);
+      ins.Run();
+      ++report.blocks_computed;
+      report.raw_minima += static_cast<int64_t>(b.minima.cuts.size());
+    }
+  }
+  if (before_commit) before_commit();
+  txn.Commit();
+
+  report.take = row;
+  report.replaced = replaced_id >= 0;
+  report.takes = static_cast<int>(others.size()) + 1;
+  report.index = 0;
+  for (const LibraryTake& t : others) report.index += t.id < row.id;
+  return report;
+}
+
+LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_checksums) const {
+  const std::string where = path_.string();
+  LibrarySnapshot snap;
+  snap.similarity = Similarity();
+  {
+    Transaction txn(db_, where, /*write=*/false);
+    snap.takes = ReadTakes(db_, where);
+    std::map<int64_t, int> index;
+    for (size_t k = 0; k < snap.takes.size(); ++k) index[snap.takes[k].id] = static_cast<int>(k);
+    int64_t blocks = 0;
+    {
+      Statement s(db_, where, "SELECT COUNT(*), COALESCE(MAX(max_filtered_m), 0), COALESCE(SUM(minima_count), 0) FROM blocks");
+      s.Step();
+      blocks = s.Int(0);
+      snap.max_filtered_distance_m = s.Real(1);
+      snap.stored_minima = s.Int(2);
+    }
+    const int64_t n = static_cast<int64_t>(snap.takes.size());
+    if (blocks != n * n)
+      throw Error(where, "holds " + std::to_string(blocks) + " take-pair blocks for " + std::to_string(n) +
+                             " takes (expected " + std::to_string(n * n) + "): damaged library");
+    // Only minima that can pass are decoded: slightly above the exact bounds, which
+    // NormalizeCuts then applies.
+    double bound = std::numeric_limits<double>::infinity();
+    if (snap.max_filtered_distance_m > 0) bound = options.threshold * snap.max_filtered_distance_m * (1 + 1e-9);
+    if (options.max_mean_joint_distance_m > 0)
+      bound = std::min(bound, options.max_mean_joint_distance_m * kNumJoints * (1 + 1e-9));
+    Statement s(db_, where,
+                "SELECT from_take, to_take, minima_count, minima FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
+    s.Bind(1, std::isfinite(bound) ? bound : std::numeric_limits<double>::max());
+    while (s.Step()) {
+      const auto from = index.find(s.Int(0)), to = index.find(s.Int(1));
+      if (from == index.end() || to == index.end()) throw Error(where, "a block names a take that is not there: damaged library");
+      const auto [data, bytes] = s.Blob(3);
+      if (bytes != static_cast<size_t>(s.Int(2)) * kMinimumBytes) throw Error(where, "a block's minima are truncated: damaged library");
+      for (size_t off = 0; off < bytes; off += kMinimumBytes) {
+        int32_t f, t;
+        double d;
+        std::memcpy(&f, data + off, 4);
+        std::memcpy(&t, data + off + 4, 4);
+        std::memcpy(&d, data + off + 8, 8);
+        if (!(d <= bound)) continue;
+        ClipCut c;
+        c.from_clip = from->second;
+        c.from_frame = f;
+        c.to_clip = to->second;
+        c.to_frame = t;
+        c.distance_m = d;
+        snap.raw.push_back(c);
+      }
+    }
+    txn.Commit();
+  }
+  if (verify_checksums) VerifyChecksums(snap.takes, where);
+  return snap;
+}
+
+StudyConfig WithSimilarity(const StudyConfig& config, const SimilarityConfig& similarity) {
+  StudyConfig c = config;
+  c.similarity = similarity;
+  return c;
+}
+
+CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOptions& options) {
+  return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options);
+}
+
+ClipSet LibraryClipSet(const LibrarySnapshot& snapshot) {
+  ClipSet set;
+  for (const LibraryTake& t : snapshot.takes) {
+    Clip c;
+    c.name = t.name;
+    c.skeleton_path = t.skeleton_path;
+    c.frames = t.frames;
+    c.fps = t.fps;
+    c.labels = t.labels;
+    set.clips.push_back(std::move(c));
+  }
+  return set;
+}
+
+}  // namespace sbmpd

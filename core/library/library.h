@@ -1,0 +1,109 @@
+// A take library (docs/library.md): an SQLite database of the takes a studio has captured, and of
+// every candidate cut between and within them, kept up to date one take at a time. Per ordered
+// take pair it stores the raw local minima of the filtered distance S' (metres, no threshold) and
+// the pair's largest S' (FindBlockMinima, method.md section 7), so the normalised threshold, whose
+// normaliser is the maximum over the whole library, is applied when the library is read: the cuts
+// of a library are exactly FindCutsBetweenClips over its takes in library order.
+// Adding take N computes only the blocks N x k and k x N (k < N) and N x N, in one transaction
+// (WAL journal: readers see the state before or after an add, never part of one; a crash mid-add
+// leaves the state before it).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/config/study_config.h"
+#include "core/matching/clip_set.h"
+#include "core/matching/match_points.h"
+
+struct sqlite3;
+
+namespace sbmpd {
+
+struct LibraryTake {
+  int64_t id = 0;                        // row id: takes are ordered by it (their clip index)
+  std::string name;
+  std::filesystem::path skeleton_path;   // absolute
+  std::string sha256;                    // of the skeleton CSV when it was added
+  int64_t frames = 0;
+  double fps = 30.0;
+  std::map<std::string, std::vector<FrameRange>> labels;
+};
+
+// A take to add: its skeleton CSV, name (empty: the file stem), frame rate and labels.
+struct NewTake {
+  std::filesystem::path skeleton_path;
+  std::string name;
+  double fps = 30.0;
+  std::map<std::string, std::vector<FrameRange>> labels;
+  bool replace = false;  // a take of that name is replaced (keeping its place) instead of an error
+};
+
+struct AddReport {
+  LibraryTake take;
+  int index = 0;              // the take's place in library order (0-based)
+  int takes = 0;              // takes in the library after the add
+  bool replaced = false;
+  int64_t blocks_computed = 0;  // ordered take pairs computed (2N - 1 for the N-th take)
+  int64_t raw_minima = 0;       // stored raw minima of those blocks
+};
+
+// The state of a library read in one transaction, with the cuts that can pass a threshold.
+struct LibrarySnapshot {
+  std::vector<LibraryTake> takes;      // library order
+  std::vector<ClipCut> raw;            // raw minima (clip index = place in `takes`) that can pass
+  double max_filtered_distance_m = 0;  // over every stored block
+  int64_t stored_minima = 0;           // all raw minima held
+  SimilarityConfig similarity;         // the library's
+};
+
+class TakeLibrary {
+ public:
+  // Creates an empty library at `path` recording `config`'s similarity section. Throws
+  // sbmpd::Error naming the file when it exists or cannot be created.
+  static void Create(const std::filesystem::path& path, const StudyConfig& config);
+
+  // Opens an existing library (read-only unless `writable`). Throws sbmpd::Error naming the file
+  // when it is missing, not a take library, or of another format version.
+  TakeLibrary(const std::filesystem::path& path, bool writable);
+  ~TakeLibrary();
+  TakeLibrary(const TakeLibrary&) = delete;
+  TakeLibrary& operator=(const TakeLibrary&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+  SimilarityConfig Similarity() const;
+  std::vector<LibraryTake> Takes() const;
+
+  // Adds (or with `replace`, replaces) a take and the blocks between it and every take and
+  // itself, in one transaction. `config` must hold the library's similarity section. Every earlier
+  // take's CSV is read and must still match its checksum. `before_commit` (tests) runs after
+  // every row is written, just before COMMIT. Throws sbmpd::Error naming the file on any problem;
+  // the library is then unchanged.
+  AddReport Add(const NewTake& take, const StudyConfig& config, const std::function<void()>& before_commit = {});
+
+  // The library in one read transaction: its takes and the raw minima that can pass `options`'
+  // thresholds (window and distance options are the library's). With `verify_checksums` every
+  // take's CSV must still have its recorded SHA-256 (else sbmpd::Error naming the take).
+  LibrarySnapshot Read(const CutSearchOptions& options, bool verify_checksums) const;
+
+ private:
+  std::filesystem::path path_;
+  sqlite3* db_ = nullptr;
+};
+
+// The study config with `similarity` in place of its own (queries use the library's).
+StudyConfig WithSimilarity(const StudyConfig& config, const SimilarityConfig& similarity);
+
+// The library's cuts under `options`' threshold and mean joint criterion: NormalizeCuts over the
+// snapshot (the same cuts FindCutsBetweenClips gives on the takes in library order).
+CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOptions& options);
+
+// The takes as a clip set (names, frames, fps, labels; skeletons not loaded), for graph / compose.
+ClipSet LibraryClipSet(const LibrarySnapshot& snapshot);
+
+}  // namespace sbmpd

@@ -1,0 +1,236 @@
+#include "core/library/library.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+
+#include "core/io/error.h"
+#include "core/io/test_dirs.h"
+#include "core/library/sha256.h"
+#include "core/pipeline/options.h"
+#include "core/synthetic/synthetic.h"
+
+namespace sbmpd {
+namespace {
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A take's CSV (the synthetic walk, some frames missing joints) and the poses read back from it.
+std::filesystem::path WriteTake(const std::filesystem::path& dir, const std::string& name, int frames, int stand,
+                                double yaw) {
+  SkeletonSequence seq;
+  seq.poses = MakeWalkingSkeleton(frames, stand, yaw);
+  for (size_t f = 0; f < seq.poses.size(); f += 17) seq.poses[f][3] = Eigen::Vector3d::Constant(std::nan(""));
+  for (size_t f = 0; f < seq.poses.size(); ++f) seq.frame_numbers.push_back(static_cast<long long>(f));
+  const auto path = dir / (name + ".csv");
+  WriteSkeletonCsv(path, seq);
+  return path;
+}
+
+CutSearchResult Reference(const std::vector<std::filesystem::path>& csvs, const CutSearchOptions& o) {
+  std::vector<std::vector<Pose>> poses;
+  for (const auto& p : csvs) poses.push_back(ReadSkeletonCsv(p).poses);
+  std::vector<const std::vector<Pose>*> clips;
+  for (const auto& p : poses) clips.push_back(&p);
+  return FindCutsBetweenClips(clips, o);
+}
+
+NewTake Take(const std::filesystem::path& csv) {
+  NewTake t;
+  t.skeleton_path = csv;
+  return t;
+}
+
+TEST(LibrarySha256, KnownVectors) {
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(Sha256Hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  const auto dir = FreshTestDir("library_sha");
+  {
+    std::ofstream f(dir / "million_a");
+    f << std::string(1000000, 'a');
+  }
+  EXPECT_EQ(Sha256FileHex(dir / "million_a"), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  EXPECT_NE(ErrorOf([&] { Sha256FileHex(dir / "missing"); }).find("missing"), std::string::npos);
+}
+
+TEST(Library, CutsEqualTheClipSetSearchAfterEveryAdd) {
+  const auto dir = FreshTestDir("library_cuts");
+  const auto lib = dir / "takes.sbmpdlib";
+  StudyConfig config = DefaultStudyConfig();
+  TakeLibrary::Create(lib, config);
+  const std::vector<std::filesystem::path> csvs = {WriteTake(dir, "t1", 90, 10, 0.0), WriteTake(dir, "t2", 70, 0, 1.0),
+                                                   WriteTake(dir, "t3", 60, 20, 2.5), WriteTake(dir, "t4", 50, 5, 4.0)};
+  std::vector<std::filesystem::path> added;
+  for (size_t k = 0; k < csvs.size(); ++k) {
+    TakeLibrary library(lib, true);
+    const AddReport r = library.Add(Take(csvs[k]), config);
+    added.push_back(csvs[k]);
+    EXPECT_EQ(r.blocks_computed, 2 * static_cast<int64_t>(k) + 1);  // only the new row, column and self
+    EXPECT_EQ(r.index, static_cast<int>(k));
+    EXPECT_EQ(r.take.name, csvs[k].stem().string());
+    EXPECT_EQ(r.take.sha256, Sha256FileHex(csvs[k]));
+    // Several thresholds: the normaliser is the max over every stored block.
+    for (double threshold : {0.3, 0.1, 1.0}) {
+      for (double joint_m : {0.05, 0.0}) {
+        CutSearchOptions o = ToCutSearchOptions(config);
+        o.threshold = threshold;
+        o.max_mean_joint_distance_m = joint_m;
+        const TakeLibrary reader(lib, false);
+        const LibrarySnapshot snap = reader.Read(o, true);
+        const CutSearchResult got = LibraryCuts(snap, o), want = Reference(added, o);
+        ASSERT_EQ(snap.takes.size(), k + 1);
+        EXPECT_EQ(got.max_filtered_distance_m, want.max_filtered_distance_m);
+        EXPECT_EQ(got.cuts, want.cuts) << "after " << k + 1 << " takes, threshold " << threshold;
+        if (k > 0) EXPECT_FALSE(got.cuts.empty());
+      }
+    }
+  }
+  // Replacing take t2 keeps its place; the cuts are those of the set with the new t2.
+  std::filesystem::create_directories(dir / "new");
+  const auto t2b = WriteTake(dir / "new", "t2", 80, 15, 3.0);
+  {
+    TakeLibrary library(lib, true);
+    NewTake t = Take(t2b);
+    EXPECT_NE(ErrorOf([&] { library.Add(t, config); }).find("take 't2' exists"), std::string::npos);
+    t.replace = true;
+    const AddReport r = library.Add(t, config);
+    EXPECT_TRUE(r.replaced);
+    EXPECT_EQ(r.index, 1);
+    EXPECT_EQ(r.blocks_computed, 7);
+  }
+  const CutSearchOptions o = ToCutSearchOptions(config);
+  const LibrarySnapshot snap = TakeLibrary(lib, false).Read(o, true);
+  ASSERT_EQ(snap.takes.size(), 4u);
+  EXPECT_EQ(snap.takes[1].frames, 80);
+  EXPECT_EQ(LibraryCuts(snap, o).cuts, Reference({csvs[0], t2b, csvs[2], csvs[3]}, o).cuts);
+  const ClipSet set = LibraryClipSet(snap);
+  ASSERT_EQ(set.clips.size(), 4u);
+  EXPECT_EQ(set.clips[1].name, "t2");
+  EXPECT_EQ(set.clips[1].frames, 80);
+}
+
+TEST(Library, RefusesAnotherSimilarityAndReportsChangedTakes) {
+  const auto dir = FreshTestDir("library_errors");
+  const auto lib = dir / "takes.sbmpdlib";
+  StudyConfig config = DefaultStudyConfig();
+  EXPECT_NE(ErrorOf([&] { TakeLibrary(lib, false); }).find("no take library here"), std::string::npos);
+  TakeLibrary::Create(lib, config);
+  EXPECT_NE(ErrorOf([&] { TakeLibrary::Create(lib, config); }).find("already exists"), std::string::npos);
+  const auto a = WriteTake(dir, "a", 60, 10, 0.0), b = WriteTake(dir, "b", 50, 0, 1.0);
+  TakeLibrary library(lib, true);
+  NewTake labelled = Take(a);
+  labelled.labels["walk"] = {{10, 59}};
+  library.Add(labelled, config);
+  EXPECT_EQ(library.Takes().at(0).labels.at("walk").at(0), (FrameRange{10, 59}));
+  NewTake bad = Take(b);
+  bad.labels["walk"] = {{10, 50}};
+  EXPECT_NE(ErrorOf([&] { library.Add(bad, config); }).find("outside the take's 50 frames"), std::string::npos);
+  StudyConfig other = config;
+  other.similarity.window_m = 3;
+  const std::string e = ErrorOf([&] { library.Add(Take(b), other); });
+  EXPECT_NE(e.find(lib.string()), std::string::npos) << e;
+  EXPECT_NE(e.find("similarity.window_m = 2 but the config gives 3"), std::string::npos) << e;
+  EXPECT_EQ(library.Takes().size(), 1u);
+  library.Add(Take(b), config);
+  // A take's CSV changed on disk: reading the library names it.
+  {
+    std::ofstream f(a, std::ios::app);
+    f << "\n";
+  }
+  const CutSearchOptions o = ToCutSearchOptions(config);
+  const std::string changed = ErrorOf([&] { library.Read(o, true); });
+  EXPECT_NE(changed.find("take 'a'"), std::string::npos) << changed;
+  EXPECT_NE(changed.find("changed since it was added"), std::string::npos) << changed;
+  EXPECT_NE(ErrorOf([&] { library.Add(Take(WriteTake(dir, "c", 40, 0, 2.0)), config); }).find("take 'a'"),
+            std::string::npos);
+  std::filesystem::remove(a);
+  EXPECT_NE(ErrorOf([&] { library.Read(o, true); }).find("take 'a': cannot read"), std::string::npos);
+  // Not a library.
+  {
+    std::ofstream f(dir / "not.sbmpdlib");
+    f << "hello";
+  }
+  EXPECT_NE(ErrorOf([&] { TakeLibrary(dir / "not.sbmpdlib", false); }).find("not an sbmpd take library"),
+            std::string::npos);
+}
+
+TEST(Library, FailureBeforeCommitLeavesThePreviousState) {
+  const auto dir = FreshTestDir("library_rollback");
+  const auto lib = dir / "takes.sbmpdlib";
+  const StudyConfig config = DefaultStudyConfig();
+  TakeLibrary::Create(lib, config);
+  const auto a = WriteTake(dir, "a", 60, 10, 0.0), b = WriteTake(dir, "b", 50, 0, 1.0);
+  TakeLibrary library(lib, true);
+  library.Add(Take(a), config);
+  const CutSearchOptions o = ToCutSearchOptions(config);
+  const LibrarySnapshot before = library.Read(o, true);
+  EXPECT_THROW(library.Add(Take(b), config, [] { throw Error("injected failure before commit"); }), Error);
+  const LibrarySnapshot after = TakeLibrary(lib, false).Read(o, true);
+  ASSERT_EQ(after.takes.size(), 1u);
+  EXPECT_EQ(after.stored_minima, before.stored_minima);
+  EXPECT_EQ(LibraryCuts(after, o).cuts, LibraryCuts(before, o).cuts);
+  library.Add(Take(b), config);  // and the library still takes the add
+  EXPECT_EQ(library.Takes().size(), 2u);
+}
+
+TEST(Library, KilledMidAddLosesNothingCommittedAndReadersGoOn) {
+  const auto dir = FreshTestDir("library_kill");
+  const auto lib = dir / "takes.sbmpdlib";
+  const StudyConfig config = DefaultStudyConfig();
+  TakeLibrary::Create(lib, config);
+  const auto a = WriteTake(dir, "a", 60, 10, 0.0), b = WriteTake(dir, "b", 50, 0, 1.0),
+             c = WriteTake(dir, "c", 40, 5, 2.0);
+  TakeLibrary(lib, true).Add(Take(a), config);
+  TakeLibrary(lib, true).Add(Take(b), config);
+  const CutSearchOptions o = ToCutSearchOptions(config);
+  const std::vector<ClipCut> committed = LibraryCuts(TakeLibrary(lib, false).Read(o, true), o).cuts;
+  int ready[2], go[2];
+  ASSERT_EQ(pipe(ready), 0);
+  ASSERT_EQ(pipe(go), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // Every row of take c written, the transaction open: tell the parent, wait to be killed.
+    TakeLibrary(lib, true).Add(Take(c), config, [&] {
+      const char x = 'r';
+      if (write(ready[1], &x, 1) != 1) _exit(2);
+      char y;
+      if (read(go[0], &y, 1) != 1) _exit(3);
+      _exit(4);  // never reached: the parent kills the process first
+    });
+    _exit(5);
+  }
+  char x = 0;
+  ASSERT_EQ(read(ready[0], &x, 1), 1);
+  // A reader while the add's write transaction is open sees the committed state, unblocked.
+  {
+    const LibrarySnapshot during = TakeLibrary(lib, false).Read(o, true);
+    EXPECT_EQ(during.takes.size(), 2u);
+    EXPECT_EQ(LibraryCuts(during, o).cuts, committed);
+  }
+  ASSERT_EQ(kill(child, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+  const LibrarySnapshot after = TakeLibrary(lib, false).Read(o, true);
+  ASSERT_EQ(after.takes.size(), 2u);
+  EXPECT_EQ(LibraryCuts(after, o).cuts, committed);
+  // The add can be made again after the crash and then matches the clip-set search.
+  TakeLibrary(lib, true).Add(Take(c), config);
+  EXPECT_EQ(LibraryCuts(TakeLibrary(lib, false).Read(o, true), o).cuts, Reference({a, b, c}, o).cuts);
+}
+
+}  // namespace
+}  // namespace sbmpd
