@@ -5,28 +5,12 @@
 #include <cstdlib>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
 
 #include "core/io/error.h"
 #include "core/similarity/temporal_filter.h"
 
 namespace sbmpd {
 namespace {
-
-// Union-find over a small set of indices (path halving, union by index: deterministic).
-struct DisjointSets {
-  std::vector<int> parent;
-  explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int Find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void Unite(int a, int b) {
-    a = Find(a);
-    b = Find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 double FiniteMax(const MatrixRM& m) {
   double best = 0;
@@ -47,77 +31,80 @@ std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
     const double v = S(i, j);
     return std::isfinite(v) && v < o.below && !(o.band >= 0 && std::llabs(i - j) <= o.band);
   };
-  enum : uint8_t { kEligible = 1, kWindowMin = 2, kTied = 4 };
-  std::vector<uint8_t> flags(static_cast<size_t>(rows * cols), 0);
-  std::vector<int64_t> tied;
+  // A cell is a window minimum when no finite cell of its neighbourhood is below it by more than
+  // the tolerance, i.e. when the neighbourhood's smallest finite value (itself included; NaN never
+  // compares smaller) is not below v - tol. That minimum is separable: along rows, then columns.
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> row_min(static_cast<size_t>(rows * cols), inf), win_min(static_cast<size_t>(cols));
   for (int64_t i = 0; i < rows; ++i) {
-    for (int64_t j = 0; j < cols; ++j) {
-      if (!eligible(i, j)) continue;
-      const double v = S(i, j);
-      bool is_min = true, is_tied = false;
-      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
-        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
-          if (a == i && b == j) continue;
-          const double w = S(a, b);
-          if (!std::isfinite(w)) continue;
-          if (w < v - tol) is_min = false;
-          // Ties matter even for a non-minimum: it disqualifies its whole flat basin.
-          else if (std::abs(w - v) <= tol && eligible(a, b)) is_tied = true;
-        }
-      }
-      const uint8_t f = kEligible | (is_min ? kWindowMin : 0) | (is_tied ? kTied : 0);
-      flags[i * cols + j] = f;
-      if (f & kTied) tied.push_back(i * cols + j);
+    const double* in = S.data() + i * cols;
+    double* out = row_min.data() + i * cols;
+    for (int64_t d = -m; d <= m; ++d) {
+      const int64_t lo = std::max<int64_t>(0, -d), hi = std::min(cols, cols - d);
+      for (int64_t j = lo; j < hi; ++j) out[j] = in[j + d] < out[j] ? in[j + d] : out[j];
     }
   }
+  std::vector<uint8_t> is_min(static_cast<size_t>(rows * cols), 0);
+  for (int64_t i = 0; i < rows; ++i) {
+    std::fill(win_min.begin(), win_min.end(), inf);
+    for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+      const double* in = row_min.data() + a * cols;
+      for (int64_t j = 0; j < cols; ++j) win_min[j] = std::min(win_min[j], in[j]);
+    }
+    for (int64_t j = 0; j < cols; ++j) is_min[i * cols + j] = eligible(i, j) && !(win_min[j] < S(i, j) - tol);
+  }
+  // Flat basins: the cells joined by eligible neighbours within the tolerance of each other
+  // (found from the window minima: a basin without one yields nothing). A lone window minimum is
+  // a cut; a basin counts only if every one of its cells is a window minimum, and yields the cell
+  // nearest its centroid (ties: raster order).
   std::vector<Cut> cuts;
+  std::vector<uint8_t> visited(static_cast<size_t>(rows * cols), 0);
+  std::vector<int64_t> basin, queue;
   for (int64_t k = 0; k < rows * cols; ++k) {
-    if ((flags[k] & (kWindowMin | kTied)) == kWindowMin) cuts.push_back({k / cols, k % cols, S.data()[k]});
-  }
-  if (!tied.empty()) {
-    std::unordered_map<int64_t, int> index;
-    for (size_t t = 0; t < tied.size(); ++t) index[tied[t]] = static_cast<int>(t);
-    DisjointSets sets(static_cast<int>(tied.size()));
-    for (size_t t = 0; t < tied.size(); ++t) {
-      const int64_t i = tied[t] / cols, j = tied[t] % cols;
+    if (!is_min[k] || visited[k]) continue;
+    basin.clear();
+    queue.assign(1, k);
+    visited[k] = 1;
+    while (!queue.empty()) {
+      const int64_t c = queue.back();
+      queue.pop_back();
+      basin.push_back(c);
+      const int64_t i = c / cols, j = c % cols;
       const double v = S(i, j);
       for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
         for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
-          const auto it = index.find(a * cols + b);
-          if (it != index.end() && std::abs(S(a, b) - v) <= tol) sets.Unite(static_cast<int>(t), it->second);
+          const int64_t n = a * cols + b;
+          if (visited[n] || !eligible(a, b) || !(std::abs(S(a, b) - v) <= tol)) continue;
+          visited[n] = 1;
+          queue.push_back(n);
         }
       }
     }
-    std::unordered_map<int, std::vector<int64_t>> basins;
-    std::vector<int> roots;
-    for (size_t t = 0; t < tied.size(); ++t) {
-      const int r = sets.Find(static_cast<int>(t));
-      if (basins.find(r) == basins.end()) roots.push_back(r);
-      basins[r].push_back(tied[t]);
+    if (basin.size() == 1) {
+      cuts.push_back({k / cols, k % cols, S.data()[k]});
+      continue;
     }
-    for (int r : roots) {
-      const auto& cells = basins[r];
-      bool all_min = true;
-      double ci = 0, cj = 0;
-      for (int64_t k : cells) {
-        all_min = all_min && (flags[k] & kWindowMin);
-        ci += static_cast<double>(k / cols);
-        cj += static_cast<double>(k % cols);
-      }
-      if (!all_min) continue;
-      ci /= static_cast<double>(cells.size());
-      cj /= static_cast<double>(cells.size());
-      int64_t best = cells.front();
-      double best_d = std::numeric_limits<double>::infinity();
-      for (int64_t k : cells) {  // cells are in raster order, so the first of equals wins
-        const double d = std::hypot(static_cast<double>(k / cols) - ci, static_cast<double>(k % cols) - cj);
-        if (d < best_d - 1e-12) {
-          best_d = d;
-          best = k;
-        }
-      }
-      cuts.push_back({best / cols, best % cols, S.data()[best]});
+    bool all_min = true;
+    double ci = 0, cj = 0;
+    for (int64_t c : basin) {
+      all_min = all_min && is_min[c];
+      ci += static_cast<double>(c / cols);
+      cj += static_cast<double>(c % cols);
     }
+    if (!all_min) continue;
+    std::sort(basin.begin(), basin.end());
+    ci /= static_cast<double>(basin.size());
+    cj /= static_cast<double>(basin.size());
+    int64_t best = basin.front();
+    double best_d = inf;
+    for (int64_t c : basin) {
+      const double d = std::hypot(static_cast<double>(c / cols) - ci, static_cast<double>(c % cols) - cj);
+      if (d < best_d - 1e-12) {
+        best_d = d;
+        best = c;
+      }
+    }
+    cuts.push_back({best / cols, best % cols, S.data()[best]});
   }
   std::sort(cuts.begin(), cuts.end(), [](const Cut& a, const Cut& b) {
     return a.from != b.from ? a.from < b.from : a.to < b.to;

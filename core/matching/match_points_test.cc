@@ -5,6 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <unordered_map>
 
 #include "core/io/error.h"
 #include "core/similarity/temporal_filter.h"
@@ -14,6 +18,142 @@ namespace sbmpd {
 namespace {
 
 MatrixRM Filled(int rows, int cols, double v) { return MatrixRM::Constant(rows, cols, v); }
+
+// The scan LocalMinima replaced (every cell's whole neighbourhood, union-find over tied cells),
+// kept here as the reference the faster one must equal exactly.
+struct DisjointSets {
+  std::vector<int> parent;
+  explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int Find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void Unite(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+std::vector<Cut> ReferenceLocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
+  const int64_t rows = S.rows(), cols = S.cols();
+  const int64_t m = std::max(1, o.window_m);
+  const double tol = std::max(0.0, o.plateau_tolerance);
+  auto eligible = [&](int64_t i, int64_t j) {
+    const double v = S(i, j);
+    return std::isfinite(v) && v < o.below && !(o.band >= 0 && std::llabs(i - j) <= o.band);
+  };
+  enum : uint8_t { kEligible = 1, kWindowMin = 2, kTied = 4 };
+  std::vector<uint8_t> flags(static_cast<size_t>(rows * cols), 0);
+  std::vector<int64_t> tied;
+  for (int64_t i = 0; i < rows; ++i) {
+    for (int64_t j = 0; j < cols; ++j) {
+      if (!eligible(i, j)) continue;
+      const double v = S(i, j);
+      bool is_min = true, is_tied = false;
+      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
+          if (a == i && b == j) continue;
+          const double w = S(a, b);
+          if (!std::isfinite(w)) continue;
+          if (w < v - tol) is_min = false;
+          // Ties matter even for a non-minimum: it disqualifies its whole flat basin.
+          else if (std::abs(w - v) <= tol && eligible(a, b)) is_tied = true;
+        }
+      }
+      const uint8_t f = kEligible | (is_min ? kWindowMin : 0) | (is_tied ? kTied : 0);
+      flags[i * cols + j] = f;
+      if (f & kTied) tied.push_back(i * cols + j);
+    }
+  }
+  std::vector<Cut> cuts;
+  for (int64_t k = 0; k < rows * cols; ++k) {
+    if ((flags[k] & (kWindowMin | kTied)) == kWindowMin) cuts.push_back({k / cols, k % cols, S.data()[k]});
+  }
+  if (!tied.empty()) {
+    std::unordered_map<int64_t, int> index;
+    for (size_t t = 0; t < tied.size(); ++t) index[tied[t]] = static_cast<int>(t);
+    DisjointSets sets(static_cast<int>(tied.size()));
+    for (size_t t = 0; t < tied.size(); ++t) {
+      const int64_t i = tied[t] / cols, j = tied[t] % cols;
+      const double v = S(i, j);
+      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
+          const auto it = index.find(a * cols + b);
+          if (it != index.end() && std::abs(S(a, b) - v) <= tol) sets.Unite(static_cast<int>(t), it->second);
+        }
+      }
+    }
+    std::unordered_map<int, std::vector<int64_t>> basins;
+    std::vector<int> roots;
+    for (size_t t = 0; t < tied.size(); ++t) {
+      const int r = sets.Find(static_cast<int>(t));
+      if (basins.find(r) == basins.end()) roots.push_back(r);
+      basins[r].push_back(tied[t]);
+    }
+    for (int r : roots) {
+      const auto& cells = basins[r];
+      bool all_min = true;
+      double ci = 0, cj = 0;
+      for (int64_t k : cells) {
+        all_min = all_min && (flags[k] & kWindowMin);
+        ci += static_cast<double>(k / cols);
+        cj += static_cast<double>(k % cols);
+      }
+      if (!all_min) continue;
+      ci /= static_cast<double>(cells.size());
+      cj /= static_cast<double>(cells.size());
+      int64_t best = cells.front();
+      double best_d = std::numeric_limits<double>::infinity();
+      for (int64_t k : cells) {  // cells are in raster order, so the first of equals wins
+        const double d = std::hypot(static_cast<double>(k / cols) - ci, static_cast<double>(k % cols) - cj);
+        if (d < best_d - 1e-12) {
+          best_d = d;
+          best = k;
+        }
+      }
+      cuts.push_back({best / cols, best % cols, S.data()[best]});
+    }
+  }
+  std::sort(cuts.begin(), cuts.end(), [](const Cut& a, const Cut& b) {
+    return a.from != b.from ? a.from < b.from : a.to < b.to;
+  });
+  return cuts;
+}
+
+TEST(MatchPoints, LocalMinimaEqualsTheFullScanOnRandomMatrices) {
+  std::mt19937 rng(7);
+  int cuts_seen = 0, plateau_cases = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int rows = 1 + static_cast<int>(rng() % 40), cols = 1 + static_cast<int>(rng() % 40);
+    const int levels = 2 + static_cast<int>(rng() % 6);  // few levels: many ties and flat basins
+    MatrixRM S(rows, cols);
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) {
+        const int r = static_cast<int>(rng() % 100);
+        S(i, j) = r < 5 ? std::nan("") : static_cast<double>(rng() % levels) * 0.1 + (trial % 3 == 0 ? 1e-12 * (rng() % 3) : 0.0);
+      }
+    LocalMinimaOptions o;
+    o.window_m = static_cast<int>(rng() % 4);
+    o.below = rng() % 3 == 0 ? std::numeric_limits<double>::infinity() : 0.1 * (rng() % levels);
+    o.band = rng() % 2 == 0 ? -1 : static_cast<int64_t>(rng() % 5);
+    o.plateau_tolerance = rng() % 2 == 0 ? 0.0 : 1e-9;
+    const auto want = ReferenceLocalMinima(S, o), got = LocalMinima(S, o);
+    ASSERT_EQ(got, want) << "trial " << trial << " (" << rows << " x " << cols << ", m " << o.window_m << ")";
+    cuts_seen += static_cast<int>(want.size());
+    plateau_cases += levels <= 3;
+  }
+  EXPECT_GT(cuts_seen, 400);
+  EXPECT_GT(plateau_cases, 50);
+  // And on a real filtered distance matrix.
+  const auto a = MakeWalkingSkeleton(120, 10, 0.0), b = MakeWalkingSkeleton(100, 0, 1.0);
+  const MatrixRM F = TemporalFilter(DistanceMatrix(a, b), 2);
+  LocalMinimaOptions o;
+  o.below = std::numeric_limits<double>::infinity();
+  o.plateau_tolerance = 1e-9;
+  EXPECT_EQ(LocalMinima(F, o), ReferenceLocalMinima(F, o));
+  EXPECT_FALSE(LocalMinima(F, o).empty());
+}
 
 TEST(MatchPoints, PlateauGivesOneCutNotABlock) {
   MatrixRM S = Filled(40, 40, 1.0);
