@@ -35,36 +35,43 @@ std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
   // the tolerance, i.e. when the neighbourhood's smallest finite value (itself included; NaN never
   // compares smaller) is not below v - tol. That minimum is separable: along rows, then columns.
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> row_min(static_cast<size_t>(rows * cols), inf), win_min(static_cast<size_t>(cols));
-  for (int64_t i = 0; i < rows; ++i) {
-    const double* in = S.data() + i * cols;
-    double* out = row_min.data() + i * cols;
+  // Row minima of the 2m + 1 rows around the current one, in a ring (row a in slot a % (2m + 1)).
+  const int64_t ring = 2 * m + 1;
+  std::vector<double> row_min(static_cast<size_t>(ring * cols)), win_min(static_cast<size_t>(cols));
+  auto fill_row_min = [&](int64_t a) {
+    const double* in = S.data() + a * cols;
+    double* out = row_min.data() + (a % ring) * cols;
+    std::fill(out, out + cols, inf);
     for (int64_t d = -m; d <= m; ++d) {
       const int64_t lo = std::max<int64_t>(0, -d), hi = std::min(cols, cols - d);
       for (int64_t j = lo; j < hi; ++j) out[j] = in[j + d] < out[j] ? in[j + d] : out[j];
     }
-  }
-  std::vector<uint8_t> is_min(static_cast<size_t>(rows * cols), 0);
+  };
+  enum : uint8_t { kWindowMin = 1, kVisited = 2 };
+  std::vector<uint8_t> flags(static_cast<size_t>(rows * cols), 0);
+  for (int64_t a = 0; a < std::min(rows, m); ++a) fill_row_min(a);
   for (int64_t i = 0; i < rows; ++i) {
+    if (i + m < rows) fill_row_min(i + m);
     std::fill(win_min.begin(), win_min.end(), inf);
     for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
-      const double* in = row_min.data() + a * cols;
+      const double* in = row_min.data() + (a % ring) * cols;
       for (int64_t j = 0; j < cols; ++j) win_min[j] = std::min(win_min[j], in[j]);
     }
-    for (int64_t j = 0; j < cols; ++j) is_min[i * cols + j] = eligible(i, j) && !(win_min[j] < S(i, j) - tol);
+    const double* v = S.data() + i * cols;
+    for (int64_t j = 0; j < cols; ++j)
+      if (!(win_min[j] < v[j] - tol) && eligible(i, j)) flags[i * cols + j] = kWindowMin;
   }
   // Flat basins: the cells joined by eligible neighbours within the tolerance of each other
   // (found from the window minima: a basin without one yields nothing). A lone window minimum is
   // a cut; a basin counts only if every one of its cells is a window minimum, and yields the cell
   // nearest its centroid (ties: raster order).
   std::vector<Cut> cuts;
-  std::vector<uint8_t> visited(static_cast<size_t>(rows * cols), 0);
   std::vector<int64_t> basin, queue;
   for (int64_t k = 0; k < rows * cols; ++k) {
-    if (!is_min[k] || visited[k]) continue;
+    if (flags[k] != kWindowMin) continue;  // not a window minimum, or already in a basin
     basin.clear();
     queue.assign(1, k);
-    visited[k] = 1;
+    flags[k] |= kVisited;
     while (!queue.empty()) {
       const int64_t c = queue.back();
       queue.pop_back();
@@ -74,8 +81,8 @@ std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
       for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
         for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
           const int64_t n = a * cols + b;
-          if (visited[n] || !eligible(a, b) || !(std::abs(S(a, b) - v) <= tol)) continue;
-          visited[n] = 1;
+          if ((flags[n] & kVisited) || !eligible(a, b) || !(std::abs(S(a, b) - v) <= tol)) continue;
+          flags[n] |= kVisited;
           queue.push_back(n);
         }
       }
@@ -87,7 +94,7 @@ std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
     bool all_min = true;
     double ci = 0, cj = 0;
     for (int64_t c : basin) {
-      all_min = all_min && is_min[c];
+      all_min = all_min && (flags[c] & kWindowMin);
       ci += static_cast<double>(c / cols);
       cj += static_cast<double>(c % cols);
     }

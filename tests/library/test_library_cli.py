@@ -56,7 +56,8 @@ def case_agree(sbmpd, work):
     sw, turn, walk2 = takes(sbmpd, work)
     lib = os.path.join(work, "takes.sbmpdlib")
     run([sbmpd, "library", "init", lib])
-    add = lib_json(sbmpd, "add", lib, sw, "--label", "start=0:40", "--label", "walk=41:149")
+    # Labels before the CSV: each --label takes one value.
+    add = lib_json(sbmpd, "add", lib, "--label", "start=0:40", "--label", "walk=41:149", sw)
     check(add["take"]["name"] == "sw" and add["blocks_computed"] == 1 and add["index"] == 0, f"first add {add}")
     check(os.path.isabs(add["take"]["skeleton"]) and len(add["take"]["sha256"]) == 64, "path and checksum recorded")
     add = lib_json(sbmpd, "add", lib, turn)
