@@ -3,6 +3,9 @@
 // whether the script can now be composed), `list` / `cuts` / `graph` / `compose` read it.
 #include <cstdio>
 #include <memory>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <string>
 #include <vector>
 
@@ -175,7 +178,18 @@ void PrintCutSummary(const char* what, const std::vector<ClipCut>& cuts, const s
   }
 }
 
+// An add allocates and frees a few matrices of take x take frames (6.5 MB at 900 x 900) per
+// earlier take. glibc's defaults hand each back to the kernel and page-fault it in again: about a
+// third of an add's CPU time, measured (docs/library.md). Keep freed memory in the process instead.
+void KeepFreedMatrices() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: matrices up to 32 MB come from the heap
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);   // and the heap is not trimmed after each
+#endif
+}
+
 int RunAdd(const AddOptions& o) {
+  KeepFreedMatrices();
   const StudyConfig config = o.config.Resolve();
   // Everything the command line can get wrong is checked before the library is touched.
   const Script script = LoadScript(o.script, o.script_file, false);
