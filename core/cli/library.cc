@@ -58,6 +58,16 @@ Script LoadScript(const std::string& text, const std::string& file, bool require
   return s;
 }
 
+// An add allocates and frees a few matrices of take x take frames (6.5 MB at 900 x 900) per
+// earlier take, a read vectors of millions of cuts. glibc's defaults hand each back to the kernel and page-fault it in again: about a
+// third of an add's CPU time, measured (docs/library.md). Keep freed memory in the process instead.
+void KeepFreedMatrices() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: matrices up to 32 MB come from the heap
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);   // and the heap is not trimmed after each
+#endif
+}
+
 // A library read under the config's thresholds (the library's own similarity), with its cuts.
 struct Loaded {
   StudyConfig config;
@@ -66,6 +76,7 @@ struct Loaded {
   ClipSet set;
 };
 Loaded Load(const std::string& library_path, const ConfigArgs& args) {
+  KeepFreedMatrices();
   const TakeLibrary library(library_path, /*writable=*/false);
   Loaded l;
   l.config = WithSimilarity(args.Resolve(), library.Similarity());
@@ -176,16 +187,6 @@ void PrintCutSummary(const char* what, const std::vector<ClipCut>& cuts, const s
                 static_cast<long long>(b.from_frame), takes[b.to_clip].name.c_str(), static_cast<long long>(b.to_frame),
                 b.cost, b.distance_m / kNumJoints);
   }
-}
-
-// An add allocates and frees a few matrices of take x take frames (6.5 MB at 900 x 900) per
-// earlier take. glibc's defaults hand each back to the kernel and page-fault it in again: about a
-// third of an add's CPU time, measured (docs/library.md). Keep freed memory in the process instead.
-void KeepFreedMatrices() {
-#if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: matrices up to 32 MB come from the heap
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);   // and the heap is not trimmed after each
-#endif
 }
 
 int RunAdd(const AddOptions& o) {
@@ -334,20 +335,23 @@ struct CutsOptions {
 
 int RunCuts(const CutsOptions& o) {
   const Loaded l = Load(o.library, o.config);
-  nlohmann::json takes = nlohmann::json::array(), cuts = nlohmann::json::array();
-  for (const LibraryTake& t : l.snapshot.takes) takes.push_back(TakeJson(t));
-  for (const ClipCut& c : l.found.cuts) cuts.push_back(CutJson(c, l.snapshot.takes));
-  const nlohmann::json j = {{"format", "sbmpd-library-cuts"}, {"version", 1}, {"library", o.library},
-                            {"takes", takes}, {"window_m", l.config.similarity.window_m},
-                            {"threshold", l.config.matching.threshold}, {"max_mean_joint_distance_m", MaxJoint(l.config)},
-                            {"max_filtered_distance_m", l.found.max_filtered_distance_m},
-                            {"stored_minima", l.snapshot.stored_minima}, {"cuts", cuts},
-                            {"config", StudyConfigJson(l.config)}};
-  const std::string text = j.dump(2);
-  if (!o.output.empty()) WriteFileAtomic(o.output, text + "\n");
-  if (o.json) {
-    PrintJson(text);
-    return 0;
+  if (!o.output.empty() || o.json) {  // a large library holds millions of cuts: JSON only when asked
+    nlohmann::json takes = nlohmann::json::array(), cuts = nlohmann::json::array();
+    for (const LibraryTake& t : l.snapshot.takes) takes.push_back(TakeJson(t));
+    for (const ClipCut& c : l.found.cuts) cuts.push_back(CutJson(c, l.snapshot.takes));
+    const nlohmann::json j = {{"format", "sbmpd-library-cuts"}, {"version", 1}, {"library", o.library},
+                              {"takes", takes}, {"window_m", l.config.similarity.window_m},
+                              {"threshold", l.config.matching.threshold},
+                              {"max_mean_joint_distance_m", MaxJoint(l.config)},
+                              {"max_filtered_distance_m", l.found.max_filtered_distance_m},
+                              {"stored_minima", l.snapshot.stored_minima}, {"cuts", cuts},
+                              {"config", StudyConfigJson(l.config)}};
+    const std::string text = j.dump(2);
+    if (!o.output.empty()) WriteFileAtomic(o.output, text + "\n");
+    if (o.json) {
+      PrintJson(text);
+      return 0;
+    }
   }
   std::printf("library cuts: %zu takes, %zu cuts of %lld stored minima (threshold %g on S'/max, max S' %.4f m)\n",
               l.snapshot.takes.size(), l.found.cuts.size(), static_cast<long long>(l.snapshot.stored_minima),

@@ -491,6 +491,12 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
     if (snap.max_filtered_distance_m > 0) bound = options.threshold * snap.max_filtered_distance_m * (1 + 1e-9);
     if (options.max_mean_joint_distance_m > 0)
       bound = std::min(bound, options.max_mean_joint_distance_m * kNumJoints * (1 + 1e-9));
+    {
+      Statement count(db_, where, "SELECT COALESCE(SUM(minima_count), 0) FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
+      count.Bind(1, std::isfinite(bound) ? bound : std::numeric_limits<double>::max());
+      count.Step();
+      snap.raw.reserve(static_cast<size_t>(count.Int(0)));
+    }
     Statement s(db_, where,
                 "SELECT from_take, to_take, minima_count, minima FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
     s.Bind(1, std::isfinite(bound) ? bound : std::numeric_limits<double>::max());

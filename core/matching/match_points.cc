@@ -162,10 +162,11 @@ ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<
   return out;
 }
 
-CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options) {
+CutSearchResult NormalizeCuts(const std::vector<ClipCut>& raw, double max_value, const CutSearchOptions& options) {
   CutSearchResult result;
   result.max_filtered_distance_m = max_value;
-  for (ClipCut& c : raw) {
+  result.cuts.reserve(raw.size());
+  for (ClipCut c : raw) {
     c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
     if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
       result.cuts.push_back(c);
@@ -193,7 +194,7 @@ CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>
       append(std::move(pair.b_to_a));
     }
   }
-  return NormalizeCuts(std::move(raw), max_value, options);
+  return NormalizeCuts(raw, max_value, options);
 }
 
 CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int64_t>& row_frames,
@@ -218,7 +219,7 @@ CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int
       raw.insert(raw.end(), b.cuts.begin(), b.cuts.end());
     }
   }
-  return NormalizeCuts(std::move(raw), max_value, options);
+  return NormalizeCuts(raw, max_value, options);
 }
 
 }  // namespace sbmpd
