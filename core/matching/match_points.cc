@@ -5,28 +5,12 @@
 #include <cstdlib>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
 
 #include "core/io/error.h"
 #include "core/similarity/temporal_filter.h"
 
 namespace sbmpd {
 namespace {
-
-// Union-find over a small set of indices (path halving, union by index: deterministic).
-struct DisjointSets {
-  std::vector<int> parent;
-  explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int Find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void Unite(int a, int b) {
-    a = Find(a);
-    b = Find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 double FiniteMax(const MatrixRM& m) {
   double best = 0;
@@ -35,40 +19,6 @@ double FiniteMax(const MatrixRM& m) {
     if (std::isfinite(v)) best = std::max(best, v);
   }
   return best;
-}
-
-// Local minima of one filtered block (metres), no threshold; appended with raw values.
-void AppendBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip, int window_m,
-                       bool same_clip, std::vector<ClipCut>* out) {
-  LocalMinimaOptions lo;
-  lo.window_m = window_m;
-  lo.below = std::numeric_limits<double>::infinity();
-  lo.band = same_clip ? 2 * window_m : -1;
-  lo.plateau_tolerance = 1e-9 * FiniteMax(filtered);
-  for (const Cut& c : LocalMinima(filtered, lo)) {
-    ClipCut cc;
-    cc.from_clip = from_clip;
-    cc.from_frame = c.from;
-    cc.to_clip = to_clip;
-    cc.to_frame = c.to;
-    cc.distance_m = c.cost;
-    out->push_back(cc);
-  }
-}
-
-CutSearchResult Finish(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options) {
-  CutSearchResult result;
-  result.max_filtered_distance_m = max_value;
-  for (ClipCut& c : raw) {
-    c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
-    if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
-      result.cuts.push_back(c);
-  }
-  std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
-    return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
-           std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);
-  });
-  return result;
 }
 
 }  // namespace
@@ -81,77 +31,87 @@ std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
     const double v = S(i, j);
     return std::isfinite(v) && v < o.below && !(o.band >= 0 && std::llabs(i - j) <= o.band);
   };
-  enum : uint8_t { kEligible = 1, kWindowMin = 2, kTied = 4 };
+  // A cell is a window minimum when no finite cell of its neighbourhood is below it by more than
+  // the tolerance, i.e. when the neighbourhood's smallest finite value (itself included; NaN never
+  // compares smaller) is not below v - tol. That minimum is separable: along rows, then columns.
+  const double inf = std::numeric_limits<double>::infinity();
+  // Row minima of the 2m + 1 rows around the current one, in a ring (row a in slot a % (2m + 1)).
+  const int64_t ring = 2 * m + 1;
+  std::vector<double> row_min(static_cast<size_t>(ring * cols)), win_min(static_cast<size_t>(cols));
+  auto fill_row_min = [&](int64_t a) {
+    const double* in = S.data() + a * cols;
+    double* out = row_min.data() + (a % ring) * cols;
+    std::fill(out, out + cols, inf);
+    for (int64_t d = -m; d <= m; ++d) {
+      const int64_t lo = std::max<int64_t>(0, -d), hi = std::min(cols, cols - d);
+      for (int64_t j = lo; j < hi; ++j) out[j] = in[j + d] < out[j] ? in[j + d] : out[j];
+    }
+  };
+  enum : uint8_t { kWindowMin = 1, kVisited = 2 };
   std::vector<uint8_t> flags(static_cast<size_t>(rows * cols), 0);
-  std::vector<int64_t> tied;
+  for (int64_t a = 0; a < std::min(rows, m); ++a) fill_row_min(a);
   for (int64_t i = 0; i < rows; ++i) {
-    for (int64_t j = 0; j < cols; ++j) {
-      if (!eligible(i, j)) continue;
-      const double v = S(i, j);
-      bool is_min = true, is_tied = false;
-      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
-        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
-          if (a == i && b == j) continue;
-          const double w = S(a, b);
-          if (!std::isfinite(w)) continue;
-          if (w < v - tol) is_min = false;
-          // Ties matter even for a non-minimum: it disqualifies its whole flat basin.
-          else if (std::abs(w - v) <= tol && eligible(a, b)) is_tied = true;
-        }
-      }
-      const uint8_t f = kEligible | (is_min ? kWindowMin : 0) | (is_tied ? kTied : 0);
-      flags[i * cols + j] = f;
-      if (f & kTied) tied.push_back(i * cols + j);
+    if (i + m < rows) fill_row_min(i + m);
+    std::fill(win_min.begin(), win_min.end(), inf);
+    for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+      const double* in = row_min.data() + (a % ring) * cols;
+      for (int64_t j = 0; j < cols; ++j) win_min[j] = std::min(win_min[j], in[j]);
     }
+    const double* v = S.data() + i * cols;
+    for (int64_t j = 0; j < cols; ++j)
+      if (!(win_min[j] < v[j] - tol) && eligible(i, j)) flags[i * cols + j] = kWindowMin;
   }
+  // Flat basins: the cells joined by eligible neighbours within the tolerance of each other
+  // (found from the window minima: a basin without one yields nothing). A lone window minimum is
+  // a cut; a basin counts only if every one of its cells is a window minimum, and yields the cell
+  // nearest its centroid (ties: raster order).
   std::vector<Cut> cuts;
+  std::vector<int64_t> basin, queue;
   for (int64_t k = 0; k < rows * cols; ++k) {
-    if ((flags[k] & (kWindowMin | kTied)) == kWindowMin) cuts.push_back({k / cols, k % cols, S.data()[k]});
-  }
-  if (!tied.empty()) {
-    std::unordered_map<int64_t, int> index;
-    for (size_t t = 0; t < tied.size(); ++t) index[tied[t]] = static_cast<int>(t);
-    DisjointSets sets(static_cast<int>(tied.size()));
-    for (size_t t = 0; t < tied.size(); ++t) {
-      const int64_t i = tied[t] / cols, j = tied[t] % cols;
+    if (flags[k] != kWindowMin) continue;  // not a window minimum, or already in a basin
+    basin.clear();
+    queue.assign(1, k);
+    flags[k] |= kVisited;
+    while (!queue.empty()) {
+      const int64_t c = queue.back();
+      queue.pop_back();
+      basin.push_back(c);
+      const int64_t i = c / cols, j = c % cols;
       const double v = S(i, j);
       for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
         for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
-          const auto it = index.find(a * cols + b);
-          if (it != index.end() && std::abs(S(a, b) - v) <= tol) sets.Unite(static_cast<int>(t), it->second);
+          const int64_t n = a * cols + b;
+          if ((flags[n] & kVisited) || !eligible(a, b) || !(std::abs(S(a, b) - v) <= tol)) continue;
+          flags[n] |= kVisited;
+          queue.push_back(n);
         }
       }
     }
-    std::unordered_map<int, std::vector<int64_t>> basins;
-    std::vector<int> roots;
-    for (size_t t = 0; t < tied.size(); ++t) {
-      const int r = sets.Find(static_cast<int>(t));
-      if (basins.find(r) == basins.end()) roots.push_back(r);
-      basins[r].push_back(tied[t]);
+    if (basin.size() == 1) {
+      cuts.push_back({k / cols, k % cols, S.data()[k]});
+      continue;
     }
-    for (int r : roots) {
-      const auto& cells = basins[r];
-      bool all_min = true;
-      double ci = 0, cj = 0;
-      for (int64_t k : cells) {
-        all_min = all_min && (flags[k] & kWindowMin);
-        ci += static_cast<double>(k / cols);
-        cj += static_cast<double>(k % cols);
-      }
-      if (!all_min) continue;
-      ci /= static_cast<double>(cells.size());
-      cj /= static_cast<double>(cells.size());
-      int64_t best = cells.front();
-      double best_d = std::numeric_limits<double>::infinity();
-      for (int64_t k : cells) {  // cells are in raster order, so the first of equals wins
-        const double d = std::hypot(static_cast<double>(k / cols) - ci, static_cast<double>(k % cols) - cj);
-        if (d < best_d - 1e-12) {
-          best_d = d;
-          best = k;
-        }
-      }
-      cuts.push_back({best / cols, best % cols, S.data()[best]});
+    bool all_min = true;
+    double ci = 0, cj = 0;
+    for (int64_t c : basin) {
+      all_min = all_min && (flags[c] & kWindowMin);
+      ci += static_cast<double>(c / cols);
+      cj += static_cast<double>(c % cols);
     }
+    if (!all_min) continue;
+    std::sort(basin.begin(), basin.end());
+    ci /= static_cast<double>(basin.size());
+    cj /= static_cast<double>(basin.size());
+    int64_t best = basin.front();
+    double best_d = inf;
+    for (int64_t c : basin) {
+      const double d = std::hypot(static_cast<double>(c / cols) - ci, static_cast<double>(c % cols) - cj);
+      if (d < best_d - 1e-12) {
+        best_d = d;
+        best = c;
+      }
+    }
+    cuts.push_back({best / cols, best % cols, S.data()[best]});
   }
   std::sort(cuts.begin(), cuts.end(), [](const Cut& a, const Cut& b) {
     return a.from != b.from ? a.from < b.from : a.to < b.to;
@@ -168,25 +128,73 @@ std::vector<Cut> FindMatchPoints(const MatrixRM& normalized, const MatchPointOpt
   return LocalMinima(normalized, lo);
 }
 
+BlockMinima FindBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip, int window_m, bool same_clip) {
+  BlockMinima out;
+  out.max_filtered_distance_m = FiniteMax(filtered);
+  LocalMinimaOptions lo;
+  lo.window_m = window_m;
+  lo.below = std::numeric_limits<double>::infinity();
+  lo.band = same_clip ? 2 * window_m : -1;
+  lo.plateau_tolerance = 1e-9 * out.max_filtered_distance_m;
+  for (const Cut& c : LocalMinima(filtered, lo)) {
+    ClipCut cc;
+    cc.from_clip = from_clip;
+    cc.from_frame = c.from;
+    cc.to_clip = to_clip;
+    cc.to_frame = c.to;
+    cc.distance_m = c.cost;
+    out.cuts.push_back(cc);
+  }
+  return out;
+}
+
+ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<Pose>* b, int a_clip, int b_clip,
+                                  const CutSearchOptions& options) {
+  ClipPairMinima out;
+  if (a.empty() || (b && b->empty())) return out;
+  const MatrixRM S = b ? DistanceMatrix(a, *b, options.distance) : DistanceMatrix(a, a, options.distance);
+  const MatrixRM F = TemporalFilter(S, options.window_m);
+  out.a_to_b = FindBlockMinima(F, a_clip, b ? b_clip : a_clip, options.window_m, b == nullptr);
+  if (b) {
+    const MatrixRM Ft = F.transpose();
+    out.b_to_a = FindBlockMinima(Ft, b_clip, a_clip, options.window_m, false);
+  }
+  return out;
+}
+
+CutSearchResult NormalizeCuts(const std::vector<ClipCut>& raw, double max_value, const CutSearchOptions& options) {
+  CutSearchResult result;
+  result.max_filtered_distance_m = max_value;
+  result.cuts.reserve(raw.size());
+  for (ClipCut c : raw) {
+    c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
+    if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
+      result.cuts.push_back(c);
+  }
+  std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
+    return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
+           std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);
+  });
+  return result;
+}
+
 CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>& clips,
                                      const CutSearchOptions& options) {
   std::vector<ClipCut> raw;
   double max_value = 0;
+  auto append = [&](BlockMinima&& block) {
+    max_value = std::max(max_value, block.max_filtered_distance_m);
+    raw.insert(raw.end(), block.cuts.begin(), block.cuts.end());
+  };
   for (size_t p = 0; p < clips.size(); ++p) {
     for (size_t q = p; q < clips.size(); ++q) {
-      if (clips[p]->empty() || clips[q]->empty()) continue;
-      const MatrixRM S = p == q ? DistanceMatrix(*clips[p], *clips[p], options.distance)
-                                : DistanceMatrix(*clips[p], *clips[q], options.distance);
-      const MatrixRM F = TemporalFilter(S, options.window_m);
-      max_value = std::max(max_value, FiniteMax(F));
-      AppendBlockMinima(F, static_cast<int>(p), static_cast<int>(q), options.window_m, p == q, &raw);
-      if (p != q) {
-        const MatrixRM Ft = F.transpose();
-        AppendBlockMinima(Ft, static_cast<int>(q), static_cast<int>(p), options.window_m, false, &raw);
-      }
+      ClipPairMinima pair = FindClipPairMinima(*clips[p], p == q ? nullptr : clips[q], static_cast<int>(p),
+                                               static_cast<int>(q), options);
+      append(std::move(pair.a_to_b));
+      append(std::move(pair.b_to_a));
     }
   }
-  return Finish(std::move(raw), max_value, options);
+  return NormalizeCuts(raw, max_value, options);
 }
 
 CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int64_t>& row_frames,
@@ -205,12 +213,13 @@ CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int
     for (size_t q = 0; q < col_frames.size(); ++q) {
       if (row_frames[p] == 0 || col_frames[q] == 0) continue;
       const MatrixRM block = filtered.block(row_start[p], col_start[q], row_frames[p], col_frames[q]);
-      max_value = std::max(max_value, FiniteMax(block));
-      AppendBlockMinima(block, static_cast<int>(p), static_cast<int>(q), options.window_m,
-                        same_sequence && p == q, &raw);
+      BlockMinima b = FindBlockMinima(block, static_cast<int>(p), static_cast<int>(q), options.window_m,
+                                      same_sequence && p == q);
+      max_value = std::max(max_value, b.max_filtered_distance_m);
+      raw.insert(raw.end(), b.cuts.begin(), b.cuts.end());
     }
   }
-  return Finish(std::move(raw), max_value, options);
+  return NormalizeCuts(raw, max_value, options);
 }
 
 }  // namespace sbmpd

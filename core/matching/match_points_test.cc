@@ -5,6 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <unordered_map>
 
 #include "core/io/error.h"
 #include "core/similarity/temporal_filter.h"
@@ -14,6 +18,142 @@ namespace sbmpd {
 namespace {
 
 MatrixRM Filled(int rows, int cols, double v) { return MatrixRM::Constant(rows, cols, v); }
+
+// The scan LocalMinima replaced (every cell's whole neighbourhood, union-find over tied cells),
+// kept here as the reference the faster one must equal exactly.
+struct DisjointSets {
+  std::vector<int> parent;
+  explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int Find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void Unite(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+std::vector<Cut> ReferenceLocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
+  const int64_t rows = S.rows(), cols = S.cols();
+  const int64_t m = std::max(1, o.window_m);
+  const double tol = std::max(0.0, o.plateau_tolerance);
+  auto eligible = [&](int64_t i, int64_t j) {
+    const double v = S(i, j);
+    return std::isfinite(v) && v < o.below && !(o.band >= 0 && std::llabs(i - j) <= o.band);
+  };
+  enum : uint8_t { kEligible = 1, kWindowMin = 2, kTied = 4 };
+  std::vector<uint8_t> flags(static_cast<size_t>(rows * cols), 0);
+  std::vector<int64_t> tied;
+  for (int64_t i = 0; i < rows; ++i) {
+    for (int64_t j = 0; j < cols; ++j) {
+      if (!eligible(i, j)) continue;
+      const double v = S(i, j);
+      bool is_min = true, is_tied = false;
+      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
+          if (a == i && b == j) continue;
+          const double w = S(a, b);
+          if (!std::isfinite(w)) continue;
+          if (w < v - tol) is_min = false;
+          // Ties matter even for a non-minimum: it disqualifies its whole flat basin.
+          else if (std::abs(w - v) <= tol && eligible(a, b)) is_tied = true;
+        }
+      }
+      const uint8_t f = kEligible | (is_min ? kWindowMin : 0) | (is_tied ? kTied : 0);
+      flags[i * cols + j] = f;
+      if (f & kTied) tied.push_back(i * cols + j);
+    }
+  }
+  std::vector<Cut> cuts;
+  for (int64_t k = 0; k < rows * cols; ++k) {
+    if ((flags[k] & (kWindowMin | kTied)) == kWindowMin) cuts.push_back({k / cols, k % cols, S.data()[k]});
+  }
+  if (!tied.empty()) {
+    std::unordered_map<int64_t, int> index;
+    for (size_t t = 0; t < tied.size(); ++t) index[tied[t]] = static_cast<int>(t);
+    DisjointSets sets(static_cast<int>(tied.size()));
+    for (size_t t = 0; t < tied.size(); ++t) {
+      const int64_t i = tied[t] / cols, j = tied[t] % cols;
+      const double v = S(i, j);
+      for (int64_t a = std::max<int64_t>(0, i - m); a <= std::min(rows - 1, i + m); ++a) {
+        for (int64_t b = std::max<int64_t>(0, j - m); b <= std::min(cols - 1, j + m); ++b) {
+          const auto it = index.find(a * cols + b);
+          if (it != index.end() && std::abs(S(a, b) - v) <= tol) sets.Unite(static_cast<int>(t), it->second);
+        }
+      }
+    }
+    std::unordered_map<int, std::vector<int64_t>> basins;
+    std::vector<int> roots;
+    for (size_t t = 0; t < tied.size(); ++t) {
+      const int r = sets.Find(static_cast<int>(t));
+      if (basins.find(r) == basins.end()) roots.push_back(r);
+      basins[r].push_back(tied[t]);
+    }
+    for (int r : roots) {
+      const auto& cells = basins[r];
+      bool all_min = true;
+      double ci = 0, cj = 0;
+      for (int64_t k : cells) {
+        all_min = all_min && (flags[k] & kWindowMin);
+        ci += static_cast<double>(k / cols);
+        cj += static_cast<double>(k % cols);
+      }
+      if (!all_min) continue;
+      ci /= static_cast<double>(cells.size());
+      cj /= static_cast<double>(cells.size());
+      int64_t best = cells.front();
+      double best_d = std::numeric_limits<double>::infinity();
+      for (int64_t k : cells) {  // cells are in raster order, so the first of equals wins
+        const double d = std::hypot(static_cast<double>(k / cols) - ci, static_cast<double>(k % cols) - cj);
+        if (d < best_d - 1e-12) {
+          best_d = d;
+          best = k;
+        }
+      }
+      cuts.push_back({best / cols, best % cols, S.data()[best]});
+    }
+  }
+  std::sort(cuts.begin(), cuts.end(), [](const Cut& a, const Cut& b) {
+    return a.from != b.from ? a.from < b.from : a.to < b.to;
+  });
+  return cuts;
+}
+
+TEST(MatchPoints, LocalMinimaEqualsTheFullScanOnRandomMatrices) {
+  std::mt19937 rng(7);
+  int cuts_seen = 0, plateau_cases = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int rows = 1 + static_cast<int>(rng() % 40), cols = 1 + static_cast<int>(rng() % 40);
+    const int levels = 2 + static_cast<int>(rng() % 6);  // few levels: many ties and flat basins
+    MatrixRM S(rows, cols);
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) {
+        const int r = static_cast<int>(rng() % 100);
+        S(i, j) = r < 5 ? std::nan("") : static_cast<double>(rng() % levels) * 0.1 + (trial % 3 == 0 ? 1e-12 * (rng() % 3) : 0.0);
+      }
+    LocalMinimaOptions o;
+    o.window_m = static_cast<int>(rng() % 4);
+    o.below = rng() % 3 == 0 ? std::numeric_limits<double>::infinity() : 0.1 * (rng() % levels);
+    o.band = rng() % 2 == 0 ? -1 : static_cast<int64_t>(rng() % 5);
+    o.plateau_tolerance = rng() % 2 == 0 ? 0.0 : 1e-9;
+    const auto want = ReferenceLocalMinima(S, o), got = LocalMinima(S, o);
+    ASSERT_EQ(got, want) << "trial " << trial << " (" << rows << " x " << cols << ", m " << o.window_m << ")";
+    cuts_seen += static_cast<int>(want.size());
+    plateau_cases += levels <= 3;
+  }
+  EXPECT_GT(cuts_seen, 400);
+  EXPECT_GT(plateau_cases, 50);
+  // And on a real filtered distance matrix.
+  const auto a = MakeWalkingSkeleton(120, 10, 0.0), b = MakeWalkingSkeleton(100, 0, 1.0);
+  const MatrixRM F = TemporalFilter(DistanceMatrix(a, b), 2);
+  LocalMinimaOptions o;
+  o.below = std::numeric_limits<double>::infinity();
+  o.plateau_tolerance = 1e-9;
+  EXPECT_EQ(LocalMinima(F, o), ReferenceLocalMinima(F, o));
+  EXPECT_FALSE(LocalMinima(F, o).empty());
+}
 
 TEST(MatchPoints, PlateauGivesOneCutNotABlock) {
   MatrixRM S = Filled(40, 40, 1.0);
@@ -202,6 +342,72 @@ TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
   EXPECT_EQ(r.cuts[1].from_clip, 1);
   EXPECT_EQ(r.cuts[1].to_frame, 5);
   EXPECT_THROW(FindCutsInBlocks(D, {n0, n1 + 1}, {n0, n1 + 1}, true, o), Error);
+}
+
+TEST(MatchPoints, BlockMinimaAreRawAndUnthresholded) {
+  MatrixRM F = Filled(30, 40, 2.0);
+  F(3, 4) = 7.5;   // the block's maximum
+  F(10, 20) = 0.5;  // a deep minimum
+  F(20, 30) = 1.9;  // a shallow one, far above any normalised threshold of 0.3 * 7.5
+  F(0, 39) = std::nan("");
+  const BlockMinima b = FindBlockMinima(F, 3, 5, 2, false);
+  EXPECT_EQ(b.max_filtered_distance_m, 7.5);
+  ASSERT_EQ(b.cuts.size(), 2u);
+  EXPECT_EQ(b.cuts[0].from_clip, 3);
+  EXPECT_EQ(b.cuts[0].to_clip, 5);
+  EXPECT_EQ(b.cuts[0].from_frame, 10);
+  EXPECT_EQ(b.cuts[0].to_frame, 20);
+  EXPECT_EQ(b.cuts[0].distance_m, 0.5);
+  EXPECT_EQ(b.cuts[0].cost, 0.0);
+  EXPECT_EQ(b.cuts[1].from_frame, 20);
+  EXPECT_EQ(b.cuts[1].distance_m, 1.9);
+  // Same clip: the band |i - j| <= 2m holds no cut.
+  MatrixRM G(30, 30);
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) G(i, j) = 2.0 + 0.01 * std::abs(i - j);  // a ramp into the diagonal
+  G(10, 12) = 0.5;
+  G(10, 25) = 0.6;
+  const BlockMinima g = FindBlockMinima(G, 1, 1, 2, true);
+  ASSERT_EQ(g.cuts.size(), 1u);
+  EXPECT_EQ(g.cuts[0].to_frame, 25);
+  // Nothing finite: no cuts, maximum 0.
+  const BlockMinima empty = FindBlockMinima(Filled(5, 5, std::nan("")), 0, 0, 2, false);
+  EXPECT_TRUE(empty.cuts.empty());
+  EXPECT_EQ(empty.max_filtered_distance_m, 0.0);
+}
+
+TEST(MatchPoints, PairMinimaNormalisedGiveTheClipSetSearch) {
+  // Stored per pair and normalised later (a take library's query) = the clip-set search.
+  const auto a = MakeWalkingSkeleton(90, 10, 0.0);
+  const auto b = MakeWalkingSkeleton(70, 0, 1.0);
+  const auto c = MakeWalkingSkeleton(50, 20, 2.0);
+  const std::vector<const std::vector<Pose>*> clips{&a, &b, &c};
+  CutSearchOptions o;
+  o.max_mean_joint_distance_m = 0.08;
+  std::vector<ClipCut> raw;
+  double max_m = 0;
+  for (int p = 0; p < 3; ++p) {
+    for (int q = p; q < 3; ++q) {
+      const ClipPairMinima pm = FindClipPairMinima(*clips[p], p == q ? nullptr : clips[q], p, q, o);
+      if (p == q) EXPECT_TRUE(pm.b_to_a.cuts.empty());
+      EXPECT_EQ(pm.a_to_b.max_filtered_distance_m, p == q ? pm.a_to_b.max_filtered_distance_m : pm.b_to_a.max_filtered_distance_m);
+      for (const BlockMinima* bm : {&pm.a_to_b, &pm.b_to_a}) {
+        max_m = std::max(max_m, bm->max_filtered_distance_m);
+        raw.insert(raw.end(), bm->cuts.begin(), bm->cuts.end());
+      }
+    }
+  }
+  const CutSearchResult expected = FindCutsBetweenClips(clips, o);
+  const CutSearchResult got = NormalizeCuts(raw, max_m, o);
+  ASSERT_FALSE(expected.cuts.empty());
+  EXPECT_EQ(got.max_filtered_distance_m, expected.max_filtered_distance_m);
+  EXPECT_EQ(got.cuts, expected.cuts);
+  // The raw minima hold more than survive the thresholds; an empty clip adds nothing.
+  EXPECT_GT(raw.size(), expected.cuts.size());
+  const std::vector<Pose> none;
+  const ClipPairMinima e = FindClipPairMinima(a, &none, 0, 1, o);
+  EXPECT_TRUE(e.a_to_b.cuts.empty() && e.b_to_a.cuts.empty());
+  EXPECT_EQ(e.a_to_b.max_filtered_distance_m, 0.0);
 }
 
 }  // namespace
