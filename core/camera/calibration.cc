@@ -8,6 +8,7 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/limits.h"
 
 namespace sbmpd {
 namespace {
@@ -46,14 +47,16 @@ std::string Fmt(double v) {
 }  // namespace
 
 std::vector<Camera> ReadCalibrationToml(const std::filesystem::path& path) {
-  const std::string p = path.string();
-  const std::string text = ReadFile(path);
+  return ParseCalibrationToml(ReadFile(path), path.string());
+}
+
+std::vector<Camera> ParseCalibrationToml(const std::string& text, const std::string& p) {
   toml::table root;
   try {
     root = toml::parse(text, p);
   } catch (const toml::parse_error& e) {
     throw Error(p, "line " + std::to_string(e.source().begin.line) + ": TOML syntax error: " +
-                       std::string(e.description()));
+                       Printable(e.description(), 200));
   }
   std::vector<Camera> cams;
   std::set<std::string> names;
@@ -61,16 +64,17 @@ std::vector<Camera> ReadCalibrationToml(const std::filesystem::path& path) {
     const std::string table_name(key.str());
     if (table_name == "metadata") continue;
     const toml::table* t = node.as_table();
-    const std::string where = p + ": camera '" + table_name + "'";
+    const std::string where = p + ": camera " + Quoted(table_name);
     if (!t) throw Error(where + ": expected a table");
     Camera cam;
     if (auto name = (*t)["name"].value<std::string>()) cam.name = *name;
     else cam.name = table_name;
-    if (!names.insert(cam.name).second) throw Error(where + ": duplicate camera name '" + cam.name + "'");
+    if (!names.insert(cam.name).second) throw Error(where + ": duplicate camera name " + Quoted(cam.name));
     const auto size = NumberArray(*t, "size", 2, 2, where);
+    if (!(size[0] >= 1 && size[0] <= kMaxImageSidePx && size[1] >= 1 && size[1] <= kMaxImageSidePx))
+      throw Error(where + ": size must be 1 .. " + std::to_string(kMaxImageSidePx) + " pixels a side");
     cam.width = static_cast<int>(std::lround(size[0]));
     cam.height = static_cast<int>(std::lround(size[1]));
-    if (cam.width <= 0 || cam.height <= 0) throw Error(where + ": size must be positive");
     const toml::array* m = (*t)["matrix"].as_array();
     if (!m || m->size() != 3) throw Error(where + ": 'matrix' must be 3x3");
     for (int r = 0; r < 3; ++r) {
@@ -78,13 +82,18 @@ std::vector<Camera> ReadCalibrationToml(const std::filesystem::path& path) {
       if (!row || row->size() != 3) throw Error(where + ": 'matrix' must be 3x3");
       for (int c = 0; c < 3; ++c) cam.K(r, c) = Number(row->get(c), where + ": matrix[" + std::to_string(r) + "][" + std::to_string(c) + "]");
     }
-    if (cam.K(0, 0) <= 0 || cam.K(1, 1) <= 0) throw Error(where + ": focal lengths must be positive");
     const auto d = NumberArray(*t, "distortions", 4, 5, where);
     for (size_t i = 0; i < d.size(); ++i) cam.dist[i] = d[i];
     const auto r = NumberArray(*t, "rotation", 3, 3, where);
     const auto tr = NumberArray(*t, "translation", 3, 3, where);
-    cam.cam_from_world_R = RotationFromRodrigues(Eigen::Vector3d(r[0], r[1], r[2]));
+    const Eigen::Vector3d rvec(r[0], r[1], r[2]);
+    if (!(rvec.norm() <= kMaxRodriguesNorm))
+      throw Error(where + ": rotation is a Rodrigues vector of length " + std::to_string(rvec.norm()) +
+                  " rad, more than " + std::to_string(static_cast<int>(kMaxRodriguesNorm)) +
+                  " (Pose2Sim and OpenCV write at most pi; docs/limits.md)");
+    cam.cam_from_world_R = RotationFromRodrigues(rvec);
     cam.cam_from_world_t = Eigen::Vector3d(tr[0], tr[1], tr[2]);
+    if (const std::string problem = CameraProblem(cam); !problem.empty()) throw Error(where + ": " + problem);
     if (auto fisheye = (*t)["fisheye"].value<bool>(); fisheye && *fisheye) {
       throw Error(where + ": fisheye cameras are not supported");
     }

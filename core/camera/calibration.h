@@ -11,6 +11,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "core/camera/camera.h"
@@ -19,7 +20,11 @@ namespace sbmpd {
 
 // Throws sbmpd::Error("<path>: camera '<table>': <problem>") on malformed input, fisheye = true,
 // duplicate names, or no cameras.
+// Every camera must pass CameraProblem (camera.h): sizes, K's form, a true rotation, a finite
+// translation.
 std::vector<Camera> ReadCalibrationToml(const std::filesystem::path& path);
+// The same from the file's text; `source` names it in errors.
+std::vector<Camera> ParseCalibrationToml(const std::string& text, const std::string& source);
 
 // Writes atomically, numbers with 17 significant digits (exact round trip).
 void WriteCalibrationToml(const std::filesystem::path& path, const std::vector<Camera>& cameras);

@@ -1,6 +1,11 @@
 #include "core/camera/camera.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/io/limits.h"
 
 namespace sbmpd {
 
@@ -59,6 +64,48 @@ Eigen::Vector3d PixelRayInWorld(const Camera& cam, const Eigen::Vector2d& pixel)
   Eigen::Vector2d n(xn, yn);
   if (cam.HasDistortion()) n = Undistort(cam.dist, n);
   return (cam.cam_from_world_R.transpose() * Eigen::Vector3d(n.x(), n.y(), 1.0)).normalized();
+}
+
+std::string CameraProblem(const Camera& cam) {
+  if (cam.width < 1 || cam.height < 1 || cam.width > kMaxImageSidePx || cam.height > kMaxImageSidePx)
+    return "size must be 1 .. " + std::to_string(kMaxImageSidePx) + " pixels a side";
+  const Eigen::Matrix3d& K = cam.K;
+  if (!K.allFinite()) return "matrix has a non-finite entry";
+  if (!(K(0, 0) > 0) || !(K(1, 1) > 0)) return "focal lengths must be positive";
+  if (K(1, 0) != 0 || K(2, 0) != 0 || K(2, 1) != 0 || K(2, 2) != 1)
+    return "matrix must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]]";
+  for (double d : cam.dist)
+    if (!std::isfinite(d)) return "distortions have a non-finite entry";
+  const Eigen::Matrix3d& R = cam.cam_from_world_R;
+  if (!R.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      std::abs(R.determinant() - 1.0) > 1e-6)
+    return "rotation is not a rotation (R^T R must be I and det R = 1; a Rodrigues vector of huge or "
+           "non-finite length?)";
+  if (!cam.cam_from_world_t.allFinite() || cam.cam_from_world_t.norm() > 1e5)
+    return "translation must be finite and within 1e5 m (metres expected)";
+  return "";
+}
+
+std::vector<std::string> RigGeometryWarnings(const std::vector<Camera>& cameras) {
+  std::vector<std::string> out;
+  if (cameras.size() < 2) return out;
+  double spread = 0;
+  const Eigen::Vector3d first = cameras[0].CenterInWorld();
+  for (const Camera& c : cameras) spread = std::max(spread, (c.CenterInWorld() - first).norm());
+  if (!(spread > 1e-3)) {
+    out.push_back("all " + std::to_string(cameras.size()) +
+                  " cameras are at one point (centres within 1 mm): no baseline, nothing can be triangulated");
+    return out;
+  }
+  for (size_t a = 0; a < cameras.size(); ++a)
+    for (size_t b = a + 1; b < cameras.size(); ++b) {
+      const double apart = (cameras[a].CenterInWorld() - cameras[b].CenterInWorld()).norm();
+      const double turn = (cameras[a].cam_from_world_R - cameras[b].cam_from_world_R).cwiseAbs().maxCoeff();
+      if (apart < 1e-3 && turn < 1e-6)
+        out.push_back("cameras '" + cameras[a].name + "' and '" + cameras[b].name +
+                      "' have the same position and orientation (a duplicated calibration table?)");
+    }
+  return out;
 }
 
 Eigen::Matrix3d RotationFromRodrigues(const Eigen::Vector3d& rvec) {

@@ -39,6 +39,17 @@ bool ProjectToPixel(const Camera& cam, const Eigen::Vector3d& point_in_world, Ei
 // The unit viewing ray through a (distorted) pixel, in world coordinates: d = normalise(R^T [xn, yn, 1]).
 Eigen::Vector3d PixelRayInWorld(const Camera& cam, const Eigen::Vector2d& pixel);
 
+// What is wrong with a camera's parameters, or "" when nothing is: size outside
+// [1, kMaxImageSidePx], a non-finite or non-positive focal length, a K whose lower part is not
+// [0 fy cy; 0 0 1], non-finite distortion, a cam_from_world_R that is not a rotation (R^T R = I
+// and det R = +1 within 1e-6), or a translation that is not finite or farther than 1e5 m.
+std::string CameraProblem(const Camera& cam);
+
+// Warnings about a rig's geometry that make triangulation meaningless, one line each naming the
+// cameras: every camera at one point (centres within 1 mm: no baseline, every ray meets at the
+// centre), and pairs of cameras at the same point looking the same way (a duplicated table).
+std::vector<std::string> RigGeometryWarnings(const std::vector<Camera>& cameras);
+
 // Rodrigues vector <-> rotation matrix.
 Eigen::Matrix3d RotationFromRodrigues(const Eigen::Vector3d& rvec);
 Eigen::Vector3d RodriguesFromRotation(const Eigen::Matrix3d& R);

@@ -141,5 +141,56 @@ TEST(Calibration, MalformedFilesGiveOneLineErrors) {
   EXPECT_THROW(ReadCalibrationToml(d / "does_not_exist.toml"), Error);
 }
 
+// Regression (issue 12): a calibration with an absurd rotation was accepted (and every joint
+// then failed, the warning blaming confidence); now the reader names the camera and the field.
+TEST(Calibration, NonRotationsAndAbsurdValuesAreRejected) {
+  const auto d = TestDir("cam_hostile");
+  auto error_of = [&](const std::string& rotation, const std::string& matrix, const std::string& size,
+                      const std::string& translation) {
+    WriteFileAtomic(d / "c.toml", "[c]\nname=\"c\"\nsize=" + size + "\nmatrix=" + matrix + "\ndistortions=[0,0,0,0]\nrotation=" +
+                                      rotation + "\ntranslation=" + translation + "\n");
+    try {
+      ReadCalibrationToml(d / "c.toml");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string K = "[[1000,0,500],[0,1000,500],[0,0,1]]", size = "[1000,1000]", t = "[0,0,3]";
+  EXPECT_EQ(error_of("[0.1,0.2,0.3]", K, size, t), "");
+  EXPECT_NE(error_of("[1e200,1e200,1e200]", K, size, t).find("camera 'c': rotation"), std::string::npos);
+  EXPECT_NE(error_of("[1e5,0,0]", K, size, t).find("Rodrigues vector of length"), std::string::npos);
+  EXPECT_NE(error_of("[0,0,0]", "[[1000,0,500],[0,1000,500],[0,0,2]]", size, t).find("matrix must be"), std::string::npos);
+  EXPECT_NE(error_of("[0,0,0]", "[[-1000,0,500],[0,1000,500],[0,0,1]]", size, t).find("focal"), std::string::npos);
+  EXPECT_NE(error_of("[0,0,0]", K, "[1e300,1000]", t).find("size must be"), std::string::npos);
+  EXPECT_NE(error_of("[0,0,0]", K, size, "[1e300,0,0]").find("translation"), std::string::npos);
+  EXPECT_NE(error_of("[0,0,0]", K, size, "[nan,0,0]").find("not a finite number"), std::string::npos);
+  Camera c;
+  c.width = c.height = 10;
+  c.cam_from_world_R = 2 * Eigen::Matrix3d::Identity();
+  EXPECT_NE(CameraProblem(c).find("not a rotation"), std::string::npos);
+  c.cam_from_world_R = -Eigen::Matrix3d::Identity();  // det -1: a reflection
+  EXPECT_NE(CameraProblem(c).find("not a rotation"), std::string::npos);
+}
+
+// Regression (issue 12): every camera at one pose "triangulated" every joint at the camera
+// centre without a word; the rig check names it.
+TEST(Calibration, RigGeometryWarnings) {
+  Camera a;
+  a.name = "a";
+  a.cam_from_world_t = Eigen::Vector3d(0, 0, 3);
+  Camera b = a;
+  b.name = "b";
+  const std::vector<std::string> one_point = RigGeometryWarnings({a, b});
+  ASSERT_EQ(one_point.size(), 1u);
+  EXPECT_NE(one_point[0].find("at one point"), std::string::npos);
+  Camera c = a;
+  c.name = "c";
+  c.cam_from_world_t = Eigen::Vector3d(1, 0, 3);
+  const std::vector<std::string> dup = RigGeometryWarnings({a, b, c});
+  ASSERT_EQ(dup.size(), 1u);
+  EXPECT_NE(dup[0].find("'a' and 'b'"), std::string::npos);
+  EXPECT_TRUE(RigGeometryWarnings({a, c}).empty());
+}
 }  // namespace
 }  // namespace sbmpd

@@ -1,6 +1,7 @@
 #include "core/groundtruth/gltf_skin.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -13,7 +14,10 @@
 #define TINYGLTF_IMPLEMENTATION
 #include <tiny_gltf.h>
 
+#include "core/io/checked_math.h"
 #include "core/io/error.h"
+#include "core/io/input_file.h"
+#include "core/io/limits.h"
 #include "core/io/parallel.h"
 
 namespace sbmpd {
@@ -47,14 +51,20 @@ std::vector<float> ReadAccessor(const tinygltf::Model& m, int index, const std::
     throw Error(file, std::string(what) + ": accessor without a buffer view");
   }
   const tinygltf::BufferView& view = m.bufferViews[a.bufferView];
-  const tinygltf::Buffer& buffer = m.buffers.at(view.buffer);
+  if (view.buffer < 0 || view.buffer >= static_cast<int>(m.buffers.size()))
+    throw Error(file, std::string(what) + ": buffer view " + std::to_string(a.bufferView) + " names no buffer");
+  const tinygltf::Buffer& buffer = m.buffers[view.buffer];
   const int csize = tinygltf::GetComponentSizeInBytes(a.componentType);
   if (csize <= 0) throw Error(file, std::string(what) + ": unknown component type");
-  const size_t stride = view.byteStride > 0 ? view.byteStride : static_cast<size_t>(csize * comps);
-  const size_t start = view.byteOffset + a.byteOffset;
-  if (a.count > 0 && start + (a.count - 1) * stride + static_cast<size_t>(csize * comps) > buffer.data.size()) {
+  const uint64_t elem = static_cast<uint64_t>(csize) * static_cast<uint64_t>(comps);
+  const uint64_t stride = view.byteStride > 0 ? view.byteStride : elem;
+  // start + (count - 1) * stride + elem <= buffer size, every step overflow-checked.
+  uint64_t start = 0, last = 0, end = 0;
+  const bool overflow = __builtin_add_overflow(static_cast<uint64_t>(view.byteOffset), static_cast<uint64_t>(a.byteOffset), &start) ||
+                        (a.count > 0 && (__builtin_mul_overflow(static_cast<uint64_t>(a.count - 1), stride, &last) ||
+                                         __builtin_add_overflow(start, last, &end) || __builtin_add_overflow(end, elem, &end)));
+  if (overflow || (a.count > 0 && end > buffer.data.size()))
     throw Error(file, std::string(what) + ": accessor " + std::to_string(index) + " runs past its buffer");
-  }
   std::vector<float> out(a.count * comps);
   for (size_t e = 0; e < a.count; ++e) {
     const unsigned char* p = buffer.data.data() + start + e * stride;
@@ -89,6 +99,8 @@ std::vector<float> ReadAccessor(const tinygltf::Model& m, int index, const std::
         }
         default: throw Error(file, std::string(what) + ": unsupported component type");
       }
+      if (!std::isfinite(v))
+        throw Error(file, std::string(what) + ": accessor " + std::to_string(index) + " holds a non-finite value");
       out[e * comps + c] = v;
     }
   }
@@ -177,18 +189,29 @@ struct SkinnedPrimitive {
 VertexSequence ReadVerticesGltf(const std::filesystem::path& path, double fps, int64_t frames, int animation_index,
                                 GltfSkinInfo* info) {
   const std::string file = path.string();
-  if (!(fps > 0)) throw Error(file, "fps must be positive");
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string bytes = ReadFile(path, kMaxBinaryFileBytes);
+  return ParseVerticesGltf(bytes, file, ext == ".gltf", path.parent_path(), fps, frames, animation_index, info);
+}
+
+VertexSequence ParseVerticesGltf(const std::string& bytes, const std::string& file, bool ascii,
+                                 const std::filesystem::path& base_dir, double fps, int64_t frames,
+                                 int animation_index, GltfSkinInfo* info) {
+  if (!(fps > 0) || !std::isfinite(fps)) throw Error(file, "fps must be positive");
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
   std::string err, warn;
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-  const bool ok = ext == ".gltf" ? loader.LoadASCIIFromFile(&model, &err, &warn, file)
-                                 : loader.LoadBinaryFromFile(&model, &err, &warn, file);
-  if (!ok) {
-    std::replace(err.begin(), err.end(), '\n', ' ');
-    throw Error(file, "cannot read glTF: " + (err.empty() ? std::string("unknown error") : err));
+  bool ok = false;
+  try {
+    ok = ascii ? loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned>(bytes.size()),
+                                            base_dir.string())
+               : loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                             static_cast<unsigned>(bytes.size()), base_dir.string());
+  } catch (const std::exception& e) {
+    err = e.what();
   }
+  if (!ok) throw Error(file, "cannot read glTF: " + Printable(err.empty() ? std::string("unknown error") : err, 300));
 
   // Skinned primitives in node, then primitive order.
   std::vector<SkinnedPrimitive> prims;
@@ -242,7 +265,8 @@ VertexSequence ReadVerticesGltf(const std::filesystem::path& path, double fps, i
   for (const SkinnedPrimitive& p : prims) {
     for (int set = 0; set < p.sets; ++set)
       for (float j : p.joints[set])
-        if (j < 0 || j >= static_cast<float>(model.skins[p.skin].joints.size())) throw Error(file, "JOINTS index out of range of its skin");
+        if (!(j >= 0 && j < static_cast<float>(model.skins[p.skin].joints.size())))
+          throw Error(file, "JOINTS index out of range of its skin");
   }
 
   // Hierarchy.
@@ -294,14 +318,32 @@ VertexSequence ReadVerticesGltf(const std::filesystem::path& path, double fps, i
       c.values = ReadAccessor(model, smp.output, file, c.comps, "animation output");
       const size_t per_key = c.interp == Channel::kCubic ? 3 * c.comps : c.comps;
       if (c.times.empty() || c.values.size() != c.times.size() * per_key) throw Error(file, "animation sampler: output count differs from input");
+      // The specification requires strictly increasing times; Sample's binary search needs them
+      // (a NaN time made it index past the keyframes).
+      for (size_t k = 1; k < c.times.size(); ++k)
+        if (!(c.times[k] > c.times[k - 1]))
+          throw Error(file, "animation sampler: keyframe times are not strictly increasing (key " + std::to_string(k) + ")");
+      if (c.times.front() < 0) throw Error(file, "animation sampler: negative keyframe time");
       local_info.animation_seconds = std::max<double>(local_info.animation_seconds, c.times.back());
       channels.push_back(std::move(c));
     }
   }
-  if (frames < 0) frames = static_cast<int64_t>(std::floor(local_info.animation_seconds * fps + 1e-6)) + 1;
+  if (frames < 0) {
+    const auto last = SaturatingFloor(local_info.animation_seconds * fps + 1e-6, 0, kMaxFrames);
+    if (!last || *last >= kMaxFrames)
+      throw Error(file, "the animation's " + std::to_string(local_info.animation_seconds) + " s at " + std::to_string(fps) +
+                            " fps is more than the " + std::to_string(kMaxFrames) + "-frame limit (docs/limits.md)");
+    frames = *last + 1;
+  }
+  if (frames > kMaxFrames) throw Error(file, std::to_string(frames) + " frames is more than the limit (docs/limits.md)");
 
   int64_t total_vertices = 0;
   for (const auto& p : prims) total_vertices += static_cast<int64_t>(p.positions.size() / 3);
+  const auto floats = CheckedMul(frames, total_vertices);
+  if (!floats || *floats > kMaxVertexFloats / 3)
+    throw Error(file, std::to_string(frames) + " frames x " + std::to_string(total_vertices) +
+                          " vertices is more than the " + std::to_string(kMaxVertexFloats) +
+                          "-float limit on skinned output (docs/limits.md)");
   VertexSequence out;
   out.frames = frames;
   out.vertices = total_vertices;

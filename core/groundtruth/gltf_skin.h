@@ -13,6 +13,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 #include "core/groundtruth/vertices.h"
 
@@ -28,7 +29,14 @@ struct GltfSkinInfo {
 // end, floor(seconds * fps) + 1). Uses animation `animation_index` (-1: the one with the most
 // channels; no animation: the rest pose for every frame). Throws sbmpd::Error("<path>: <problem>")
 // when the file cannot be read, has no skinned mesh, or its accessors are malformed.
+// Accessors are bounds- and overflow-checked, values must be finite, keyframe times strictly
+// increasing; the output is bounded by kMaxFrames and kMaxVertexFloats (docs/limits.md).
 VertexSequence ReadVerticesGltf(const std::filesystem::path& path, double fps, int64_t frames = -1,
                                 int animation_index = -1, GltfSkinInfo* info = nullptr);
+// The same from the file's bytes (`ascii`: .gltf JSON, else .glb); `file` names it in errors,
+// external buffers of a .gltf are looked up in `base_dir`.
+VertexSequence ParseVerticesGltf(const std::string& bytes, const std::string& file, bool ascii,
+                                 const std::filesystem::path& base_dir, double fps, int64_t frames = -1,
+                                 int animation_index = -1, GltfSkinInfo* info = nullptr);
 
 }  // namespace sbmpd

@@ -37,9 +37,11 @@ int AddFloats(tinygltf::Model* m, const std::vector<float>& v, int type, int cou
   a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
   a.type = type;
   a.count = count;
-  if (type == TINYGLTF_TYPE_SCALAR) {
-    a.minValues = {*std::min_element(v.begin(), v.end())};
-    a.maxValues = {*std::max_element(v.begin(), v.end())};
+  if (type == TINYGLTF_TYPE_SCALAR) {  // NaN-free min/max, so that a file with NaN keys still loads
+    double lo = 0, hi = 0;
+    for (float x : v) lo = std::fmin(lo, x), hi = std::fmax(hi, x);
+    a.minValues = {lo};
+    a.maxValues = {hi};
   }
   if (type == TINYGLTF_TYPE_VEC3) {  // POSITION needs min/max
     a.minValues = {-10, -10, -10};
@@ -52,7 +54,7 @@ int AddFloats(tinygltf::Model* m, const std::vector<float>& v, int type, int cou
 // Two joints: root at the origin, child 1 m up (glTF +Y). Three vertices: on the root (weight
 // root), 1 m above the child (weight child), half-half. Animation over 1 s: root translates
 // (0,0,0) -> (1,0,0), child rotates 0 -> 90 degrees about glTF +Z, both LINEAR.
-void WriteTwoBoneGlb(const fs::path& path) {
+void WriteTwoBoneGlb(const fs::path& path, const std::vector<float>& key_times = {0, 1}) {
   tinygltf::Model m;
   m.asset.version = "2.0";
   m.buffers.resize(1);
@@ -83,7 +85,7 @@ void WriteTwoBoneGlb(const fs::path& path) {
   skin.inverseBindMatrices = ibm;
   m.skins = {skin};
   const float s45 = static_cast<float>(std::sin(M_PI / 4));
-  const int times = AddFloats(&m, {0, 1}, TINYGLTF_TYPE_SCALAR, 2);
+  const int times = AddFloats(&m, key_times, TINYGLTF_TYPE_SCALAR, 2);
   const int trans = AddFloats(&m, {0, 0, 0, 1, 0, 0}, TINYGLTF_TYPE_VEC3, 2);
   const int rot = AddFloats(&m, {0, 0, 0, 1, 0, 0, s45, s45}, TINYGLTF_TYPE_VEC4, 2);
   tinygltf::Animation anim;
@@ -160,6 +162,58 @@ TEST(TgtGltf, ErrorsNameTheFile) {
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
   }
   EXPECT_THROW(ReadVerticesGltf(dir / "missing.glb", 30), Error);
+  fs::remove_all(dir);
+}
+
+// Regression (issue 12): a NaN keyframe time made the sampler's binary search index past the
+// keyframes (a heap overread under ASan). Now: a one-line error naming the file.
+TEST(TgtGltf, NonIncreasingOrNanKeyframeTimesAreAnError) {
+  const fs::path dir = fs::temp_directory_path() / ("sbmpd_gltf_nan_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  for (const auto& times : {std::vector<float>{0, std::nanf("")}, std::vector<float>{std::nanf(""), 1},
+                            std::vector<float>{1, 0.5f}}) {
+    WriteTwoBoneGlb(dir / "avatar.glb", times);
+    try {
+      ReadVerticesGltf(dir / "avatar.glb", 30);
+      ADD_FAILURE() << "no throw";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("avatar.glb"), std::string::npos) << e.what();
+      EXPECT_TRUE(std::string(e.what()).find("keyframe times") != std::string::npos ||
+                  std::string(e.what()).find("non-finite") != std::string::npos) << e.what();
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// Regression (issue 12): a huge animation length at a high rate overflowed the frame count.
+TEST(TgtGltf, FrameCountBeyondTheLimitIsAnError) {
+  const fs::path dir = fs::temp_directory_path() / ("sbmpd_gltf_long_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  WriteTwoBoneGlb(dir / "avatar.glb", {0, 3e38f});
+  EXPECT_THROW(ReadVerticesGltf(dir / "avatar.glb", 1e6), Error);
+  EXPECT_THROW(ReadVerticesGltf(dir / "avatar.glb", 30, int64_t{1} << 40), Error);
+  fs::remove_all(dir);
+}
+
+// Regression (issue 12): out-of-range indices in the file were internal errors (std::out_of_range).
+TEST(TgtGltf, GarbageBytesAreAnErrorNotACrash) {
+  const fs::path dir = fs::temp_directory_path() / ("sbmpd_gltf_garbage_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  WriteTwoBoneGlb(dir / "avatar.glb");
+  std::ifstream in(dir / "avatar.glb", std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Every single-byte change of the JSON chunk either loads or fails with sbmpd::Error.
+  int errors = 0;
+  for (size_t i = 20; i < std::min<size_t>(good.size(), 1200); i += 3) {
+    std::string bad = good;
+    bad[i] = static_cast<char>(bad[i] ^ 0x5A);
+    try {
+      ParseVerticesGltf(bad, "mutated.glb", false, dir, 30);
+    } catch (const Error&) {
+      ++errors;
+    }
+  }
+  EXPECT_GT(errors, 0);
   fs::remove_all(dir);
 }
 

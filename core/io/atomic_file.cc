@@ -55,14 +55,4 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
   out.Commit();
 }
 
-std::string ReadFile(const std::filesystem::path& path) {
-  if (std::filesystem::is_directory(path)) throw Error(path.string(), "is a folder, expected a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string(), std::string("cannot read: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw Error(path.string(), "read failed");
-  return ss.str();
-}
-
 }  // namespace sbmpd

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <string>
 
+#include "core/io/input_file.h"  // ReadFile, for the many readers that include this header
+
 namespace sbmpd {
 
 // Usage:
@@ -33,9 +35,6 @@ class AtomicFile {
 
 // Writes `contents` to `path` atomically.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents);
-
-// Reads a whole file; throws sbmpd::Error("<path>: cannot read ...") on failure.
-std::string ReadFile(const std::filesystem::path& path);
 
 // A fresh temporary path beside `path` (same folder, so rename is atomic).
 std::filesystem::path TemporarySibling(const std::filesystem::path& path);

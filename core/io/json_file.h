@@ -1,13 +1,35 @@
-// Reading a JSON file with one-line errors ("<path>: not valid JSON: ...").
+// Reading JSON files with one-line errors ("<path>: not valid JSON: ..."), checked numbers out of
+// parsed JSON, and writing JSON whatever bytes its strings hold.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
 namespace sbmpd {
 
-// Reads and parses `path`; throws sbmpd::Error naming the file when it cannot be read or parsed.
+// Reads and parses `path` (at most kMaxTextFileBytes); throws sbmpd::Error naming the file when it
+// cannot be read or parsed.
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+// Parses `text`; throws sbmpd::Error("<source>: not valid JSON: ...").
+nlohmann::json ParseJsonText(const std::string& text, const std::string& source);
+
+// j[key] as an integer in [lo, hi]: an integer, or a float with an integral value (1e3). Throws
+// sbmpd::Error("<source>: <where>"key" must be an integer in [lo, hi]") otherwise (a float such as
+// 1e300 would otherwise convert to garbage). `j` must be an object holding `key`.
+int64_t JsonInteger(const nlohmann::json& j, const char* key, int64_t lo, int64_t hi, const std::string& source,
+                    const std::string& where);
+// The same for a bare value (an array element); `what` names it.
+int64_t JsonIntegerValue(const nlohmann::json& v, int64_t lo, int64_t hi, const std::string& source,
+                         const std::string& what);
+// j[key] as a finite number in [lo, hi].
+double JsonNumber(const nlohmann::json& j, const char* key, double lo, double hi, const std::string& source,
+                  const std::string& where);
+
+// j.dump(indent) where strings that are not valid UTF-8 (a file name, a script read from a
+// non-UTF-8 file) have their bad bytes replaced by U+FFFD instead of throwing type_error.316.
+std::string DumpJson(const nlohmann::json& j, int indent = 2);
 
 }  // namespace sbmpd

@@ -1,9 +1,13 @@
 #include "core/io/npy.h"
 
 #include <cstring>
-#include <regex>
+#include <algorithm>
+#include <optional>
 
 #include "core/io/atomic_file.h"
+#include "core/io/checked_math.h"
+#include "core/io/input_file.h"
+#include "core/io/limits.h"
 #include "core/io/error.h"
 
 namespace sbmpd {
@@ -69,62 +73,243 @@ void WriteNpyMatrix(const std::filesystem::path& path, const MatrixRM& m, bool a
   WriteNpy(path, {m.rows(), m.cols()}, m.data(), as_float32);
 }
 
-NpyArray ReadNpy(const std::filesystem::path& path) {
-  const std::string bytes = ReadFile(path);
-  const std::string p = path.string();
-  if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0) throw Error(p, "not a .npy file");
-  const int major = static_cast<unsigned char>(bytes[6]);
-  size_t header_len = 0, offset = 0;
+namespace {
+
+// The bytes of a .npy, from a file or from memory: Read(dst, n) returns how many it gave;
+// Remaining() is the exact number left, or -1 when unknown (a stream).
+class MemorySource {
+ public:
+  explicit MemorySource(std::string_view bytes) : bytes_(bytes) {}
+  size_t Read(char* dst, size_t n) {
+    n = std::min(n, bytes_.size() - pos_);
+    std::memcpy(dst, bytes_.data() + pos_, n);
+    pos_ += n;
+    return n;
+  }
+  int64_t Remaining() const { return static_cast<int64_t>(bytes_.size() - pos_); }
+
+ private:
+  std::string_view bytes_;
+  size_t pos_ = 0;
+};
+
+class FileSource {
+ public:
+  explicit FileSource(InputFile& file) : file_(file) {}
+  size_t Read(char* dst, size_t n) {
+    const size_t got = file_.Read(dst, n);
+    pos_ += static_cast<int64_t>(got);
+    return got;
+  }
+  int64_t Remaining() const { return file_.regular() ? file_.size() - pos_ : -1; }
+
+ private:
+  InputFile& file_;
+  int64_t pos_ = 0;
+};
+
+// A tiny reader of the header's Python dict literal: {'descr': '<f8', 'fortran_order': False,
+// 'shape': (3, 4), } (numpy's format, keys in any order). No regex: linear in the header's length.
+class HeaderParser {
+ public:
+  HeaderParser(std::string_view text, const std::string& source) : t_(text), src_(source) {}
+
+  void Skip() {
+    while (p_ < t_.size() && (t_[p_] == ' ' || t_[p_] == '\t' || t_[p_] == '\n' || t_[p_] == '\r')) ++p_;
+  }
+  bool Eat(char c) {
+    Skip();
+    if (p_ < t_.size() && t_[p_] == c) {
+      ++p_;
+      return true;
+    }
+    return false;
+  }
+  void Expect(char c, const char* what) {
+    if (!Eat(c)) Fail(std::string("expected ") + what);
+  }
+  [[noreturn]] void Fail(const std::string& problem) const {
+    throw Error(src_, "npy header: " + problem + " at byte " + std::to_string(p_) + " of " +
+                          Quoted(t_, 120));
+  }
+  std::string String() {
+    Skip();
+    if (p_ >= t_.size() || (t_[p_] != '\'' && t_[p_] != '"')) Fail("expected a quoted string");
+    const char q = t_[p_++];
+    const size_t end = t_.find(q, p_);
+    if (end == std::string_view::npos) Fail("unterminated string");
+    std::string out(t_.substr(p_, end - p_));
+    p_ = end + 1;
+    return out;
+  }
+  bool Bool() {
+    Skip();
+    if (t_.substr(p_, 4) == "True") {
+      p_ += 4;
+      return true;
+    }
+    if (t_.substr(p_, 5) == "False") {
+      p_ += 5;
+      return false;
+    }
+    Fail("expected True or False");
+  }
+  std::vector<int64_t> Shape() {
+    Expect('(', "'(' opening the shape");
+    std::vector<int64_t> shape;
+    while (!Eat(')')) {
+      Skip();
+      if (p_ < t_.size() && t_[p_] == '-') Fail("negative dimension in the shape");
+      const size_t b = p_;
+      int64_t v = 0;
+      while (p_ < t_.size() && t_[p_] >= '0' && t_[p_] <= '9') {
+        const auto mul = CheckedMul(v, 10);
+        const auto add = mul ? CheckedAdd(*mul, t_[p_] - '0') : std::nullopt;
+        if (!add) Fail("dimension too large");
+        v = *add;
+        ++p_;
+      }
+      if (p_ == b) Fail("expected a dimension (a non-negative integer)");
+      if (static_cast<int>(shape.size()) >= kMaxNpyDimensions)
+        Fail("more than " + std::to_string(kMaxNpyDimensions) + " dimensions");
+      shape.push_back(v);
+      if (Eat(')')) break;
+      Expect(',', "',' or ')' in the shape");
+    }
+    return shape;
+  }
+  bool AtEnd() {
+    Skip();
+    return p_ == t_.size();
+  }
+
+ private:
+  std::string_view t_;
+  const std::string& src_;
+  size_t p_ = 0;
+};
+
+struct NpyLayout {
+  size_t item = 8;
+  bool float32 = false;
+  std::vector<int64_t> shape;
+  int64_t count = 1;
+};
+
+NpyLayout ParseHeaderDict(std::string_view header, const std::string& p) {
+  HeaderParser h(header, p);
+  NpyLayout out;
+  bool have_descr = false, have_order = false, have_shape = false, fortran = false;
+  std::string descr;
+  h.Expect('{', "'{'");
+  while (!h.Eat('}')) {
+    const std::string key = h.String();
+    h.Expect(':', "':' after a key");
+    if (key == "descr" && !have_descr) {
+      descr = h.String();
+      have_descr = true;
+    } else if (key == "fortran_order" && !have_order) {
+      fortran = h.Bool();
+      have_order = true;
+    } else if (key == "shape" && !have_shape) {
+      out.shape = h.Shape();
+      have_shape = true;
+    } else {
+      h.Fail("unexpected or repeated key " + Quoted(key, 40));
+    }
+    if (h.Eat('}')) break;
+    h.Expect(',', "',' or '}' after a value");
+  }
+  if (!h.AtEnd()) h.Fail("text after the closing '}'");
+  if (!have_descr) throw Error(p, "npy header has no descr");
+  if (!have_shape) throw Error(p, "npy header has no shape");
+  if (descr == "<f8" || descr == "=f8") {
+    out.item = 8;
+  } else if (descr == "<f4" || descr == "=f4") {
+    out.item = 4;
+    out.float32 = true;
+  } else {
+    throw Error(p, "unsupported dtype " + Quoted(descr, 40) + " (need little-endian float32 or float64)");
+  }
+  if (fortran) throw Error(p, "Fortran-order arrays are not supported (save with C order)");
+  for (int64_t d : out.shape) {
+    const auto n = CheckedMul(out.count, d);
+    if (!n) throw Error(p, "shape " + ShapeString(out.shape) + " has too many elements");
+    out.count = *n;
+  }
+  return out;
+}
+
+template <typename Source>
+NpyArray DecodeNpy(Source& in, const std::string& p) {
+  char pre[12];
+  if (in.Read(pre, 10) != 10 || std::memcmp(pre, "\x93NUMPY", 6) != 0) throw Error(p, "not a .npy file");
+  const int major = static_cast<unsigned char>(pre[6]);
+  uint64_t header_len = 0;
   if (major == 1) {
-    header_len = static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
-    offset = 10;
+    header_len = static_cast<unsigned char>(pre[8]) | (static_cast<unsigned char>(pre[9]) << 8);
   } else if (major == 2 || major == 3) {
-    if (bytes.size() < 12) throw Error(p, "truncated .npy header");
-    header_len = 0;
-    for (int i = 0; i < 4; ++i) header_len |= static_cast<size_t>(static_cast<unsigned char>(bytes[8 + i])) << (8 * i);
-    offset = 12;
+    if (in.Read(pre + 10, 2) != 2) throw Error(p, "truncated .npy header");
+    for (int i = 0; i < 4; ++i) header_len |= static_cast<uint64_t>(static_cast<unsigned char>(pre[8 + i])) << (8 * i);
   } else {
     throw Error(p, "unsupported .npy version " + std::to_string(major));
   }
-  if (bytes.size() < offset + header_len) throw Error(p, "truncated .npy header");
-  const std::string header = bytes.substr(offset, header_len);
-  std::smatch m;
-  if (!std::regex_search(header, m, std::regex("'descr'\\s*:\\s*'([^']*)'"))) throw Error(p, "npy header has no descr");
-  const std::string descr = m[1];
+  if (header_len > static_cast<uint64_t>(kMaxNpyHeaderBytes))
+    throw Error(p, "npy header of " + ByteSize(static_cast<int64_t>(header_len)) + " is longer than the " +
+                       ByteSize(kMaxNpyHeaderBytes) + " limit (docs/limits.md)");
+  const int64_t remaining = in.Remaining();
+  if (remaining >= 0 && static_cast<uint64_t>(remaining) < header_len) throw Error(p, "truncated .npy header");
+  std::string header(header_len, '\0');
+  if (in.Read(header.data(), header.size()) != header.size()) throw Error(p, "truncated .npy header");
+  const NpyLayout layout = ParseHeaderDict(header, p);
   NpyArray out;
-  size_t item = 0;
-  if (descr == "<f8" || descr == "=f8") {
-    item = 8;
-  } else if (descr == "<f4" || descr == "=f4") {
-    item = 4;
-    out.was_float32 = true;
+  out.shape = layout.shape;
+  out.was_float32 = layout.float32;
+  const auto data_bytes = CheckedMul(layout.count, static_cast<int64_t>(layout.item));
+  const int64_t left = in.Remaining();
+  if (!data_bytes || (left >= 0 && left != *data_bytes)) {
+    throw Error(p, "data size does not match shape " + ShapeString(layout.shape) + " (truncated or corrupt .npy: " +
+                       (left >= 0 ? std::to_string(left) : std::string("?")) + " data bytes for " +
+                       std::to_string(layout.count) + " values of " + std::to_string(layout.item) + " bytes)");
+  }
+  if (left < 0 && *data_bytes > kMaxStreamBytes)
+    throw Error(p, "a stream of more than the " + ByteSize(kMaxStreamBytes) + " limit (docs/limits.md)");
+  const size_t n = static_cast<size_t>(layout.count);
+  out.values.resize(n);
+  if (layout.item == 8) {
+    if (in.Read(reinterpret_cast<char*>(out.values.data()), n * 8) != n * 8) throw Error(p, "truncated .npy data");
   } else {
-    throw Error(p, "unsupported dtype '" + descr + "' (need little-endian float32 or float64)");
+    std::vector<float> f(n);
+    if (in.Read(reinterpret_cast<char*>(f.data()), n * 4) != n * 4) throw Error(p, "truncated .npy data");
+    std::copy(f.begin(), f.end(), out.values.begin());
   }
-  if (std::regex_search(header, m, std::regex("'fortran_order'\\s*:\\s*True"))) throw Error(p, "Fortran-order arrays are not supported (save with C order)");
-  if (!std::regex_search(header, m, std::regex("'shape'\\s*:\\s*\\(([^)]*)\\)"))) throw Error(p, "npy header has no shape");
-  const std::string shape_str = m[1];
-  std::regex num("\\d+");
-  for (auto it = std::sregex_iterator(shape_str.begin(), shape_str.end(), num); it != std::sregex_iterator(); ++it) {
-    out.shape.push_back(std::stoll(it->str()));
-  }
-  const int64_t n = Product(out.shape);
-  const size_t data_offset = offset + header_len;
-  if (bytes.size() - data_offset != static_cast<size_t>(n) * item) {
-    throw Error(p, "data size does not match shape (truncated or corrupt .npy)");
-  }
-  out.values.resize(static_cast<size_t>(n));
-  const char* data = bytes.data() + data_offset;
-  if (item == 8) {
-    std::memcpy(out.values.data(), data, static_cast<size_t>(n) * 8);
-  } else {
-    for (int64_t i = 0; i < n; ++i) {
-      float f;
-      std::memcpy(&f, data + i * 4, 4);
-      out.values[static_cast<size_t>(i)] = f;
-    }
+  if (left < 0) {
+    char extra;
+    if (in.Read(&extra, 1) != 0) throw Error(p, "data size does not match shape (bytes after the data)");
   }
   return out;
+}
+
+}  // namespace
+
+std::string ShapeString(const std::vector<int64_t>& shape) {
+  std::string s = "(";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + (shape.size() == 1 ? ",)" : ")");
+}
+
+NpyArray ParseNpy(std::string_view bytes, const std::string& source) {
+  MemorySource in(bytes);
+  return DecodeNpy(in, source);
+}
+
+NpyArray ReadNpy(const std::filesystem::path& path) {
+  InputFile file(path);
+  if (file.regular() && file.size() > kMaxBinaryFileBytes)
+    throw Error(path.string(), "is " + ByteSize(file.size()) + ", more than the " + ByteSize(kMaxBinaryFileBytes) +
+                                   " limit for a .npy (docs/limits.md)");
+  FileSource in(file);
+  return DecodeNpy(in, path.string());
 }
 
 MatrixRM ReadNpyMatrix(const std::filesystem::path& path) {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -22,8 +23,16 @@ struct NpyArray {
 };
 
 // Reads a .npy file. Throws sbmpd::Error("<path>: <problem>") on anything it cannot read exactly
-// (not .npy, big-endian, Fortran order, integer dtype, truncated data).
+// (not .npy, big-endian, Fortran order, integer dtype, a negative or overflowing shape, data
+// whose size differs from the shape's). The header is parsed without regex (linear time, any
+// padding); sizes are checked against the file's real size before allocating, within the
+// limits of core/io/limits.h (docs/limits.md).
 NpyArray ReadNpy(const std::filesystem::path& path);
+// The same from the bytes of a .npy in memory; `source` names it in errors.
+NpyArray ParseNpy(std::string_view bytes, const std::string& source);
+
+// "(3, 4)", "(5,)", "()": a shape as numpy prints it.
+std::string ShapeString(const std::vector<int64_t>& shape);
 
 // Reads a 2-D .npy file as a matrix (throws unless ndim == 2).
 MatrixRM ReadNpyMatrix(const std::filesystem::path& path);

@@ -22,6 +22,14 @@ inline std::vector<std::string> SplitLine(const std::string& line, char sep) {
   return cells;
 }
 
+// The number of cells SplitLine(line, sep) would return, without building them: readers check it
+// first, so that a line of a million separators costs nothing but the count.
+inline size_t CountCells(const std::string& line, char sep) {
+  size_t n = 1;
+  for (char c : line) n += c == sep;
+  return n;
+}
+
 // Removes leading and trailing spaces, tabs and carriage returns.
 inline std::string Trim(const std::string& s) {
   const size_t b = s.find_first_not_of(" \t\r"), e = s.find_last_not_of(" \t\r");

@@ -34,18 +34,51 @@ bool NaturalLess(const std::string& a, const std::string& b) {
   return a.size() - i < b.size() - j;
 }
 
+namespace {
+
+enum class EntryKind { kFolder, kFile, kOther };
+
+// The entries of `folder` with what each is (symbolic links followed), sorted by name for
+// determinism. Filesystem errors (no permission, a symbolic-link loop, an entry that vanished)
+// become sbmpd::Error naming the entry, never std::filesystem::filesystem_error.
+std::vector<std::pair<std::filesystem::path, EntryKind>> ListFolder(const std::filesystem::path& folder) {
+  namespace fs = std::filesystem;
+  std::vector<std::pair<fs::path, EntryKind>> out;
+  std::error_code ec;
+  fs::directory_iterator it(folder, ec);
+  if (ec) throw Error(folder.string(), "cannot list the folder: " + ec.message());
+  for (const fs::directory_iterator end; it != end; it.increment(ec)) {
+    if (ec) break;
+    const fs::path p = it->path();
+    const fs::file_status st = fs::status(p, ec);
+    if (st.type() == fs::file_type::not_found) {  // a dangling link: not a file of the folder
+      ec.clear();
+      continue;
+    }
+    if (ec) throw Error(p.string(), "cannot read: " + ec.message());
+    out.emplace_back(p, fs::is_directory(st) ? EntryKind::kFolder : fs::is_regular_file(st) ? EntryKind::kFile : EntryKind::kOther);
+  }
+  if (ec) throw Error(folder.string(), "cannot list the folder: " + ec.message());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
 KeypointFolder ScanKeypointFolder(const std::filesystem::path& root, const std::vector<Camera>& cameras) {
   namespace fs = std::filesystem;
   const std::string r = root.string();
-  if (!fs::exists(root)) throw Error(r, "keypoint folder does not exist");
-  if (!fs::is_directory(root)) throw Error(r, "not a folder (expected one subfolder per camera)");
+  std::error_code ec;
+  const fs::file_status root_status = fs::status(root, ec);
+  if (root_status.type() == fs::file_type::not_found) throw Error(r, "keypoint folder does not exist");
+  if (ec) throw Error(r, "cannot read: " + ec.message());
+  if (!fs::is_directory(root_status)) throw Error(r, "not a folder (expected one subfolder per camera)");
   std::map<std::string, int> by_name;
   for (size_t i = 0; i < cameras.size(); ++i) by_name[cameras[i].name] = static_cast<int>(i);
 
   std::vector<fs::path> subfolders;
-  for (const auto& e : fs::directory_iterator(root)) {
-    if (e.is_directory()) subfolders.push_back(e.path());
-  }
+  for (const auto& [path, kind] : ListFolder(root))
+    if (kind == EntryKind::kFolder) subfolders.push_back(path);
   std::sort(subfolders.begin(), subfolders.end(), [](const fs::path& a, const fs::path& b) {
     return NaturalLess(a.filename().string(), b.filename().string());
   });
@@ -77,16 +110,16 @@ KeypointFolder ScanKeypointFolder(const std::filesystem::path& root, const std::
         why = " (no folder is named like a camera, and matching by order needs as many folders as cameras: " +
               std::to_string(subfolders.size()) + " folders, " + std::to_string(cameras.size()) + " cameras)";
       }
-      throw Error(sub.string(), "camera folder has no camera named '" + name + "' in the calibration" + why);
+      throw Error(sub.string(), "camera folder has no camera named " + Quoted(name) + " in the calibration" + why);
     }
     CameraFolder view;
     view.camera_index = assigned[s];
     view.folder = sub;
-    for (const auto& e : fs::directory_iterator(sub)) {
-      if (!e.is_regular_file() || e.path().extension() != ".json") continue;
-      const long long frame = FrameNumberFromFileName(e.path().filename().string());
-      if (frame < 0) throw Error(e.path().string(), "file name has no frame number");
-      view.files.emplace_back(frame, e.path());
+    for (const auto& [path, kind] : ListFolder(sub)) {
+      if (kind != EntryKind::kFile || path.extension() != ".json") continue;
+      const long long frame = FrameNumberFromFileName(path.filename().string());
+      if (frame < 0) throw Error(path.string(), "file name has no frame number (or more than 18 digits)");
+      view.files.emplace_back(frame, path);
     }
     if (view.files.empty()) throw Error(sub.string(), "camera folder holds no .json keypoint files");
     std::sort(view.files.begin(), view.files.end());

@@ -184,5 +184,22 @@ TEST(KeypointFolder, BadLayoutsAreErrors) {
   ExpectScanError(dup, cams, "frame number 1 also used");
 }
 
+// Regression (issue 12): a symbolic-link loop in the keypoint folder was an uncaught
+// std::filesystem::filesystem_error (exit 3, no file named).
+TEST(KeypointFolder, SymlinkLoopIsAnErrorNamingTheEntry) {
+  namespace fs = std::filesystem;
+  const auto d = FreshTestDir("kp_loop");
+  std::vector<Camera> cams = MakeStudioRig(false, 2);
+  cams.resize(1);
+  fs::create_directories(d / cams[0].name);
+  WriteFileAtomic(d / cams[0].name / "f_000001.json", OnePerson(10));
+  fs::create_symlink(d / "loop_b", d / "loop_a");
+  fs::create_symlink(d / "loop_a", d / "loop_b");
+  ExpectScanError(d, cams, "loop_");
+  fs::remove(d / "loop_a");
+  fs::remove(d / "loop_b");
+  fs::create_symlink(d / cams[0].name / "self.json", d / cams[0].name / "self.json");
+  ExpectScanError(d, cams, "self.json");
+}
 }  // namespace
 }  // namespace sbmpd

@@ -1,6 +1,7 @@
 #include "core/keypoints/openpose_json.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -11,6 +12,8 @@
 #include <simdjson.h>
 
 #include "core/io/error.h"
+#include "core/io/input_file.h"
+#include "core/io/limits.h"
 
 namespace sbmpd {
 namespace {
@@ -88,6 +91,11 @@ std::vector<PersonKeypoints> ReadOpenPoseJson(const std::filesystem::path& path,
   thread_local std::vector<char> buffer(1 << 16);
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) throw Error(path.string(), std::string("cannot read: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
+    ::close(fd);
+    throw Error(path.string(), "is a folder, expected a keypoint file");
+  }
   size_t size = 0;
   for (;;) {
     if (buffer.size() - size < simdjson::SIMDJSON_PADDING + 4096) buffer.resize(buffer.size() * 2);
@@ -100,6 +108,11 @@ std::vector<PersonKeypoints> ReadOpenPoseJson(const std::filesystem::path& path,
     }
     if (got == 0) break;
     size += static_cast<size_t>(got);
+    if (static_cast<int64_t>(size) > kMaxKeypointFileBytes) {
+      ::close(fd);
+      throw Error(path.string(), "larger than the " + ByteSize(kMaxKeypointFileBytes) +
+                                     " limit for one keypoint file (docs/limits.md)");
+    }
   }
   ::close(fd);
   simdjson::dom::element doc;

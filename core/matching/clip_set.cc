@@ -4,7 +4,9 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/checked_math.h"
 #include "core/io/json_file.h"
+#include "core/io/limits.h"
 
 namespace sbmpd {
 
@@ -20,16 +22,35 @@ int64_t ClipSet::TotalFrames() const {
   return n;
 }
 
+std::vector<int64_t> ClipFirstNodes(const std::vector<int64_t>& clip_frames) {
+  std::vector<int64_t> first(clip_frames.size() + 1, 0);
+  for (size_t c = 0; c < clip_frames.size(); ++c) {
+    const auto next = CheckedAdd(first[c], clip_frames[c]);
+    if (clip_frames[c] < 0 || !next || *next > kMaxFrames)
+      throw Error("clips: " + std::to_string(clip_frames.size()) + " clips: frame counts out of range (the total is limited to " +
+                  std::to_string(kMaxFrames) + " frames, docs/limits.md)");
+    first[c + 1] = *next;
+  }
+  return first;
+}
+
+std::vector<int64_t> ClipFrameCounts(const ClipSet& set) {
+  std::vector<int64_t> frames;
+  for (const Clip& c : set.clips) frames.push_back(c.frames);
+  return frames;
+}
+
 ClipSet ReadClipSet(const std::filesystem::path& path, bool load_skeletons) {
-  const std::string file = path.string();
-  const nlohmann::json j = ReadJsonFile(path);
+  return ParseClipSet(ReadFile(path), path.string(), path.parent_path(), load_skeletons);
+}
+
+ClipSet ParseClipSet(const std::string& text, const std::string& file, const std::filesystem::path& base_dir,
+                     bool load_skeletons) {
+  const nlohmann::json j = ParseJsonText(text, file);
   if (!j.is_object() || !j.contains("clips") || !j["clips"].is_array())
     throw Error(file, "expected an object with a \"clips\" array");
   double default_fps = 30.0;
-  if (j.contains("fps")) {
-    if (!j["fps"].is_number() || j["fps"].get<double>() <= 0) throw Error(file, "\"fps\" must be a positive number");
-    default_fps = j["fps"].get<double>();
-  }
+  if (j.contains("fps")) default_fps = JsonNumber(j, "fps", 1e-6, 1e6, file, "");
   ClipSet set;
   for (size_t k = 0; k < j["clips"].size(); ++k) {
     const auto& jc = j["clips"][k];
@@ -38,24 +59,16 @@ ClipSet ReadClipSet(const std::filesystem::path& path, bool load_skeletons) {
       throw Error(file, where + ": needs a \"name\" string");
     Clip clip;
     clip.name = jc["name"].get<std::string>();
-    const std::string what = "clip '" + clip.name + "'";
+    const std::string what = "clip " + Quoted(clip.name);
     if (clip.name.empty()) throw Error(file, where + ": empty name");
     if (set.Find(clip.name) >= 0) throw Error(file, what + ": duplicate name");
     clip.fps = default_fps;
-    if (jc.contains("fps")) {
-      if (!jc["fps"].is_number() || jc["fps"].get<double>() <= 0) throw Error(file, what + ": \"fps\" must be positive");
-      clip.fps = jc["fps"].get<double>();
-    }
-    int64_t declared = -1;
-    if (jc.contains("frames")) {
-      if (!jc["frames"].is_number_integer() || jc["frames"].get<int64_t>() < 0)
-        throw Error(file, what + ": \"frames\" must be a non-negative integer");
-      declared = jc["frames"].get<int64_t>();
-    }
+    if (jc.contains("fps")) clip.fps = JsonNumber(jc, "fps", 1e-6, 1e6, file, what + ": ");
+    const int64_t declared = jc.contains("frames") ? JsonInteger(jc, "frames", 0, kMaxFrames, file, what + ": ") : -1;
     if (jc.contains("skeleton")) {
       if (!jc["skeleton"].is_string()) throw Error(file, what + ": \"skeleton\" must be a path string");
       clip.skeleton_path = jc["skeleton"].get<std::string>();
-      if (clip.skeleton_path.is_relative()) clip.skeleton_path = path.parent_path() / clip.skeleton_path;
+      if (clip.skeleton_path.is_relative()) clip.skeleton_path = base_dir / clip.skeleton_path;
     }
     if (load_skeletons || declared < 0) {
       if (clip.skeleton_path.empty()) throw Error(file, what + ": needs \"skeleton\" (a skeleton CSV)");
@@ -70,15 +83,16 @@ ClipSet ReadClipSet(const std::filesystem::path& path, bool load_skeletons) {
     if (jc.contains("labels")) {
       if (!jc["labels"].is_object()) throw Error(file, what + ": \"labels\" must be an object");
       for (const auto& [label, ranges] : jc["labels"].items()) {
-        const std::string lw = what + ": label '" + label + "'";
+        const std::string lw = what + ": label " + Quoted(label);
         // One range [first, last] or a list of them.
         nlohmann::json list = ranges;
         if (list.is_array() && list.size() == 2 && list[0].is_number()) list = nlohmann::json::array({ranges});
         if (!list.is_array()) throw Error(file, lw + ": expected [first, last] or a list of them");
         for (const auto& r : list) {
-          if (!r.is_array() || r.size() != 2 || !r[0].is_number_integer() || !r[1].is_number_integer())
+          if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number())
             throw Error(file, lw + ": expected [first, last] (0-based frame indices, inclusive)");
-          FrameRange fr{r[0].get<int64_t>(), r[1].get<int64_t>()};
+          FrameRange fr{JsonIntegerValue(r[0], 0, kMaxFrames, file, lw + ": first"),
+                        JsonIntegerValue(r[1], 0, kMaxFrames, file, lw + ": last")};
           if (fr.first < 0 || fr.last < fr.first || fr.last >= clip.frames)
             throw Error(file, lw + ": range [" + std::to_string(fr.first) + ", " + std::to_string(fr.last) +
                                   "] is outside the clip's " + std::to_string(clip.frames) + " frames");
@@ -97,7 +111,7 @@ ClipSet ClipSetFromCsvs(const std::vector<std::filesystem::path>& csvs, double f
   for (const auto& p : csvs) {
     Clip clip;
     clip.name = p.stem().string();
-    if (set.Find(clip.name) >= 0) throw Error(p.string(), "two clips named '" + clip.name + "' (file stems must differ)");
+    if (set.Find(clip.name) >= 0) throw Error(p.string(), "two clips named " + Quoted(clip.name) + " (file stems must differ)");
     clip.skeleton_path = p;
     clip.skeleton = ReadSkeletonCsv(p);
     clip.frames = static_cast<int64_t>(clip.skeleton.size());
@@ -115,7 +129,21 @@ ClipSet LoadClips(const std::vector<std::string>& csvs, const std::string& clip_
   return ClipSetFromCsvs(std::vector<std::filesystem::path>(csvs.begin(), csvs.end()), fps);
 }
 
+void CheckPairMatrixSize(const ClipSet& set) {
+  int64_t longest = 0;
+  size_t which = 0;
+  for (size_t c = 0; c < set.clips.size(); ++c)
+    if (set.clips[c].frames > longest) longest = set.clips[c].frames, which = c;
+  const auto cells = CheckedMul(longest, longest);
+  if (!cells || *cells > kMaxMatrixCells)
+    throw Error("clip " + Quoted(set.clips[which].name),
+                std::to_string(longest) + " frames: its distance matrix (" + std::to_string(longest) + " x " +
+                    std::to_string(longest) + " frames) is over the limit of " + std::to_string(kMaxMatrixCells) +
+                    " cells (docs/limits.md); split the clip");
+}
+
 CutSearchResult FindCutsInClipSet(const ClipSet& set, const CutSearchOptions& options) {
+  CheckPairMatrixSize(set);
   std::vector<const std::vector<Pose>*> poses;
   for (const Clip& c : set.clips) poses.push_back(&c.skeleton.poses);
   return FindCutsBetweenClips(poses, options);

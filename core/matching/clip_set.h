@@ -36,6 +36,13 @@ struct ClipSet {
   int64_t TotalFrames() const;
 };
 
+// The first node of every clip when the clips' frames are numbered one after another, and the
+// total at the end (clip_frames.size() + 1 entries): the frame graph's node numbering. Throws
+// sbmpd::Error when a count is negative or the total exceeds kMaxFrames (docs/limits.md).
+std::vector<int64_t> ClipFirstNodes(const std::vector<int64_t>& clip_frames);
+// The frame counts of the set's clips, in order.
+std::vector<int64_t> ClipFrameCounts(const ClipSet& set);
+
 // Reads a clip set JSON (docs/formats.md "Clip set"):
 //   {"fps": 30, "clips": [{"name": "131_01", "skeleton": "131_01.csv", "fps": 30,
 //                          "frames": 248, "labels": {"walk": [[60, 180]]}}, ...]}
@@ -44,6 +51,14 @@ struct ClipSet {
 // count. Throws sbmpd::Error naming the file and the clip on any problem (duplicate names,
 // ranges outside the clip, unknown keys' types).
 ClipSet ReadClipSet(const std::filesystem::path& path, bool load_skeletons);
+// The same from the JSON text; `file` names it in errors, relative skeleton paths are taken
+// from `base_dir`.
+ClipSet ParseClipSet(const std::string& text, const std::string& file, const std::filesystem::path& base_dir,
+                     bool load_skeletons);
+
+// Throws sbmpd::Error naming the longest clip when one clip pair's distance matrix (longest x
+// longest) would exceed kMaxMatrixCells (docs/limits.md): checked before anything is allocated.
+void CheckPairMatrixSize(const ClipSet& set);
 
 // A clip set from skeleton CSVs given on the command line: names are the file stems.
 ClipSet ClipSetFromCsvs(const std::vector<std::filesystem::path>& csvs, double fps);

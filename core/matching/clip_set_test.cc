@@ -76,5 +76,40 @@ TEST_F(MatchClipSet, ErrorsNameTheClip) {
   EXPECT_THROW(LoadClips({}, "", 30), Error);
 }
 
+// Regression (issue 12): float or out-of-range counts were converted without a check.
+TEST_F(MatchClipSet, CountsAndRatesAreChecked) {
+  EXPECT_NE(ErrorOf(R"({"clips": [{"name": "w", "frames": 1e300}]})", false).find("\"frames\" must be an integer"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"clips": [{"name": "w", "frames": 10, "labels": {"x": [0, 1e19]}}]})", false).find("label 'x'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"fps": 1e308, "clips": [{"name": "w", "frames": 3}]})", false).find("\"fps\""), std::string::npos);
+  // /dev/zero as a clip's skeleton: an error naming it, not an endless read.
+  EXPECT_NE(ErrorOf(R"({"clips": [{"name": "w", "skeleton": "/dev/zero"}]})").find("/dev/zero"), std::string::npos);
+}
+
+// Regression (issue 12): a 100 000-frame clip ended in bad_alloc after seconds of work; the
+// pair matrix is now checked against kMaxMatrixCells before anything is computed.
+TEST_F(MatchClipSet, OversizedClipPairIsRefusedUpFront) {
+  ClipSet set;
+  Clip big;
+  big.name = "long_take";
+  big.frames = 100000;
+  set.clips.push_back(big);
+  try {
+    CheckPairMatrixSize(set);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("long_take"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("limit"), std::string::npos) << e.what();
+  }
+  set.clips[0].frames = 20000;
+  EXPECT_NO_THROW(CheckPairMatrixSize(set));
+}
+
+TEST(MatchClipLayout, FirstNodesAreOverflowChecked) {
+  EXPECT_EQ(ClipFirstNodes({3, 4}), (std::vector<int64_t>{0, 3, 7}));
+  EXPECT_THROW(ClipFirstNodes({INT64_MAX, 1}), Error);
+  EXPECT_THROW(ClipFirstNodes({-1}), Error);
+}
 }  // namespace
 }  // namespace sbmpd

@@ -5,13 +5,16 @@
 #include <cstdio>
 #include <limits>
 #include <queue>
-#include <regex>
+#include <optional>
 #include <sstream>
 #include <tuple>
 
 #include <nlohmann/json.hpp>
 
+#include "core/io/checked_math.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
+#include "core/io/limits.h"
 
 namespace sbmpd {
 namespace {
@@ -23,14 +26,49 @@ std::string Trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-// "10s", "10", "300f", "2.5 s" -> bound.
+// "10s", "10", "300f", "2.5 s" -> bound: a decimal number (digits with an optional fraction, or
+// a fraction alone) and an optional unit, spaces around. A hand-written scanner (no regex:
+// linear, no recursion, whatever the text's length).
 bool ParseQuantity(const std::string& text, DurationBound* out) {
-  static const std::regex re(R"(^\s*([0-9]+(?:\.[0-9]*)?|\.[0-9]+)\s*(s|f)?\s*$)");
-  std::smatch m;
-  if (!std::regex_match(text, m, re)) return false;
-  out->value = std::stod(m[1].str());
-  out->in_frames = m[2].matched && m[2].str() == "f";
+  const std::string t = Trim(text);
+  size_t p = 0;
+  auto digits = [&] {
+    const size_t b = p;
+    while (p < t.size() && t[p] >= '0' && t[p] <= '9') ++p;
+    return p - b;
+  };
+  const size_t whole = digits();
+  size_t frac = 0;
+  bool dot = false;
+  if (p < t.size() && t[p] == '.') {
+    dot = true;
+    ++p;
+    frac = digits();
+  }
+  if (whole == 0 && (!dot || frac == 0)) return false;
+  const std::string number = t.substr(0, p);
+  while (p < t.size() && (t[p] == ' ' || t[p] == '\t')) ++p;
+  bool frames = false;
+  if (p < t.size() && (t[p] == 's' || t[p] == 'f')) frames = t[p++] == 'f';
+  if (p != t.size()) return false;
+  const double v = std::strtod(number.c_str(), nullptr);
+  if (!std::isfinite(v)) return false;
+  out->value = v;
+  out->in_frames = frames;
   return true;
+}
+
+bool IsNameChar(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
+         c == ':' || c == '-';
+}
+
+// Frames of a duration bound at `fps`: ceil for a lower bound, floor for an upper one, saturated
+// to [0, kMaxFrames] (a bound of 1e300 s is "more than any clip", not an overflow).
+int64_t BoundFrames(const DurationBound& b, double fps, bool lower) {
+  const double f = b.in_frames ? b.value : b.value * fps;
+  const auto r = lower ? SaturatingCeil(f - 1e-9, 0, kMaxFrames) : SaturatingFloor(f + 1e-9, 0, kMaxFrames);
+  return r ? *r : 0;
 }
 
 std::string Describe(const DurationBound& b) {
@@ -46,13 +84,10 @@ std::vector<ScriptStep> ParseScript(const std::string& text_in, const std::strin
   std::vector<ScriptStep> steps;
   const std::string text = Trim(text_in);
   if (!text.empty() && text[0] == '{') {
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(src, std::string("not valid JSON: ") + e.what());
-    }
-    if (!j.contains("steps") || !j["steps"].is_array()) throw Error(src, "expected {\"steps\": [...]}");
+    const nlohmann::json j = ParseJsonText(text, src);
+    if (!j.is_object() || !j.contains("steps") || !j["steps"].is_array()) throw Error(src, "expected {\"steps\": [...]}");
+    if (static_cast<int64_t>(j["steps"].size()) > kMaxScriptSteps)
+      throw Error(src, "more than " + std::to_string(kMaxScriptSteps) + " steps (docs/limits.md)");
     for (size_t k = 0; k < j["steps"].size(); ++k) {
       const auto& js = j["steps"][k];
       const std::string where = "step " + std::to_string(k + 1);
@@ -60,11 +95,12 @@ std::vector<ScriptStep> ParseScript(const std::string& text_in, const std::strin
         throw Error(src, where + ": needs a \"name\" string");
       ScriptStep s;
       s.name = s.text = js["name"].get<std::string>();
+      if (s.name.empty()) throw Error(src, where + ": empty \"name\"");
       auto number = [&](const char* key, DurationBound* b, bool frames) {
         if (!js.contains(key)) return;
-        if (!js[key].is_number() || js[key].get<double>() < 0) throw Error(src, where + ": \"" + key + "\" must be a non-negative number");
+        const double v = JsonNumber(js, key, 0.0, 1e300, src, where + ": ");
         if (b->set()) throw Error(src, where + ": give a bound in seconds or in frames, not both");
-        b->value = js[key].get<double>();
+        b->value = v;
         b->in_frames = frames;
       };
       number("min_s", &s.min, false);
@@ -88,18 +124,27 @@ std::vector<ScriptStep> ParseScript(const std::string& text_in, const std::strin
       if (arrow == std::string::npos) break;
       pos = arrow + 2;
     }
-    static const std::regex step_re(R"(^([A-Za-z0-9_.:\-]+)\s*(?:\((.*)\))?$)");
+    if (static_cast<int64_t>(parts.size()) > kMaxScriptSteps)
+      throw Error(src, "more than " + std::to_string(kMaxScriptSteps) + " steps (docs/limits.md)");
     for (size_t k = 0; k < parts.size(); ++k) {
-      const std::string where = "step " + std::to_string(k + 1) + " '" + parts[k] + "'";
-      std::smatch m;
-      if (parts[k].empty()) throw Error(src, "step " + std::to_string(k + 1) + ": empty (a stray '->'?)");
-      if (!std::regex_match(parts[k], m, step_re))
+      const std::string& part = parts[k];
+      const std::string where = "step " + std::to_string(k + 1) + " " + Quoted(part);
+      if (part.empty()) throw Error(src, "step " + std::to_string(k + 1) + ": empty (a stray '->'?)");
+      if (static_cast<int64_t>(part.size()) > kMaxScriptStepChars)
+        throw Error(src, where + ": longer than " + std::to_string(kMaxScriptStepChars) + " characters (docs/limits.md)");
+      // NAME, then optionally spaces and "(BOUNDS)" closing the step.
+      size_t name_end = 0;
+      while (name_end < part.size() && IsNameChar(part[name_end])) ++name_end;
+      size_t open = name_end;
+      while (open < part.size() && (part[open] == ' ' || part[open] == '\t')) ++open;
+      const bool has_bounds = open < part.size();
+      if (name_end == 0 || (has_bounds && (part[open] != '(' || part.back() != ')' || open + 1 >= part.size())))
         throw Error(src, where + ": expected NAME or NAME(>=10s), NAME(<=90f), NAME(2s..4s)");
       ScriptStep s;
-      s.name = m[1].str();
-      s.text = parts[k];
-      if (m[2].matched) {
-        std::istringstream bounds(m[2].str());
+      s.name = part.substr(0, name_end);
+      s.text = part;
+      if (has_bounds) {
+        std::istringstream bounds(part.substr(open + 1, part.size() - open - 2));
         for (std::string b; std::getline(bounds, b, ',');) {
           b = Trim(b);
           DurationBound lo, hi;
@@ -116,7 +161,7 @@ std::vector<ScriptStep> ParseScript(const std::string& text_in, const std::strin
             // "2..4s": the unit written once applies to both.
             if (ok && !lo.in_frames && hi.in_frames && b.substr(0, dots).find('s') == std::string::npos) lo.in_frames = true;
           }
-          if (!ok) throw Error(src, where + ": cannot read the duration '" + b + "' (>=X, <=X, =X or X..Y; X in s or f)");
+          if (!ok) throw Error(src, where + ": cannot read the duration " + Quoted(b) + " (>=X, <=X, =X or X..Y; X in s or f)");
           if (lo.set()) {
             if (s.min.set()) throw Error(src, where + ": two lower bounds");
             s.min = lo;
@@ -144,8 +189,7 @@ Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std
       throw Error("compose: clip '" + c.name + "' has another frame rate than '" + set.clips.front().name +
                   "' (resample the clips to one rate)");
   const size_t num_clips = set.clips.size();
-  std::vector<int64_t> first_node(num_clips + 1, 0);
-  for (size_t c = 0; c < num_clips; ++c) first_node[c + 1] = first_node[c] + set.clips[c].frames;
+  const std::vector<int64_t> first_node = ClipFirstNodes(ClipFrameCounts(set));
   const int64_t n = first_node.back();
   auto clip_of = [&](int64_t v) {
     return static_cast<int>(std::upper_bound(first_node.begin(), first_node.end(), v) - first_node.begin()) - 1;
@@ -153,6 +197,10 @@ Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std
 
   // Each step: its frames (local index per node), duration bounds in frames, range ends.
   const size_t K = script.size();
+  // Every step keeps a per-frame index: K x n entries, bounded like the search itself.
+  if (const auto cells = CheckedMul(static_cast<int64_t>(K), n); !cells || *cells > options.max_states)
+    throw Error("compose: " + std::to_string(K) + " steps over " + std::to_string(n) +
+                " frames exceed the search's size limit: use fewer steps or shorter clips");
   struct StepFrames {
     std::vector<int32_t> local;       // per node, -1 outside the step
     std::vector<int64_t> nodes;       // local -> node
@@ -162,11 +210,8 @@ Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std
     int64_t base = 0;                 // first state index
   };
   std::vector<StepFrames> steps(K);
-  auto label = [&](size_t k) { return "step " + std::to_string(k + 1) + " '" + script[k].text + "'"; };
-  auto to_frames = [&](const DurationBound& b, bool lower) -> int64_t {
-    const double f = b.in_frames ? b.value : b.value * fps;
-    return static_cast<int64_t>(lower ? std::ceil(f - 1e-9) : std::floor(f + 1e-9));
-  };
+  auto label = [&](size_t k) { return "step " + std::to_string(k + 1) + " " + Quoted(script[k].text); };
+  auto to_frames = [&](const DurationBound& b, bool lower) { return BoundFrames(b, fps, lower); };
   int64_t total_states = 0;
   for (size_t k = 0; k < K; ++k) {
     StepFrames& s = steps[k];
@@ -201,7 +246,13 @@ Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std
       s.range_end[s.local[first_node[c] + r.last]] = 1;
       s.range_starts.push_back(first_node[c] + r.first);
     }
-    if (script[k].min.set()) s.min_frames = std::max<int64_t>(1, to_frames(script[k].min, true));
+    if (script[k].min.set()) {
+      const double f = script[k].min.in_frames ? script[k].min.value : script[k].min.value * fps;
+      if (!(f <= static_cast<double>(kMaxFrames)))
+        throw Error("script: " + label(k) + ": the lower bound " + Describe(script[k].min) + " is more than the " +
+                    std::to_string(kMaxFrames) + "-frame limit (docs/limits.md)");
+      s.min_frames = std::max<int64_t>(1, to_frames(script[k].min, true));
+    }
     if (script[k].max.set()) {
       s.max_frames = to_frames(script[k].max, false);
       if (s.max_frames < 1) throw Error("script: " + label(k) + ": the upper bound allows no frame at all");
@@ -209,18 +260,22 @@ Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std
     }
     s.cap = s.max_frames > 0 ? s.max_frames : s.min_frames;
     s.base = total_states;
-    total_states += static_cast<int64_t>(s.nodes.size()) * s.cap;
-    if (total_states > options.max_states)
-      throw Error("compose: the search would need " + std::to_string(total_states) + "+ states (" + label(k) +
+    const auto step_states = CheckedMul(static_cast<int64_t>(s.nodes.size()), s.cap);
+    const auto sum = step_states ? CheckedAdd(total_states, *step_states) : std::nullopt;
+    if (!sum || *sum > options.max_states)
+      throw Error("compose: the search would need " +
+                  (sum ? std::to_string(*sum) : std::string("more than 9.2e18")) + "+ states (" + label(k) +
                   " spans " + std::to_string(s.nodes.size()) + " frames x " + std::to_string(s.cap) +
                   " durations): use shorter bounds, labels or a lower frame rate");
+    total_states = *sum;
   }
 
   // Cut edges: from node (c, i) to node (d, j + 1).
   std::vector<std::vector<std::pair<int64_t, double>>> cut_from(n);
   for (const ClipCut& c : cuts) {
     if (c.from_clip < 0 || static_cast<size_t>(c.from_clip) >= num_clips || c.to_clip < 0 ||
-        static_cast<size_t>(c.to_clip) >= num_clips || c.from_frame >= set.clips[c.from_clip].frames ||
+        static_cast<size_t>(c.to_clip) >= num_clips || c.from_frame < 0 || c.to_frame < 0 ||
+        c.from_frame >= set.clips[c.from_clip].frames ||
         c.to_frame >= set.clips[c.to_clip].frames)
       throw Error("compose: a cut names a frame outside its clip");
     if (c.to_frame + 1 >= set.clips[c.to_clip].frames) continue;

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 #include "core/io/error.h"
+#include "core/io/limits.h"
 #include "core/matching/loops.h"
 #include "core/synthetic/synthetic.h"
 
@@ -237,5 +239,70 @@ TEST(MatchLoops, FiltersDirectionClipAndLength) {
   EXPECT_DOUBLE_EQ(loops[0].cost, 0.1);
 }
 
+// Regression (issue 12): a long step overflowed std::regex's recursion (SIGSEGV in release).
+TEST(MatchScript, LongStepsAreAnErrorOrParsedWithoutRegex) {
+  const std::string long_name(3000, 'a');
+  ASSERT_EQ(ParseScript(long_name + "(>=1s)").at(0).name, long_name);
+  const std::string huge = "walk(" + std::string(100000, ' ') + ">=1s)";
+  try {
+    ParseScript(huge);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("longer than"), std::string::npos) << e.what();
+    EXPECT_LT(std::string(e.what()).size(), 400u);
+  }
+  // Digits that overflow a double were std::out_of_range from std::stod (exit 3).
+  EXPECT_THROW(ParseScript("walk(>=" + std::string(400, '9') + "s)"), Error);
+  EXPECT_EQ(ParseScript("walk( >= 2.5 s , <= 90f )").at(0).max.value, 90);
+  EXPECT_THROW(ParseScript("walk(>=1s"), Error);
+  EXPECT_THROW(ParseScript("walk (x"), Error);
+  EXPECT_THROW(ParseScript("(>=1s)"), Error);
+  EXPECT_THROW(ParseScript("walk(>=.s)"), Error);
+  // A message quotes the step printable: no raw newline or escape byte.
+  try {
+    ParseScript("walk(>=\x1b[2J)");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).find('\x1b'), std::string::npos) << e.what();
+  }
+}
+
+// Regression (issue 12): {"min_frames": 1e300} overflowed int64 when converted and was ignored.
+TEST(MatchCompose, HugeBoundsAreRefusedNotIgnored) {
+  const ClipSet set = StartWalkStop();
+  const std::vector<ClipCut> cuts = {MakeCut(0, 65, 0, 34, 0.1)};
+  for (const std::string script : {std::string(R"({"steps": [{"name": "start"}, {"name": "walk", "min_frames": 1e300}, {"name": "stop"}]})"),
+                                   std::string(R"({"steps": [{"name": "start"}, {"name": "walk", "min_s": 1e300}, {"name": "stop"}]})")}) {
+    try {
+      Compose(set, cuts, ParseScript(script), {});
+      FAIL() << script;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("step 2 'walk'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("limit"), std::string::npos) << e.what();
+    }
+  }
+  // A huge upper bound saturates (no wrapped, negative count) and meets the search-size guard.
+  try {
+    Compose(set, cuts, ParseScript(R"({"steps": [{"name": "start"}, {"name": "walk", "max_s": 1e300, "min_s": 1}, {"name": "stop"}]})"), {});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("2147483647 durations"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ParseScript(R"({"steps": [{"name": "walk", "min_s": -1}]})"), Error);
+}
+// Regression (issue 12): loops --min-length 1e300 converted 1e300 * fps to int64 (undefined;
+// it came out negative, so every loop passed and 0.2 s loops were returned).
+TEST(MatchLoops, HugeLengthsSaturateInsteadOfWrapping) {
+  const std::vector<ClipCut> cuts = {MakeCut(0, 40, 0, 33, 0.1)};
+  const LoopOptions huge = LoopOptionsFromSeconds(1e300, -1, 30, 5);
+  EXPECT_EQ(huge.min_frames, kMaxFrames);
+  EXPECT_TRUE(FindLoops(cuts, 0, huge).empty());
+  const LoopOptions normal = LoopOptionsFromSeconds(0.2, 1e300, 30, 5);
+  EXPECT_EQ(normal.min_frames, 6);
+  EXPECT_EQ(normal.max_frames, kMaxFrames);
+  EXPECT_EQ(FindLoops(cuts, 0, normal).size(), 1u);
+  EXPECT_THROW(LoopOptionsFromSeconds(std::nan(""), -1, 30, 5), Error);
+  EXPECT_THROW(LoopOptionsFromSeconds(1, -1, 0, 5), Error);
+}
 }  // namespace
 }  // namespace sbmpd

@@ -22,6 +22,12 @@ struct LoopOptions {
   int top = 5;              // how many per clip (<= 0: all)
 };
 
+// Loop options from lengths in seconds at `fps`: min_frames = ceil(min_length_s * fps) (at least
+// 1), max_frames = floor(max_length_s * fps) (max_length_s < 0: no limit), saturated at kMaxFrames
+// so that a huge length means "longer than any clip" rather than an overflowed, wrapped count.
+// Throws sbmpd::Error for a NaN length or a non-positive fps.
+LoopOptions LoopOptionsFromSeconds(double min_length_s, double max_length_s, double fps, int top);
+
 // The best loops of clip `clip` among `cuts` (any clip set's cuts): backward cuts within the clip
 // whose length lies in [min_frames, max_frames], cheapest first (ties: shorter, then earlier).
 std::vector<Loop> FindLoops(const std::vector<ClipCut>& cuts, int clip, const LoopOptions& options);

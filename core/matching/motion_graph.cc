@@ -12,6 +12,7 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
 
 namespace sbmpd {
 
@@ -70,8 +71,8 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
   g.clip_fps.assign(clip_frames.size(), 30.0);
   g.candidate_cuts = static_cast<int64_t>(cuts.size());
   const size_t num_clips = clip_frames.size();
-  std::vector<int64_t> first_node(num_clips + 1, 0);
-  for (size_t c = 0; c < num_clips; ++c) first_node[c + 1] = first_node[c] + clip_frames[c];
+  if (clip_names.size() != num_clips) throw Error("motion graph: clip names and frame counts differ in number");
+  const std::vector<int64_t> first_node = ClipFirstNodes(clip_frames);
   const int64_t n = first_node.back();
   g.nodes_total = n;
   // Edges as (source, target) pairs, then CSR.
@@ -133,11 +134,8 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
 
 MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchOptions& options) {
   std::vector<std::string> names;
-  std::vector<int64_t> frames;
-  for (const Clip& c : clips.clips) {
-    names.push_back(c.name);
-    frames.push_back(c.frames);
-  }
+  for (const Clip& c : clips.clips) names.push_back(c.name);
+  const std::vector<int64_t> frames = ClipFrameCounts(clips);
   const CutSearchResult r = FindCutsInClipSet(clips, options);
   MotionGraph g = BuildMotionGraph(names, frames, r.cuts);
   for (size_t c = 0; c < clips.clips.size(); ++c) g.clip_fps[c] = clips.clips[c].fps;
@@ -207,7 +205,7 @@ std::string MotionGraphJson(const MotionGraph& g) {
                             {"clips", clips}, {"removed_clips", removed}, {"cuts", cuts},
                             {"edges", "natural successors (clip, f) -> (clip, f + 1) inside each kept run, "
                                       "plus each cut (from_clip, from_frame) -> (to_clip, to_frame + 1)"}};
-  return j.dump(2) + "\n";
+  return DumpJson(j) + "\n";
 }
 
 std::string MotionGraphDot(const MotionGraph& g) {

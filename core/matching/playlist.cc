@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
+#include "core/io/limits.h"
 
 namespace sbmpd {
 
@@ -60,50 +63,51 @@ std::string PlaylistJson(const Playlist& p) {
                             {"total_frames", p.TotalFrames()}, {"duration_s", p.TotalFrames() / p.fps},
                             {"cuts", p.Cuts()}, {"total_cut_cost", p.TotalCutCost()},
                             {"clips", clips}, {"entries", entries}};
-  return j.dump(2) + "\n";
+  return DumpJson(j) + "\n";
 }
 
 Playlist ParsePlaylistJson(const std::string& text, const std::string& src) {
-  nlohmann::json j;
+  const nlohmann::json j = ParseJsonText(text, src);
   try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(src, std::string("not valid JSON: ") + e.what());
-  }
-  try {
-    if (j.value("format", "") != "sbmpd-playlist") throw Error(src, "not an sbmpd playlist (\"format\" must be \"sbmpd-playlist\")");
+    if (!j.is_object() || j.value("format", "") != "sbmpd-playlist")
+      throw Error(src, "not an sbmpd playlist (\"format\" must be \"sbmpd-playlist\")");
     Playlist p;
-    p.fps = j.at("fps").get<double>();
+    p.fps = JsonNumber(j, "fps", 1e-6, 1e6, src, "");
     if (!(p.fps > 0)) throw Error(src, "\"fps\" must be positive");
-    p.blend_margin_frames = j.value("blend_margin_frames", int64_t{0});
+    p.blend_margin_frames = j.contains("blend_margin_frames") ? JsonInteger(j, "blend_margin_frames", 0, kMaxFrames, src, "") : 0;
     p.script = j.value("script", std::string());
-    for (const auto& c : j.at("clips")) p.clips.push_back({c.at("name").get<std::string>(), c.at("frames").get<int64_t>()});
+    std::set<std::string> names;
+    for (const auto& c : j.at("clips")) {
+      PlaylistClip clip{c.at("name").get<std::string>(), JsonInteger(c, "frames", 0, kMaxFrames, src, "clip " + Quoted(c.at("name").get<std::string>()) + ": ")};
+      if (!names.insert(clip.name).second) throw Error(src, "two clips named " + Quoted(clip.name));
+      p.clips.push_back(clip);
+    }
     size_t k = 0;
     for (const auto& je : j.at("entries")) {
+      const std::string where = "entry " + std::to_string(k) + ": ";
       PlaylistEntry e;
       e.step = je.value("step", std::string());
       e.clip = je.at("clip").get<std::string>();
-      e.first = je.at("first").get<int64_t>();
-      e.last = je.at("last").get<int64_t>();
+      e.first = JsonInteger(je, "first", 0, kMaxFrames, src, where);
+      e.last = JsonInteger(je, "last", 0, kMaxFrames, src, where);
       e.transition = je.value("transition", std::string(k == 0 ? "start" : "continue"));
-      e.blend_in = je.value("blend_in", int64_t{0});
-      e.blend_out = je.value("blend_out", int64_t{0});
+      e.blend_in = je.contains("blend_in") ? JsonInteger(je, "blend_in", 0, kMaxFrames, src, where) : 0;
+      e.blend_out = je.contains("blend_out") ? JsonInteger(je, "blend_out", 0, kMaxFrames, src, where) : 0;
       if (e.transition == "cut") {
         const auto& jc = je.at("cut");
-        e.cut_from = jc.at("from_frame").get<int64_t>();
-        e.cut_to = jc.at("to_frame").get<int64_t>();
-        e.cut_cost = jc.at("cost").get<double>();
+        e.cut_from = JsonInteger(jc, "from_frame", -1, kMaxFrames, src, where + "cut ");
+        e.cut_to = JsonInteger(jc, "to_frame", -1, kMaxFrames, src, where + "cut ");
+        e.cut_cost = JsonNumber(jc, "cost", -1e300, 1e300, src, where + "cut ");
       } else if (e.transition != "start" && e.transition != "continue") {
-        throw Error(src, "entry " + std::to_string(k) + ": unknown transition '" + e.transition + "'");
+        throw Error(src, where + "unknown transition " + Quoted(e.transition));
       }
-      if (e.last < e.first || e.first < 0)
-        throw Error(src, "entry " + std::to_string(k) + ": empty or negative frame range");
+      if (e.last < e.first) throw Error(src, where + "empty frame range (last < first)");
       p.entries.push_back(e);
       ++k;
     }
     return p;
   } catch (const nlohmann::json::exception& e) {
-    throw Error(src, std::string("malformed playlist: ") + e.what());
+    throw Error(src, "malformed playlist: " + Printable(e.what(), 200));
   }
 }
 
@@ -182,7 +186,7 @@ std::string MeshingCostJson(const MeshingCost& m) {
                             {"output_frames", m.output_frames}, {"cost_per_frame", m.cost_per_frame},
                             {"captured_cost", m.captured_cost}, {"meshed_cost", m.meshed_cost},
                             {"ratio", m.ratio}, {"clips", clips}};
-  return j.dump(2) + "\n";
+  return DumpJson(j) + "\n";
 }
 
 }  // namespace sbmpd

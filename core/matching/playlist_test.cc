@@ -125,5 +125,42 @@ TEST(MatchMeshingCost, MarginsClampToTheClipAndDisjointRangesAdd) {
   EXPECT_THROW(ComputeMeshingCost(p, 1.0), Error);
 }
 
+// Regression (issue 12): a huge blend_out overflowed last + blend_out and `sbmpd cost` printed a
+// negative frame count; now every count is an integer within kMaxFrames, or an error.
+TEST(MatchPlaylist, CountsOutOfRangeAreErrors) {
+  const std::string good = PlaylistJson(Sample());
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = good;
+    const size_t at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  for (const std::string bad : {with("\"blend_out\": 4", "\"blend_out\": 9223372036854775807"),
+                                with("\"blend_out\": 4", "\"blend_out\": 1e300"),
+                                with("\"blend_in\": 0", "\"blend_in\": -5"),
+                                with("\"first\": 10", "\"first\": 10.5"),
+                                with("\"frames\": 100", "\"frames\": 1e19"),
+                                with("\"fps\": 30", "\"fps\": 1e308")}) {
+    try {
+      ParsePlaylistJson(bad, "p.json");
+      ADD_FAILURE() << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("p.json: "), std::string::npos) << e.what();
+    }
+  }
+  // The largest allowed margins still give a non-negative, clamped meshing cost.
+  const Playlist p = ParsePlaylistJson(with("\"blend_out\": 4", "\"blend_out\": 2147483647"), "p.json");
+  const MeshingCost m = ComputeMeshingCost(p, 1.0);
+  EXPECT_GE(m.meshed_frames, 0);
+  EXPECT_LE(m.meshed_frames, m.captured_frames);
+}
+
+// Regression (issue 12): a non-UTF-8 script or clip name made PlaylistJson throw type_error.316.
+TEST(MatchPlaylist, JsonOfNonUtf8NamesIsWritten) {
+  Playlist p = Sample();
+  p.script = "walk\xff -> stop";
+  p.clips[0].name = p.entries[0].clip = "a\xfe";
+  EXPECT_NO_THROW(nlohmann::json::parse(PlaylistJson(p)));
+}
 }  // namespace
 }  // namespace sbmpd

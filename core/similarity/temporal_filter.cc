@@ -1,21 +1,29 @@
 #include "core/similarity/temporal_filter.h"
 
 #include <cmath>
-#include <stdexcept>
+#include <string>
 
+#include "core/io/error.h"
+#include "core/io/limits.h"
 #include "core/io/parallel.h"
 
 namespace sbmpd {
 
 std::vector<double> TemporalFilterWeights(int m) {
-  if (m < 0) throw std::invalid_argument("temporal window m must be >= 0");
+  if (m < 0 || m > kMaxTemporalWindowM)
+    throw Error("temporal window m", std::to_string(m) + " is outside [0, " + std::to_string(kMaxTemporalWindowM) +
+                                         "] (docs/limits.md)");
   std::vector<double> w;
   if (m == 0) return w;
+  // Row n = 2m - 1 of Pascal's triangle halved at each row: w_n[k] = (w_{n-1}[k-1] + w_{n-1}[k]) / 2.
+  // Exact (dyadic) wherever C(n, k) fits a double's mantissa, as C(n, k) / 2^n was, and never
+  // overflows (the product C(n, k) * (n - k) of the old recurrence did from m = 511 on: NaN weights).
   const int n = 2 * m - 1;
-  double c = 1.0;  // C(n, 0)
-  for (int k = 0; k <= n; ++k) {
-    w.push_back(c / std::ldexp(1.0, n));
-    c = c * (n - k) / (k + 1);
+  w.assign(1, 1.0);
+  for (int row = 1; row <= n; ++row) {
+    w.push_back(0.0);
+    for (int k = row; k > 0; --k) w[k] = (w[k] + w[k - 1]) / 2;
+    w[0] /= 2;
   }
   return w;
 }

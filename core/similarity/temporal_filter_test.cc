@@ -5,6 +5,9 @@
 #include <cmath>
 #include <random>
 
+#include "core/io/error.h"
+#include "core/io/limits.h"
+
 namespace sbmpd {
 namespace {
 
@@ -79,5 +82,25 @@ TEST(TemporalFilter, NormalisationByMaximum) {
   EXPECT_TRUE(std::isnan(N(2, 2)));
 }
 
+// Regression (issue 12): --window 511..1000 gave all-NaN weights (the binomial overflowed).
+TEST(TemporalFilter, WideWindowsStayFiniteAndBounded) {
+  for (int m : {510, 511, 512, 600, kMaxTemporalWindowM}) {
+    const std::vector<double> w = TemporalFilterWeights(m);
+    ASSERT_EQ(w.size(), static_cast<size_t>(2 * m));
+    double sum = 0;
+    for (double x : w) {
+      ASSERT_TRUE(std::isfinite(x)) << m;
+      sum += x;
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-12) << m;
+    EXPECT_DOUBLE_EQ(w[m - 1], w[m]) << m;  // symmetric, peaked in the middle
+  }
+  MatrixRM S = MatrixRM::Constant(30, 30, 2.0);
+  const MatrixRM F = TemporalFilter(S, 700);
+  EXPECT_TRUE(F.allFinite());
+  EXPECT_NEAR(F(10, 12), 2.0, 1e-12);
+  EXPECT_THROW(TemporalFilterWeights(kMaxTemporalWindowM + 1), Error);
+  EXPECT_THROW(TemporalFilterWeights(-1), Error);
+}
 }  // namespace
 }  // namespace sbmpd

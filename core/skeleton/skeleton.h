@@ -41,7 +41,10 @@ struct SkeletonSequence {
 // one row per frame, empty cell = missing. Numbers are written with 17 significant digits
 // trimmed of trailing noise ("%.10g" in metres: 0.1 um, far below any measurement here).
 // Throws sbmpd::Error("<path>: line N: <problem>") on malformed input.
+// Reads at most kMaxTextFileBytes (docs/limits.md); messages quote cells shortened and printable.
 SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path);
+// The same from the file's text; `source` names it in errors.
+SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& source);
 void WriteSkeletonCsv(const std::filesystem::path& path, const SkeletonSequence& seq);
 
 }  // namespace sbmpd

@@ -5,6 +5,7 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/limits.h"
 #include "core/io/text.h"
 #include "core/skeleton/skeleton.h"
 
@@ -21,10 +22,16 @@ void AppendNumber(std::string& out, double v) {
 }  // namespace
 
 SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
-  const std::string p = path.string();
-  std::istringstream in(ReadFile(path));
+  return ParseSkeletonCsv(ReadFile(path), path.string());
+}
+
+SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p) {
+  std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line)) throw Error(p, "empty file (expected a skeleton CSV header)");
+  if (CountCells(line, ',') > 1 + 3 * kNumJoints + kMaxExtraColumns)
+    throw Error(p, "line 1: " + std::to_string(CountCells(line, ',')) + " columns, more than the 75 joint columns and " +
+                       std::to_string(kMaxExtraColumns) + " extras allowed (docs/limits.md)");
   std::vector<std::string> header = SplitLine(line, ',');
   for (auto& h : header) h = Trim(h);
   const auto& names = Body25JointNames();
@@ -36,22 +43,22 @@ SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
     for (int a = 0; a < 3; ++a) {
       const std::string want = names[j] + axes[a];
       if (header[1 + 3 * j + a] != want) {
-        throw Error(p, "line 1: column " + std::to_string(2 + 3 * j + a) + " is '" +
-                           header[1 + 3 * j + a] + "', expected '" + want + "'");
+        throw Error(p, "line 1: column " + std::to_string(2 + 3 * j + a) + " is " +
+                           Quoted(header[1 + 3 * j + a]) + ", expected '" + want + "'");
       }
     }
   }
   SkeletonSequence seq;
   for (size_t c = 1 + 3 * kNumJoints; c < header.size(); ++c) seq.extras.push_back({header[c], {}});
-  int line_no = 1;
+  int64_t line_no = 1;
   while (std::getline(in, line)) {
     ++line_no;
     if (Trim(line).empty()) continue;
-    std::vector<std::string> cells = SplitLine(line, ',');
-    if (cells.size() != header.size()) {
-      throw Error(p, "line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
-                         " cells, header has " + std::to_string(header.size()));
+    if (const size_t n = CountCells(line, ','); n != header.size()) {
+      throw Error(p, "line " + std::to_string(line_no) + ": " + std::to_string(n) + " cells, header has " +
+                         std::to_string(header.size()));
     }
+    std::vector<std::string> cells = SplitLine(line, ',');
     auto parse = [&](const std::string& raw, size_t col, bool allow_empty) {
       const std::string s = Trim(raw);
       if (s.empty()) {
@@ -61,12 +68,15 @@ SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
       char* end = nullptr;
       const double v = std::strtod(s.c_str(), &end);
       if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) {
-        throw Error(p, "line " + std::to_string(line_no) + ", column '" + header[col] +
-                           "': not a finite number: '" + s + "'");
+        throw Error(p, "line " + std::to_string(line_no) + ", column " + Quoted(header[col]) +
+                           ": not a finite number: " + Quoted(s));
       }
       return v;
     };
     const double frame = parse(cells[0], 0, false);
+    if (!(std::abs(frame) <= 0x1p53))
+      throw Error(p, "line " + std::to_string(line_no) + ": frame number " + Quoted(Trim(cells[0])) +
+                         " is out of range (at most 2^53 in size)");
     seq.frame_numbers.push_back(static_cast<long long>(std::llround(frame)));
     Pose pose;
     for (int j = 0; j < kNumJoints; ++j) {

@@ -69,5 +69,43 @@ TEST(SkeletonCsv, MalformedInputsNameTheFileAndLine) {
   expect_error("partial.csv", Header() + "\n" + partial + "\n", "only some of x, y, z");
 }
 
+// Regression (issue 12): /dev/zero (an endless stream) as a skeleton CSV read forever.
+TEST(SkeletonCsv, EndlessStreamIsAnError) {
+  try {
+    ReadSkeletonCsv("/dev/zero");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero"), std::string::npos) << e.what();
+  }
+}
+
+// Regression (issue 12): raw cell bytes (newlines, escapes, megabytes) were echoed into errors;
+// frame numbers beyond 2^53 went through llround unchecked.
+TEST(SkeletonCsv, ErrorsArePrintableAndBounded) {
+  const auto d = TestDir("csv_hostile");
+  std::string row = "0";
+  for (int i = 0; i < 75; ++i) row += ",1";
+  auto error_of = [&](const std::string& text) {
+    WriteFileAtomic(d / "bad.csv", text);
+    try {
+      ReadSkeletonCsv(d / "bad.csv");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string bad = row;
+  bad.replace(bad.size() - 1, 1, std::string(100000, 'z') + "\x1b");
+  std::string msg = error_of(Header() + "\n" + bad + "\n");
+  EXPECT_NE(msg.find("not a finite number"), std::string::npos);
+  EXPECT_LT(msg.size(), 300u) << msg.size();
+  EXPECT_EQ(msg.find('\x1b'), std::string::npos);
+  msg = error_of(Header() + "\n1e300" + row.substr(1) + "\n");
+  EXPECT_NE(msg.find("frame number '1e300' is out of range"), std::string::npos) << msg;
+  msg = error_of(Header() + "\n" + std::string(1000000, ',') + "\n");
+  EXPECT_NE(msg.find("1000001 cells, header has 76"), std::string::npos) << msg;
+  msg = error_of(Header() + std::string(2000, ',') + "\n");
+  EXPECT_NE(msg.find("more than the 75 joint columns"), std::string::npos) << msg;
+}
 }  // namespace
 }  // namespace sbmpd

@@ -6,7 +6,9 @@
 #include <sstream>
 
 #include "core/io/atomic_file.h"
+#include "core/io/checked_math.h"
 #include "core/io/error.h"
+#include "core/io/limits.h"
 #include "core/io/text.h"
 
 namespace sbmpd {
@@ -33,11 +35,12 @@ void AppendNumber(std::string& out, double v) {
 
 }  // namespace
 
-TrcData ReadTrc(const std::filesystem::path& path) {
-  const std::string p = path.string();
-  std::istringstream in(ReadFile(path));
+TrcData ReadTrc(const std::filesystem::path& path) { return ParseTrc(ReadFile(path), path.string()); }
+
+TrcData ParseTrc(const std::string& text, const std::string& p) {
+  std::istringstream in(text);
   std::string line;
-  int line_no = 0;
+  int64_t line_no = 0;
   auto next = [&](const char* what) {
     if (!std::getline(in, line)) throw Error(p, "line " + std::to_string(line_no + 1) + ": missing " + what);
     ++line_no;
@@ -56,14 +59,16 @@ TrcData ReadTrc(const std::filesystem::path& path) {
     const std::string v = i < values.size() ? Trim(values[i]) : "";
     double d = 0;
     if (k == "DataRate") {
-      if (!ParseNumber(v, &d) || !(d > 0)) fail("DataRate '" + v + "' is not a positive number");
+      if (!ParseNumber(v, &d) || !(d > 0 && d <= 1e6)) fail("DataRate " + Quoted(v) + " is not a positive number up to 1e6");
       out.data_rate = d;
     } else if (k == "NumFrames") {
-      if (!ParseNumber(v, &d) || !(d >= 0)) fail("NumFrames '" + v + "' is not a count");
-      num_frames = static_cast<long long>(d);
+      const auto n = ParseNumber(v, &d) ? ExactInteger(d, 0, kMaxFrames) : std::nullopt;
+      if (!n) fail("NumFrames " + Quoted(v) + " is not a count in [0, " + std::to_string(kMaxFrames) + "]");
+      num_frames = *n;
     } else if (k == "NumMarkers") {
-      if (!ParseNumber(v, &d) || !(d >= 1)) fail("NumMarkers '" + v + "' is not a positive count");
-      num_markers = static_cast<long long>(d);
+      const auto n = ParseNumber(v, &d) ? ExactInteger(d, 1, kMaxTrcMarkers) : std::nullopt;
+      if (!n) fail("NumMarkers " + Quoted(v) + " is not a count in [1, " + std::to_string(kMaxTrcMarkers) + "]");
+      num_markers = *n;
     } else if (k == "Units") {
       out.units = v;
     }
@@ -72,8 +77,11 @@ TrcData ReadTrc(const std::filesystem::path& path) {
   double scale = 1.0;
   if (out.units == "mm") scale = 1e-3;
   else if (out.units == "cm") scale = 1e-2;
-  else if (out.units != "m") fail("unknown Units '" + out.units + "' (expected m, cm or mm)");
+  else if (out.units != "m") fail("unknown Units " + Quoted(out.units) + " (expected m, cm or mm)");
   next("the marker names");
+  if (CountCells(line, '\t') > 2 * (2 + 3 * static_cast<size_t>(num_markers)) + 16)
+    fail(std::to_string(CountCells(line, '\t')) + " fields on the marker line, more than NumMarkers " +
+         std::to_string(num_markers) + " allows");
   const std::vector<std::string> names = SplitLine(line, '\t');
   if (names.size() < 2 || Trim(names[0]) != "Frame#") fail("marker line must start with 'Frame#\\tTime'");
   for (size_t i = 2; i < names.size(); ++i) {
@@ -88,18 +96,22 @@ TrcData ReadTrc(const std::filesystem::path& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (Trim(line).empty()) continue;
+    if (CountCells(line, '\t') > 2 * (2 + 3 * m) + 16)
+      fail(std::to_string(CountCells(line, '\t')) + " fields, expected " + std::to_string(2 + 3 * m));
     std::vector<std::string> cells = SplitLine(line, '\t');
     while (cells.size() > 2 + 3 * m && Trim(cells.back()).empty()) cells.pop_back();
     if (cells.size() != 2 + 3 * m) fail(std::to_string(cells.size()) + " fields, expected " + std::to_string(2 + 3 * m));
     double frame = 0, time = 0;
-    if (!ParseNumber(cells[0], &frame) || !std::isfinite(frame)) fail("Frame# '" + cells[0] + "' is not a number");
-    if (!ParseNumber(cells[1], &time)) fail("Time '" + cells[1] + "' is not a number");
+    if (!ParseNumber(cells[0], &frame) || !(std::abs(frame) <= 0x1p53))
+      fail("Frame# " + Quoted(cells[0]) + " is not a number of at most 2^53 in size");
+    if (!ParseNumber(cells[1], &time)) fail("Time " + Quoted(cells[1]) + " is not a number");
     std::vector<Eigen::Vector3d> row(m);
     for (size_t k = 0; k < m; ++k) {
       Eigen::Vector3d t;
       for (int a = 0; a < 3; ++a) {
         if (!ParseNumber(cells[2 + 3 * k + static_cast<size_t>(a)], &t[a])) {
-          fail("marker '" + out.markers[k] + "': '" + cells[2 + 3 * k + static_cast<size_t>(a)] + "' is not a number");
+          fail("marker " + Quoted(out.markers[k]) + ": " + Quoted(cells[2 + 3 * k + static_cast<size_t>(a)]) +
+               " is not a number");
         }
       }
       row[k] = t.allFinite() ? Eigen::Vector3d(WorldFromTrc(t) * scale) : Eigen::Vector3d::Constant(std::nan(""));

@@ -36,7 +36,10 @@ struct TrcData {
 
 // Reads a TRC file (Pose2Sim's, OpenSim's; extra blank lines after the header are skipped).
 // Throws sbmpd::Error("<path>: line N: <problem>") on malformed input.
+// Reads at most kMaxTextFileBytes; NumFrames and NumMarkers are bounded (docs/limits.md).
 TrcData ReadTrc(const std::filesystem::path& path);
+// The same from the file's text; `source` names it in errors.
+TrcData ParseTrc(const std::string& text, const std::string& source);
 
 // Writes the 25 BODY_25 joints of `seq` as TRC markers (names as in Body25JointNames()), Y up,
 // metres, at `data_rate` frames per second, atomically.

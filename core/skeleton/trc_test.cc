@@ -111,5 +111,30 @@ TEST(Trc, MalformedFilesAreErrors) {
   expect_error("PathFileType\t4\nDataRate\tNumMarkers\tUnits\n60\t1\tinch\n", "unknown Units 'inch'");
 }
 
+// Regression (issue 12): NumFrames / NumMarkers / Frame# of 1e300 were cast to integers unchecked.
+TEST(Trc, HugeCountsAreErrors) {
+  auto error_of = [](const std::string& text) {
+    const auto path = TempPath("huge.trc");
+    WriteFileAtomic(path, text);
+    try {
+      ReadTrc(path);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string markers = "Frame#\tTime\tA\t\t\n\t\tX1\tY1\tZ1\n";
+  EXPECT_NE(error_of("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\tUnits\n60\t1e300\t1\tm\n" + markers)
+                .find("NumFrames '1e300' is not a count"),
+            std::string::npos);
+  EXPECT_NE(error_of("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\tUnits\n60\t1\t1e300\tm\n" + markers)
+                .find("NumMarkers '1e300'"),
+            std::string::npos);
+  EXPECT_NE(error_of("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\tUnits\nnan\t1\t1\tm\n" + markers).find("DataRate"),
+            std::string::npos);
+  EXPECT_NE(error_of("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\tUnits\n60\t1\t1\tm\n" + markers + "1e300\t0\t1\t2\t3\n")
+                .find("Frame# '1e300'"),
+            std::string::npos);
+}
 }  // namespace
 }  // namespace sbmpd

@@ -10,6 +10,11 @@ namespace sbmpd {
 bool IntersectRays(const std::vector<RayObservation>& rays, const std::vector<double>& weights,
                    double min_eigen_ratio, Eigen::Vector3d* point_in_world) {
   if (rays.size() < 2) return false;
+  // No baseline (every ray from one point): the rays meet at that point whatever they look at,
+  // so the "intersection" would be the camera centre itself. Degenerate, not a joint.
+  double baseline = 0;
+  for (const RayObservation& r : rays) baseline = std::max(baseline, (r.origin - rays[0].origin).norm());
+  if (!(baseline > kMinBaselineM)) return false;
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
   for (size_t i = 0; i < rays.size(); ++i) {
@@ -91,6 +96,19 @@ JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vec
       continue;
     }
     break;
+  }
+  // Behind every camera that sees it: the rays' least-squares point is a mirror image, not the
+  // joint (a calibration whose rotations look away from the scene).
+  bool in_front_of_any = false;
+  for (const RayObservation& r : rays) {
+    const Camera& cam = cameras[static_cast<size_t>(r.camera)];
+    in_front_of_any = in_front_of_any || (cam.cam_from_world_R * X + cam.cam_from_world_t).z() > 1e-9;
+  }
+  if (!in_front_of_any) {
+    out.status = JointStatus::kDegenerate;
+    out.behind_cameras = true;
+    out.views_used = static_cast<int>(rays.size());
+    return out;
   }
   out.status = JointStatus::kOk;
   out.point_in_world = X;

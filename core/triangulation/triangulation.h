@@ -30,6 +30,10 @@ struct TriangulationOptions {
   double min_eigen_ratio = 1e-6;
 };
 
+// Rays whose origins all lie within this distance (metres) of each other have no baseline:
+// IntersectRays reports them degenerate.
+constexpr double kMinBaselineM = 1e-6;
+
 // One camera's 2D observation of one joint, already turned into a world ray.
 struct RayObservation {
   int camera = -1;                 // index into the camera list
@@ -46,16 +50,21 @@ struct JointTriangulation {
   Eigen::Vector3d point_in_world = Eigen::Vector3d::Constant(std::nan(""));
   int views_used = 0;
   double rms_reprojection_px = std::nan("");
+  // kDegenerate because the solution lies behind every camera used (rays that diverge: usually
+  // a calibration whose rotations look away from the scene).
+  bool behind_cameras = false;
   std::vector<int> rejected_cameras;            // dropped by the robust step, in order
   std::vector<std::pair<int, double>> residuals_px;  // (camera, reprojection error) of the views used
 };
 
 // Solves the least-squares ray intersection for the given rays (all used, no rejection).
-// Returns false for fewer than 2 rays or a degenerate (near-parallel) configuration.
+// Returns false for fewer than 2 rays, a degenerate (near-parallel) configuration, or rays that
+// all start at one point (no baseline, kMinBaselineM).
 bool IntersectRays(const std::vector<RayObservation>& rays, const std::vector<double>& weights,
                    double min_eigen_ratio, Eigen::Vector3d* point_in_world);
 
-// Triangulates one joint from its observations (those below min_confidence are ignored).
+// Triangulates one joint from its observations (those below min_confidence are ignored). The
+// status is kDegenerate, with behind_cameras set, when the solution lies behind every view used.
 JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vector<RayObservation> rays,
                                     const TriangulationOptions& options);
 

@@ -158,5 +158,41 @@ TEST(Triangulation, WholeFrameFromSyntheticRig) {
   }
 }
 
+// Regression (issue 12): cameras all at one point gave every joint at the camera centre.
+TEST(Triangulation, NoBaselineIsDegenerate) {
+  std::mt19937 rng(7);
+  std::vector<Camera> cams = RandomRig(4, rng);
+  for (Camera& c : cams) c.cam_from_world_t = -c.cam_from_world_R * Eigen::Vector3d(0, 0, 5);  // one centre
+  const std::vector<RayObservation> rays = Observe(cams, Eigen::Vector3d(0.1, 0.2, 1.0), 0.0, rng);
+  ASSERT_GE(rays.size(), 2u);
+  const JointTriangulation r = TriangulateJoint(cams, rays, TriangulationOptions{});
+  EXPECT_EQ(r.status, JointStatus::kDegenerate);
+  EXPECT_FALSE(r.point_in_world.allFinite());
+}
+
+// A point whose rays meet behind every camera is not a joint (rotations looking away).
+TEST(Triangulation, BehindEveryCameraIsDegenerateAndNamed) {
+  std::mt19937 rng(8);
+  const std::vector<Camera> cams = RandomRig(3, rng);
+  const Eigen::Vector3d X(0.1, -0.2, 1.1);
+  const std::vector<RayObservation> rays = Observe(cams, X, 0.0, rng);
+  ASSERT_EQ(rays.size(), 3u);
+  // The same rays (the same lines), but every camera turned 180 degrees about its y axis, so that
+  // X is behind each of them.
+  std::vector<Camera> away = cams;
+  for (Camera& c : away) {
+    const Eigen::Vector3d centre = c.CenterInWorld();
+    c.cam_from_world_R = Eigen::Vector3d(-1, 1, -1).asDiagonal() * c.cam_from_world_R;
+    c.cam_from_world_t = -c.cam_from_world_R * centre;
+  }
+  TriangulationOptions plain;
+  plain.max_reprojection_px = 0;
+  for (const TriangulationOptions& o : {TriangulationOptions{}, plain}) {
+    EXPECT_EQ(TriangulateJoint(cams, rays, o).status, JointStatus::kOk);
+    const JointTriangulation t = TriangulateJoint(away, rays, o);
+    EXPECT_EQ(t.status, JointStatus::kDegenerate);
+    EXPECT_TRUE(t.behind_cameras);
+  }
+}
 }  // namespace
 }  // namespace sbmpd
