@@ -1,8 +1,12 @@
 // sbmpd: the command-line front end. Each subcommand lives in its own file (see command.h).
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <map>
+
+#include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
 #include "core/io/error.h"
@@ -15,6 +19,17 @@ std::vector<CommandInfo>& Commands() {
 }
 
 void PrintJson(const std::string& json_text) { std::cout << json_text << std::endl; }
+
+namespace {
+
+// "calibrate, compose, cost, ..." : the subcommands, for messages.
+std::string CommandList(const std::vector<CommandInfo>& commands) {
+  std::string out;
+  for (const auto& c : commands) out += (out.empty() ? "" : ", ") + c.name;
+  return out;
+}
+
+}  // namespace
 
 }  // namespace sbmpd::cli
 
@@ -30,9 +45,22 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(c.name, c.description);
     runners[sub] = {c.name, c.setup(sub)};
   }
+  // An unknown first word is a mistyped command, not a stray argument: say so and list them.
+  if (argc > 1 && argv[1][0] != '-') {
+    const bool known = std::any_of(commands.begin(), commands.end(), [&](const auto& c) { return c.name == argv[1]; });
+    if (!known) {
+      std::fprintf(stderr, "sbmpd: unknown command %s; the commands are: %s (sbmpd --help)\n",
+                   sbmpd::Quoted(argv[1]).c_str(), CommandList(commands).c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (dynamic_cast<const CLI::RequiredError*>(&e) && app.get_subcommands().empty()) {
+      std::fprintf(stderr, "sbmpd: give a command: %s (sbmpd --help)\n", CommandList(commands).c_str());
+      return 2;
+    }
     return app.exit(e);
   }
   for (auto& [sub, entry] : runners) {
@@ -42,8 +70,27 @@ int main(int argc, char** argv) {
     } catch (const sbmpd::Error& e) {
       std::fprintf(stderr, "sbmpd %s: error: %s\n", entry.first.c_str(), e.what());
       return 1;
+    } catch (const std::filesystem::filesystem_error& e) {
+      // The environment, not a bug (a folder that cannot be created, a link loop): name the path.
+      const std::string path = !e.path1().empty() ? e.path1().string() : "file system";
+      std::fprintf(stderr, "sbmpd %s: error: %s\n", entry.first.c_str(),
+                   sbmpd::Error(path, e.code().message()).what());
+      return 1;
+    } catch (const nlohmann::json::type_error& e) {
+      if (e.id == 316) {  // a string that is not UTF-8 (a file name, a script) in a JSON output
+        std::fprintf(stderr, "sbmpd %s: error: %s\n", entry.first.c_str(),
+                     sbmpd::Error("output", "a name or text given to this command is not valid UTF-8 and cannot be "
+                                            "written as JSON; rename the file or re-encode the text as UTF-8").what());
+        return 1;
+      }
+      std::fprintf(stderr, "sbmpd %s: internal error: %s\n", entry.first.c_str(), sbmpd::Printable(e.what(), 300).c_str());
+      return 3;
+    } catch (const std::bad_alloc&) {
+      std::fprintf(stderr, "sbmpd %s: error: out of memory (inputs beyond the limits of docs/limits.md?)\n",
+                   entry.first.c_str());
+      return 1;
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "sbmpd %s: internal error: %s\n", entry.first.c_str(), e.what());
+      std::fprintf(stderr, "sbmpd %s: internal error: %s\n", entry.first.c_str(), sbmpd::Printable(e.what(), 300).c_str());
       return 3;
     }
   }
