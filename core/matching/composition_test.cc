@@ -8,6 +8,7 @@
 #include "core/io/error.h"
 #include "core/io/limits.h"
 #include "core/matching/loops.h"
+#include "core/matching/test_clips.h"
 #include "core/synthetic/synthetic.h"
 
 namespace sbmpd {
@@ -24,19 +25,6 @@ ClipCut MakeCut(int from_clip, int64_t from_frame, int to_clip, int64_t to_frame
 }
 
 // One clip of 100 frames at 10 fps: start [0, 29], walk [30, 69], stop [70, 99].
-ClipSet StartWalkStop() {
-  ClipSet set;
-  Clip c;
-  c.name = "sws";
-  c.frames = 100;
-  c.fps = 10;
-  c.labels["start"] = {{0, 29}};
-  c.labels["walk"] = {{30, 69}};
-  c.labels["stop"] = {{70, 99}};
-  set.clips.push_back(c);
-  return set;
-}
-
 std::map<std::string, int64_t> FramesPerStep(const Playlist& p) {
   std::map<std::string, int64_t> n;
   for (const auto& e : p.entries) n[e.step] += e.frames();

@@ -23,7 +23,8 @@ set_target_properties(sbmpd_fuzz_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 
 # The crashes found so far, kept as regression inputs (tests/fuzz/regressions/<target>/): each
 # target runs them once in CTest (no fuzzing, a few seconds).
-add_custom_target(sbmpd_fuzz_all DEPENDS sbmpd_fuzz_seeds)
+add_custom_target(sbmpd_fuzz_all)
+add_dependencies(sbmpd_fuzz_all sbmpd_fuzz_seeds)
 foreach(target ${SBMPD_FUZZ_TARGETS})
   add_dependencies(sbmpd_fuzz_all fuzz_${target})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${target})

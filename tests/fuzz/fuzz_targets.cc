@@ -17,6 +17,7 @@
 #include "core/matching/clip_set.h"
 #include "core/matching/composition.h"
 #include "core/matching/playlist.h"
+#include "core/matching/test_clips.h"
 #include "core/skeleton/skeleton.h"
 #include "core/skeleton/trc.h"
 
@@ -25,18 +26,7 @@ namespace {
 
 // A small clip set for composing fuzzed scripts against.
 const ClipSet& ScriptClips() {
-  static const ClipSet set = [] {
-    ClipSet s;
-    Clip c;
-    c.name = "sws";
-    c.frames = 100;
-    c.fps = 10;
-    c.labels["start"] = {{0, 29}};
-    c.labels["walk"] = {{30, 69}};
-    c.labels["stop"] = {{70, 99}};
-    s.clips.push_back(c);
-    return s;
-  }();
+  static const ClipSet set = StartWalkStop();
   return set;
 }
 

@@ -4,91 +4,21 @@
 #include <filesystem>
 #include <iostream>
 
-#define TINYGLTF_NO_STB_IMAGE
-#define TINYGLTF_NO_STB_IMAGE_WRITE
-#include <tiny_gltf.h>
-
 #include "core/camera/calibration.h"
+#include "core/groundtruth/test_glb.h"
 #include "core/io/atomic_file.h"
 #include "core/io/npy.h"
 #include "core/keypoints/keypoint_model.h"
 #include "core/keypoints/openpose_json.h"
 #include "core/matching/composition.h"
 #include "core/matching/playlist.h"
+#include "core/matching/test_clips.h"
 #include "core/skeleton/skeleton.h"
 #include "core/skeleton/trc.h"
 #include "core/synthetic/synthetic.h"
 
 namespace fs = std::filesystem;
 using namespace sbmpd;
-
-namespace {
-
-// Appends floats to buffer 0 with a view and an accessor; returns the accessor.
-int AddFloats(tinygltf::Model* m, const std::vector<float>& v, int type, int count) {
-  auto& buf = m->buffers[0].data;
-  const size_t offset = buf.size();
-  buf.resize(offset + v.size() * 4);
-  std::memcpy(buf.data() + offset, v.data(), v.size() * 4);
-  tinygltf::BufferView view;
-  view.buffer = 0;
-  view.byteOffset = offset;
-  view.byteLength = v.size() * 4;
-  m->bufferViews.push_back(view);
-  tinygltf::Accessor a;
-  a.bufferView = static_cast<int>(m->bufferViews.size()) - 1;
-  a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  a.type = type;
-  a.count = count;
-  if (type == TINYGLTF_TYPE_SCALAR) a.minValues = {0}, a.maxValues = {1};
-  if (type == TINYGLTF_TYPE_VEC3) a.minValues = {-10, -10, -10}, a.maxValues = {10, 10, 10};
-  m->accessors.push_back(a);
-  return static_cast<int>(m->accessors.size()) - 1;
-}
-
-// A two-joint skinned, animated avatar (as core/groundtruth/gltf_skin_test.cc).
-void WriteTinyGlb(const fs::path& path) {
-  tinygltf::Model m;
-  m.asset.version = "2.0";
-  m.buffers.resize(1);
-  tinygltf::Node root, child, body;
-  root.children = {1};
-  child.translation = {0, 1, 0};
-  body.mesh = 0;
-  body.skin = 0;
-  m.nodes = {root, child, body};
-  tinygltf::Primitive prim;
-  prim.attributes = {{"POSITION", AddFloats(&m, {0.5f, 0, 0, 0, 2, 0}, TINYGLTF_TYPE_VEC3, 2)},
-                     {"JOINTS_0", AddFloats(&m, {0, 0, 0, 0, 1, 0, 0, 0}, TINYGLTF_TYPE_VEC4, 2)},
-                     {"WEIGHTS_0", AddFloats(&m, {1, 0, 0, 0, 1, 0, 0, 0}, TINYGLTF_TYPE_VEC4, 2)}};
-  prim.mode = TINYGLTF_MODE_POINTS;
-  tinygltf::Mesh mesh;
-  mesh.primitives = {prim};
-  m.meshes = {mesh};
-  tinygltf::Skin skin;
-  skin.joints = {0, 1};
-  m.skins = {skin};
-  tinygltf::AnimationSampler s;
-  s.input = AddFloats(&m, {0, 1}, TINYGLTF_TYPE_SCALAR, 2);
-  s.output = AddFloats(&m, {0, 0, 0, 1, 0, 0}, TINYGLTF_TYPE_VEC3, 2);
-  s.interpolation = "LINEAR";
-  tinygltf::AnimationChannel c;
-  c.sampler = 0;
-  c.target_node = 0;
-  c.target_path = "translation";
-  tinygltf::Animation anim;
-  anim.samplers = {s};
-  anim.channels = {c};
-  m.animations = {anim};
-  tinygltf::Scene scene;
-  scene.nodes = {0, 2};
-  m.scenes = {scene};
-  m.defaultScene = 0;
-  tinygltf::TinyGLTF writer;
-  writer.WriteGltfSceneToFile(&m, path.string(), true, true, false, true);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -116,19 +46,11 @@ int main(int argc, char** argv) {
   m << 0, 1, 2, std::nan(""), 4, 5;
   WriteNpyMatrix(out / "npy" / "f8.npy", m);
   WriteNpyMatrix(out / "npy" / "f4.npy", m, true);
-  WriteTinyGlb(out / "glb" / "avatar.glb");
+  if (!WriteTwoBoneGlb(out / "glb" / "avatar.glb")) return 1;
   WriteFileAtomic(out / "clip_set" / "set.json",
                   R"({"fps": 30, "clips": [{"name": "a", "frames": 40, "labels": {"walk": [[5, 30]], "stop": [30, 39]}},)"
                   R"( {"name": "b", "frames": 20, "fps": 25}]})");
-  ClipSet set;
-  Clip c;
-  c.name = "sws";
-  c.frames = 100;
-  c.fps = 10;
-  c.labels["start"] = {{0, 29}};
-  c.labels["walk"] = {{30, 69}};
-  c.labels["stop"] = {{70, 99}};
-  set.clips.push_back(c);
+  const ClipSet set = StartWalkStop();
   ClipCut loop;
   loop.from_clip = loop.to_clip = 0;
   loop.from_frame = 65;
