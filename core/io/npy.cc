@@ -82,7 +82,7 @@ class MemorySource {
   explicit MemorySource(std::string_view bytes) : bytes_(bytes) {}
   size_t Read(char* dst, size_t n) {
     n = std::min(n, bytes_.size() - pos_);
-    std::memcpy(dst, bytes_.data() + pos_, n);
+    if (n > 0) std::memcpy(dst, bytes_.data() + pos_, n);  // dst may be null when n is 0
     pos_ += n;
     return n;
   }
