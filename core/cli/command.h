@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 namespace sbmpd::cli {
 
@@ -29,5 +30,8 @@ struct CommandRegistrar {
 
 // Writes a JSON document to stdout followed by a newline.
 void PrintJson(const std::string& json_text);
+// The same for a JSON value, dumped with DumpJson (core/io/json_file.h: names and paths that are
+// not valid UTF-8 are written with replacement characters instead of failing).
+void PrintJson(const nlohmann::json& json);
 
 }  // namespace sbmpd::cli

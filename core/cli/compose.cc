@@ -7,6 +7,7 @@
 
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
+#include "core/io/output_set.h"
 #include "core/pipeline/options.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
@@ -38,8 +39,12 @@ int Run(const Options& o) {
   opt.blend_margin_frames = mc.blend_margin;
   const Playlist p = Compose(set, found.cuts, steps, opt, text);
   const MeshingCost m = ComputeMeshingCost(p, mc.cost_per_frame);
-  if (!o.output.empty()) WriteFileAtomic(o.output, PlaylistJson(p));
-  if (!o.csv.empty()) WriteFileAtomic(o.csv, PlaylistCsv(p));
+  OutputSet out(std::vector<std::filesystem::path>(o.cut.csvs.begin(), o.cut.csvs.end()));
+  out.AddInput(o.cut.clips);
+  out.AddInput(o.script_file);
+  if (!o.output.empty()) out.Write(o.output, PlaylistJson(p));
+  if (!o.csv.empty()) out.Write(o.csv, PlaylistCsv(p));
+  out.Commit();
   if (o.json) {
     nlohmann::json j = {{"playlist", nlohmann::json::parse(PlaylistJson(p))},
                         {"meshing_cost", nlohmann::json::parse(MeshingCostJson(m))},
@@ -47,7 +52,7 @@ int Run(const Options& o) {
                         {"max_mean_joint_distance_m", mc.max_mean_joint_m > 0 ? nlohmann::json(mc.max_mean_joint_m) : nlohmann::json()},
                         {"candidate_cuts", found.cuts.size()}, {"max_filtered_distance_m", found.max_filtered_distance_m},
                         {"config", StudyConfigJson(config)}};
-    PrintJson(j.dump(2));
+    PrintJson(j);
     return 0;
   }
   std::printf("compose: %zu entries, %lld frames (%.2f s at %g fps), %lld cuts, total cut cost %.4f\n", p.entries.size(),

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/io/json_file.h"
 #include "core/cli/config_args.h"
 #include "core/io/atomic_file.h"
 
@@ -20,7 +21,7 @@ struct Options {
 
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
-  const std::string text = o.json ? StudyConfigJson(config).dump(2) + "\n" : StudyConfigToml(config);
+  const std::string text = o.json ? DumpJson(StudyConfigJson(config)) + "\n" : StudyConfigToml(config);
   if (!o.output.empty()) WriteFileAtomic(o.output, text);
   else std::fputs(text.c_str(), stdout);
   return 0;

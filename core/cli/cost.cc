@@ -24,7 +24,7 @@ int Run(const Options& o) {
   if (o.json) {
     nlohmann::json j = nlohmann::json::parse(MeshingCostJson(m));
     j["config"] = StudyConfigJson(config);
-    PrintJson(j.dump(2));
+    PrintJson(j);
     return 0;
   }
   for (const auto& c : m.clips)

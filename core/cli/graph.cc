@@ -6,6 +6,7 @@
 
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
+#include "core/io/output_set.h"
 #include "core/pipeline/options.h"
 #include "core/io/atomic_file.h"
 #include "core/matching/clip_set.h"
@@ -28,9 +29,12 @@ int Run(const Options& o) {
   const MotionGraph g = BuildMotionGraph(set, ToCutSearchOptions(config));
   // Everything is computed before anything is written; each file atomically.
   const std::string json = MotionGraphJson(g);
-  if (!o.output.empty()) WriteFileAtomic(o.output, json);
-  if (!o.dot.empty()) WriteFileAtomic(o.dot, MotionGraphDot(g));
-  if (!o.png.empty()) WriteMotionGraphPng(o.png, g);
+  OutputSet out(std::vector<std::filesystem::path>(o.cut.csvs.begin(), o.cut.csvs.end()));
+  out.AddInput(o.cut.clips);
+  if (!o.output.empty()) out.Write(o.output, json);
+  if (!o.dot.empty()) out.Write(o.dot, MotionGraphDot(g));
+  if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
+  out.Commit();
   if (o.json) {
     PrintJson(json);
     return 0;

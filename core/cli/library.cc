@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/io/json_file.h"
 #include "core/cli/config_args.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
@@ -268,7 +269,7 @@ int RunAdd(const AddOptions& o) {
   }
   if (o.json) {
     j["config"] = StudyConfigJson(config);
-    PrintJson(j.dump(2));
+    PrintJson(j);
   }
   return 0;
 }
@@ -304,7 +305,7 @@ int RunList(const ListOptions& o) {
     StudyConfig c = WithSimilarity(DefaultStudyConfig(), s);
     nlohmann::json j = {{"format", "sbmpd-library-list"}, {"version", 1}, {"library", o.library},
                         {"similarity", StudyConfigJson(c)["similarity"]}, {"takes", jt}};
-    PrintJson(j.dump(2));
+    PrintJson(j);
     return 0;
   }
   std::printf("library %s: %zu takes, %lld frames (similarity: window_m %d, align %s, min_common_joints %d, "
@@ -346,7 +347,7 @@ int RunCuts(const CutsOptions& o) {
                               {"max_filtered_distance_m", l.found.max_filtered_distance_m},
                               {"stored_minima", l.snapshot.stored_minima}, {"cuts", cuts},
                               {"config", StudyConfigJson(l.config)}};
-    const std::string text = j.dump(2);
+    const std::string text = DumpJson(j);
     if (!o.output.empty()) WriteFileAtomic(o.output, text + "\n");
     if (o.json) {
       PrintJson(text);
@@ -434,7 +435,7 @@ int RunCompose(const ComposeArgs& o) {
                         {"candidate_cuts", l.found.cuts.size()},
                         {"max_filtered_distance_m", l.found.max_filtered_distance_m},
                         {"config", StudyConfigJson(l.config)}};
-    PrintJson(j.dump(2));
+    PrintJson(j);
     return 0;
   }
   std::printf("library compose: %zu entries, %lld frames (%.2f s), %lld cuts, total cut cost %.4f; meshing %lld of "

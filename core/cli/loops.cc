@@ -45,7 +45,7 @@ int Run(const Options& o) {
                             {"max_filtered_distance_m", found.max_filtered_distance_m}, {"clips", clips},
                             {"config", StudyConfigJson(config)}};
   if (o.json) {
-    PrintJson(j.dump(2));
+    PrintJson(j);
     return 0;
   }
   for (const auto& c : clips) {

@@ -10,6 +10,7 @@
 
 #include "core/cli/command.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
 
 namespace sbmpd::cli {
 
@@ -19,6 +20,7 @@ std::vector<CommandInfo>& Commands() {
 }
 
 void PrintJson(const std::string& json_text) { std::cout << json_text << std::endl; }
+void PrintJson(const nlohmann::json& json) { PrintJson(DumpJson(json)); }
 
 namespace {
 

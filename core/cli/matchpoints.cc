@@ -83,7 +83,7 @@ int Run(const Options& o) {
         jl.push_back({{"name", layout.clips[c].name}, {"first_row", offset[c]}, {"frames", layout.clips[c].frames}});
       j["clips"] = jl;
     }
-    PrintJson(j.dump(2));
+    PrintJson(j);
   } else {
     std::printf("matchpoints: %zu cuts, %lld x %lld frames, window m = %d, threshold %.3g, max S' %.4f m%s\n",
                 cuts.size(), static_cast<long long>(comparison.filtered.rows()),

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/io/json_file.h"
 #include "core/cli/config_args.h"
 #include "core/evaluation/protocols.h"
 #include "core/io/atomic_file.h"
@@ -127,7 +128,7 @@ int Run(const Options& o) {
   const fs::path csv_tmp = TemporarySibling(csv), js_tmp = TemporarySibling(js);
   try {
     WriteFileAtomic(csv_tmp, table.str());
-    WriteFileAtomic(js_tmp, j.dump(2) + "\n");
+    WriteFileAtomic(js_tmp, DumpJson(j) + "\n");
     fs::rename(csv_tmp, csv);
     fs::rename(js_tmp, js);
   } catch (...) {
@@ -137,7 +138,7 @@ int Run(const Options& o) {
   }
 
   if (o.json) {
-    PrintJson(j.dump(2));
+    PrintJson(j);
   } else {
     std::printf("roc: %lld frames, %zu clip(s), positive when %s\n", static_cast<long long>(score.rows()), blocks.size(),
                 o.truth_is_metres ? ("TGT < " + Compact(strict_m) + " m").c_str()

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/io/output_set.h"
 #include "core/cli/config_args.h"
 #include "core/io/error.h"
 #include "core/io/npy.h"
@@ -33,10 +34,12 @@ int Run(const Options& o) {
   const std::vector<int64_t> layout =
       o.clips.empty() ? std::vector<int64_t>{} : ClipFrames(ReadClipLayout(o.clips, a.size(), o.a));
   const Comparison c = CompareSkeletons(a.poses, o.b.empty() ? nullptr : &b.poses, layout, config);
-  // Write all outputs only after everything is computed (each atomically).
-  WriteNpyMatrix(o.output, c.filtered, o.float32);
-  if (!o.normalized.empty()) WriteNpyMatrix(o.normalized, c.Normalized(), o.float32);
-  if (!o.heatmap.empty()) WriteHeatmapPng(o.heatmap, c.Normalized(), config.matching.threshold);
+  // Every output or none (staged, then renamed together); none may overwrite an input.
+  OutputSet out({o.a, o.b, o.clips});
+  WriteNpyMatrix(out.Stage(o.output), c.filtered, o.float32);
+  if (!o.normalized.empty()) WriteNpyMatrix(out.Stage(o.normalized), c.Normalized(), o.float32);
+  if (!o.heatmap.empty()) WriteHeatmapPng(out.Stage(o.heatmap), c.Normalized(), config.matching.threshold);
+  out.Commit();
   nlohmann::json j = {{"a", o.a}, {"b", o.b.empty() ? nlohmann::json() : nlohmann::json(o.b)},
                       {"rows", c.filtered.rows()}, {"cols", c.filtered.cols()},
                       {"clips", o.clips.empty() ? nlohmann::json() : nlohmann::json(o.clips)},
@@ -44,7 +47,7 @@ int Run(const Options& o) {
                       {"max_filtered_distance_m", c.max_filtered_m}, {"undefined_entries", c.undefined},
                       {"output", o.output}, {"config", StudyConfigJson(config)},
                       {"joint_weights", JointWeightsRecord(ToDistanceOptions(config.similarity).weights)}};
-  if (o.json) PrintJson(j.dump(2));
+  if (o.json) PrintJson(j);
   else std::printf("similarity: %lld x %lld frames, window m = %d, max filtered distance %.4f m, %lld undefined\n",
                    static_cast<long long>(c.filtered.rows()), static_cast<long long>(c.filtered.cols()),
                    config.similarity.window_m, c.max_filtered_m, static_cast<long long>(c.undefined));

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/io/output_set.h"
 #include "core/cli/config_args.h"
 #include "core/groundtruth/gltf_skin.h"
 #include "core/groundtruth/tgt.h"
@@ -119,9 +120,11 @@ int Run(const Options& o) {
     begin += frames[i];
   }
   // All outputs after all computing, each atomically.
-  WriteNpyMatrix(o.output, t.normalized, o.float32);
-  if (!o.metres.empty()) WriteNpyMatrix(o.metres, t.metres, o.float32);
-  if (!o.clips.empty()) WriteFileAtomic(o.clips, nlohmann::json({{"clips", clip_list}}).dump(2) + "\n");
+  OutputSet out(std::vector<std::filesystem::path>(o.inputs.begin(), o.inputs.end()));
+  WriteNpyMatrix(out.Stage(o.output), t.normalized, o.float32);
+  if (!o.metres.empty()) WriteNpyMatrix(out.Stage(o.metres), t.metres, o.float32);
+  if (!o.clips.empty()) out.Write(o.clips, DumpJson(nlohmann::json({{"clips", clip_list}})) + "\n");
+  out.Commit();
 
   nlohmann::json j = {{"frames", all.frames}, {"vertices", all.vertices}, {"clips", clip_list},
                       {"window_m", window}, {"max_filtered_metres", t.max_metres},
@@ -131,7 +134,7 @@ int Run(const Options& o) {
                       {"metres", o.metres.empty() ? nlohmann::json() : nlohmann::json(o.metres)},
                       {"config", StudyConfigJson(config)}};
   if (o.json) {
-    PrintJson(j.dump(2));
+    PrintJson(j);
   } else if (!o.quiet) {
     std::printf("tgt: %lld frames (%zu clips) x %lld vertices, window m = %d, max filtered %.4f m, "
                 "%.3f s, %.3g vertex-pair distances/s (%s, %d threads)\n",

@@ -7,6 +7,7 @@
 
 #include "core/camera/calibration.h"
 #include "core/cli/command.h"
+#include "core/io/output_set.h"
 #include "core/cli/config_args.h"
 #include "core/io/error.h"
 #include "core/io/progress.h"
@@ -137,6 +138,8 @@ int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
   const TriangulationConfig& t = config.triangulation;
   const std::vector<Camera> cameras = ReadCalibrationToml(o.calib);
+  for (const std::string& w : RigGeometryWarnings(cameras))
+    std::fprintf(stderr, "sbmpd triangulate: warning: %s: %s\n", o.calib.c_str(), w.c_str());
   const KeypointModel model = LoadKeypointModel(t.model, o.models_file);
   const KeypointFolder folder = ScanKeypointFolder(o.keypoints, cameras);
   if (folder.matched_by_order && !o.quiet) {
@@ -156,20 +159,16 @@ int Run(const Options& o) {
   SequenceTriangulation result = TriangulateKeypointFolder(cameras, folder, ToTriangulationOptions(t), &progress,
                                                               &model, association);
   const GapReport gaps = FillGaps(&result.skeleton, t.max_gap);
+  OutputSet out({o.calib, o.models_file});
   if (IsTrcPath(o.output)) {
-    WriteTrc(o.output, result.skeleton, t.fps);
+    WriteTrc(out.Stage(o.output), result.skeleton, t.fps, std::filesystem::path(o.output).filename().string());
   } else {
-    WriteSkeletonCsv(o.output, result.skeleton);
+    WriteSkeletonCsv(out.Stage(o.output), result.skeleton);
   }
-  if (!o.trc.empty()) {
-    try {
-      WriteTrc(o.trc, result.skeleton, t.fps);
-    } catch (...) {
-      std::error_code ec;
-      std::filesystem::remove(o.output, ec);  // no partial outputs
-      throw;
-    }
-  }
+  if (!o.trc.empty())
+    WriteTrc(out.Stage(o.trc), result.skeleton, t.fps, std::filesystem::path(o.trc).filename().string());
+  const nlohmann::json summary = SummaryJson(o, config, folder, cameras, result.summary, gaps);
+  out.Commit();  // both skeleton files or neither, an existing one kept on any failure
   if (result.summary.joints_triangulated == 0) {
     std::fprintf(stderr, "sbmpd triangulate: warning: no joint was triangulated: %s\n",
                  NothingTriangulatedReason(result.summary, t).c_str());
@@ -179,7 +178,7 @@ int Run(const Options& o) {
     for (const auto& n : result.summary.suspect_cameras) names += " " + n;
     std::fprintf(stderr, "sbmpd triangulate: warning: suspect cameras (badly calibrated?):%s\n", names.c_str());
   }
-  if (o.json) PrintJson(SummaryJson(o, config, folder, cameras, result.summary, gaps).dump(2));
+  if (o.json) PrintJson(summary);
   else if (!o.quiet) PrintHuman(result.summary, gaps);
   return 0;
 }

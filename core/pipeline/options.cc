@@ -50,11 +50,7 @@ ProtocolOptions ToProtocolOptions(const StudyConfig& c, bool strict, int64_t exc
 }
 
 LoopOptions ToLoopOptions(const MatchingConfig& c, double fps, int top) {
-  LoopOptions o;
-  o.min_frames = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(c.loop_min_s * fps - 1e-9)));
-  o.max_frames = c.loop_max_s <= 0 ? -1 : static_cast<int64_t>(std::floor(c.loop_max_s * fps + 1e-9));
-  o.top = top;
-  return o;
+  return LoopOptionsFromSeconds(c.loop_min_s, c.loop_max_s <= 0 ? -1.0 : c.loop_max_s, fps, top);
 }
 
 }  // namespace sbmpd

@@ -126,14 +126,15 @@ TrcData ParseTrc(const std::string& text, const std::string& p) {
   return out;
 }
 
-void WriteTrc(const std::filesystem::path& path, const SkeletonSequence& seq, double data_rate) {
+void WriteTrc(const std::filesystem::path& path, const SkeletonSequence& seq, double data_rate,
+              const std::string& header_name) {
   if (!(data_rate > 0)) throw Error(path.string(), "TRC needs a positive frame rate");
   const auto& names = Body25JointNames();
   const size_t n = seq.size();
   const long long first = n ? seq.frame_numbers.front() : 0;
   std::string out;
   char buf[256];
-  out += "PathFileType\t4\t(X/Y/Z)\t" + path.filename().string() + "\n";
+  out += "PathFileType\t4\t(X/Y/Z)\t" + (header_name.empty() ? path.filename().string() : header_name) + "\n";
   out += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
   std::snprintf(buf, sizeof buf, "%.10g\t%.10g\t%zu\t%d\tm\t%.10g\t%lld\t%zu\n", data_rate, data_rate, n, kNumJoints,
                 data_rate, first, n);

@@ -43,7 +43,10 @@ TrcData ParseTrc(const std::string& text, const std::string& source);
 
 // Writes the 25 BODY_25 joints of `seq` as TRC markers (names as in Body25JointNames()), Y up,
 // metres, at `data_rate` frames per second, atomically.
-void WriteTrc(const std::filesystem::path& path, const SkeletonSequence& seq, double data_rate);
+// `header_name` is the file name written in the header (default: path's own; a staged temporary
+// passes the final name).
+void WriteTrc(const std::filesystem::path& path, const SkeletonSequence& seq, double data_rate,
+              const std::string& header_name = "");
 
 // The BODY_25 skeleton held by a TRC: markers named like BODY_25 joints fill those joints (others,
 // such as Pose2Sim's "Head", are ignored; absent joints stay missing); frame number = Frame# - 1.

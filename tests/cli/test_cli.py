@@ -15,7 +15,8 @@ import numpy as np
 
 SBMPD = None
 # Every subcommand sbmpd must offer (a command that fails to register drops out of `sbmpd --help`).
-COMMANDS = ["compose", "cost", "graph", "loops", "matchpoints", "roc", "similarity", "synth", "tgt", "triangulate"]
+COMMANDS = ["compose", "config", "cost", "graph", "library", "loops", "matchpoints", "roc", "similarity", "synth", "tgt",
+            "triangulate"]
 SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -90,7 +91,15 @@ class Cli(unittest.TestCase):
                 self.assertIn("Options:", lines)
                 options = [l.split()[0] for l in lines[lines.index("Options:") + 1:] if l.lstrip().startswith("-")]
                 self.assertIn("-h,--help", options)
-                self.assertGreater(len(options), 1, f"{cmd} --help lists no option of its own:\n{h.stdout}")
+                if "Subcommands:" in lines:  # a command group (sbmpd library): its subcommands answer too
+                    subs = [l.split()[0] for l in lines[lines.index("Subcommands:") + 1:] if l.startswith("  ")]
+                    self.assertGreater(len(subs), 0, h.stdout)
+                    for sub in subs:
+                        hs = run(cmd, sub, "--help")
+                        self.assertEqual(hs.stderr, "", f"{cmd} {sub} --help")
+                        self.assertIn("Options:", hs.stdout.splitlines(), f"{cmd} {sub} --help")
+                else:
+                    self.assertGreater(len(options), 1, f"{cmd} --help lists no option of its own:\n{h.stdout}")
 
     def test_perfect_detections_triangulate_exactly(self):
         out = os.path.join(self.tmp, "perfect.csv")
