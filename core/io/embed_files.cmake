@@ -9,7 +9,7 @@ foreach(rel IN LISTS FILES)
   string(LENGTH "${hex}" hex_length)
   math(EXPR size "${hex_length} / 2")
   string(REGEX REPLACE "([0-9a-f][0-9a-f])" "'\\\\x\\1'," bytes "${hex}")
-  string(APPEND body "const char kFile${index}[] = {${bytes} 0};\n")
+  string(APPEND body "constexpr char kFile${index}[] = {${bytes} 0};\n")
   string(APPEND table "    {\"${rel}\", std::string_view(kFile${index}, ${size})},\n")
   math(EXPR index "${index} + 1")
 endforeach()
@@ -23,7 +23,7 @@ file(WRITE "${OUTPUT}.tmp"
 namespace sbmpd {
 namespace {
 ${body}
-const std::pair<std::string_view, std::string_view> kFiles[] = {
+constexpr std::pair<std::string_view, std::string_view> kFiles[] = {
 ${table}};
 }  // namespace
 

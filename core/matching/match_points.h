@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/config/study_config.h"
 #include "core/io/npy.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/skeleton/skeleton.h"
@@ -21,8 +22,8 @@ struct Cut {
 };
 
 struct LocalMinimaOptions {
-  int window_m = 2;                // neighbourhood (2m+1) x (2m+1), as the temporal filter's m
-  double below = 0.3;              // only values strictly below this are candidates
+  int window_m = DefaultStudyConfig().similarity.window_m;  // neighbourhood (2m+1) x (2m+1), as the temporal filter's m
+  double below = DefaultStudyConfig().matching.threshold;  // only values strictly below this are candidates
   int64_t band = -1;               // >= 0: cells with |i - j| <= band are never candidates
   double plateau_tolerance = 0.0;  // values within this count as equal (a flat basin)
 };
@@ -38,8 +39,8 @@ struct LocalMinimaOptions {
 std::vector<Cut> LocalMinima(const MatrixRM& scores, const LocalMinimaOptions& options);
 
 struct MatchPointOptions {
-  int window_m = 2;        // temporal window m (method.md section 5); also the neighbourhood
-  double threshold = 0.3;  // on the normalised score S' / max(S')
+  int window_m = DefaultStudyConfig().similarity.window_m;  // temporal window m (method.md section 5); also the neighbourhood
+  double threshold = DefaultStudyConfig().matching.threshold;  // on the normalised score S' / max(S')
   bool same_clip = false;  // A against itself: no cut with |i - j| <= 2m (a stutter, not a loop)
 };
 
@@ -63,8 +64,8 @@ struct ClipCut {
 };
 
 struct CutSearchOptions {
-  int window_m = 2;
-  double threshold = 0.3;  // on S' / max(S'), the poster's criterion
+  int window_m = DefaultStudyConfig().similarity.window_m;
+  double threshold = DefaultStudyConfig().matching.threshold;  // on S' / max(S'), the poster's criterion
   // > 0: also require the mean joint distance S' / 25 (metres; S' is scaled to 25 joints) to be
   // below this. An absolute criterion a cut must survive whatever else is in the clip set (the
   // normalised threshold loosens when the set holds a crouch or a jump; method.md section 6b).

@@ -31,9 +31,9 @@ struct MotionGraph {
   std::vector<ClipCut> cuts;                   // cuts with both ends in the kept component
   std::vector<std::vector<FrameRange>> kept;   // per clip: runs of frames in the component
   int64_t nodes_total = 0, nodes_kept = 0;
-  // Search parameters, written into the outputs.
-  int window_m = 2;
-  double threshold = 0.3, max_filtered_distance_m = 0;
+  // Search parameters, written into the outputs (set by BuildMotionGraph from its options).
+  int window_m = 0;
+  double threshold = 0, max_filtered_distance_m = 0;
   double max_mean_joint_distance_m = 0;  // 0 = criterion off
 };
 

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include "core/config/study_config.h"
 #include "core/similarity/joint_weights.h"
 #include "core/skeleton/skeleton.h"
 
@@ -28,7 +29,8 @@ struct YawAlignment {
   Eigen::Vector3d Apply(const Eigen::Vector3d& p_b) const;
 };
 
-constexpr int kMinCommonJoints = 10;
+// The study config's similarity.min_common_joints (sbmpd.toml), the default of the functions below.
+inline const int kMinCommonJoints = DefaultStudyConfig().similarity.min_common_joints;
 
 // Closed-form weighted yaw alignment of b onto a over the joints J present in both; invalid when
 // |J| < min_common or the weights of J sum to 0.

@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "core/config/study_config.h"
 #include "core/io/npy.h"
 #include "core/similarity/joint_weights.h"
 #include "core/skeleton/skeleton.h"
@@ -14,7 +15,7 @@ namespace sbmpd {
 
 struct DistanceOptions {
   bool align = true;  // false: the "no alignment" ablation (raw world distances)
-  int min_common_joints = 10;
+  int min_common_joints = DefaultStudyConfig().similarity.min_common_joints;
   int threads = 0;    // 0 = DefaultThreadCount()
   JointWeights weights;  // per-joint weights of the alignment and the distance (default uniform)
 };

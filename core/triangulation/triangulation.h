@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "core/config/study_config.h"
 #include "core/camera/camera.h"
 #include "core/keypoints/openpose_json.h"
 #include "core/skeleton/skeleton.h"
@@ -16,15 +17,15 @@
 namespace sbmpd {
 
 struct TriangulationOptions {
-  double min_confidence = 0.3;  // observations below are dropped
-  int min_views = 2;            // fewer usable rays -> joint missing
+  double min_confidence = DefaultStudyConfig().triangulation.min_confidence;  // observations below are dropped
+  int min_views = DefaultStudyConfig().triangulation.min_views;            // fewer usable rays -> joint missing
   // Robust rejection: while the worst view's reprojection error (px) exceeds this and more than
   // min_views remain, drop that view and solve again. 0 = plain least squares (the poster's).
   // Default 20 px: ~4x the visible-joint noise of the openpose-like profile on the 53-camera rig
   // (sigma = 0.5% of a ~900 px tall person = ~4.5 px), well below the error of a left/right label
   // swap (the shoulder/hip width, >= 60 px there) or of an occluded guess (sigma 3% = ~27 px).
-  double max_reprojection_px = 20.0;
-  bool weight_by_confidence = false;  // w_c = c_c instead of 1
+  double max_reprojection_px = DefaultStudyConfig().triangulation.max_reprojection_px;
+  bool weight_by_confidence = DefaultStudyConfig().triangulation.weight_by_confidence;  // w_c = c_c instead of 1
   // Degenerate when lambda_min / lambda_max of the 3x3 normal matrix is below this: two rays
   // closer than ~0.16 degrees, or all rays (nearly) parallel.
   double min_eigen_ratio = 1e-6;
