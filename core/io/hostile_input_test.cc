@@ -21,15 +21,6 @@
 namespace sbmpd {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 // An error message: one line, printable ASCII or valid UTF-8, and not huge.
 void ExpectOneClean(const std::string& msg) {
   EXPECT_FALSE(msg.empty());

@@ -1,10 +1,14 @@
-// Scratch folders for unit tests: <tmp>/sbmpd_test_<pid>/<name>.
+// Helpers of the unit tests: scratch folders (<tmp>/sbmpd_test_<pid>/<name>), the source tree, and
+// the message of an expected error.
 #pragma once
 
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
+
+#include "core/io/error.h"
 
 namespace sbmpd {
 
@@ -25,6 +29,16 @@ inline std::filesystem::path FreshTestDir(const std::string& name) {
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
+}
+
+// The message of the sbmpd::Error that `f` throws, or "" when it throws none.
+inline std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace sbmpd

@@ -16,15 +16,6 @@
 namespace sbmpd {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 // A take's CSV (the synthetic walk, some frames missing joints) and the poses read back from it.
 std::filesystem::path WriteTake(const std::filesystem::path& dir, const std::string& name, int frames, int stand,
                                 double yaw) {

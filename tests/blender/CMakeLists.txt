@@ -61,4 +61,5 @@ set_tests_properties(blender_determinism blender_errors PROPERTIES SKIP_RETURN_C
 set_tests_properties(blender_determinism PROPERTIES ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
 add_test(NAME blender_toml_rig
   COMMAND ${SBMPD_BLENDER_PYTHON} ${_here}/test_toml_rig.py ${SBMPD_SOURCE_DIR} ${SBMPD_BLENDER_WORK}/toml_rig ${SBMPD_EXE})
-set_tests_properties(blender_toml_rig PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(blender_toml_rig PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+  ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)

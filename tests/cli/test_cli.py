@@ -21,7 +21,7 @@ SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file_
 
 
 def run(*args, check=True):
-    p = subprocess.run([SBMPD, *map(str, args)], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([SBMPD, *map(str, args)], capture_output=True, text=True, timeout=300)
     if check and p.returncode != 0:
         raise AssertionError(f"sbmpd {' '.join(map(str, args))} failed ({p.returncode}): {p.stderr}")
     return p

@@ -109,8 +109,8 @@ for name in ("%s_weights" % other, "ground_truth_landmarks_%s_weights" % other):
     check(name in ab, "ablation %s" % name)
 w = ab.get("%s_weights" % other, {})
 check(w.get("auc_strict", {}).get("all_pairs") not in (None, s["auc_strict"]["all_pairs"])
-      and w.get("cut_precision_strict") is not None,
-      "the %s weights are scored as their own detector, with a cut precision (%r)" % (other, w))
+      and isinstance(w.get("cuts_strict", {}).get("cuts"), int) and "cut_precision_strict" in w,
+      "the %s weights are scored as their own detector, with their own cuts (%r)" % (other, w))
 clips = json.load(open(os.path.join(run1, "clips.json")))["clips"]
 n = clips[-1]["end"]
 check(n == 90, "90 frames in all (%d)" % n)

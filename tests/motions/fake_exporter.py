@@ -31,6 +31,7 @@ ap.add_argument("--seed", type=int, default=0)
 ap.add_argument("--yaw", type=float, default=0.0)
 ap.add_argument("--offset", default="0,0")
 ap.add_argument("--cameras", type=int, default=2)
+ap.add_argument("--avatar", default="default")
 args = ap.parse_args()
 stem = os.path.splitext(os.path.basename(args.bvh))[0]
 if os.environ.get("FAKE_CALLS"):

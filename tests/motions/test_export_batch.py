@@ -254,7 +254,14 @@ class ExportBatch(unittest.TestCase):
             argv = [json.loads(line)["argv"] for line in f]
         self.assertTrue(all("--cameras" in a and a[a.index("--noise") + 1] == "perfect" for a in argv), argv)
         with open(cfg, "w") as f:
-            f.write("[export]\navatar = \"other.json\"\n")  # export_clip.py has no option for it
+            f.write("[export]\navatar = \"child\"\n")  # the default of --avatar
+        r = self.run_batch("--config", cfg, "--force")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(self.calls) as f:
+            argv = [json.loads(line)["argv"] for line in f][-1]
+        self.assertEqual(argv[argv.index("--avatar") + 1], "child", argv)
+        with open(cfg, "w") as f:
+            f.write("[export]\nfps = 60.0\n")  # export_clip.py has no option for it
         r = self.run_batch("--config", cfg)
         self.assertEqual(r.returncode, 2)
         self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
