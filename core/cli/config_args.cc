@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/cli/validators.h"
 #include "core/io/error.h"
 
 namespace sbmpd::cli {
@@ -15,19 +16,13 @@ ConfigField FindField(StudyConfig& config, const std::string& name) {
   throw std::logic_error("no config field " + name);
 }
 
-std::string Short(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
-
 std::string DefaultText(const ConfigField& f) {
   return std::visit(
       [](auto* v) -> std::string {
         using T = std::remove_pointer_t<decltype(v)>;
         if constexpr (std::is_same_v<T, bool>) return *v ? "true" : "false";
         else if constexpr (std::is_same_v<T, std::string>) return *v;
-        else return Short(static_cast<double>(*v));
+        else return detail::Short(static_cast<double>(*v));
       },
       f.ref);
 }
@@ -59,7 +54,8 @@ CLI::Option* ConfigArgs::Bind(const std::string& flags, const std::string& field
           if constexpr (std::is_same_v<T, int> || std::is_same_v<T, double>) {
             const double v = static_cast<double>(*value);
             if (!(v >= target.min && v <= target.max))
-              throw Error(flag, Short(v) + " is outside [" + Short(target.min) + ", " + Short(target.max) + "]");
+              throw Error(flag, detail::Short(v) + " is outside [" + detail::Short(target.min) + ", " +
+                                    detail::Short(target.max) + "]");
           }
           *out = *value;
         };

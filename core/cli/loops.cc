@@ -7,6 +7,7 @@
 
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
+#include "core/cli/validators.h"
 #include "core/pipeline/options.h"
 #include "core/io/error.h"
 #include "core/matching/clip_set.h"
@@ -65,7 +66,7 @@ const CommandRegistrar reg("loops", "Best loops within each clip (a cut back to 
                 "Scores are normalised over the whole clip set given.");
     o->cut.config.Bind("--min-length", "matching.loop_min_s");
     o->cut.config.Bind("--max-length", "matching.loop_max_s");
-    sub->add_option("--top", o->top, "Loops per clip (0 = all)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--top", o->top, "Loops per clip (0 = all)")->capture_default_str()->check(IntegerRange(0, 1000000));
     sub->add_flag("--json", o->json, "Print JSON");
     return [o] { return Run(*o); };
   });

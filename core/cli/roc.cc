@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/cli/validators.h"
 #include "core/io/json_file.h"
 #include "core/cli/config_args.h"
 #include "core/evaluation/protocols.h"
@@ -163,11 +164,12 @@ const CommandRegistrar reg("roc", "ROC curve and exact AUC of a score matrix aga
     o->config.Bind("--strict-m", "evaluation.strict_m");
     sub->add_option("--exclude-band", o->exclude_band,
                     "Off-band protocols leave out |i-j| <= K (default 2m, m = [similarity] window_m)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(IntegerRange(0, 1000000000));
     o->config.Bind("-m,--window", "similarity.window_m", "The detector's temporal window m (sets the default band 2m)");
     sub->add_option("--blocks", o->blocks, "clips.json: the clips' frame ranges (self-similarity, per clip)");
     sub->add_option("-o,--out", o->out, "Output folder: roc.csv and auc.json (plot them with harness/plot_roc)")->required();
-    sub->add_option("--max-points", o->max_points, "Thin each curve in roc.csv to ~N points (0 = every threshold)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--max-points", o->max_points, "Thin each curve in roc.csv to ~N points (0 = every threshold)")
+        ->capture_default_str()->check(IntegerRange(0, 100000000));
     sub->add_flag("--json", o->json, "Print auc.json to stdout");
     return [o] { return Run(*o); };
   });

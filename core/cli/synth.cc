@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "core/cli/command.h"
+#include "core/cli/validators.h"
 #include "core/cli/config_args.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
@@ -46,11 +47,11 @@ const CommandRegistrar reg("synth", "Write a synthetic capture (rig, walking ske
   [](CLI::App* sub) -> Runner {
     auto o = std::make_shared<Options>(sub);
     sub->add_option("-o,--out", o->out, "Output folder (must not exist)")->required();
-    sub->add_option("--frames", o->frames, "Frames (30 fps)")->capture_default_str()->check(CLI::Range(1, 1000000));
-    sub->add_option("--stand-frames", o->stand, "Standing frames before the walk")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--frames", o->frames, "Frames (30 fps)")->capture_default_str()->check(IntegerRange(1, 1000000));
+    sub->add_option("--stand-frames", o->stand, "Standing frames before the walk")->capture_default_str()->check(IntegerRange(0, 1000000));
     o->config.Bind("--cameras", "export.cameras", "Cameras kept, by the rule in rigs/studio53.json (0 = all 53)");
-    sub->add_option("--noise-px", o->noise_px, "Gaussian pixel noise sigma")->capture_default_str()->check(CLI::NonNegativeNumber);
-    sub->add_option("--yaw-deg", o->yaw_deg, "Start angle on the walking circle")->capture_default_str();
+    sub->add_option("--noise-px", o->noise_px, "Gaussian pixel noise sigma")->capture_default_str()->check(FiniteRange(0, 1e4));
+    sub->add_option("--yaw-deg", o->yaw_deg, "Start angle on the walking circle")->capture_default_str()->check(FiniteRange(-1e6, 1e6));
     sub->add_option("--seed", o->seed, "Noise seed")->capture_default_str();
     sub->add_flag("--distorted", o->distorted, "Give the cameras lens distortion");
     return [o] { return Run(*o); };

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/cli/validators.h"
 #include "core/io/output_set.h"
 #include "core/cli/config_args.h"
 #include "core/groundtruth/gltf_skin.h"
@@ -155,8 +156,10 @@ const CommandRegistrar reg("tgt", "Temporal ground truth from avatar vertices: a
     sub->add_option("--metres", o->metres, "Also write the filtered TGT in metres (strict protocol), .npy");
     sub->add_option("--clips", o->clips, "Also write clips.json: each clip's name, source and [begin, end) frames");
     sub->add_flag("--from-glb", o->from_glb, "Take the vertices of a clip folder from avatar.glb (skin evaluated)");
-    sub->add_option("--fps", o->fps, "Frame rate for sampling a .glb (default: clip.json's fps, else 30)");
-    sub->add_option("--threads", o->threads, "Worker threads (default: all cores, or SBMPD_THREADS)");
+    sub->add_option("--fps", o->fps, "Frame rate for sampling a .glb (default: clip.json's fps, else 30)")
+        ->check(FiniteRange(0, 1e4));
+    sub->add_option("--threads", o->threads, "Worker threads (default: all cores, or SBMPD_THREADS)")
+        ->check(IntegerRange(0, 1024));
     sub->add_flag("--float32", o->float32, "Write float32 instead of float64");
     sub->add_flag("--json", o->json, "Print a JSON summary");
     sub->add_flag("-q,--quiet", o->quiet, "No progress or summary");

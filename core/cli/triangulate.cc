@@ -7,6 +7,7 @@
 
 #include "core/camera/calibration.h"
 #include "core/cli/command.h"
+#include "core/cli/validators.h"
 #include "core/io/output_set.h"
 #include "core/cli/config_args.h"
 #include "core/io/error.h"
@@ -204,7 +205,7 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
     sub->add_option("--performer-at", o->performer_at,
                     "With several people: the performer stands near this floor point at first sight (X,Y metres; "
                     "default: the capture volume's centre)")
-        ->expected(2)->delimiter(',')->check(CLI::Range(-1e6, 1e6));
+        ->expected(2)->delimiter(',')->check(FiniteRange(-1e6, 1e6));
     o->config.Bind("--max-gap", "triangulation.max_gap");
     o->config.Bind("--fps", "triangulation.fps", "Frame rate written to TRC");
     sub->add_flag("--json", o->json, "Print a JSON summary instead of the table");
