@@ -138,7 +138,8 @@ def main(argv):
     per_shape = {}
     for shape in args.shape_list:
         log("== shape %s" % shape)
-        bargs = ["--mocap", args.mocap, "--out", os.path.join(out, shape), "--avatar", shape, "--no-ablations",
+        # --out as the user gave it (relative stays relative): the runs record their command lines.
+        bargs = ["--mocap", args.mocap, "--out", os.path.join(args.out, shape), "--avatar", shape, "--no-ablations",
                  "--jobs", str(args.jobs), "--joint-weights", args.joint_weights, "--gate", "0"]
         if args.quick:
             bargs.append("--quick")
