@@ -104,6 +104,16 @@ MatrixRM Matrix(const Array& a, const char* what) {
   return m;
 }
 
+// CompareSkeletons on numpy inputs (b optional), the GIL released while it runs.
+Comparison Compare(const Array& a, const std::optional<Array>& b, const std::vector<int64_t>& clips,
+                   const StudyConfig& c) {
+  const std::vector<Pose> pa = Poses(a, "a");
+  std::vector<Pose> pb;
+  if (b) pb = Poses(*b, "b");
+  py::gil_scoped_release release;
+  return CompareSkeletons(pa, b ? &pb : nullptr, clips, c);
+}
+
 py::list CutsList(const CutSearchResult& r) {
   py::list out;
   for (const ClipCut& c : r.cuts) {
@@ -169,15 +179,7 @@ PYBIND11_MODULE(sbmpd, m) {
 
   m.def("similarity", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
                          const std::string& config, const py::dict& overrides) {
-        const StudyConfig c = Resolve(config, overrides);
-        const std::vector<Pose> pa = Poses(a, "a");
-        std::vector<Pose> pb;
-        if (b) pb = Poses(*b, "b");
-        Comparison cmp;
-        {
-          py::gil_scoped_release release;
-          cmp = CompareSkeletons(pa, b ? &pb : nullptr, clips, c);
-        }
+        const Comparison cmp = Compare(a, b, clips, Resolve(config, overrides));
         return py::make_tuple(MatrixArray(cmp.filtered), cmp.max_filtered_m);
       }, py::arg("a"), py::arg("b") = py::none(), py::arg("clips") = std::vector<int64_t>{},
       py::arg("config") = "", py::arg("overrides") = py::dict(),
@@ -187,15 +189,8 @@ PYBIND11_MODULE(sbmpd, m) {
   m.def("match_points", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
                            const std::string& config, const py::dict& overrides) {
         const StudyConfig c = Resolve(config, overrides);
-        const std::vector<Pose> pa = Poses(a, "a");
-        std::vector<Pose> pb;
-        if (b) pb = Poses(*b, "b");
-        CutSearchResult r;
-        {
-          py::gil_scoped_release release;
-          r = FindCuts(CompareSkeletons(pa, b ? &pb : nullptr, clips, c), c);
-        }
-        return CutsList(r);
+        const Comparison cmp = Compare(a, b, clips, c);
+        return CutsList(FindCuts(cmp, c));
       }, py::arg("a"), py::arg("b") = py::none(), py::arg("clips") = std::vector<int64_t>{},
       py::arg("config") = "", py::arg("overrides") = py::dict(),
       "The cuts of `sbmpd matchpoints`: dicts with from_clip, from, to_clip, to, cost, distance_m.");
