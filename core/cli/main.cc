@@ -10,6 +10,7 @@
 
 #include "core/cli/command.h"
 #include "core/io/error.h"
+#include "core/io/interrupt.h"
 #include "core/io/json_file.h"
 
 namespace sbmpd::cli {
@@ -37,6 +38,7 @@ std::string CommandList(const std::vector<CommandInfo>& commands) {
 
 int main(int argc, char** argv) {
   using namespace sbmpd::cli;
+  sbmpd::RemoveTemporariesOnInterrupt();  // Ctrl-C leaves no partial output and no temporary
   CLI::App app{"sbmpd: skeleton-based match point detection for free-viewpoint video"};
   app.set_version_flag("--version", std::string("sbmpd ") + SBMPD_VERSION);
   app.require_subcommand(1);

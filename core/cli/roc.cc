@@ -16,6 +16,7 @@
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/io/npy.h"
+#include "core/io/output_set.h"
 #include "core/pipeline/options.h"
 
 namespace sbmpd::cli {
@@ -74,7 +75,7 @@ int Run(const Options& o) {
   }
 
   // Everything computed: now the outputs, each under a temporary name until all are written.
-  fs::create_directories(o.out);
+  EnsureOutputFolder(o.out);
   const fs::path csv = fs::path(o.out) / "roc.csv", js = fs::path(o.out) / "auc.json";
   std::vector<std::pair<std::string, const ProtocolRoc*>> curves = {
       {"all_pairs", &r.all_pairs}, {"self_similarity", &r.self_similarity},
@@ -126,17 +127,11 @@ int Run(const Options& o) {
                   {"frames", score.rows()}, {"clips", blocks.size()}}},
       {"outputs", {{"csv", csv.string()}, {"json", js.string()}}}};
 
-  const fs::path csv_tmp = TemporarySibling(csv), js_tmp = TemporarySibling(js);
-  try {
-    WriteFileAtomic(csv_tmp, table.str());
-    WriteFileAtomic(js_tmp, DumpJson(j) + "\n");
-    fs::rename(csv_tmp, csv);
-    fs::rename(js_tmp, js);
-  } catch (...) {
-    std::error_code ec;
-    for (const auto& p : {csv_tmp, js_tmp}) fs::remove(p, ec);
-    throw;
-  }
+  OutputSet out({o.score, o.truth});
+  if (!o.blocks.empty()) out.AddInput(o.blocks);
+  out.Write(csv, table.str());
+  out.Write(js, DumpJson(j) + "\n");
+  out.Commit();
 
   if (o.json) {
     PrintJson(j);

@@ -6,6 +6,7 @@
 #include "core/cli/validators.h"
 #include "core/cli/config_args.h"
 #include "core/io/atomic_file.h"
+#include "core/io/output_set.h"
 #include "core/io/error.h"
 #include "core/synthetic/synthetic.h"
 
@@ -29,6 +30,7 @@ int Run(const Options& o) {
   if (cameras < 2 || cameras > 53) throw Error("--cameras", std::to_string(cameras) + " is outside [2, 53] (0 = all 53)");
   if (fs::exists(o.out)) throw Error(o.out, "output folder already exists (remove it first)");
   const fs::path tmp = TemporarySibling(fs::absolute(o.out));
+  RemoveStaleTemporaries(tmp.parent_path());  // a folder a killed or interrupted synth left behind
   try {
     const auto cams = MakeStudioRig(o.distorted, cameras);
     const auto poses = MakeWalkingSkeleton(o.frames, o.stand, o.yaw_deg * 3.14159265358979323846 / 180.0);

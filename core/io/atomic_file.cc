@@ -19,7 +19,7 @@ std::filesystem::path TemporarySibling(const std::filesystem::path& path) {
 }
 
 AtomicFile::AtomicFile(const std::filesystem::path& path)
-    : path_(path), tmp_path_(TemporarySibling(path)) {
+    : path_(path), tmp_path_(TemporarySibling(path)), guard_(tmp_path_) {
   const auto parent = path_.parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent)) {
     throw Error(path_.string(), "output folder '" + parent.string() + "' does not exist");
@@ -47,6 +47,7 @@ void AtomicFile::Commit() {
   std::filesystem::rename(tmp_path_, path_, ec);
   if (ec) throw Error(path_.string(), "cannot rename temporary file into place: " + ec.message());
   committed_ = true;
+  guard_.Release();
 }
 
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents) {

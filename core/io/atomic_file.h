@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/io/input_file.h"  // ReadFile, for the many readers that include this header
+#include "core/io/interrupt.h"
 
 namespace sbmpd {
 
@@ -14,7 +15,8 @@ namespace sbmpd {
 //   AtomicFile out(path);          // opens "<path>.tmp-<pid>" for writing (binary)
 //   out.stream() << ...;
 //   out.Commit();                  // flush, check, rename onto path
-// If Commit() is not reached (exception, early return) the temporary file is removed.
+// If Commit() is not reached (exception, early return, SIGINT / SIGTERM once main has called
+// RemoveTemporariesOnInterrupt) the temporary file is removed.
 class AtomicFile {
  public:
   explicit AtomicFile(const std::filesystem::path& path);
@@ -29,6 +31,7 @@ class AtomicFile {
  private:
   std::filesystem::path path_;
   std::filesystem::path tmp_path_;
+  TemporaryGuard guard_;
   std::ofstream stream_;
   bool committed_ = false;
 };

@@ -69,9 +69,11 @@ int RemoveStaleTemporaries(const fs::path& folder) {
     if (pid <= 0 || pid == static_cast<long>(::getpid())) continue;
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to judge)
     std::error_code type_ec;
-    if (!it->is_regular_file(type_ec) || type_ec) continue;
+    const bool file = it->is_regular_file(type_ec) && !type_ec;
+    const bool folder = !file && it->is_directory(type_ec) && !type_ec && !it->is_symlink(type_ec);
     std::error_code rm;
-    if (fs::remove(it->path(), rm)) ++removed;
+    if (file && fs::remove(it->path(), rm)) ++removed;
+    if (folder && fs::remove_all(it->path(), rm) > 0 && !rm) ++removed;  // a folder output (synth)
   }
   return removed;
 }
@@ -101,6 +103,7 @@ fs::path OutputSet::Stage(const fs::path& final_path) {
   if (::access(folder.c_str(), W_OK) != 0) throw Error(name, "cannot write into the folder '" + folder.string() + "'");
   if (cleaned_folders_.insert(folder).second) RemoveStaleTemporaries(folder);
   staged_.emplace_back(final_path, TemporarySibling(final_path));
+  guards_.push_back(std::make_unique<TemporaryGuard>(staged_.back().second));
   return staged_.back().second;
 }
 
@@ -118,6 +121,7 @@ void OutputSet::Commit() {
     const auto& [out, tmp] = staged_[renamed_];
     fs::rename(tmp, out, ec);
     if (ec) throw Error(out.string(), "cannot rename the finished output into place: " + ec.message());
+    guards_[renamed_]->Release();
   }
 }
 

@@ -3,14 +3,18 @@
 // every one is complete are they renamed into place; if the command fails first (an exception,
 // an early return) every staged file is removed, so no output of a failing run stays behind.
 // Also refuses an output that would overwrite one of the command's inputs, and removes the
-// temporaries that killed runs (SIGKILL, power loss) left behind.
+// temporaries that killed runs (SIGKILL, power loss) left behind; an interrupt (SIGINT, SIGTERM)
+// removes this run's own (interrupt.h).
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <set>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "core/io/interrupt.h"
 
 namespace sbmpd {
 
@@ -24,7 +28,7 @@ bool SamePath(const std::filesystem::path& a, const std::filesystem::path& b);
 void EnsureOutputFolder(const std::filesystem::path& folder);
 
 // Removes the temporaries ("<name>.tmp-<pid>-<n>[...]", see TemporarySibling) in `folder` whose
-// process <pid> no longer runs; returns how many. Files of live processes (this one included)
+// process <pid> no longer runs, files and folder outputs being built (sbmpd synth); returns how many. Files of live processes (this one included)
 // and anything not named so are left alone; errors are ignored (best effort).
 int RemoveStaleTemporaries(const std::filesystem::path& folder);
 
@@ -59,6 +63,7 @@ class OutputSet {
  private:
   std::vector<std::filesystem::path> inputs_;
   std::vector<std::pair<std::filesystem::path, std::filesystem::path>> staged_;  // (final, temporary)
+  std::vector<std::unique_ptr<TemporaryGuard>> guards_;  // one per staged_: removed on SIGINT / SIGTERM
   std::set<std::filesystem::path> cleaned_folders_;
   size_t renamed_ = 0;
   bool committed_ = false;

@@ -115,6 +115,28 @@ TEST(OutputSet, StaleTemporariesOfDeadProcessesAreRemoved) {
   EXPECT_EQ(ReadFile(d / "y"), "done");
 }
 
+// A folder output being built (sbmpd synth writes "<out>.tmp-<pid>-<n>/" and renames it) that a
+// killed or interrupted run left is removed whole; a folder of a live process, a link to a folder
+// and folders not named so are kept.
+TEST(OutputSet, StaleTemporaryFoldersOfDeadProcessesAreRemoved) {
+  const auto d = FreshTestDir("outset_stale_folder");
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ::waitpid(child, nullptr, 0);
+  const std::string dead = std::to_string(child);
+  fs::create_directories(d / ("capture.tmp-" + dead + "-0") / "keypoints" / "cam00");
+  WriteFileAtomic(d / ("capture.tmp-" + dead + "-0") / "keypoints" / "cam00" / "a.json", "{}");
+  fs::create_directories(d / ("live.tmp-" + std::to_string(::getpid()) + "-1"));
+  fs::create_directories(d / "target");
+  fs::create_directory_symlink(d / "target", d / ("link.tmp-" + dead + "-2"));
+  EXPECT_EQ(RemoveStaleTemporaries(d), 1);
+  EXPECT_FALSE(fs::exists(d / ("capture.tmp-" + dead + "-0")));
+  EXPECT_TRUE(fs::is_directory(d / ("live.tmp-" + std::to_string(::getpid()) + "-1")));
+  EXPECT_TRUE(fs::is_directory(d / "target"));
+  EXPECT_TRUE(fs::is_symlink(d / ("link.tmp-" + dead + "-2")));
+}
+
 // Regression (issue 12): an output folder that cannot be created was an uncaught
 // filesystem_error (exit 3, no file named).
 TEST(OutputSet, EnsureOutputFolderErrorsNameTheFolder) {

@@ -246,6 +246,43 @@ class Cli(unittest.TestCase):
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("does not exist", p.stderr)
 
+    def test_interrupt_leaves_neither_output_nor_temporary(self):
+        """Ctrl-C (SIGINT) and SIGTERM while `sbmpd similarity` writes its matrix: the process dies by
+        that signal, the output does not appear, no `.tmp-` file stays, and an earlier output at that
+        path survives untouched (core/io/interrupt.h)."""
+        import signal
+        import time
+        d = os.path.join(self.tmp, "interrupt")
+        os.makedirs(d, exist_ok=True)
+        rng = np.random.default_rng(5)
+        frames = 3000
+        base = rng.normal(0, 0.3, (25, 3)) + [0, 0, 1]
+        walk = np.cumsum(rng.normal(0, 0.01, (frames, 25, 3)), axis=0)
+        csv_path = os.path.join(d, "long.csv")
+        header = open(f"{self.perfect}/landmarks.csv").readline()
+        with open(csv_path, "w") as f:
+            f.write(header)
+            for i in range(frames):
+                f.write("%d," % i + ",".join("%.5f" % v for v in (base + walk[i]).ravel()) + "\n")
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            with self.subTest(signal=sig):
+                out = os.path.join(d, "S.npy")
+                with open(out, "w") as f:
+                    f.write("earlier output\n")
+                p = subprocess.Popen([SBMPD, "similarity", csv_path, "-o", out, "--normalized",
+                                      os.path.join(d, "N.npy")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                deadline = time.time() + 120
+                while time.time() < deadline and p.poll() is None:
+                    if any(".tmp-" in f for f in os.listdir(d)):
+                        break
+                    time.sleep(0.001)
+                self.assertIsNone(p.poll(), "similarity ended before it wrote: make the input longer")
+                p.send_signal(sig)
+                self.assertEqual(p.wait(timeout=60), -sig)
+                self.assertEqual(sorted(os.listdir(d)), ["S.npy", "long.csv"])
+                with open(out) as f:
+                    self.assertEqual(f.read(), "earlier output\n")
+
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()

@@ -1,0 +1,104 @@
+#include "core/io/interrupt.h"
+
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <vector>
+
+#include "core/io/atomic_file.h"
+#include "core/io/output_set.h"
+#include "core/io/test_dirs.h"
+
+namespace sbmpd {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> Entries(const fs::path& d) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(d)) out.push_back(e.path().filename().string());
+  return out;
+}
+
+// Forks a child that installs the handlers, runs `write` (which leaves temporaries on disk and
+// returns), tells the parent, and waits; the parent sends `sig`. Returns the child's wait status.
+int InterruptMidWrite(int sig, const std::function<void()>& write) {
+  int ready[2];
+  EXPECT_EQ(::pipe(ready), 0);
+  const pid_t child = ::fork();
+  if (child == 0) {
+    ::close(ready[0]);
+    RemoveTemporariesOnInterrupt();
+    write();
+    const char byte = 'r';
+    if (::write(ready[1], &byte, 1) != 1) ::_exit(10);
+    for (;;) ::pause();  // the signal ends the child
+  }
+  ::close(ready[1]);
+  char byte = 0;
+  EXPECT_EQ(::read(ready[0], &byte, 1), 1);
+  ::close(ready[0]);
+  EXPECT_EQ(::kill(child, sig), 0);
+  int status = 0;
+  EXPECT_EQ(::waitpid(child, &status, 0), child);
+  return status;
+}
+
+TEST(Interrupt, CtrlCRemovesAnAtomicFileBeingWrittenAndStillDiesBySigint) {
+  const auto d = FreshTestDir("interrupt_atomic");
+  const int status = InterruptMidWrite(SIGINT, [&] {
+    auto* out = new AtomicFile(d / "big.npy");  // never committed, never destroyed
+    out->stream() << std::string(1 << 16, 'x');
+    out->stream().flush();
+    if (Entries(d).size() != 1) ::_exit(11);  // the temporary is on disk
+  });
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_EQ(WTERMSIG(status), SIGINT);
+  EXPECT_TRUE(Entries(d).empty()) << Entries(d).front();
+}
+
+TEST(Interrupt, SigtermRemovesEveryStagedOutputButKeepsCommittedOnesAndOldOutputs) {
+  const auto d = FreshTestDir("interrupt_set");
+  WriteFileAtomic(d / "old.csv", "kept\n");  // an existing output of an earlier run
+  const int status = InterruptMidWrite(SIGTERM, [&] {
+    {
+      OutputSet done;
+      done.Write(d / "done.json", "{}\n");
+      done.Commit();
+    }
+    auto* out = new OutputSet();
+    out->Write(d / "a.json", "{}\n");
+    std::ofstream(out->Stage(d / "old.csv")) << "half";
+    if (Entries(d).size() != 4) ::_exit(11);
+  });
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  auto names = Entries(d);
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"done.json", "old.csv"}));
+  EXPECT_EQ(ReadFile(d / "old.csv"), "kept\n");
+}
+
+TEST(Interrupt, CommittedAndDestroyedTemporariesLeaveTheRegistry) {
+  const auto d = FreshTestDir("interrupt_registry");
+  const int before = RegisteredTemporaries();
+  {
+    AtomicFile a(d / "a.txt");
+    OutputSet set;
+    set.Stage(d / "b.txt");
+    EXPECT_EQ(RegisteredTemporaries(), before + 2);
+    a.Commit();
+    EXPECT_EQ(RegisteredTemporaries(), before + 1);
+  }
+  EXPECT_EQ(RegisteredTemporaries(), before);
+}
+
+}  // namespace
+}  // namespace sbmpd
