@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/io/error.h"
+#include "core/io/input_file.h"
 #include "core/io/parallel.h"
 #include "core/library/sha256.h"
 #include "core/pipeline/options.h"
@@ -330,8 +331,10 @@ AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const
   row.labels = take.labels;
   if (row.name.empty()) throw Error(csv.string(), "empty take name");
   if (!(take.fps > 0)) throw Error(csv.string(), "fps must be positive");
-  row.sha256 = Sha256FileHex(csv);
-  const std::vector<Pose> poses = ReadSkeletonCsv(csv).poses;
+  // Read once: the checksum is of the very bytes parsed (capped, so a stream cannot hang it).
+  const std::string text = ReadFile(csv);
+  row.sha256 = Sha256Hex(text);
+  const std::vector<Pose> poses = ParseSkeletonCsv(text, csv.string()).poses;
   row.frames = static_cast<int64_t>(poses.size());
   if (row.frames == 0) throw Error(csv.string(), "no frames");
   if (row.frames > std::numeric_limits<int32_t>::max()) throw Error(csv.string(), "too many frames for a take");

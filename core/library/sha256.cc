@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
-#include <fstream>
 #include <vector>
 
 #include "core/io/error.h"
+#include "core/io/input_file.h"
 
 namespace sbmpd {
 namespace {
@@ -105,16 +105,19 @@ std::string Sha256Hex(const std::string& bytes) {
   return h.Hex();
 }
 
-std::string Sha256FileHex(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string(), "cannot read (missing or unreadable)");
+std::string Sha256FileHex(const std::filesystem::path& path, int64_t max_bytes) {
+  InputFile in(path);  // a folder or an unopenable path: an error naming it
+  const int64_t cap = in.regular() ? max_bytes : std::min(max_bytes, kMaxStreamBytes);
+  if (in.regular() && in.size() > cap)
+    throw Error(path.string(), ByteSize(in.size()) + " is larger than the " + ByteSize(cap) + " limit (docs/limits.md)");
   Sha256 h;
   std::vector<char> buf(1 << 16);
-  while (in) {
-    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    h.Update(reinterpret_cast<const unsigned char*>(buf.data()), static_cast<size_t>(in.gcount()));
+  int64_t total = 0;
+  for (size_t n; (n = in.Read(buf.data(), buf.size())) > 0;) {
+    total += static_cast<int64_t>(n);
+    if (total > cap) throw Error(path.string(), "larger than the " + ByteSize(cap) + " limit (docs/limits.md)");
+    h.Update(reinterpret_cast<const unsigned char*>(buf.data()), n);
   }
-  if (in.bad()) throw Error(path.string(), "read error");
   return h.Hex();
 }
 

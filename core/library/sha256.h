@@ -6,12 +6,15 @@
 #include <filesystem>
 #include <string>
 
+#include "core/io/limits.h"
+
 namespace sbmpd {
 
 // The SHA-256 of `bytes` as 64 lower-case hex digits.
 std::string Sha256Hex(const std::string& bytes);
 
-// The SHA-256 of a file's contents; throws sbmpd::Error("<path>: cannot read ...") on failure.
-std::string Sha256FileHex(const std::filesystem::path& path);
+// The SHA-256 of a file's contents, at most `max_bytes` (a stream, e.g. /dev/zero, at most
+// kMaxStreamBytes); throws sbmpd::Error naming the path when it cannot be read or is larger.
+std::string Sha256FileHex(const std::filesystem::path& path, int64_t max_bytes = kMaxTextFileBytes);
 
 }  // namespace sbmpd

@@ -135,6 +135,13 @@ def case_errors(sbmpd, work):
                        expect_rc=1), "bad script", "step 2")
     one_line_error(run([sbmpd, "library", "add", lib, os.path.join(work, "missing.csv"), "-m", "3"], expect_rc=1),
                    "missing CSV", "missing.csv")
+    # Regression (issue 12): an endless stream as the take hung `library add` (the checksum read it
+    # whole); now capped, one line naming it. A folder is refused too.
+    endless = subprocess.run([sbmpd, "library", "add", lib, "/dev/zero", "-m", "3"], capture_output=True, text=True,
+                             timeout=60)
+    check(endless.returncode == 1, "endless stream: exit 1, got %d" % endless.returncode)
+    one_line_error(endless, "endless stream", "/dev/zero", "limit")
+    one_line_error(run([sbmpd, "library", "add", lib, work, "-m", "3"], expect_rc=1), "folder", "is a folder")
     check(run([sbmpd, "library", "cuts", lib, "--json"]).stdout == before, "failed adds changed nothing")
     # A config file with the library's similarity is accepted.
     cfg = os.path.join(work, "study.toml")
