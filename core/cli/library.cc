@@ -17,6 +17,7 @@
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/library/library.h"
+#include "core/io/output_set.h"
 #include "core/library/sha256.h"
 #include "core/matching/composition.h"
 #include "core/matching/motion_graph.h"
@@ -87,6 +88,13 @@ Loaded Load(const std::string& library_path, const ConfigArgs& args) {
   l.found = LibraryCuts(l.snapshot, options);
   l.set = LibraryClipSet(l.snapshot);
   return l;
+}
+
+// The inputs a reader's outputs must never overwrite: the library (with SQLite's -wal and -shm
+// files) and every take's skeleton CSV.
+void AddLibraryInputs(OutputSet& out, const std::string& library_path, const Loaded& l) {
+  for (const char* suffix : {"", "-wal", "-shm"}) out.AddInput(library_path + suffix);
+  for (const LibraryTake& t : l.snapshot.takes) out.AddInput(t.skeleton_path);
 }
 
 nlohmann::json CutJson(const ClipCut& c, const std::vector<LibraryTake>& takes) {
@@ -348,7 +356,12 @@ int RunCuts(const CutsOptions& o) {
                               {"stored_minima", l.snapshot.stored_minima}, {"cuts", cuts},
                               {"config", StudyConfigJson(l.config)}};
     const std::string text = DumpJson(j);
-    if (!o.output.empty()) WriteFileAtomic(o.output, text + "\n");
+    if (!o.output.empty()) {
+      OutputSet out;
+      AddLibraryInputs(out, o.library, l);
+      out.Write(o.output, text + "\n");
+      out.Commit();
+    }
     if (o.json) {
       PrintJson(text);
       return 0;
@@ -389,9 +402,12 @@ int RunGraph(const GraphOptions& o) {
   g.max_mean_joint_distance_m = l.config.matching.max_mean_joint_m;
   g.max_filtered_distance_m = l.found.max_filtered_distance_m;
   const std::string json = MotionGraphJson(g);
-  if (!o.output.empty()) WriteFileAtomic(o.output, json);
-  if (!o.dot.empty()) WriteFileAtomic(o.dot, MotionGraphDot(g));
-  if (!o.png.empty()) WriteMotionGraphPng(o.png, g);
+  OutputSet out;  // all or nothing
+  AddLibraryInputs(out, o.library, l);
+  if (!o.output.empty()) out.Write(o.output, json);
+  if (!o.dot.empty()) out.Write(o.dot, MotionGraphDot(g));
+  if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
+  out.Commit();
   if (o.json) {
     PrintJson(json);
     return 0;
@@ -425,8 +441,12 @@ int RunCompose(const ComposeArgs& o) {
   const Playlist p = Compose(l.set, l.found.cuts, script.steps, opt, script.text);
   const MeshingCost m = ComputeMeshingCost(p, mc.cost_per_frame);
   const std::string playlist = PlaylistJson(p);
-  if (!o.output.empty()) WriteFileAtomic(o.output, playlist);
-  if (!o.csv.empty()) WriteFileAtomic(o.csv, PlaylistCsv(p));
+  OutputSet out;  // all or nothing
+  AddLibraryInputs(out, o.library, l);
+  if (!o.script_file.empty()) out.AddInput(o.script_file);
+  if (!o.output.empty()) out.Write(o.output, playlist);
+  if (!o.csv.empty()) out.Write(o.csv, PlaylistCsv(p));
+  out.Commit();
   if (o.json) {
     nlohmann::json j = {{"playlist", nlohmann::json::parse(playlist)},
                         {"meshing_cost", nlohmann::json::parse(MeshingCostJson(m))},

@@ -142,6 +142,13 @@ def case_errors(sbmpd, work):
     check(endless.returncode == 1, "endless stream: exit 1, got %d" % endless.returncode)
     one_line_error(endless, "endless stream", "/dev/zero", "limit")
     one_line_error(run([sbmpd, "library", "add", lib, work, "-m", "3"], expect_rc=1), "folder", "is a folder")
+    # Regression (issue 12): `library graph -o LIB` overwrote the library with the graph JSON. An
+    # output onto the library, its WAL or a take's CSV is refused, and nothing is written.
+    for sub, target in ((["graph", lib, "-o"], lib), (["cuts", lib, "-o"], sw), (["graph", lib, "--dot"], lib + "-wal"),
+                        (["compose", lib, "-s", "sw", "-o", os.path.join(work, "p.json"), "--csv"], sw)):
+        one_line_error(run([sbmpd, "library", *sub, target], expect_rc=1), f"{sub[0]} onto an input",
+                       "would overwrite an input")
+    check(not os.path.exists(os.path.join(work, "p.json")), "no playlist written when the CSV is refused")
     check(run([sbmpd, "library", "cuts", lib, "--json"]).stdout == before, "failed adds changed nothing")
     # A config file with the library's similarity is accepted.
     cfg = os.path.join(work, "study.toml")
