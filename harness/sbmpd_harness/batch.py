@@ -3,7 +3,8 @@
 Usage:
   harness/export_batch --clips DIR_OR_FILES... --out OUTDIR [--frames N] [--noise P] [--seed S]
                        [--jobs J] [--strict-seed S] [--offset-radius R] [--force] [--fail-fast]
-                       [--dry-run] [--extra-args ARGS...]
+                       [--dry-run] [--backend local|slurm [--partition P] [--account A] [--time T]
+                       [--cpus-per-task C] [--retries R]] [--extra-args ARGS...]
 
 Each clip CLIP.bvh becomes OUTDIR/CLIP/ (the export contract of blender_scripts/export_clip.py:
 calibration.toml, keypoints/, landmarks.csv, vertices.npy, avatar.glb, clip.json), made by
@@ -27,6 +28,11 @@ calibration.toml, keypoints/, landmarks.csv, vertices.npy, avatar.glb, clip.json
 - Exits 1 with one line per failed clip naming it (after the others finished; --fail-fast
   cancels them instead), 130/143 when interrupted, 2 on bad arguments.
 Each export's output goes to OUTDIR/.batch-logs/CLIP.log.
+- --backend slurm: one Slurm job array with a task per clip to export and a dependent merge job
+  (sbatch; --partition/--account/--time/--cpus-per-task passed through), Slurm's own files in
+  OUTDIR/.batch-logs/slurm/export-N/; the driver polls the scheduler, retries a failed clip up to
+  --retries times, and scancels its jobs on SIGINT/SIGTERM. The outputs are the local backend's
+  (docs/slurm.md). OUTDIR must be on a filesystem the nodes share.
 """
 
 import argparse
@@ -38,11 +44,11 @@ import os
 import shlex
 import shutil
 import signal
-import subprocess
 import sys
 import time
 
-from . import REPO, config
+from . import REPO, backend, config
+from .backend import Interrupted, Task, environment_overrides, last_error_line  # noqa: F401 (batch.Interrupted)
 from .hashing import sha256_file
 from .units import exported_frames
 
@@ -108,10 +114,7 @@ class Clip:
         self.expected_frames = 0
         self.frames = 0
         self.state = "pending"   # pending, skipped, running, done, failed, cancelled
-        self.proc = None
-        self.log = None
         self.message = ""
-        self.started = 0.0
 
 
 def collect_clips(items):
@@ -223,19 +226,6 @@ def frames_in_progress(stage_dir):
     return best
 
 
-def last_error_line(log_path):
-    """The last log line mentioning an error (else the last line; '' without a log)."""
-    try:
-        with open(log_path, errors="replace") as f:
-            lines = [l.strip() for l in f if l.strip()]
-    except OSError:
-        return ""
-    for l in reversed(lines):
-        if "error" in l.lower():
-            return l
-    return lines[-1] if lines else ""
-
-
 def fmt_duration(s):
     """Seconds as M:SS or H:MM:SS ('?' when unknown or infinite)."""
     if s is None or s != s or s == float("inf"):
@@ -243,14 +233,6 @@ def fmt_duration(s):
     s = int(round(s))
     return "%d:%02d:%02d" % (s // 3600, (s // 60) % 60, s % 60) if s >= 3600 else \
         "%d:%02d" % (s // 60, s % 60)
-
-
-class Interrupted(Exception):
-    """SIGINT or SIGTERM arrived during the batch."""
-
-    def __init__(self, signum):
-        super().__init__(signum)
-        self.signum = signum
 
 
 def parse_args(argv):
@@ -283,6 +265,7 @@ def parse_args(argv):
                     help=argparse.SUPPRESS)
     ap.add_argument("--repo", default=REPO, help=argparse.SUPPRESS)
     config.add_argument(ap)
+    backend.add_arguments(ap)
     ap.add_argument("--extra-args", nargs=argparse.REMAINDER, default=[],
                     help="everything after this is passed to export_clip.py unchanged")
     args = ap.parse_args(argv)
@@ -293,6 +276,7 @@ def parse_args(argv):
         raise SystemExit(2) from None
     if args.jobs < 1:
         ap.error("--jobs must be >= 1")
+    backend.check_arguments(ap, args)
     if args.frames is not None and args.frames < 1:
         ap.error("--frames must be >= 1")
     if args.extra_args and args.extra_args[0] == "--":
@@ -401,16 +385,19 @@ def plan(args, clips, out_dir, repo):
 
 
 class Batch:
-    """One run of the exports of `todo`, up to --jobs at once, each staged and moved into place
-    when complete; SIGINT/SIGTERM cancel the running ones and remove their staging folders."""
+    """One run of the exports of `todo` on a backend (local: up to --jobs at once; slurm: one array
+    task per clip), each staged and moved into place when complete; SIGINT/SIGTERM cancel the
+    running ones (scancel on Slurm) and remove their staging folders."""
 
-    def __init__(self, args, clips, todo, out_dir, prefix):
+    def __init__(self, args, clips, todo, out_dir, prefix, runner):
         self.args, self.clips, self.todo, self.out_dir, self.prefix = args, clips, todo, out_dir, prefix
+        self.runner = runner
         self.stage_root = os.path.join(out_dir, STAGING)
         self.log_root = os.path.join(out_dir, LOGS)
-        self.child_env = child_environment()
-        self.pending = list(todo)
-        self.running = []
+        env = environment_overrides(child_environment())
+        self.tasks = [Task(c.stem, self.prefix + ["--bvh", c.bvh, "--out", os.path.join(self.stage_root, c.stem, "out")]
+                           + c.args, os.path.join(self.log_root, c.stem + ".log"),
+                           mkdirs=[os.path.join(self.stage_root, c.stem)], env=env, data=c) for c in todo]
         self.exported_frames = 0
         self.interrupted = []
         self.tty = sys.stderr.isatty()
@@ -424,16 +411,21 @@ class Batch:
         if not final and now - self.last_print < (0.5 if self.tty else 10.0):
             return
         self.last_print = now
+        for t in self.tasks:
+            if t.state == "running" and t.data.state == "pending":
+                t.data.state = "running"
+        running = [t.data for t in self.runner.running]
         done = sum(1 for c in self.clips if c.state in ("done", "skipped", "failed"))
-        live = sum(frames_in_progress(os.path.join(self.stage_root, c.stem)) for c in self.running)
+        failed = sum(1 for c in self.clips if c.state == "failed")
+        live = sum(frames_in_progress(os.path.join(self.stage_root, c.stem)) for c in running)
         frames_done = self.exported_frames + live
         frames_todo = sum(c.expected_frames for c in self.todo)
         elapsed = now - self.t0
         rate = frames_done / elapsed if elapsed > 0 else 0.0
         eta = (frames_todo - frames_done) / rate if rate > 0 else None
-        line = ("export_batch: clips %d/%d (%d running), frames %d/%d, %.1f frames/s, ETA %s"
-                % (done, len(self.clips), len(self.running), frames_done, frames_todo, rate,
-                   fmt_duration(max(0.0, eta)) if eta is not None else "?"))
+        line = ("export_batch: clips %d/%d (%d running%s), frames %d/%d, %.1f frames/s, ETA %s"
+                % (done, len(self.clips), len(running), (", %d failed" % failed) if failed else "",
+                   frames_done, frames_todo, rate, fmt_duration(max(0.0, eta)) if eta is not None else "?"))
         if self.tty:
             sys.stderr.write("\r" + line.ljust(self.last_line_len))
             self.last_line_len = len(line)
@@ -443,39 +435,25 @@ class Batch:
             sys.stderr.write(line + "\n")
         sys.stderr.flush()
 
-    def start(self, c):
-        """Starts the exporter of clip c into its staging folder (its own process group)."""
-        stage = os.path.join(self.stage_root, c.stem)
-        os.makedirs(stage, exist_ok=True)
-        c.log = open(os.path.join(self.log_root, c.stem + ".log"), "w")
-        cmd = self.prefix + ["--bvh", c.bvh, "--out", os.path.join(stage, "out")] + c.args
-        c.log.write("$ " + " ".join(shlex.quote(x) for x in cmd) + "\n")
-        c.log.flush()
-        c.started = time.time()
-        c.proc = subprocess.Popen(cmd, stdout=c.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                  start_new_session=True, env=self.child_env)
-        c.state = "running"
-        self.running.append(c)
-
-    def finish(self, c, rc):
-        """Clip c's exporter exited with rc: a complete output replaces OUTDIR/CLIP/ (with its
+    def finish(self, t, rc):
+        """Clip t.data's exporter exited with rc: a complete output replaces OUTDIR/CLIP/ (with its
         sidecar of inputs), anything else marks the clip failed and drops its staging folder."""
+        c = t.data
         stage = os.path.join(self.stage_root, c.stem)
         new = os.path.join(stage, "out")
-        c.log.close()
         if rc == 0 and not output_complete(new, c.args):
             rc = -1
-            c.message = "exporter exited 0 but %s missing" % ", ".join(missing_outputs(new, c.args))
+            t.message = "exporter exited 0 but %s missing" % ", ".join(missing_outputs(new, c.args))
         if rc != 0:
-            c.state = "failed"
-            if not c.message:
-                c.message = "exit %s: %s" % (rc, last_error_line(c.log.name) or "no output")
+            c.state = t.state = "failed"
+            c.message = t.message or "exit %s: %s" % (rc, last_error_line(t.log) or "no output")
             shutil.rmtree(stage, ignore_errors=True)
             return
+        seconds = t.seconds if t.seconds is not None else time.time() - t.started
         with open(os.path.join(new, SIDECAR), "w") as f:
             json.dump({"inputs": c.inputs, "bvh": c.bvh,
                        "command": self.prefix + c.args + ["--bvh", c.bvh, "--out", "<staging>"],
-                       "seconds": round(time.time() - c.started, 3)}, f, indent=1, sort_keys=True)
+                       "seconds": round(seconds, 3)}, f, indent=1, sort_keys=True)
             f.write("\n")
         dest = os.path.join(self.out_dir, c.stem)
         old = os.path.join(stage, "old")
@@ -483,59 +461,21 @@ class Batch:
             os.rename(dest, old)
         os.rename(new, dest)
         shutil.rmtree(stage, ignore_errors=True)
-        c.state = "done"
+        c.state = t.state = "done"
+        c.message = ""
         c.frames = read_frames(dest, c.expected_frames)
         self.exported_frames += c.frames
 
-    def kill_running(self):
-        """SIGTERM (then SIGKILL after 5 s) to every running exporter; their clips are cancelled."""
-        for c in self.running:
-            try:
-                os.killpg(c.proc.pid, signal.SIGTERM)
-            except (ProcessLookupError, PermissionError):
-                pass
-        deadline = time.time() + 5.0
-        for c in self.running:
-            try:
-                c.proc.wait(timeout=max(0.1, deadline - time.time()))
-            except subprocess.TimeoutExpired:
-                try:
-                    os.killpg(c.proc.pid, signal.SIGKILL)
-                except (ProcessLookupError, PermissionError):
-                    pass
-                c.proc.wait()
-            c.log.close()
-            c.state = "cancelled"
-            shutil.rmtree(os.path.join(self.stage_root, c.stem), ignore_errors=True)
-        self.running.clear()
-
-    def failed_any(self):
-        """True when a clip has failed."""
-        return any(c.state == "failed" for c in self.clips)
-
-    def loop(self):
-        """Starts and reaps exporters until none is left (or the first failure with --fail-fast);
-        raises Interrupted when a signal arrived."""
-        while self.pending or self.running:
-            if self.interrupted:
-                raise Interrupted(self.interrupted[0])
-            while self.pending and len(self.running) < self.args.jobs and not (
-                    self.args.fail_fast and self.failed_any()):
-                self.start(self.pending.pop(0))
-            if self.args.fail_fast and self.failed_any():
-                self.kill_running()
-                for c in self.pending:
-                    c.state = "cancelled"
-                self.pending.clear()
-                break
-            for c in list(self.running):
-                rc = c.proc.poll()
-                if rc is not None:
-                    self.running.remove(c)
-                    self.finish(c, rc)
-            self.progress()
-            if self.running:
-                time.sleep(0.1)
+    def cancel_unfinished(self):
+        """Cancels what still runs; every clip not done or failed is cancelled, its staging removed.
+        Returns the names of the clips that were running."""
+        names = [t.name for t in self.runner.running]
+        self.runner.cancel()
+        for t in self.tasks:
+            if t.data.state not in ("done", "failed"):
+                t.data.state = "cancelled"
+                shutil.rmtree(os.path.join(self.stage_root, t.name), ignore_errors=True)
+        return names
 
     def remove_empty_staging(self):
         """Removes OUTDIR/.batch-staging/ when nothing is left in it."""
@@ -557,20 +497,23 @@ class Batch:
 
         old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         try:
-            self.loop()
+            self.runner.run(self.tasks, self.finish, tick=self.progress, signals=self.interrupted,
+                            fail_fast=self.args.fail_fast)
+            for t in self.tasks:
+                if t.state == "cancelled":
+                    t.data.state = "cancelled"
+                    shutil.rmtree(os.path.join(self.stage_root, t.name), ignore_errors=True)
         except Interrupted as e:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            names = [c.stem for c in self.running]
-            self.kill_running()
-            for c in self.pending:
-                c.state = "cancelled"
+            not_started = sum(1 for t in self.tasks if t.state == "pending")
+            names = self.cancel_unfinished()
             self.remove_empty_staging()
             if self.tty:
                 sys.stderr.write("\n")
             print("export_batch: interrupted (%s): cancelled %s; %d exported, %d not started"
                   % (signal.Signals(e.signum).name, ", ".join(names) or "nothing running",
-                     sum(1 for c in self.clips if c.state == "done"), len(self.pending)), file=sys.stderr)
+                     sum(1 for c in self.clips if c.state == "done"), not_started), file=sys.stderr)
             return 128 + e.signum
         finally:
             for s, h in old_handlers.items():
@@ -590,14 +533,18 @@ class Batch:
         failed = [c for c in self.clips if c.state == "failed"]
         cancelled = [c for c in self.clips if c.state == "cancelled"]
         print("export_batch: %d clips: %d exported, %d skipped, %d failed%s; %d frames exported in "
-              "%.1f s (%.1f frames/s), %d frames in all"
+              "%.1f s (%.1f frames/s), %d frames in all%s"
               % (len(self.clips), n_done, n_skip, len(failed),
                  (", %d cancelled" % len(cancelled)) if cancelled else "",
                  self.exported_frames, elapsed, self.exported_frames / elapsed if elapsed > 0 else 0.0,
-                 sum(c.frames for c in self.clips if c.state in ("done", "skipped"))), file=sys.stderr)
+                 sum(c.frames for c in self.clips if c.state in ("done", "skipped")),
+                 " (slurm run %s)" % self.runner.run_dir if getattr(self.runner, "run_dir", None) else ""),
+              file=sys.stderr)
+        attempts = {t.name: t.attempts for t in self.tasks}
         for c in failed:
-            print("export_batch: error: clip %s failed: %s (log: %s)"
-                  % (c.stem, c.message, os.path.join(self.log_root, c.stem + ".log")), file=sys.stderr)
+            print("export_batch: error: clip %s failed%s: %s (log: %s)"
+                  % (c.stem, " after %d attempts" % attempts[c.stem] if attempts.get(c.stem, 1) > 1 else "",
+                     c.message, os.path.join(self.log_root, c.stem + ".log")), file=sys.stderr)
         return 1 if failed or cancelled else 0
 
 
@@ -619,6 +566,11 @@ def main(argv):
         print("export_batch: error: %s not found (install Blender: harness/install-deps)" % prefix[0],
               file=sys.stderr)
         return 2
+    try:
+        runner = backend.make(args, os.path.join(out_dir, LOGS, "slurm"), "export", args.jobs)
+    except backend.BackendError as e:
+        print("export_batch: error: %s" % e, file=sys.stderr)
+        return 2
     todo = plan(args, clips, out_dir, repo)
     if args.dry_run:
         return 0
@@ -630,4 +582,8 @@ def main(argv):
     except OSError:
         print("export_batch: error: another export_batch is writing to %s" % out_dir, file=sys.stderr)
         return 2
-    return Batch(args, clips, todo, out_dir, prefix).run()
+    try:
+        return Batch(args, clips, todo, out_dir, prefix, runner).run()
+    except backend.BackendError as e:
+        print("export_batch: error: %s" % e, file=sys.stderr)
+        return 1
