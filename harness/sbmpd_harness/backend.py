@@ -22,6 +22,7 @@ where a cluster has accounting. A failed task is resubmitted (its index only) up
 times; SIGINT/SIGTERM scancel every job the driver submitted. docs/slurm.md has the details.
 """
 
+import hashlib
 import json
 import os
 import shlex
@@ -149,7 +150,7 @@ class LocalBackend:
         self.running.append(t)
         return True
 
-    def run(self, tasks, finished, tick=None, signals=None, fail_fast=False):
+    def run(self, tasks, finished, tick=None, signals=None, fail_fast=False, label=None):
         """Runs `tasks`; finished(task, rc) as each exits. With fail_fast, the first failed task
         cancels the others. Raises Interrupted when `signals` (a list a signal handler appends
         to) is non-empty; the caller then calls cancel()."""
@@ -403,10 +404,13 @@ class SlurmBackend:
         self.submitted.append(merge)
         return array, merge
 
-    def run(self, tasks, finished, tick=None, signals=None, fail_fast=False):
+    def run(self, tasks, finished, tick=None, signals=None, fail_fast=False, label=None):
         """Runs `tasks` on the cluster (see the class docstring); finished(task, rc) in the driver as
         each array task ends. A failed task (finished() left it "failed") is resubmitted up to
-        `retries` times; then it stays failed. Raises Interrupted on a signal (caller: cancel())."""
+        `retries` times; then it stays failed. Raises Interrupted on a signal (caller: cancel()).
+        `label` names the run folder and the jobs (default: the backend's)."""
+        if label:
+            self.label = label
         if not tasks:
             return
         self.run_dir = self.new_run_dir()
@@ -507,6 +511,19 @@ class SlurmBackend:
 
 
 # ------------------------------------------------------------------- command fan-out with a cache
+_HASHES = {}
+
+
+def file_hash(path):
+    """sha256_file, remembered per (path, size, mtime) for this process (an executable or a
+    keypoints folder is an input of many commands)."""
+    st = os.stat(path)
+    key = (path, st.st_size, st.st_mtime_ns)
+    if key not in _HASHES:
+        _HASHES[key] = sha256_file(path)
+    return _HASHES[key]
+
+
 def input_fingerprint(cmd, outputs):
     """sha256 of every argument that names an existing file (folders: every file below), leaving
     out the task's own outputs; with the arguments themselves, the task's cache key."""
@@ -517,13 +534,13 @@ def input_fingerprint(cmd, outputs):
         if not p or p in skip:
             continue
         if os.path.isfile(p):
-            files[p] = sha256_file(p)
+            files[p] = file_hash(p)
         elif os.path.isdir(p):
             for root, dirs, names in os.walk(p):
                 dirs.sort()
                 for n in sorted(names):
                     q = os.path.join(root, n)
-                    files[q] = sha256_file(q)
+                    files[q] = file_hash(q)
     return files
 
 
@@ -535,8 +552,7 @@ class CommandCache:
         self.folder = folder
 
     def key(self, task):
-        """The task's record path and the content its record must hold."""
-        import hashlib
+        """The task's record path (named by the sha256 of its arguments and input files)."""
         inputs = input_fingerprint(task.cmd, task.outputs + ([task.stdout] if task.stdout else []))
         blob = json.dumps({"cmd": task.cmd, "inputs": inputs}, sort_keys=True)
         return os.path.join(self.folder, hashlib.sha256(blob.encode()).hexdigest() + ".json")
@@ -598,7 +614,8 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
     stdouts in order (or Nones). A command whose record in WORKDIR/cache/ matches is skipped.
     BackendError naming the first task that failed, with its last error line and log."""
     folder = os.path.join(workdir, label)
-    names = names or ["%s %s #%d" % (os.path.basename(c[0]), c[1] if len(c) > 1 else "", i) for i, c in enumerate(cmds)]
+    names = names or ["%s %s #%d" % (os.path.basename(c[0]), os.path.basename(c[1]) if len(c) > 1 else "", i)
+                      for i, c in enumerate(cmds)]
     tasks = []
     for i, cmd in enumerate(cmds):
         tasks.append(Task(names[i], cmd, os.path.join(folder, "logs", "%d.log" % i),
@@ -635,7 +652,7 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
     if backend.name != "local":  # Ctrl-C must scancel the jobs (local children die with the group)
         old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        backend.run(todo, finished, tick=progress, signals=signals)
+        backend.run(todo, finished, tick=progress, signals=signals, label=label)
     except Interrupted as e:
         backend.cancel()
         raise BackendError("%s: interrupted (%s): cancelled its jobs" % (label, signal.Signals(e.signum).name))
@@ -669,12 +686,31 @@ def task_main(manifest_path):
     log = open_log(t)
     out = open(t.stdout, "w") if t.stdout else log
     start = time.time()
+    # scancel's SIGTERM is passed on to the command's process group and the task waits for it, so the
+    # job leaves COMPLETING only once the command is gone (the driver's cancel waits for that).
     try:
-        rc = subprocess.call(t.cmd, stdout=out, stderr=log, stdin=subprocess.DEVNULL,
-                             env=apply_environment(t.env), cwd=t.cwd)
+        child = subprocess.Popen(t.cmd, stdout=out, stderr=log, stdin=subprocess.DEVNULL, start_new_session=True,
+                                 env=apply_environment(t.env), cwd=t.cwd)
     except OSError as e:
         log.write("cannot start: %s\n" % e)
+        child = None
         rc = 127
+
+    def forward(signum, _frame):
+        try:
+            os.killpg(child.pid, signum)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    if child is not None:
+        for s in (signal.SIGTERM, signal.SIGINT, signal.SIGCONT):
+            signal.signal(s, forward)
+        while True:
+            try:
+                rc = child.wait()
+                break
+            except InterruptedError:
+                continue
     end = time.time()
     log.close()
     if out is not log:

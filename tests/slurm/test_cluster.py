@@ -1,0 +1,162 @@
+#!/usr/bin/python3
+"""harness/export_batch --backend slurm on a real one-node cluster (harness/slurm-cluster, its own
+folder and ports): the outputs equal the local backend's byte for byte (the sidecar's timing
+aside), a clip that keeps failing is retried and then named with its log, SIGINT scancels the
+jobs and leaves nothing behind, and `slurm-cluster stop` leaves no daemon running. No Blender:
+the fake exporter of tests/motions. Skipped (77) when not root or Slurm / munge are missing.
+
+Usage: test_cluster.py SOURCE_DIR WORK_DIR"""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import unittest
+
+from sbmpd_harness import testing
+
+SOURCE = os.path.abspath(sys.argv[1])
+CLUSTER = os.path.join(SOURCE, "harness", "slurm-cluster")
+BATCH = os.path.join(SOURCE, "harness", "export_batch")
+FAKE = os.path.join(SOURCE, "tests", "motions", "fake_exporter.py")
+PY = sys.executable
+
+if os.geteuid() != 0:
+    print("not root: the one-node Slurm cluster needs root: skipped")
+    sys.exit(77)
+for tool in ("slurmctld", "slurmd", "sbatch", "munged", "mungekey"):
+    if shutil.which(tool) is None and not os.path.exists("/usr/sbin/" + tool):
+        print("%s not installed (harness/install-deps adds slurm-wlm and munge): skipped" % tool)
+        sys.exit(77)
+
+WORK = testing.run_folder(os.path.abspath(sys.argv[2]))
+os.chmod(WORK, 0o755)  # the munge user must reach the cluster folder inside it
+# Its own folder and ports: a cluster a developer started (harness/slurm-cluster) is left alone.
+ENV = dict(os.environ, SBMPD_SLURM_DIR=os.path.join(WORK, "cluster"), SBMPD_SLURMCTLD_PORT="6917",
+           SBMPD_SLURMD_PORT="6918", SLURM_CONF=os.path.join(WORK, "cluster", "slurm.conf"))
+BVH = ("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation "
+       "Yrotation Xrotation\n\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: %d\nFrame Time: .0333333\n")
+
+
+def tree(d):
+    """{relative path: bytes} of every file under d except the logs, the lock and the sidecar's
+    timing (its "seconds" field)."""
+    out = {}
+    for root, dirs, files in os.walk(d):
+        dirs[:] = sorted(x for x in dirs if x != ".batch-logs")
+        for f in files:
+            p = os.path.join(root, f)
+            rel = os.path.relpath(p, d)
+            if rel == ".batch.lock":
+                continue
+            with open(p, "rb") as fh:
+                data = fh.read()
+            if f == ".batch_inputs.json":
+                j = json.loads(data)
+                j.pop("seconds")
+                data = json.dumps(j, sort_keys=True).encode()
+            out[rel] = data
+    return out
+
+
+def squeue():
+    return subprocess.run(["squeue", "-h", "-o", "%i %T"], env=ENV, capture_output=True, text=True).stdout.split()
+
+
+class Cluster(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        r = subprocess.run([CLUSTER, "start"], env=ENV, capture_output=True, text=True, timeout=120)
+        if r.returncode != 0:
+            subprocess.run([CLUSTER, "stop"], env=ENV)
+            raise RuntimeError("slurm-cluster start failed: " + r.stderr.strip())
+        cls.clips = os.path.join(WORK, "clips")
+        os.makedirs(cls.clips)
+        for stem, n in (("walk", 12), ("jump", 9), ("idle", 6)):
+            with open(os.path.join(cls.clips, stem + ".bvh"), "w") as f:
+                f.write(BVH % n + "0 0 0 0 0 0\n" * n)
+
+    @classmethod
+    def tearDownClass(cls):
+        r = subprocess.run([CLUSTER, "stop"], env=ENV, capture_output=True, text=True, timeout=120)
+        pids = [os.path.join(WORK, "cluster", n + ".pid") for n in ("munged", "slurmctld", "slurmd")]
+        assert r.returncode == 0, r.stderr
+        assert not any(os.path.exists(p) for p in pids), "pid files left after stop"
+        st = subprocess.run([CLUSTER, "status"], env=ENV, capture_output=True, text=True)
+        assert st.returncode == 3, st.stdout
+
+    def export(self, out, *extra, **env):
+        e = dict(ENV, FAKE_REPO=SOURCE)
+        e.update({k: str(v) for k, v in env.items()})
+        return subprocess.run([PY, BATCH, "--clips", self.clips, "--out", out, "--exporter-cmd",
+                               "%s %s" % (PY, FAKE), "--strict-seed", "3"] + list(extra),
+                              env=e, capture_output=True, text=True, timeout=180)
+
+    def test_slurm_outputs_equal_local_and_rerun_skips(self):
+        local, slurm = os.path.join(WORK, "local"), os.path.join(WORK, "slurm")
+        r = self.export(local, "--jobs", "2")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        r = self.export(slurm, "--backend", "slurm", "--time", "5:00", "--cpus-per-task", "1")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("3 exported, 0 skipped, 0 failed", r.stderr)
+        a, b = tree(local), tree(slurm)
+        self.assertEqual(sorted(a), sorted(b))
+        self.assertGreater(len(a), 10)
+        for k in a:
+            self.assertEqual(a[k], b[k], k)
+        runs = os.listdir(os.path.join(slurm, ".batch-logs", "slurm"))
+        self.assertEqual(runs, ["export-1"])
+        with open(os.path.join(slurm, ".batch-logs", "slurm", "export-1", "merged.json")) as f:
+            self.assertEqual(json.load(f)["tasks"], 3)
+        r = self.export(slurm, "--backend", "slurm")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("0 exported, 3 skipped", r.stderr)
+        self.assertEqual(len(os.listdir(os.path.join(slurm, ".batch-logs", "slurm"))), 1)  # nothing submitted
+
+    def test_failing_clip_is_retried_then_named(self):
+        out = os.path.join(WORK, "failing")
+        r = self.export(out, "--backend", "slurm", "--retries", "1", FAKE_FAIL="jump")
+        self.assertEqual(r.returncode, 1, r.stderr)
+        errors = [l for l in r.stderr.splitlines() if "error" in l]
+        self.assertEqual(len(errors), 1, r.stderr)
+        self.assertIn("clip jump failed after 2 attempts", errors[0])
+        self.assertIn("broken on purpose", errors[0])
+        self.assertIn("(log: %s)" % os.path.join(out, ".batch-logs", "jump.log"), errors[0])
+        self.assertIn("resubmitting", r.stderr)
+        self.assertTrue(os.path.isfile(os.path.join(out, "walk", "clip.json")))
+        self.assertFalse(os.path.exists(os.path.join(out, "jump")))
+        self.assertFalse(os.path.exists(os.path.join(out, ".batch-staging")))
+        r = self.export(out, "--backend", "slurm")  # the rerun exports only the failed clip
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("1 exported, 2 skipped", r.stderr)
+
+    def test_sigint_cancels_jobs(self):
+        out = os.path.join(WORK, "interrupted")
+        pids = os.path.join(WORK, "pids")
+        os.makedirs(pids)
+        e = dict(ENV, FAKE_REPO=SOURCE, FAKE_SLEEP="0.2", FAKE_PIDS=pids)
+        p = subprocess.Popen([PY, BATCH, "--clips", self.clips, "--out", out, "--exporter-cmd", "%s %s" % (PY, FAKE),
+                              "--frames", "500", "--backend", "slurm"], env=e, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+        deadline = time.time() + 60
+        while len(os.listdir(pids)) < 2 and time.time() < deadline:
+            time.sleep(0.1)
+        children = [int(x) for x in os.listdir(pids)]
+        self.assertEqual(len(children), 2, "two array tasks should run on 2 cores")
+        self.assertTrue(any("RUNNING" in s for s in squeue()))
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        self.assertEqual(p.returncode, 130, err)
+        self.assertIn("interrupted", err)
+        self.assertEqual(squeue(), [])
+        for pid in children:
+            with self.assertRaises(ProcessLookupError):
+                os.kill(pid, 0)
+        self.assertEqual(sorted(n for n in os.listdir(out) if n not in (".batch-logs", ".batch.lock")), [])
+
+
+if __name__ == "__main__":
+    sys.exit(testing.unittest_main(WORK))
