@@ -3,7 +3,8 @@ protocol, with ablations, on a folder of BVH clips.
 
   harness/benchmark --mocap DIR --out RUN [--quick] [--frames N] [--seed S] [--strict-seed S]
                     [--window M] [--jobs J] [--exports DIR] [--gate AUC] [--no-ablations]
-                    [--publish DIR] [--config FILE]
+                    [--publish DIR] [--config FILE] [--backend local|slurm [--partition P]
+                    [--account A] [--time T] [--cpus-per-task C] [--retries R]]
 
 Defaults come from the study config (sbmpd.toml, with --config FILE merged over it): the
 detector's window m ([similarity] window_m), the ground truth's m ([evaluation] tgt_window_m,
@@ -20,6 +21,10 @@ Stages (each reads what the previous one wrote; exports are cached and skipped w
   4. truth   sbmpd tgt over the clips' vertices.npy (the method's m);
   5. roc     sbmpd roc per variant and protocol (numbers only); plots (matplotlib, plots.py);
              RUN/summary.json and RUN/summary.md.
+--backend slurm runs every fan-out (exports, triangulation per clip, TGT per protocol, similarity
+and matchpoints per clip pair) as Slurm job arrays (docs/slurm.md); --backend local (default)
+runs them here, --jobs at a time. Both keep logs and a command cache in RUN/.tasks/ (a rerun skips
+commands whose inputs and outputs are unchanged) and give the same outputs.
 Exit status: 0; 1 when the default all-pairs AUC (poster protocol) is below --gate (0.95),
 the CI gate; 2 on bad arguments or a failed stage (one line naming it).
 """
@@ -29,7 +34,7 @@ import os
 import sys
 import time
 
-from . import REPO, config, report
+from . import REPO, backend, config, report, stages
 from .hashing import sha256_file
 from .stages import Evaluation, StageError, export_all, glb_truth_check, log, read_exported_clips, truth_stage
 
@@ -75,7 +80,9 @@ def parse_args(argv):
     ap.add_argument("--publish", help="also copy the small outputs (summary.json, summary.md, plots/) to this "
                                       "folder, e.g. results/benchmark/mocap (large arrays stay in --out)")
     config.add_argument(ap)
+    backend.add_arguments(ap)
     args = ap.parse_args(argv)
+    backend.check_arguments(ap, args)
     if args.quick and args.frames is None:
         args.frames = 60
     args.config_data = cfg
@@ -117,6 +124,7 @@ def main(argv):
     sbmpd = os.path.abspath(args.sbmpd)
     stage_seconds = {}
     try:
+        stages.use_backend(args, run_dir)
         t = time.monotonic()
         exports = export_all(args, clips, exports_root)
         stage_seconds["export"] = time.monotonic() - t

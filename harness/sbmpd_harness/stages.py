@@ -3,7 +3,7 @@ skeletons, scores, ground truth, ROC and cut precision. Each stage runs the `sbm
 the batch exporter and returns what the next one reads; a failed command raises StageError with
 one line naming it."""
 
-import concurrent.futures
+import itertools
 import json
 import os
 import shutil
@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from . import REPO, skeleton_io
+from . import REPO, backend, skeleton_io
 from .rig import camera_subset
 
 NOISE_SCALES = [0.0, 0.5, 1.0, 2.0, 4.0]
@@ -52,10 +52,38 @@ def run(cmd, quiet=True, capture=False):
     return p.stdout
 
 
-def run_all(jobs, cmds, capture=False):
-    """Runs the commands `jobs` at a time; their outputs in order."""
-    with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
-        return list(pool.map(lambda c: run(c, capture=capture), cmds))
+RUNNER = None  # (backend, work folder) of the fan-outs: use_backend(); None = local, no cache
+CALLS = itertools.count(1)
+
+
+def use_backend(args, run_dir):
+    """Every later run_all() runs on the backend args.backend names (--backend local|slurm), with
+    its logs, Slurm files and command cache in RUN/.tasks/ (a rerun skips commands whose inputs and
+    outputs are unchanged). StageError when the backend cannot be used."""
+    global RUNNER
+    work = os.path.join(run_dir, ".tasks")
+    try:
+        RUNNER = (backend.make(args, os.path.join(work, "slurm"), "bench", args.jobs), work)
+    except backend.BackendError as e:
+        raise StageError(str(e)) from None
+
+
+def run_all(jobs, cmds, capture=False, names=None, outputs=None):
+    """Runs the commands on the chosen backend (local: `jobs` at a time; use_backend()); their
+    stdouts in order when `capture`. names: one per command for messages; outputs: the files each
+    writes (checked, and the command cache's key). StageError naming the first failed command."""
+    if not cmds:
+        return []
+    sub = os.path.basename(cmds[0][1]) if len(cmds[0]) > 1 else "cmd"
+    label = "%03d-%s" % (next(CALLS), sub)
+    try:
+        if RUNNER is None:
+            with tempfile.TemporaryDirectory(prefix="sbmpd-bench-") as tmp:
+                return backend.run_commands(backend.LocalBackend(jobs), cmds, tmp, label, capture, names, outputs,
+                                            cache=False)
+        return backend.run_commands(RUNNER[0], cmds, RUNNER[1], label, capture, names, outputs)
+    except backend.BackendError as e:
+        raise StageError(str(e)) from None
 
 
 def git_revision():
@@ -97,6 +125,8 @@ def export_all(args, clips, exports_root):
             cmd += ["--config", os.path.abspath(args.config)]
         if protocol == "strict":
             cmd += ["--strict-seed", str(args.strict_seed)]
+        if getattr(args, "backend", "local") != "local":
+            cmd += backend.forward_arguments(args)
         if scale != 1.0:
             cmd += ["--extra-args", "--noise-scale", "%g" % scale]
         log("export %s (%s, noise %s x %g)" % (name, protocol, noise, scale))
@@ -146,16 +176,18 @@ def truth_stage(args, sbmpd, exports, clips, run_dir):
     """`sbmpd tgt` per protocol over the clips' vertices.npy (the vertices do not depend on the
     noise), filtered with the method's m (the config's [evaluation] tgt_window_m; never the swept
     detector window). Returns {protocol: {"normalized", "metres", "info"}}."""
-    truth = {}
+    truth, cmds, outs = {}, [], []
     for protocol in PROTOCOLS:
         e = exports["%s_openpose" % protocol]
         d = os.path.join(run_dir, "truth", protocol)
         os.makedirs(d, exist_ok=True)
-        info = json.loads(run([sbmpd, "tgt"] + [os.path.join(e["dir"], c["name"]) for c in clips] + [
-            "--window", str(args.truth_window), "-o", os.path.join(d, "truth.npy"),
-            "--metres", os.path.join(d, "truth_m.npy"), "--json"], capture=True))
-        truth[protocol] = {"normalized": os.path.join(d, "truth.npy"), "metres": os.path.join(d, "truth_m.npy"),
-                           "info": info}
+        outs.append([os.path.join(d, "truth.npy"), os.path.join(d, "truth_m.npy")])
+        cmds.append([sbmpd, "tgt"] + [os.path.join(e["dir"], c["name"]) for c in clips] + [
+            "--window", str(args.truth_window), "-o", outs[-1][0], "--metres", outs[-1][1], "--json"])
+    infos = run_all(args.jobs, cmds, capture=True, names=["tgt %s" % p for p in PROTOCOLS], outputs=outs)
+    for protocol, (norm, metres), out in zip(PROTOCOLS, outs, infos):
+        info = json.loads(out)
+        truth[protocol] = {"normalized": norm, "metres": metres, "info": info}
         log("tgt %s: %d frames x %d vertices, max %.3f m, %.3g vertex-pair distances/s (%s)" % (
             protocol, info["frames"], info["vertices"], info["max_filtered_metres"],
             info["vertex_pair_distances_per_second"], info["kernel"]))
@@ -203,7 +235,7 @@ def skeletons(args, sbmpd, export, clips, source, robust, cameras, run_dir, cach
                          "" if cameras == CAMERA_COUNTS[0] else "_cams%d" % cameras)
     out_dir = os.path.join(run_dir, "skeletons", tag)
     os.makedirs(out_dir, exist_ok=True)
-    jobs, paths = [], []
+    jobs, paths, names = [], [], []
     for c in clips:
         d = os.path.join(export["dir"], c["name"])
         path = os.path.join(out_dir, c["name"] + ".csv")
@@ -215,7 +247,8 @@ def skeletons(args, sbmpd, export, clips, source, robust, cameras, run_dir, cach
         if cameras != CAMERA_COUNTS[0]:
             calib, kp, _ = camera_subset(cameras, calib, kp, os.path.join(out_dir, "cams", c["name"]), args.rig)
         jobs.append(triangulate_command(args, sbmpd, calib, kp, path, robust))
-    run_all(args.jobs, jobs)
+        names.append("triangulate %s/%s" % (tag, c["name"]))
+    run_all(args.jobs, jobs, names=names, outputs=[[j[j.index("-o") + 1]] for j in jobs])
     cache[key] = paths
     return paths
 
@@ -250,7 +283,10 @@ def score_matrix(args, sbmpd, csvs, frames, window, align, weights, heatmap_dir=
                     cmd += ["--heatmap", os.path.join(heatmap_dir, "%s__%s.png" % tuple(stems)),
                             "--threshold", str(args.cut_threshold)]
                 jobs.append((a, b, out, cmd))
-        run_all(args.jobs, [j[3] for j in jobs])
+        run_all(args.jobs, [j[3] for j in jobs], names=["similarity %s x %s" % (
+            os.path.basename(csvs[a]), os.path.basename(csvs[b])) for a, b, _, _ in jobs],
+            outputs=[[out] + cmd[cmd.index("--heatmap") + 1:cmd.index("--heatmap") + 2] if "--heatmap" in cmd
+                     else [out] for _, _, out, cmd in jobs])
         for a, b, out, _ in jobs:
             block = np.load(out)
             if block.shape != (frames[a], frames[b]):
@@ -285,7 +321,8 @@ def cut_precision(args, sbmpd, csvs, clips, truth_m, truth_norm, max_joint_m=0.0
                 "--threshold", str(args.cut_threshold), "--max-joint-m", str(max_joint_m), "--json"] + (
                 detector_flags(args, args.window, True, weights or args.joint_weights))
             jobs.append((a, b, cmd))
-    outs = [json.loads(o) for o in run_all(args.jobs, [j[2] for j in jobs], capture=True)]
+    outs = [json.loads(o) for o in run_all(args.jobs, [j[2] for j in jobs], capture=True, names=[
+        "matchpoints %s x %s" % (os.path.basename(csvs[a]), os.path.basename(csvs[b])) for a, b, _ in jobs])]
     values, values_norm, per_pair = [], [], {}
     for (a, b, _), out in zip(jobs, outs):
         for c in out.get("cuts", []):
