@@ -235,6 +235,7 @@ class Slurm:
 
     def __init__(self):
         self._jobcomp = False
+        self._config = None
 
     def call(self, args, check=True):
         """Runs one Slurm command; its stdout. BackendError with its last stderr line on failure."""
@@ -262,14 +263,27 @@ class Slurm:
         out = self.call(["scontrol", "-o", "show", "job", job_id], check=False)
         return parse_records(out or "")
 
+    def config(self):
+        """`scontrol show config` as {name: value} ({} when it does not answer)."""
+        if self._config is None:
+            try:
+                text = self.call(["scontrol", "show", "config"], check=False) or ""
+            except BackendError:
+                text = ""
+            conf = parse_records("\n".join(l.replace(" = ", "=").replace(" ", "") for l in text.splitlines()))
+            self._config = {k: v for r in conf for k, v in r.items()}
+        return self._config
+
+    def max_array_size(self):
+        """The cluster's MaxArraySize: array indices must be below it (Slurm's default 1001)."""
+        v = self.config().get("MaxArraySize", "")
+        return int(v) if v.isdigit() and int(v) > 0 else 1001
+
     def jobcomp_file(self):
         """The jobcomp/filetxt file of the cluster, when it has one this machine can read."""
         if self._jobcomp is False:
             self._jobcomp = None
-            conf = parse_records("\n".join(l.replace(" = ", "=").replace(" ", "")
-                                           for l in (self.call(["scontrol", "show", "config"], check=False)
-                                                     or "").splitlines()))
-            kv = {k: v for r in conf for k, v in r.items()}
+            kv = self.config()
             if kv.get("JobCompType") == "jobcomp/filetxt" and os.path.isfile(kv.get("JobCompLoc", "")):
                 self._jobcomp = kv["JobCompLoc"]
         return self._jobcomp
@@ -327,10 +341,10 @@ class SlurmBackend:
     name = "slurm"
 
     def __init__(self, run_root, partition=None, account=None, time_limit=None, cpus_per_task=None,
-                 retries=2, poll=0.5, python=None, slurm=None, label="tasks"):
+                 retries=2, poll=0.5, python=None, slurm=None, label="tasks", max_array=None):
         self.run_root, self.label = os.path.abspath(run_root), label
         self.partition, self.account, self.time_limit, self.cpus_per_task = partition, account, time_limit, cpus_per_task
-        self.retries, self.poll = retries, poll
+        self.retries, self.poll, self.max_array = retries, poll, max_array
         self.python = python or sys.executable
         self.slurm = slurm or Slurm()
         self.submitted = []     # every job id this driver submitted (scancel on interrupt)
@@ -392,17 +406,28 @@ class SlurmBackend:
         return recs[0].get("JobState", "UNKNOWN"), exit_code(recs[0].get("ExitCode", ""))
 
     def submit_attempt(self, indices):
-        """Submits the array of `indices` and its merge job; (array id, merge id)."""
+        """Submits the manifest `indices` as job arrays and their merge job; ([(array id, offset)],
+        merge id). Array indices must stay below the cluster's MaxArraySize, so a long manifest is
+        one array per slice of MaxArraySize entries, each told its offset (SBMPD_TASK_OFFSET)."""
         d, tag = self.run_dir, "sbmpd-%s" % self.label
-        array = self.slurm.submit(self.flags() + ["--job-name=" + tag, "--array=" + index_ranges(indices),
-                                                  "--output=" + os.path.join(d, "slurm", "%A_%a.out")],
-                                  os.path.join(d, "task.sh"))
-        self.submitted.append(array)
+        size = self.max_array or self.slurm.max_array_size()
+        groups = {}
+        for i in indices:
+            groups.setdefault(i - i % size, []).append(i - i % size)
+        arrays = []
+        for offset in sorted(groups):
+            local = [i - offset for i in indices if i - i % size == offset]
+            jid = self.slurm.submit(self.flags() + [
+                "--job-name=" + tag, "--array=" + index_ranges(local), "--export=ALL,SBMPD_TASK_OFFSET=%d" % offset,
+                "--output=" + os.path.join(d, "slurm", "%A_%a.out")], os.path.join(d, "task.sh"))
+            self.submitted.append(jid)
+            arrays.append((jid, offset))
         merge = self.slurm.submit([f for f in self.flags() if not f.startswith("--cpus-per-task")] + [
-            "--job-name=" + tag + "-merge", "--dependency=afterok:" + array, "--kill-on-invalid-dep=yes",
-            "--output=" + os.path.join(d, "slurm", "merge_%j.out")], os.path.join(d, "merge.sh"))
+            "--job-name=" + tag + "-merge", "--dependency=afterok:" + ":".join(j for j, _ in arrays),
+            "--kill-on-invalid-dep=yes", "--output=" + os.path.join(d, "slurm", "merge_%j.out")],
+            os.path.join(d, "merge.sh"))
         self.submitted.append(merge)
-        return array, merge
+        return arrays, merge
 
     def run(self, tasks, finished, tick=None, signals=None, fail_fast=False, label=None):
         """Runs `tasks` on the cluster (see the class docstring); finished(task, rc) in the driver as
@@ -423,8 +448,8 @@ class SlurmBackend:
             for i in todo:
                 tasks[i].state, tasks[i].message = "pending", ""
                 tasks[i].attempts += 1
-            array, merge = self.submit_attempt(todo)
-            self.wait(tasks, todo, array, merge, finished, tick, signals, fail_fast)
+            arrays, merge = self.submit_attempt(todo)
+            self.wait(tasks, todo, arrays, merge, finished, tick, signals, fail_fast)
             failed = [i for i in todo if tasks[i].state == "failed"]
             if fail_fast and failed:
                 return
@@ -441,14 +466,19 @@ class SlurmBackend:
             with open(merged) as f:
                 self.timing["merged"] = json.load(f)
 
-    def wait(self, tasks, todo, array, merge, finished, tick, signals, fail_fast):
+    def wait(self, tasks, todo, arrays, merge, finished, tick, signals, fail_fast):
         """Polls one attempt until every task of it and its merge job have ended."""
         left = set(todo)
         merge_done = False
+        job_of = {}
         while left or not merge_done:
             if signals:
                 raise Interrupted(signals[0])
-            st = self.states(array) if left else {}
+            st = {}
+            for jid, offset in (arrays if left else []):
+                for k, v in self.states(jid).items():
+                    st[k + offset] = v
+                    job_of[k + offset] = "%s_%d" % (jid, k)
             self.running = [tasks[i] for i in left if st.get(i, ("PENDING",))[0] in ("RUNNING", "COMPLETING")]
             for t in self.running:
                 if t.state == "pending":
@@ -464,8 +494,8 @@ class SlurmBackend:
                     t.rc = rc if rc is not None else 0
                 else:
                     t.rc = rc if rc else -1
-                    t.message = "slurm job %s_%d %s (exit %s): %s" % (
-                        array, i, state, rc, last_error_line(t.log) or "no output")
+                    t.message = "slurm job %s %s (exit %s): %s" % (
+                        job_of.get(i, "?"), state, rc, last_error_line(t.log) or "no output")
                 finished(t, t.rc if state == "COMPLETED" else (t.rc or -1))
                 if state != "COMPLETED" and t.state != "failed":
                     t.state = "failed"
@@ -678,7 +708,7 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
 # --------------------------------------------------------------------------- inside a Slurm job
 def task_main(manifest_path):
     """One array task: runs the manifest's item SLURM_ARRAY_TASK_ID, records RUN/status/I.json."""
-    i = int(os.environ["SLURM_ARRAY_TASK_ID"])
+    i = int(os.environ["SLURM_ARRAY_TASK_ID"]) + int(os.environ.get("SBMPD_TASK_OFFSET", "0"))
     with open(manifest_path) as f:
         item = json.load(f)["tasks"][i]
     t = Task(item["name"], item["cmd"], item["log"], stdout=item.get("stdout"), mkdirs=item.get("mkdirs", ()),

@@ -34,9 +34,13 @@ class FakeSlurm(backend.Slurm):
         self.jobcomp = os.path.join(WORK, "jobcomp-%d.txt" % id(self))
         open(self.jobcomp, "w").close()
         self.attempt = 0
+        self.offsets = {}
 
     def jobcomp_file(self):
         return self.jobcomp
+
+    def max_array_size(self):
+        return 1001
 
     def submit(self, flags, script):
         self.next_id += 1
@@ -44,6 +48,7 @@ class FakeSlurm(backend.Slurm):
         f = dict(x.split("=", 1) for x in flags if "=" in x)
         if "--array" in f:
             self.attempt += 1
+            self.offsets[jid] = int(f["--export"].split("SBMPD_TASK_OFFSET=")[1])
             idx = []
             for part in f["--array"].split(","):
                 a, _, b = part.partition("-")
@@ -51,8 +56,9 @@ class FakeSlurm(backend.Slurm):
             self.arrays[jid] = (idx, script, self.attempt, flags)
             self.run_array(jid)
         else:
-            dep = f["--dependency"].split(":")[1]
-            ok = all(r["JobState"] == "COMPLETED" for r in self.records[dep])
+            deps = f["--dependency"].split(":")[1:]
+            dep = ",".join(deps)
+            ok = all(r["JobState"] == "COMPLETED" for d in deps for r in self.records[d])
             rc = subprocess.call(["/bin/sh", script]) if ok else 0
             state = ("COMPLETED" if rc == 0 else "FAILED") if ok else "CANCELLED"
             self.records[jid] = [{"JobId": jid, "JobState": state, "ExitCode": "%d:0" % rc}]
@@ -63,7 +69,8 @@ class FakeSlurm(backend.Slurm):
         idx, script, attempt, _ = self.arrays[jid]
         recs = []
         for i in idx:
-            env = dict(os.environ, SLURM_ARRAY_TASK_ID=str(i), SLURM_JOB_ID=jid)
+            env = dict(os.environ, SLURM_ARRAY_TASK_ID=str(i), SLURM_JOB_ID=jid,
+                       SBMPD_TASK_OFFSET=str(self.offsets[jid]))
             rc = subprocess.call(["/bin/sh", script], env=env)
             state = self.fail_states.get((attempt, i)) or ("COMPLETED" if rc == 0 else "FAILED")
             recs.append({"JobId": str(1000 + i), "ArrayJobId": jid, "ArrayTaskId": str(i), "JobState": state,
@@ -135,6 +142,19 @@ class Backend(unittest.TestCase):
             self.assertIn("--dependency=afterok:" + dep, flags)
         with open(os.path.join(b.run_dir, "merged.json")) as f:
             self.assertEqual(json.load(f)["tasks"], 5)
+
+    def test_long_manifest_is_split_below_max_array_size(self):
+        fake = FakeSlurm(None)
+        b = backend.SlurmBackend(os.path.join(self.dir, "runs"), retries=1, poll=0.01, slurm=fake, max_array=3)
+        out = backend.run_commands(b, self.flaky_cmds(7, fail_first=(4,)), os.path.join(self.dir, "w"), "long",
+                                   capture=True)
+        self.assertEqual(out, ["stdout of %d\n" % i for i in range(7)])
+        by_submission = sorted(((a[2], fake.offsets[j], a[0]) for j, a in fake.arrays.items()))
+        # first attempt: three arrays, slices of 3 (indices below 3 each, told their offset); the
+        # retry: one array holding manifest index 4 only (offset 3, index 1)
+        self.assertEqual(by_submission, [(1, 0, [0, 1, 2]), (2, 3, [0, 1, 2]), (3, 6, [0]), (4, 3, [1])])
+        first_merge = min(fake.merges, key=int)
+        self.assertEqual(len(fake.merges[first_merge][0].split(",")), 3)  # afterok on all three arrays
 
     def test_gives_up_after_retries_naming_the_item_and_log(self):
         fake = FakeSlurm(None)
