@@ -250,7 +250,8 @@ class Slurm:
                                % (" ".join(args[:2]), os.environ.get("SLURM_CONF", "default"))) from None
         if check and p.returncode != 0:
             err = [l for l in p.stderr.splitlines() if l.strip()]
-            raise BackendError("%s failed: %s" % (" ".join(args[:2]), err[-1] if err else "exit %d" % p.returncode))
+            raise BackendError("%s failed: %s" % (" ".join(a for a in args[:3] if not a.startswith("-")),
+                                                  err[-1] if err else "exit %d" % p.returncode))
         return p.stdout if p.returncode == 0 else None
 
     def submit(self, flags, script):
@@ -686,6 +687,9 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
     except Interrupted as e:
         backend.cancel()
         raise BackendError("%s: interrupted (%s): cancelled its jobs" % (label, signal.Signals(e.signum).name))
+    except BackendError:
+        backend.cancel()  # an array already submitted must not run on after the driver gave up
+        raise
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -814,7 +818,7 @@ def check_arguments(ap, args):
         given = [o for o, v in (("--partition", args.partition), ("--account", args.account),
                                 ("--time", args.time_limit), ("--cpus-per-task", args.cpus_per_task)) if v is not None]
         if given:
-            ap.error("%s need --backend slurm" % ", ".join(given))
+            ap.error("%s: only with --backend slurm" % ", ".join(given))
     if args.cpus_per_task is not None and args.cpus_per_task < 1:
         ap.error("--cpus-per-task must be >= 1")
     if args.retries < 0:

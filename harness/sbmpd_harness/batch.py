@@ -515,6 +515,13 @@ class Batch:
                   % (signal.Signals(e.signum).name, ", ".join(names) or "nothing running",
                      sum(1 for c in self.clips if c.state == "done"), not_started), file=sys.stderr)
             return 128 + e.signum
+        except backend.BackendError as e:  # sbatch refused or the scheduler stopped answering
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            self.cancel_unfinished()
+            self.remove_empty_staging()
+            print("export_batch: error: %s" % e, file=sys.stderr)
+            return 1
         finally:
             for s, h in old_handlers.items():
                 try:
@@ -582,8 +589,4 @@ def main(argv):
     except OSError:
         print("export_batch: error: another export_batch is writing to %s" % out_dir, file=sys.stderr)
         return 2
-    try:
-        return Batch(args, clips, todo, out_dir, prefix, runner).run()
-    except backend.BackendError as e:
-        print("export_batch: error: %s" % e, file=sys.stderr)
-        return 1
+    return Batch(args, clips, todo, out_dir, prefix, runner).run()
