@@ -414,12 +414,11 @@ class SlurmBackend:
         size = self.max_array or self.slurm.max_array_size()
         groups = {}
         for i in indices:
-            groups.setdefault(i - i % size, []).append(i - i % size)
+            groups.setdefault(i - i % size, []).append(i % size)
         arrays = []
         for offset in sorted(groups):
-            local = [i - offset for i in indices if i - i % size == offset]
             jid = self.slurm.submit(self.flags() + [
-                "--job-name=" + tag, "--array=" + index_ranges(local), "--export=ALL,SBMPD_TASK_OFFSET=%d" % offset,
+                "--job-name=" + tag, "--array=" + index_ranges(groups[offset]), "--export=ALL,SBMPD_TASK_OFFSET=%d" % offset,
                 "--output=" + os.path.join(d, "slurm", "%A_%a.out")], os.path.join(d, "task.sh"))
             self.submitted.append(jid)
             arrays.append((jid, offset))
@@ -439,6 +438,7 @@ class SlurmBackend:
             self.label = label
         if not tasks:
             return
+        self.submitted = []  # this run's jobs only (the backend serves one fan-out after another)
         self.run_dir = self.new_run_dir()
         self.write_scripts(tasks)
         todo = list(range(len(tasks)))
