@@ -42,6 +42,13 @@ int main(int argc, char** argv) {
   CLI::App app{"sbmpd: skeleton-based match point detection for free-viewpoint video"};
   app.set_version_flag("--version", std::string("sbmpd ") + SBMPD_VERSION);
   app.require_subcommand(1);
+  // Parse errors in one line, naming the command, as every other error (CLI11's default adds a
+  // second line). Set before the subcommands are added: they copy it.
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    const auto subs = a->get_subcommands();
+    const std::string cmd = subs.empty() ? "sbmpd" : "sbmpd " + subs.front()->get_name();
+    return cmd + ": error: " + sbmpd::Printable(e.what(), 300) + " (" + cmd + " --help)\n";
+  });
   auto commands = Commands();
   std::sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
   std::map<CLI::App*, std::pair<std::string, Runner>> runners;

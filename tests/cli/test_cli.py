@@ -283,6 +283,21 @@ class Cli(unittest.TestCase):
                 with open(out) as f:
                     self.assertEqual(f.read(), "earlier output\n")
 
+    def test_parse_errors_are_one_line_naming_the_command(self):
+        """A bad flag value, an unknown flag or a missing argument: a non-zero exit and one line that
+        names the command and its --help (CLI11's default message is two lines)."""
+        for args, needle in ((["similarity", "x.csv", "--window", "nan"], "--window"),
+                             (["synth", "-o", os.path.join(self.tmp, "never"), "--frames", "0"], "--frames"),
+                             (["roc", "--score", "s.npy", "--truth", "t.npy", "-o", "d", "--bogus"], "--bogus"), (["similarity"], "required")):
+            with self.subTest(args=args):
+                p = run(*args, check=False)
+                self.assertNotEqual(p.returncode, 0)
+                err = p.stderr.strip()
+                self.assertEqual(len(err.splitlines()), 1, err)
+                self.assertTrue(err.startswith("sbmpd %s: error: " % args[0]), err)
+                self.assertIn(needle, err)
+                self.assertTrue(err.endswith("(sbmpd %s --help)" % args[0]), err)
+
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
