@@ -12,7 +12,8 @@
 // already there and complete is skipped (resumable). With --calib the pixels are the
 // calibration's (its camera `size`; the render must have the same aspect), else the render's.
 // One worker process per core (--workers, default: the number of cores); progress on stderr.
-// KEYPOINTS/detector_run.json records the map file, models and counts of the last run.
+// KEYPOINTS/detector_run.json records the map file, models and counts of the last run; --stats
+// FILE writes its timing (wall and CPU seconds per image, images/s per core).
 
 const fs = require('fs');
 const os = require('os');
@@ -32,7 +33,7 @@ function fail(msg, code = 1) {
 }
 
 function usage() {
-  return 'usage: harness/detect --renders DIR --out KEYPOINTS [--calib calibration.toml] [--workers N] [--map FILE] [--quiet]';
+  return 'usage: harness/detect --renders DIR --out KEYPOINTS [--calib calibration.toml] [--workers N] [--map FILE] [--stats FILE] [--quiet]';
 }
 
 function parseArgs(argv) {
@@ -44,6 +45,7 @@ function parseArgs(argv) {
     else if (k === '--out') a.out = val();
     else if (k === '--calib') a.calib = val();
     else if (k === '--map') a.map = val();
+    else if (k === '--stats') a.stats = val();
     else if (k === '--workers') {
       const v = val();
       if (!/^[0-9]+$/.test(v) || +v < 1 || +v > 256) fail(`--workers must be an integer in 1..256, got '${v}'`);
@@ -137,10 +139,12 @@ async function worker() {
     if (job.stop) { process.exit(0); }
     try {
       const t0 = process.hrtime.bigint();
+      const c0 = process.cpuUsage();
       const r = det.detect(job.png, job.size);
       pipeline.writeAtomic(job.out, pipeline.openposeJson(r.keypoints));
       const ms = Number(process.hrtime.bigint() - t0) / 1e6;
-      process.send({ done: job.index, ms, person: !!r.keypoints, side_swapped: r.info.side_swapped });
+      const c = process.cpuUsage(c0);
+      process.send({ done: job.index, ms, cpu_ms: (c.user + c.system) / 1000, person: !!r.keypoints, side_swapped: r.info.side_swapped });
     } catch (e) {
       process.send({ error: e.message, index: job.index });
     }
@@ -171,12 +175,17 @@ async function main() {
   }
   const todo = jobs.filter((j) => !pipeline.isComplete(j.out));
   const cams = [...new Set(jobs.map((j) => j.cam))];
-  for (const c of cams) fs.mkdirSync(path.join(args.out, c), { recursive: true });
+  for (const c of cams) {
+    const d = path.join(args.out, c);
+    fs.mkdirSync(d, { recursive: true });
+    // Temporary files of an interrupted run (a worker killed while writing).
+    for (const f of fs.readdirSync(d)) if (/\.tmp-\d+$/.test(f)) fs.unlinkSync(path.join(d, f));
+  }
   const nWorkers = Math.max(1, Math.min(args.workers, todo.length));
   const log = (s) => { if (!args.quiet) process.stderr.write(`${PROG}: ${s}\n`); };
   log(`${jobs.length} images from ${cams.length} cameras, ${jobs.length - todo.length} already done, ${todo.length} to detect with ${todo.length ? nWorkers : 0} workers`);
   const t0 = Date.now();
-  let done = 0; let persons = 0; let swapped = 0; let busyMs = 0;
+  let done = 0; let persons = 0; let swapped = 0; let busyMs = 0; let cpuMs = 0;
   if (todo.length) {
     await new Promise((resolve) => {
       let next = 0;
@@ -186,7 +195,7 @@ async function main() {
       const stopAll = () => { for (const c of children) { try { c.kill('SIGTERM'); } catch (e) { /* gone */ } } };
       const onFail = (msg) => { if (finished) return; finished = true; stopAll(); fail(msg); };
       const give = (child) => {
-        if (next < todo.length) { child.send(todo[next++]); } else child.send({ stop: true });
+        if (next < todo.length) { child.send(todo[next++]); } else { child.told_to_stop = true; child.send({ stop: true }); }
       };
       for (let w = 0; w < nWorkers; w++) {
         const child = fork(__filename, ['--worker'], { env: { ...process.env, SBMPD_DETECT_MAP: args.map }, stdio: ['ignore', 'inherit', 'inherit', 'ipc'] });
@@ -194,7 +203,7 @@ async function main() {
         child.on('message', (msg) => {
           if (msg.error) { onFail(msg.error); return; }
           if (msg.ready) { give(child); return; }
-          done++; busyMs += msg.ms; if (msg.person) persons++; if (msg.side_swapped) swapped++;
+          done++; busyMs += msg.ms; cpuMs += msg.cpu_ms; if (msg.person) persons++; if (msg.side_swapped) swapped++;
           const now = Date.now();
           if (done === todo.length || now - lastLog > 2000) {
             lastLog = now;
@@ -205,7 +214,7 @@ async function main() {
           give(child);
         });
         child.on('exit', (code, sig) => {
-          if (!finished && done < todo.length) onFail(`worker ${w} stopped (${sig || `exit ${code}`}) before the run finished`);
+          if (!finished && !child.told_to_stop) onFail(`worker ${w} stopped (${sig || `exit ${code}`}) before the run finished`);
         });
       }
       const onSignal = (s) => { stopAll(); fail(`interrupted by ${s}; finished images are kept, rerun to resume`, 130); };
@@ -220,14 +229,20 @@ async function main() {
     map_sha256: sha256(args.map),
     models: Object.fromEntries(Object.entries(map.models).map(([k, m]) => [k, { file: m.file, sha256: sha256(path.join(pipeline.MODELS_DIR, m.file)) }])),
     images: jobs.length,
-    detected_this_run: todo.length,
-    skipped_complete: jobs.length - todo.length,
     cameras: cams,
   };
   pipeline.writeAtomic(path.join(args.out, 'detector_run.json'), JSON.stringify(run, null, 1) + '\n');
+  if (args.stats) {
+    // Timing of this run (not deterministic, so not in detector_run.json): model loading excluded.
+    const st = { images: todo.length, workers: todo.length ? nWorkers : 0, wall_s: wall, worker_wall_s: busyMs / 1000,
+      worker_cpu_s: cpuMs / 1000, images_per_s_wall: todo.length / wall,
+      images_per_s_per_core: cpuMs > 0 ? (1000 * todo.length) / cpuMs : null, persons, blazepose_sides_relabelled: swapped };
+    pipeline.writeAtomic(args.stats, JSON.stringify(st, null, 1) + '\n');
+  }
   if (todo.length) {
     log(`done: ${todo.length} images in ${wall.toFixed(1)} s wall (${(todo.length / wall).toFixed(2)} images/s), `
-      + `${(busyMs / todo.length).toFixed(0)} ms per image per worker (${(1000 * todo.length / busyMs).toFixed(2)} images/s per core); `
+      + `${(busyMs / todo.length).toFixed(0)} ms wall, ${(cpuMs / todo.length).toFixed(0)} ms CPU per image per worker `
+      + `(${(1000 * todo.length / cpuMs).toFixed(2)} images/s per core); `
       + `person found in ${persons}, BlazePose sides relabelled in ${swapped}`);
   }
 }
