@@ -3,7 +3,7 @@
     blender -b --factory-startup --python-exit-code 1 -P blender_scripts/export_clip.py -- \
         --bvh CLIP.bvh --out DIR [--frames N] [--noise openpose-like|perfect] [--seed S]
         [--rig FILE] [--yaw DEG] [--offset X,Y] [--noise-scale K] [--cameras N]
-        [--render CAMS:FRAMES] [--debug-projections] [--avatar SHAPE]
+        [--render CAMS:FRAMES] [--render-look FILE] [--debug-projections] [--avatar SHAPE]
 
 Writes into DIR (built in a temporary sibling folder, renamed at the end; on failure nothing is
 left and the process exits 1 with one line "export_clip: error: <file>: <problem>"):
@@ -51,6 +51,7 @@ SCRIPT_VERSION = "1.0.0"
 DEFAULT_RIG = REPO / "rigs" / "studio53.json"
 AVATAR_FILE = REPO / "rigs" / "avatar.json"
 PROFILES_FILE = REPO / "rigs" / "noise_profiles.json"
+LOOK_FILE = REPO / "rigs" / "render_look.json"
 RIGS_DIR = REPO / "rigs"
 
 
@@ -87,6 +88,8 @@ def parse_args(argv):
     ap.add_argument("--noise-scale", type=float, default=1.0, help="multiplies the profile's pixel sigmas")
     ap.add_argument("--cameras", type=int, default=None, help="keep N cameras spread over the rig")
     ap.add_argument("--render", default=None, help="CAMS:FRAMES, e.g. all:0 or cam_00,cam_10:0,10")
+    ap.add_argument("--render-look", default=str(LOOK_FILE),
+                    help="render look for --render (rigs/render_look.json: resolution, colours, face cues; docs/detector.md)")
     ap.add_argument("--debug-projections", action="store_true",
                     help="write debug/projections.json (Blender's world_to_camera_view of test points)")
     ap.add_argument("--avatar", default="default", help="body shape in rigs/avatar.json (docs/avatars.md)")
@@ -308,6 +311,19 @@ def export(args, tmp):
     rt = sbmpd_retarget.retarget(bvh, family, av, args.frames, args.yaw, args.offset_xy)
     N = rt["rots"].shape[0]
     render_req = parse_render_spec(args.render, [c.name for c in cams], N) if args.render else None
+    look = None
+    if args.render:
+        try:
+            import sbmpd_render
+            look = sbmpd_render.load_look(args.render_look)
+        except ImportError as e:
+            raise ExportError(f"--render needs blender_scripts/sbmpd_render.py ({e})")
+        except ValueError as e:
+            raise ExportError(str(e))
+        rw, rh = look["resolution"]
+        if abs(rw * all_cams[0].height - rh * all_cams[0].width) > 0:
+            raise ExportError(f"{args.render_look}: resolution {rw}x{rh} does not have the rig images' aspect "
+                              f"({all_cams[0].width}x{all_cams[0].height})")
     L = sbmpd_retarget.local_rotations(av, rt["rots"])
     quats = sbmpd_retarget.quaternions_wxyz(L)
     for f in range(1, N):  # sign continuity for interpolation
@@ -423,12 +439,16 @@ def export(args, tmp):
         # Renders (sbmpd_render, another module of this folder).
         if args.render:
             names, frames = render_req
-            try:
-                import sbmpd_render
-            except ImportError as e:
-                raise ExportError(f"--render needs blender_scripts/sbmpd_render.py ({e})")
             by_name = {o.name: o for o in cam_objs}
-            paths = sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"))
+            sbmpd_render.apply_look(scene, av, arm_obj, mesh_obj, look)
+            t_r0, cpu_r0 = time.time(), time.process_time()
+            paths = sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"),
+                                              resolution=tuple(look["resolution"]),
+                                              engine=look.get("engine", "BLENDER_WORKBENCH"))
+            t_r, cpu_r = time.time() - t_r0, time.process_time() - cpu_r0
+            print(f"export_clip: render: {len(paths)} images {look['resolution'][0]}x{look['resolution'][1]} in "
+                  f"{t_r:.2f} s wall, {cpu_r:.2f} s CPU ({len(paths) / max(t_r, 1e-9):.2f} renders/s wall, "
+                  f"{len(paths) / max(cpu_r, 1e-9):.2f} renders/s per core)")
             if len(names) > 1 and hasattr(sbmpd_render, "contact_sheet"):
                 for f in frames:
                     sbmpd_render.contact_sheet(sbmpd_render.paths_for_frame(paths, f),
@@ -455,7 +475,7 @@ def export(args, tmp):
                                          ("sbmpd_bvh", "sbmpd_rig", "sbmpd_avatar", "sbmpd_retarget", "sbmpd_detections",
                                           "sbmpd_hashing")]
     if args.render:
-        used.append(SCRIPT_DIR / "sbmpd_render.py")
+        used += [SCRIPT_DIR / "sbmpd_render.py", Path(args.render_look).resolve()]
     used += [rig_path.resolve(), AVATAR_FILE, PROFILES_FILE, Path(family["path"]).resolve()]
     clip = {
         "format": "sbmpd-clip/1",
@@ -497,6 +517,7 @@ def export(args, tmp):
     }
     if args.render:
         clip["render"] = {"spec": args.render, "cameras": names, "frames": frames,
+                          "look_file": rel(args.render_look), "resolution": look["resolution"],
                           "files": "renders/<camera>_<frame:06d>.png, renders/contact_sheet_<frame:06d>.png"}
     (tmp / "clip.json").write_text(json.dumps(clip, indent=1) + "\n")
     t_end = time.time()

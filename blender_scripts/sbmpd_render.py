@@ -10,6 +10,10 @@ DejaVu Sans Mono, without antialiasing.
 - contact_sheet(image_paths, out_path, columns, labels): the images in a grid, each labelled
   with its camera name, written as one 8-bit RGB PNG.
 - read_png(path) / write_png(path, rgb): 8-bit PNG I/O on numpy arrays (rows top to bottom).
+- load_look(path) / apply_look(scene, av, arm_obj, mesh_obj, look): the render look made for a 2D
+  pose detector (rigs/render_look.json, docs/detector.md): colours per body part, face cues, hair,
+  floor, background, Workbench shadows. apply_look adds objects to the scene; the avatar's mesh
+  keeps its vertices (materials only), so vertices.npy and avatar.glb do not change.
 """
 
 import math
@@ -88,6 +92,183 @@ def render_views(scene, camera_objects, frames, out_dir, resolution=(256, 256),
             scene.cycles.samples, scene.cycles.device, scene.cycles.use_denoising = saved["cycles"]
         scene.frame_set(saved["frame"])
     return paths
+
+
+LOOK_FORMAT = "sbmpd-render-look/1"
+DEFAULT_HEAD_RADIUS_M = 0.088  # mean radius of the default avatar's head ellipsoid (rigs/avatar.json)
+
+
+def load_look(path):
+    """The render look (rigs/render_look.json) as a dict; ValueError naming the file when it is
+    not one (wrong format, unknown colour name, bad resolution)."""
+    import json
+
+    try:
+        with open(path) as f:
+            look = json.load(f)
+    except (OSError, ValueError) as e:
+        raise ValueError("%s: cannot read render look: %s" % (path, e))
+    if not isinstance(look, dict) or look.get("format") != LOOK_FORMAT:
+        raise ValueError("%s: not a render look (format must be %s)" % (path, LOOK_FORMAT))
+    res = look.get("resolution")
+    if (not isinstance(res, list) or len(res) != 2
+            or not all(isinstance(v, int) and 16 <= v <= 8192 for v in res)):
+        raise ValueError("%s: resolution must be [width, height], integers in 16..8192" % path)
+    if look.get("engine", "BLENDER_WORKBENCH") not in ENGINES:
+        raise ValueError("%s: unknown engine %r" % (path, look.get("engine")))
+    colours = look.get("colours", {})
+    used = list(look.get("parts", {}).values()) + [c["colour"] for c in look.get("face_cues", [])]
+    used += [look[k]["colour"] for k in ("hair", "floor") if k in look]
+    for name in used:
+        c = colours.get(name)
+        if not (isinstance(c, list) and len(c) == 3 and all(isinstance(v, (int, float)) and 0 <= v <= 1 for v in c)):
+            raise ValueError("%s: colour %r is not defined as [r, g, b] in [0, 1]" % (path, name))
+    return look
+
+
+def _material(bpy, name, rgb):
+    m = bpy.data.materials.new(name)
+    m.diffuse_color = (float(rgb[0]), float(rgb[1]), float(rgb[2]), 1.0)
+    m.roughness = 0.6
+    m.metallic = 0.0
+    return m
+
+
+def _ellipsoid_mesh(centre, radii, sectors, rings):
+    """Vertices and faces of an axis-aligned ellipsoid (the avatar's own tessellation)."""
+    import sbmpd_avatar
+
+    v, f, _ = sbmpd_avatar._ellipsoid({"centre": list(centre), "radii": list(radii),
+                                      "sectors": int(sectors), "rings": int(rings)})
+    return v, f
+
+
+def look_geometry(av, look):
+    """The look's extra head geometry in rest (world) coordinates: a list of
+    (colour name, vertices (n,3), faces) for the face cues and the hair cap. Plain numpy."""
+    import sbmpd_avatar
+
+    desc_head = [s for s in av.description["segments"] if s["name"] == "head"]
+    if not desc_head:
+        raise ValueError("render look: the avatar has no 'head' segment")
+    head = desc_head[0]
+    centre = np.asarray(head["centre"], float)
+    radii = np.asarray(head["radii"], float)
+    k = float(radii.mean()) / DEFAULT_HEAD_RADIUS_M
+    names = sbmpd_avatar.BODY25_NAMES
+    out = []
+    for cue in look.get("face_cues", []):
+        lm = av.landmark_rest[names.index(cue["landmark"])]
+        c = lm + np.array([0.0, -float(cue.get("forward_m", 0.0)) * k, 0.0])
+        v, f = _ellipsoid_mesh(c, np.asarray(cue["radii_m"], float) * k, 12, 8)
+        out.append((cue["colour"], v, f))
+    hair = look.get("hair")
+    if hair:
+        v, f = _ellipsoid_mesh(centre, radii * float(hair["grow"]), hair["sectors"], hair["rings"])
+        unit = (v - centre) / (radii * float(hair["grow"]))
+        keep = [fc for fc in f if (unit[fc, 2].mean() > hair["top_above"]) or (unit[fc, 1].mean() > hair["back_behind"])]
+        out.append((hair["colour"], v, keep))
+    return out
+
+
+def apply_look(scene, av, arm_obj, mesh_obj, look):
+    """Dresses the scene for detector renders (module docstring): materials on the avatar's
+    segments, a head-skinned mesh of face cues and hair, a floor plane, the background colour,
+    Workbench light and shadows, Standard view transform. Returns the objects it added."""
+    import bpy
+
+    colours = look["colours"]
+    mats = {}
+
+    def mat(name):
+        if name not in mats:
+            mats[name] = _material(bpy, "look_" + name, colours[name])
+        return mats[name]
+
+    # Avatar segments: one material slot per colour, a polygon takes its segment's colour.
+    me = mesh_obj.data
+    seg_colour = {}
+    for seg, colour in look.get("parts", {}).items():
+        seg_colour[seg] = colour
+        if seg.endswith(".L"):
+            seg_colour[seg[:-2] + ".R"] = colour
+    slot = {}
+    starts = sorted((rng[0], rng[1], name) for name, rng in av.segment_ranges.items())
+    vert_colour = np.zeros(len(av.vertices), int)
+    for lo, hi, name in starts:
+        colour = seg_colour.get(name, "skin")
+        if colour not in slot:
+            slot[colour] = len(me.materials)
+            me.materials.append(mat(colour))
+        vert_colour[lo:hi] = slot[colour]
+    first = np.zeros(len(me.polygons), np.int64)
+    loop_start = np.zeros(len(me.polygons), np.int64)
+    me.polygons.foreach_get("loop_start", loop_start)
+    loops = np.zeros(len(me.loops), np.int64)
+    me.loops.foreach_get("vertex_index", loops)
+    first = loops[loop_start]
+    me.polygons.foreach_set("material_index", vert_colour[first].astype(np.int32).tolist())
+    me.update()
+
+    added = []
+    # Face cues and hair: one mesh skinned entirely to the head bone.
+    parts = look_geometry(av, look)
+    if parts:
+        verts, faces, mat_idx, names = [], [], [], []
+        base = 0
+        for colour, v, f in parts:
+            if colour not in names:
+                names.append(colour)
+            verts.append(v)
+            faces += [[i + base for i in fc] for fc in f]
+            mat_idx += [names.index(colour)] * len(f)
+            base += len(v)
+        cue_me = bpy.data.meshes.new("look_head")
+        cue_me.from_pydata(np.concatenate(verts).tolist(), [], faces)
+        for n in names:
+            cue_me.materials.append(mat(n))
+        cue_me.polygons.foreach_set("material_index", mat_idx)
+        cue_me.polygons.foreach_set("use_smooth", [True] * len(cue_me.polygons))
+        cue_me.update()
+        cue = bpy.data.objects.new("look_head", cue_me)
+        scene.collection.objects.link(cue)
+        g = cue.vertex_groups.new(name="head")
+        g.add(list(range(base)), 1.0, "REPLACE")
+        cue.parent = arm_obj
+        mod = cue.modifiers.new("armature", "ARMATURE")
+        mod.object = arm_obj
+        mod.use_vertex_groups = True
+        mod.use_bone_envelopes = False
+        added.append(cue)
+    floor = look.get("floor")
+    if floor:
+        h = float(floor["size_m"]) / 2
+        fl_me = bpy.data.meshes.new("look_floor")
+        fl_me.from_pydata([(-h, -h, -0.001), (h, -h, -0.001), (h, h, -0.001), (-h, h, -0.001)], [], [(0, 1, 2, 3)])
+        fl_me.materials.append(mat(floor["colour"]))
+        fl_me.update()
+        fl = bpy.data.objects.new("look_floor", fl_me)
+        scene.collection.objects.link(fl)
+        added.append(fl)
+
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("look_world")
+    bg = look.get("background", [0.8, 0.8, 0.8])
+    scene.world.color = (float(bg[0]), float(bg[1]), float(bg[2]))
+    wb = look.get("workbench", {})
+    sh = scene.display.shading
+    sh.light = wb.get("light", "STUDIO")
+    sh.color_type = "MATERIAL"
+    sh.show_shadows = bool(wb.get("shadows", True))
+    sh.shadow_intensity = float(wb.get("shadow_intensity", 0.5))
+    sh.show_cavity = bool(wb.get("cavity", False))
+    if "light_direction" in wb:
+        d = np.asarray(wb["light_direction"], float)
+        scene.display.light_direction = tuple((d / np.linalg.norm(d)).tolist())
+    scene.display.render_aa = str(wb.get("anti_aliasing", "8"))
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    return added
 
 
 def paths_for_frame(image_paths, frame):
