@@ -89,13 +89,26 @@ def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0
     sig_o = occ_p["sigma_frac_of_height"] * noise_scale * height
     lo_v, hi_v = vis_p["confidence"]
     lo_o, hi_o = occ_p["confidence"]
-    xy_v = pixels + normals * sig_v[..., None]
-    xy_o = pixels + normals * sig_o[..., None]
-    conf_v = lo_v + (hi_v - lo_v) * conf_u
-    conf_o = lo_o + (hi_o - lo_o) * conf_u
-    missed = visible & (miss_u < profile["miss_visible_fraction"])
+    per_joint = profile.get("per_joint")
+    if per_joint is None:
+        xy_v = pixels + normals * sig_v[..., None]
+        xy_o = pixels + normals * sig_o[..., None]
+        missed = visible & (miss_u < profile["miss_visible_fraction"])
+        missed_o = np.zeros_like(occl)
+    else:
+        # Fitted to a detector (detector-fit): per joint a bias and an x/y sigma (fractions of
+        # height; --noise-scale multiplies sigmas, not biases) and a miss rate, for visible and
+        # occluded joints alike; occluded joints use the profile's occluded sigma.
+        bias, sigma, miss = per_joint_arrays(per_joint)
+        h = height[..., None]
+        xy_v = pixels + (bias[None] + normals * sigma[None] * noise_scale) * h
+        xy_o = pixels + bias[None] * h + normals * sig_o[..., None]
+        missed = visible & (miss_u < miss[None])
+        missed_o = occl & (miss_u < miss[None])
+    conf_v = _confidence(vis_p, lo_v, hi_v, conf_u)
+    conf_o = _confidence(occ_p, lo_o, hi_o, conf_u)
     keep_v = visible & ~missed
-    keep_o = occl & (not occ_p.get("drop", False))
+    keep_o = occl & ~missed_o & (not occ_p.get("drop", False))
     out[keep_v, :2] = xy_v[keep_v]
     out[keep_v, 2] = conf_v[keep_v]
     out[keep_o, :2] = xy_o[keep_o]
@@ -103,6 +116,28 @@ def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0
     swap = swap_u < profile["swap_left_right_frame_fraction"]
     out[swap] = out[swap][:, LR_SWAP]
     return out
+
+
+def _confidence(p, lo, hi, u):
+    """Confidences from uniforms u: uniform in [lo, hi], or by the inverse of the distribution
+    given as "confidence_quantiles" (values at evenly spaced levels 0..1, linear in between)."""
+    q = p.get("confidence_quantiles")
+    if q is None:
+        return lo + (hi - lo) * u
+    q = np.asarray(q, float)
+    return np.interp(u, np.linspace(0.0, 1.0, len(q)), q)
+
+
+def per_joint_arrays(per_joint):
+    """A profile's "per_joint" map -> bias (25,2), sigma (25,2), miss (25,) in BODY_25 order
+    (fractions of height; a joint not listed has no bias, no noise and no misses)."""
+    bias, sigma, miss = np.zeros((25, 2)), np.zeros((25, 2)), np.zeros(25)
+    for j, name in enumerate(BODY25_NAMES):
+        e = per_joint.get(name, {})
+        bias[j] = e.get("bias", [0.0, 0.0])
+        sigma[j] = e.get("sigma", [0.0, 0.0])
+        miss[j] = e.get("miss", 0.0)
+    return bias, sigma, miss
 
 
 def openpose_json(keypoints):

@@ -34,6 +34,7 @@ def render_views(scene, camera_objects, frames, out_dir, resolution=(256, 256),
     folder); resolution: (width, height) in pixels; engine: 'BLENDER_WORKBENCH' (default),
     'BLENDER_EEVEE' or 'CYCLES' (CPU, `cycles_samples` samples).
     Returns the absolute paths written, frame by frame, cameras in the given order within a frame.
+    No metadata is stamped into the PNGs, so the same scene gives the same bytes.
     The scene's camera, frame, engine, resolution and output settings are restored afterwards.
     A camera whose aspect differs from the rig's keeps its projection only if `resolution` has
     the rig image's aspect ratio."""
@@ -51,6 +52,7 @@ def render_views(scene, camera_objects, frames, out_dir, resolution=(256, 256),
         "filepath": r.filepath, "format": img.file_format, "color_mode": img.color_mode,
         "color_depth": img.color_depth, "compression": img.compression,
         "film_transparent": r.film_transparent,
+        "stamps": {k: getattr(r, k) for k in _stamp_flags(r)},
     }
     if engine == "CYCLES":
         saved["cycles"] = (scene.cycles.samples, scene.cycles.device, scene.cycles.use_denoising)
@@ -60,6 +62,9 @@ def render_views(scene, camera_objects, frames, out_dir, resolution=(256, 256),
         r.resolution_x, r.resolution_y = int(resolution[0]), int(resolution[1])
         r.resolution_percentage = 100
         r.film_transparent = False
+        # No metadata text chunks (date, render time, host...): same scene -> same PNG bytes.
+        for k in saved["stamps"]:
+            setattr(r, k, False)
         img.file_format = "PNG"
         img.color_mode = "RGB"
         img.color_depth = "8"
@@ -88,6 +93,8 @@ def render_views(scene, camera_objects, frames, out_dir, resolution=(256, 256),
         img.color_depth = saved["color_depth"]
         img.compression = saved["compression"]
         r.film_transparent = saved["film_transparent"]
+        for k, v in saved["stamps"].items():
+            setattr(r, k, v)
         if "cycles" in saved:
             scene.cycles.samples, scene.cycles.device, scene.cycles.use_denoising = saved["cycles"]
         scene.frame_set(saved["frame"])
@@ -269,6 +276,12 @@ def apply_look(scene, av, arm_obj, mesh_obj, look):
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"
     return added
+
+
+def _stamp_flags(render_settings):
+    """The render settings' use_stamp* switches (which metadata Blender writes into a PNG)."""
+    return sorted(k for k in dir(render_settings) if k.startswith("use_stamp")
+                  and isinstance(getattr(render_settings, k), bool))
 
 
 def paths_for_frame(image_paths, frame):
