@@ -154,7 +154,7 @@ async function worker() {
 async function main() {
   const missing = pipeline.missingPackages();
   if (missing.length) {
-    fail(`the detector's npm packages are not installed (${missing.join(', ')} missing in ${path.relative(process.cwd(), path.join(__dirname, 'node_modules')) || 'node_modules'}): run harness/install-deps`, 2);
+    fail(`the detector's npm packages are not installed (${missing.join(', ')} missing in ${path.join(__dirname, 'node_modules')}): run harness/install-deps`, 2);
   }
   const args = parseArgs(process.argv.slice(2));
   // Validate the map here, once, so a bad file gives one line before any worker starts.

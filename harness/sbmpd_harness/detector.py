@@ -1,0 +1,419 @@
+"""The real 2D detector on renders (issue 13, docs/detector.md): run it, compare it with the
+projected landmarks, triangulate it, and fit a noise profile to it.
+
+- detect(renders, out, calib, workers): harness/detect as a subprocess.
+- evaluate(clip_dir, detected_dir): per-joint 2D errors (fractions of the person's image height),
+  detection rate, left/right swap rate per view, confidences of visible and occluded joints.
+- fit_profile(evaluation): the `detector-fit` noise profile (rigs/noise_profiles.json) from an
+  evaluation.
+- main(argv): harness/detector_eval (export with renders, detect, triangulate, measure; JSON + PNG).
+
+The truth is a `--noise perfect` export: its keypoints are the exact projections of the visible
+landmarks (occluded and out-of-image joints are 0,0,0), its landmarks.csv the 3D landmarks.
+"""
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from . import REPO
+from .atomic import write_text_atomic
+import sbmpd_detections as det  # noqa: E402  (blender_scripts/, via the package)
+import sbmpd_rig  # noqa: E402
+
+DETECT = os.path.join(REPO, "harness", "detect")
+PROFILES_FILE = os.path.join(REPO, "rigs", "noise_profiles.json")
+MIN_CONFIDENCE = 0.3  # what `sbmpd triangulate` keeps by default ([triangulation] min_confidence)
+# The joints whose left/right labels are checked for a swapped view.
+SIDE_JOINTS = ["RShoulder", "RElbow", "RWrist", "RHip", "RKnee", "RAnkle",
+               "LShoulder", "LElbow", "LWrist", "LHip", "LKnee", "LAnkle"]
+CONF_BINS = np.linspace(0.0, 1.0, 21)
+QUANTILES = np.linspace(0.0, 1.0, 11)
+
+
+class DetectorError(Exception):
+    """A failed step; the message names the file or command."""
+
+
+def read_keypoint_dir(kp_dir):
+    """{camera: {frame: (25, 3) array}} from a folder of OpenPose BODY_25 JSON per camera."""
+    out = {}
+    for cam in sorted(os.listdir(kp_dir)):
+        d = os.path.join(kp_dir, cam)
+        if not os.path.isdir(d):
+            continue
+        frames = {}
+        for f in sorted(os.listdir(d)):
+            m = re.search(r"(\d+)(_keypoints)?\.json$", f)
+            if not m:
+                continue
+            path = os.path.join(d, f)
+            try:
+                with open(path) as fh:
+                    people = json.load(fh)["people"]
+            except (OSError, ValueError, KeyError) as e:
+                raise DetectorError("%s: not an OpenPose JSON file (%s)" % (path, e))
+            kp = np.zeros((25, 3))
+            if people:
+                kp = np.asarray(people[0]["pose_keypoints_2d"], float).reshape(25, 3)
+            frames[int(m.group(1))] = kp
+        out[cam] = frames
+    return out
+
+
+def read_landmarks(path):
+    """landmarks.csv -> (frames (F,), landmarks (F, 25, 3))."""
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return data[:, 0].astype(int), data[:, 1:].reshape(-1, 25, 3)
+
+
+def detect(renders, out, calib=None, workers=None, stats=None, quiet=False):
+    """Runs harness/detect; DetectorError with its error line when it fails."""
+    cmd = [DETECT, "--renders", renders, "--out", out]
+    if calib:
+        cmd += ["--calib", calib]
+    if workers:
+        cmd += ["--workers", str(workers)]
+    if stats:
+        cmd += ["--stats", stats]
+    if quiet:
+        cmd.append("--quiet")
+    p = subprocess.run(cmd, stderr=subprocess.PIPE, text=True)
+    if not quiet:
+        sys.stderr.write(p.stderr)
+    if p.returncode != 0:
+        lines = [l for l in p.stderr.splitlines() if "error" in l] or p.stderr.splitlines() or ["(no message)"]
+        raise DetectorError(lines[-1])
+
+
+def evaluate(clip_dir, detected_dir):
+    """Compares the detections in `detected_dir` with the truth of the perfect export `clip_dir`
+    for every (camera, frame) the detector saw. Returns a JSON-ready dict (see docs/detector.md
+    "Measurements")."""
+    with open(os.path.join(clip_dir, "clip.json")) as f:
+        clip = json.load(f)
+    if clip.get("noise_profile") != "perfect" or clip.get("noise_scale", 1.0) != 1.0:
+        raise DetectorError("%s: the truth must be a --noise perfect export (has %s)"
+                            % (os.path.join(clip_dir, "clip.json"), clip.get("noise_profile")))
+    _, cams = sbmpd_rig.load_calibration_rig(os.path.join(clip_dir, "calibration.toml"))
+    cam_by_name = {c.name: c for c in cams}
+    frames, lms = read_landmarks(os.path.join(clip_dir, "landmarks.csv"))
+    row = {f: i for i, f in enumerate(frames)}
+    truth_kp = read_keypoint_dir(os.path.join(clip_dir, "keypoints"))
+    found = read_keypoint_dir(detected_dir)
+    side = [det.BODY25_NAMES.index(n) for n in SIDE_JOINTS]
+    views = []
+    for cam_name, by_frame in sorted(found.items()):
+        if cam_name not in cam_by_name:
+            raise DetectorError("%s: camera %s is not in the calibration" % (detected_dir, cam_name))
+        c = cam_by_name[cam_name]
+        for f, kp in sorted(by_frame.items()):
+            if f not in row:
+                raise DetectorError("%s: frame %d of %s is not in landmarks.csv" % (detected_dir, f, cam_name))
+            px, z = det.project_points(lms[row[f]], c.R, c.t, c.K, c.dist)
+            in_front = z > 1e-9
+            inside = det.inside_image(px, c.width, c.height) & in_front
+            visible = truth_kp[cam_name][f][:, 2] > 0
+            occluded = inside & ~visible
+            ys = px[in_front, 1]
+            height = float(ys.max() - ys.min()) if ys.size else 0.0
+            views.append(dict(cam=cam_name, frame=f, group=c.group if hasattr(c, "group") else "", px=px,
+                              inside=inside, visible=visible, occluded=occluded, height=height, kp=kp))
+    if not views:
+        raise DetectorError("%s: no detections" % detected_dir)
+    V = len(views)
+    err = np.full((V, 25, 2), np.nan)      # detection - truth, fraction of height (x right, y down)
+    conf = np.zeros((V, 25))
+    vis = np.zeros((V, 25), bool)
+    occ = np.zeros((V, 25), bool)
+    swapped = np.zeros(V, bool)
+    person = np.zeros(V, bool)
+    for i, v in enumerate(views):
+        kp, h = v["kp"], max(v["height"], 1e-9)
+        conf[i] = kp[:, 2]
+        vis[i], occ[i] = v["visible"], v["occluded"]
+        person[i] = (kp[:, 2] > 0).any()
+        det_ok = kp[:, 2] > 0
+        d = (kp[:, :2] - v["px"]) / h
+        err[i][det_ok & v["inside"]] = d[det_ok & v["inside"]]
+        # A swapped view: the side joints fit the mirrored labelling better than the true one.
+        ok = det_ok[side] & v["inside"][side]
+        if ok.sum() >= 4:
+            straight = np.linalg.norm(kp[side, :2] - v["px"][side], axis=1)[ok].sum()
+            mirrored = np.linalg.norm(kp[side, :2] - v["px"][np.array(det.LR_SWAP)[side]], axis=1)[ok].sum()
+            swapped[i] = mirrored < straight
+    dist = np.linalg.norm(err, axis=2)
+    unswapped = ~swapped[:, None]
+    per_joint = {}
+    for j, name in enumerate(det.BODY25_NAMES):
+        sel = vis[:, j] & np.isfinite(dist[:, j]) & unswapped[:, 0] & (conf[:, j] >= MIN_CONFIDENCE)
+        n_vis = int(vis[:, j].sum())
+        e = dist[sel, j]
+        ex, ey = err[sel, j, 0], err[sel, j, 1]
+        rec = {"visible_views": n_vis,
+               "detected_rate": float((vis[:, j] & (conf[:, j] >= MIN_CONFIDENCE)).sum() / n_vis) if n_vis else None,
+               "written_rate": float((vis[:, j] & (conf[:, j] > 0)).sum() / n_vis) if n_vis else None}
+        if e.size:
+            mad = lambda a: float(1.4826 * np.median(np.abs(a - np.median(a))))  # noqa: E731
+            rec.update(median=float(np.median(e)), p90=float(np.percentile(e, 90)),
+                       within_0_05=float((e < 0.05).mean()),
+                       bias_x=float(np.median(ex)), bias_y=float(np.median(ey)),
+                       sigma_x=mad(ex), sigma_y=mad(ey))
+        per_joint[name] = rec
+    all_sel = vis & np.isfinite(dist) & unswapped & (conf >= MIN_CONFIDENCE)
+    occ_sel = occ & np.isfinite(dist) & unswapped & (conf >= MIN_CONFIDENCE)
+    e_all = dist[all_sel]
+    e_occ = dist[occ_sel]
+    # Joints the detector can give (not the always-missing small toes) for the overall rates.
+    has = np.array([(conf[:, j] > 0).any() for j in range(25)])
+    vis_has = vis & has[None, :]
+    res = {
+        "format": "sbmpd-detector-eval/1",
+        "clip": os.path.relpath(os.path.abspath(clip_dir), REPO) if os.path.abspath(clip_dir).startswith(REPO) else os.path.basename(clip_dir),
+        "views": V,
+        "cameras": sorted({v["cam"] for v in views}),
+        "frames": sorted({v["frame"] for v in views}),
+        "min_confidence": MIN_CONFIDENCE,
+        "person_found_rate": float(person.mean()),
+        "swap_rate_per_view": float(swapped.mean()),
+        "swapped_views": ["%s:%d" % (v["cam"], v["frame"]) for v, s in zip(views, swapped) if s],
+        "joints_never_detected": [n for n, h in zip(det.BODY25_NAMES, has) if not h],
+        "visible": {"joints": int(vis_has.sum()),
+                    "detected_rate": float((vis_has & (conf >= MIN_CONFIDENCE)).sum() / max(1, vis_has.sum())),
+                    "median": float(np.median(e_all)) if e_all.size else None,
+                    "p90": float(np.percentile(e_all, 90)) if e_all.size else None,
+                    "within_0_05": float((e_all < 0.05).mean()) if e_all.size else None},
+        "occluded": {"joints": int((occ & has[None, :]).sum()),
+                     "detected_rate": float(((occ & has[None, :]) & (conf >= MIN_CONFIDENCE)).sum() / max(1, (occ & has[None, :]).sum())),
+                     "median": float(np.median(e_occ)) if e_occ.size else None,
+                     "p90": float(np.percentile(e_occ, 90)) if e_occ.size else None},
+        "confidence": {
+            "bins": CONF_BINS.tolist(),
+            "visible_histogram": np.histogram(conf[vis_has & (conf > 0)], CONF_BINS)[0].tolist(),
+            "occluded_histogram": np.histogram(conf[occ & has[None, :] & (conf > 0)], CONF_BINS)[0].tolist(),
+            "visible_quantiles": np.quantile(conf[vis_has & (conf > 0)], QUANTILES).tolist() if (vis_has & (conf > 0)).any() else None,
+            "occluded_quantiles": np.quantile(conf[occ & has[None, :] & (conf > 0)], QUANTILES).tolist() if (occ & has[None, :] & (conf > 0)).any() else None,
+            "quantile_levels": QUANTILES.tolist()},
+        "per_joint": per_joint,
+    }
+    return res
+
+
+def compare_3d(clip_dir, skeleton_csv):
+    """Per-joint 3D error (metres) of a triangulated skeleton against landmarks.csv, over the
+    frames and joints the skeleton has."""
+    from .skeleton_io import read_skeleton
+
+    frames, lms = read_landmarks(os.path.join(clip_dir, "landmarks.csv"))
+    row = {f: i for i, f in enumerate(frames)}
+    sk = read_skeleton(skeleton_csv)
+    d = np.full(sk.joints.shape[:2], np.nan)
+    for i, f in enumerate(sk.frame):
+        d[i] = np.linalg.norm(sk.joints[i] - lms[row[int(f)]], axis=1)
+    ok = np.isfinite(d)
+    per = {n: (float(np.median(d[ok[:, j], j])) if ok[:, j].any() else None) for j, n in enumerate(det.BODY25_NAMES)}
+    return {"frames": [int(f) for f in sk.frame], "joints": int(ok.sum()),
+            "median_m": float(np.median(d[ok])) if ok.any() else None,
+            "p90_m": float(np.percentile(d[ok], 90)) if ok.any() else None,
+            "max_m": float(d[ok].max()) if ok.any() else None, "per_joint_median_m": per}
+
+
+def fit_profile(ev, source):
+    """The `detector-fit` noise profile from an evaluation (see rigs/noise_profiles.json's
+    description for the fields). Per joint: bias and sigma in x/y (fractions of height), miss
+    rate of visible joints; swap rate per view; confidence quantiles of visible and occluded."""
+    pj = ev["per_joint"]
+    joints = {}
+    for n in det.BODY25_NAMES:
+        r = pj[n]
+        miss = 1.0 - r["detected_rate"] if r.get("detected_rate") is not None else 1.0
+        if "median" not in r:
+            joints[n] = {"miss": 1.0}
+            continue
+        joints[n] = {"bias": [round(r["bias_x"], 5), round(r["bias_y"], 5)],
+                     "sigma": [round(max(r["sigma_x"], 1e-4), 5), round(max(r["sigma_y"], 1e-4), 5)],
+                     "miss": round(miss, 4)}
+    occ_sigma = ev["occluded"]["median"] / 1.1774 if ev["occluded"].get("median") else 0.03  # median of a 2D Rayleigh = 1.1774 sigma
+    return {
+        "fitted_from": source,
+        "visible": {"sigma_frac_of_height": 0.0, "confidence": [0.0, 1.0],
+                    "confidence_quantiles": [round(q, 4) for q in ev["confidence"]["visible_quantiles"]]},
+        "occluded": {"sigma_frac_of_height": round(occ_sigma, 5), "confidence": [0.0, 1.0], "drop": False,
+                     "confidence_quantiles": [round(q, 4) for q in (ev["confidence"]["occluded_quantiles"] or [0.0, 0.0])]},
+        "miss_visible_fraction": 0.0,
+        "swap_left_right_frame_fraction": round(ev["swap_rate_per_view"], 4),
+        "per_joint": joints,
+    }
+
+
+def plot(ev, out_dir):
+    """detector_errors.png (per-joint median and p90 2D error) and detector_confidence.png
+    (confidence histograms of visible and occluded joints)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import save
+
+    names = [n for n in det.BODY25_NAMES if "median" in ev["per_joint"][n]]
+    med = [ev["per_joint"][n]["median"] for n in names]
+    p90 = [ev["per_joint"][n]["p90"] for n in names]
+    fig, ax = plt.subplots(figsize=(11, 4.5), dpi=100)
+    x = np.arange(len(names))
+    ax.bar(x - 0.2, med, 0.4, label="median")
+    ax.bar(x + 0.2, p90, 0.4, label="p90")
+    ax.set_xticks(x)
+    ax.set_xticklabels(names, rotation=60, ha="right")
+    ax.set_ylabel("2D error / person height")
+    ax.set_title("detector vs projected landmarks: %d views, visible joints, conf >= %.1f"
+                 % (ev["views"], ev["min_confidence"]))
+    ax.legend()
+    fig.tight_layout()
+    save(fig, os.path.join(out_dir, "detector_errors.png"))
+    c = ev["confidence"]
+    bins = np.asarray(c["bins"])
+    fig, ax = plt.subplots(figsize=(6.4, 4.5), dpi=100)
+    for key, label in (("visible_histogram", "visible"), ("occluded_histogram", "occluded")):
+        h = np.asarray(c[key], float)
+        if h.sum():
+            ax.step(bins[:-1], h / h.sum(), where="post", label="%s (%d)" % (label, h.sum()))
+    ax.set_xlabel("confidence")
+    ax.set_ylabel("share of joints")
+    ax.set_title("detector confidence")
+    ax.legend()
+    fig.tight_layout()
+    save(fig, os.path.join(out_dir, "detector_confidence.png"))
+
+
+def _run(cmd, what):
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        err = [l for l in (p.stderr + p.stdout).splitlines() if "error" in l] or (p.stderr + p.stdout).splitlines()[-1:]
+        raise DetectorError("%s failed (exit %d): %s" % (what, p.returncode, err[-1] if err else ""))
+    return p.stdout + p.stderr
+
+
+def export_with_renders(bvh, out, frames, render, cameras=None):
+    """export_clip.py --noise perfect --render RENDER; returns the render timing it printed."""
+    cmd = ["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+           os.path.join(REPO, "blender_scripts", "export_clip.py"), "--", "--bvh", bvh, "--out", out,
+           "--frames", str(frames), "--noise", "perfect", "--render", render]
+    if cameras:
+        cmd += ["--cameras", str(cameras)]
+    text = _run(cmd, "export_clip.py")
+    m = re.search(r"export_clip: render: (\d+) images \S+ in ([0-9.]+) s wall, ([0-9.]+) s CPU", text)
+    if not m:
+        raise DetectorError("export_clip.py printed no render timing")
+    n, wall, cpu = int(m.group(1)), float(m.group(2)), float(m.group(3))
+    return {"images": n, "wall_s": wall, "cpu_s": cpu, "renders_per_s_wall": n / wall, "renders_per_s_per_core": n / cpu}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="detector_eval", description=(
+        "Measures the 2D detector on renders of the avatar against the projected landmarks "
+        "(docs/detector.md): export with renders (--noise perfect), detect, triangulate, compare; "
+        "writes detector_eval.json and PNG plots into --out. --write-profile writes the "
+        "detector-fit noise profile from an evaluation into rigs/noise_profiles.json."))
+    ap.add_argument("--out", help="output folder (created)")
+    ap.add_argument("--bvh", help="BVH clip to export (or --clip)")
+    ap.add_argument("--clip", help="an existing --noise perfect export with renders/ (skips the export)")
+    ap.add_argument("--frames", type=int, default=30, help="frames exported (default 30)")
+    ap.add_argument("--render", default="cam_01,cam_04,cam_08,cam_13,cam_19,cam_22,cam_27,cam_32,cam_37,cam_44:0,15",
+                    help="CAMS:FRAMES rendered (export_clip.py --render)")
+    ap.add_argument("--workers", type=int, default=None, help="detector worker processes (default: cores)")
+    ap.add_argument("--sbmpd", default=os.path.join(REPO, "build", "sbmpd"), help="the sbmpd binary (triangulation)")
+    ap.add_argument("--write-profile", metavar="EVAL_JSON",
+                    help="write rigs/noise_profiles.json's detector-fit profile from this detector_eval.json")
+    ap.add_argument("--profiles", default=PROFILES_FILE, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    try:
+        if args.write_profile:
+            return write_profile(args.write_profile, args.profiles)
+        if not args.out or not (args.bvh or args.clip):
+            ap.error("--out and one of --bvh / --clip are required")
+        out = os.path.abspath(args.out)
+        os.makedirs(out, exist_ok=True)
+        timing = {}
+        clip = args.clip
+        if not clip:
+            clip = os.path.join(out, "clip")
+            t = time.time()
+            print("detector_eval: exporting %s with renders %s" % (args.bvh, args.render), file=sys.stderr)
+            timing["render"] = export_with_renders(args.bvh, clip, args.frames, args.render)
+            print("detector_eval: export %.1f s" % (time.time() - t), file=sys.stderr)
+        if not os.path.isdir(os.path.join(clip, "renders")):
+            raise DetectorError("%s: no renders/ folder (export with --render)" % clip)
+        detected = os.path.join(out, "detected")
+        stats = os.path.join(out, "detect_stats.json")
+        detect(os.path.join(clip, "renders"), detected, os.path.join(clip, "calibration.toml"), args.workers, stats)
+        with open(stats) as f:
+            st = json.load(f)
+        if st["images"]:
+            timing["detect"] = st
+        ev = evaluate(clip, detected)
+        skel = os.path.join(out, "detected.csv")
+        _run([args.sbmpd, "triangulate", "--calib", os.path.join(clip, "calibration.toml"), "--keypoints", detected,
+              "-o", skel], "sbmpd triangulate")
+        ev["triangulated_3d"] = compare_3d(clip, skel)
+        ev["timing"] = timing
+        write_text_atomic(os.path.join(out, "detector_eval.json"), json.dumps(ev, indent=1) + "\n")
+        plot(ev, out)
+        v = ev["visible"]
+        print("detector_eval: %d views: person found %.3f, visible joints detected %.3f, median error %.4f, "
+              "p90 %.4f of height, swapped views %.3f; 3D median %.1f cm, max %.1f cm -> %s"
+              % (ev["views"], ev["person_found_rate"], v["detected_rate"], v["median"], v["p90"],
+                 ev["swap_rate_per_view"], 100 * ev["triangulated_3d"]["median_m"],
+                 100 * ev["triangulated_3d"]["max_m"], os.path.join(out, "detector_eval.json")))
+        for k, t in timing.items():
+            rate = t.get("renders_per_s_per_core") or t.get("images_per_s_per_core")
+            print("detector_eval: %s: %d images, %.2f per second per core" % (k, t["images"], rate))
+    except (DetectorError, OSError, ValueError) as e:
+        print("detector_eval: error: %s" % str(e).splitlines()[0], file=sys.stderr)
+        return 1
+    return 0
+
+
+def write_profile(eval_json, profiles_file):
+    """Replaces (or adds) the `detector-fit` profile of `profiles_file`, other profiles untouched."""
+    with open(eval_json) as f:
+        ev = json.load(f)
+    if ev.get("format") != "sbmpd-detector-eval/1":
+        raise DetectorError("%s: not a detector_eval.json" % eval_json)
+    with open(profiles_file) as f:
+        data = json.load(f)
+    source = "harness/detector_eval --write-profile on %s (%d views of %s)" % (
+        os.path.basename(os.path.dirname(os.path.abspath(eval_json))) + "/detector_eval.json", ev["views"], ev["clip"])
+    data["profiles"]["detector-fit"] = fit_profile(ev, source)
+    write_text_atomic(profiles_file, format_profiles(data))
+    print("detector_eval: wrote profile detector-fit into %s" % profiles_file)
+    return 0
+
+
+def format_profiles(data):
+    """rigs/noise_profiles.json text: one profile field per line, as the file is laid out."""
+    lines = ["{", '  "description": %s,' % json.dumps(data["description"]), '  "profiles": {']
+    names = list(data["profiles"])
+    for i, name in enumerate(names):
+        p = data["profiles"][name]
+        lines.append('    %s: {' % json.dumps(name))
+        keys = list(p)
+        for k_i, k in enumerate(keys):
+            v = p[k]
+            if k == "per_joint":
+                lines.append('      "per_joint": {')
+                js = list(v)
+                for j_i, j in enumerate(js):
+                    lines.append('        %s: %s%s' % (json.dumps(j), json.dumps(v[j]), "," if j_i < len(js) - 1 else ""))
+                lines.append('      }' + ("," if k_i < len(keys) - 1 else ""))
+            else:
+                lines.append('      %s: %s%s' % (json.dumps(k), json.dumps(v), "," if k_i < len(keys) - 1 else ""))
+        lines.append('    }' + ("," if i < len(names) - 1 else ""))
+    lines += ["  }", "}"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,106 @@
+#!/usr/bin/python3
+"""Plain-Python tests of the detector's data and noise model (no Blender, no Node).
+
+Usage: test_unit.py SOURCE_DIR WORK_DIR."""
+
+import copy
+import json
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+SOURCE, WORK = sys.argv[1], os.path.abspath(sys.argv[2])
+sys.path.insert(0, os.path.join(SOURCE, "harness"))
+from sbmpd_harness import detector  # noqa: E402
+import sbmpd_detections as det  # noqa: E402
+
+os.makedirs(WORK, exist_ok=True)
+work = tempfile.mkdtemp(prefix="run-", dir=WORK)
+PROFILES = os.path.join(SOURCE, "rigs", "noise_profiles.json")
+
+
+def check(cond, msg):
+    if not cond:
+        print("FAIL: " + msg)
+        sys.exit(1)
+    print("ok: " + msg)
+
+
+# The profile file's layout is what format_profiles writes (so --write-profile changes one entry).
+text = open(PROFILES).read()
+data = json.loads(text)
+check(detector.format_profiles(data) == text, "format_profiles reproduces rigs/noise_profiles.json byte for byte")
+check("openpose-like" in data["profiles"] and "perfect" in data["profiles"], "openpose-like and perfect are kept")
+
+# The BODY_25 map: 25 joints in sbmpd's order, small toes missing, the rest from a model keypoint.
+mp = json.load(open(os.path.join(SOURCE, "rigs", "detector_body25.json")))
+check([e["joint"] for e in mp["body25"]] == det.BODY25_NAMES, "detector map lists BODY_25 in order")
+missing = [e["joint"] for e in mp["body25"] if e.get("missing")]
+check(missing == ["LSmallToe", "RSmallToe"], "only the small toes are missing in the map")
+for e in mp["body25"]:
+    if not e.get("missing"):
+        kps = mp["models"][e["model"]]["keypoints"]
+        assert all(k in kps for k in e["keypoints"]), e
+
+# A per-joint profile: bias moves the joint, sigma 0 means exactly bias, miss 1 drops it, quantile
+# confidences stay in the given distribution; draws are the same as for the old profiles.
+F = 200
+rng = np.random.default_rng(1)
+px = rng.uniform(100, 1900, (F, 25, 2))
+px[:, 0, 1], px[:, 24, 1] = 100.0, 1100.0           # height 1000 px per frame
+in_front = np.ones((F, 25), bool)
+inside = np.ones((F, 25), bool)
+occ = np.zeros((F, 25), bool)
+occ[:, 5] = True
+pj = {n: {"bias": [0.0, 0.0], "sigma": [0.0, 0.0], "miss": 0.0} for n in det.BODY25_NAMES}
+pj["Neck"] = {"bias": [0.01, -0.03], "sigma": [0.0, 0.0], "miss": 0.0}
+pj["LSmallToe"] = {"miss": 1.0}
+pj["RKnee"] = {"bias": [0.0, 0.0], "sigma": [0.02, 0.01], "miss": 0.25}
+prof = {"visible": {"sigma_frac_of_height": 0.0, "confidence": [0.0, 1.0],
+                    "confidence_quantiles": [0.3, 0.5, 0.6, 0.7, 0.8, 0.9]},
+        "occluded": {"sigma_frac_of_height": 0.0, "confidence": [0.0, 1.0], "drop": False,
+                     "confidence_quantiles": [0.1, 0.2]},
+        "miss_visible_fraction": 0.0, "swap_left_right_frame_fraction": 0.0, "per_joint": pj}
+h = px[..., 1].max(axis=1) - px[..., 1].min(axis=1)
+out = det.synthesize(px, in_front, inside, occ, prof, np.random.default_rng([0, 1]))
+neck = det.BODY25_NAMES.index("Neck")
+check(np.allclose(out[:, neck, :2] - px[:, neck], np.stack([0.01 * h, -0.03 * h], 1)), "per-joint bias in fractions of height")
+check((out[:, det.BODY25_NAMES.index("LSmallToe")] == 0).all(), "miss 1.0 never writes the joint")
+rk = det.BODY25_NAMES.index("RKnee")
+got = out[:, rk, 2] > 0
+check(0.15 < 1 - got.mean() < 0.35, "RKnee missed in %.2f of frames (0.25 asked)" % (1 - got.mean()))
+dx = (out[got, rk, 0] - px[got, rk, 0]) / h[got]
+dy = (out[got, rk, 1] - px[got, rk, 1]) / h[got]
+check(0.016 < dx.std() < 0.024 and 0.008 < dy.std() < 0.012, "RKnee sigma x %.4f, y %.4f (0.02, 0.01 asked)" % (dx.std(), dy.std()))
+c = out[:, neck, 2]
+check(c.min() >= 0.3 and c.max() <= 0.9 and abs(np.median(c) - 0.6) < 0.05, "visible confidences follow the quantiles")
+c5 = out[:, 5, 2]
+check(((c5 >= 0.1) & (c5 <= 0.2)).all(), "occluded confidences follow their quantiles")
+
+# fit_profile of a measured evaluation round-trips through write_profile into a copy of the file.
+ev = {"format": "sbmpd-detector-eval/1", "views": 8, "clip": "x", "swap_rate_per_view": 0.125,
+      "occluded": {"median": 0.03}, "confidence": {"visible_quantiles": list(np.linspace(0.2, 0.95, 11)),
+                                                  "occluded_quantiles": list(np.linspace(0.1, 0.9, 11))},
+      "per_joint": {n: ({"detected_rate": 0.0} if "SmallToe" in n else
+                        {"detected_rate": 0.95, "median": 0.02, "bias_x": 0.001, "bias_y": 0.02, "sigma_x": 0.01, "sigma_y": 0.012})
+                    for n in det.BODY25_NAMES}}
+evf = os.path.join(work, "eval", "detector_eval.json")
+os.makedirs(os.path.dirname(evf))
+json.dump(ev, open(evf, "w"))
+copy_file = os.path.join(work, "noise_profiles.json")
+open(copy_file, "w").write(text)
+check(detector.main(["--write-profile", evf, "--profiles", copy_file]) == 0, "--write-profile runs")
+new = json.load(open(copy_file))
+for name in data["profiles"]:
+    check(new["profiles"][name] == data["profiles"][name], "profile %s unchanged by --write-profile" % name)
+fit = new["profiles"]["detector-fit"]
+check(fit["swap_left_right_frame_fraction"] == 0.125 and fit["per_joint"]["LSmallToe"]["miss"] == 1.0
+      and abs(fit["per_joint"]["Neck"]["miss"] - 0.05) < 1e-9, "detector-fit carries swaps and misses")
+kp = det.synthesize(px, in_front, inside, occ, fit, np.random.default_rng([0, 1]))
+check(np.isfinite(kp).all(), "detector-fit profile synthesizes finite keypoints")
+second = detector.format_profiles(new)
+check(detector.main(["--write-profile", evf, "--profiles", copy_file]) == 0 and open(copy_file).read() == second,
+      "writing the same profile twice gives the same file")
+print("test_unit: OK")
