@@ -99,9 +99,17 @@ def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0
         # Fitted to a detector (detector-fit): per joint a bias and an x/y sigma (fractions of
         # height; --noise-scale multiplies sigmas, not biases) and a miss rate, for visible and
         # occluded joints alike; occluded joints use the profile's occluded sigma.
-        bias, sigma, miss = per_joint_arrays(per_joint)
+        bias, sigma, miss, outlier = per_joint_arrays(per_joint)
         h = height[..., None]
         xy_v = pixels + (bias[None] + normals * sigma[None] * noise_scale) * h
+        if (outlier[:, 0] > 0).any():
+            # Heavy tails: a share of each joint's detections lands far off (another sigma).
+            # Drawn after every other draw, so profiles without outliers keep their sequence.
+            out_u = rng.random((F, J))
+            out_n = rng.standard_normal((F, J, 2))
+            far = out_u < outlier[None, :, 0]
+            xy_far = pixels + (bias[None] + out_n * outlier[None, :, 1:2] * noise_scale) * h
+            xy_v = np.where(far[..., None], xy_far, xy_v)
         xy_o = pixels + bias[None] * h + normals * sig_o[..., None]
         missed = visible & (miss_u < miss[None])
         missed_o = occl & (miss_u < miss[None])
@@ -129,15 +137,17 @@ def _confidence(p, lo, hi, u):
 
 
 def per_joint_arrays(per_joint):
-    """A profile's "per_joint" map -> bias (25,2), sigma (25,2), miss (25,) in BODY_25 order
-    (fractions of height; a joint not listed has no bias, no noise and no misses)."""
-    bias, sigma, miss = np.zeros((25, 2)), np.zeros((25, 2)), np.zeros(25)
+    """A profile's "per_joint" map -> bias (25,2), sigma (25,2), miss (25,), outlier (25,2)
+    [share, sigma] in BODY_25 order (fractions of height; a joint not listed has no bias, no
+    noise, no misses and no outliers)."""
+    bias, sigma, miss, outlier = np.zeros((25, 2)), np.zeros((25, 2)), np.zeros(25), np.zeros((25, 2))
     for j, name in enumerate(BODY25_NAMES):
         e = per_joint.get(name, {})
         bias[j] = e.get("bias", [0.0, 0.0])
         sigma[j] = e.get("sigma", [0.0, 0.0])
         miss[j] = e.get("miss", 0.0)
-    return bias, sigma, miss
+        outlier[j] = e.get("outlier", [0.0, 0.0])
+    return bias, sigma, miss, outlier
 
 
 def openpose_json(keypoints):

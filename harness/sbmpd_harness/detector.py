@@ -35,6 +35,7 @@ SIDE_JOINTS = ["RShoulder", "RElbow", "RWrist", "RHip", "RKnee", "RAnkle",
                "LShoulder", "LElbow", "LWrist", "LHip", "LKnee", "LAnkle"]
 CONF_BINS = np.linspace(0.0, 1.0, 21)
 QUANTILES = np.linspace(0.0, 1.0, 11)
+OUTLIER_SIGMAS = 3.0
 
 
 class DetectorError(Exception):
@@ -161,10 +162,15 @@ def evaluate(clip_dir, detected_dir):
                "written_rate": float((vis[:, j] & (conf[:, j] > 0)).sum() / n_vis) if n_vis else None}
         if e.size:
             mad = lambda a: float(1.4826 * np.median(np.abs(a - np.median(a))))  # noqa: E731
+            bx, by, sx, sy = float(np.median(ex)), float(np.median(ey)), mad(ex), mad(ey)
+            # Outliers: detections more than OUTLIER_SIGMAS robust sigmas from the bias.
+            r = np.hypot(ex - bx, ey - by)
+            far = r > OUTLIER_SIGMAS * max(sx, sy, 1e-4)
             rec.update(median=float(np.median(e)), p90=float(np.percentile(e, 90)),
                        within_0_05=float((e < 0.05).mean()),
-                       bias_x=float(np.median(ex)), bias_y=float(np.median(ey)),
-                       sigma_x=mad(ex), sigma_y=mad(ey))
+                       bias_x=bx, bias_y=by, sigma_x=sx, sigma_y=sy,
+                       outlier_share=float(far.mean()),
+                       outlier_sigma=float(np.sqrt(np.mean(r[far] ** 2) / 2)) if far.any() else 0.0)
         per_joint[name] = rec
     all_sel = vis & np.isfinite(dist) & unswapped & (conf >= MIN_CONFIDENCE)
     occ_sel = occ & np.isfinite(dist) & unswapped & (conf >= MIN_CONFIDENCE)
@@ -227,7 +233,8 @@ def compare_3d(clip_dir, skeleton_csv):
 def fit_profile(ev, source):
     """The `detector-fit` noise profile from an evaluation (see rigs/noise_profiles.json's
     description for the fields). Per joint: bias and sigma in x/y (fractions of height), miss
-    rate of visible joints; swap rate per view; confidence quantiles of visible and occluded."""
+    rate of visible joints, outlier share and sigma; swap rate per view; confidence quantiles of
+    visible and occluded joints."""
     pj = ev["per_joint"]
     joints = {}
     for n in det.BODY25_NAMES:
@@ -238,7 +245,8 @@ def fit_profile(ev, source):
             continue
         joints[n] = {"bias": [round(r["bias_x"], 5), round(r["bias_y"], 5)],
                      "sigma": [round(max(r["sigma_x"], 1e-4), 5), round(max(r["sigma_y"], 1e-4), 5)],
-                     "miss": round(miss, 4)}
+                     "miss": round(miss, 4),
+                     "outlier": [round(r.get("outlier_share", 0.0), 4), round(r.get("outlier_sigma", 0.0), 5)]}
     occ_sigma = ev["occluded"]["median"] / 1.1774 if ev["occluded"].get("median") else 0.03  # median of a 2D Rayleigh = 1.1774 sigma
     return {
         "fitted_from": source,

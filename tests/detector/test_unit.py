@@ -44,6 +44,17 @@ for e in mp["body25"]:
         kps = mp["models"][e["model"]]["keypoints"]
         assert all(k in kps for k in e["keypoints"]), e
 
+# The profiles that existed before the detector-fit fields give the bytes they gave before
+# (sha256 of synthesize's output computed with the module as it was on main before issue 13).
+import hashlib  # noqa: E402
+r = np.random.default_rng(5)
+px0 = r.uniform(0, 2048, (40, 25, 2))
+inf0, ins0, occ0 = r.random((40, 25)) > 0.05, r.random((40, 25)) > 0.1, r.random((40, 25)) > 0.7
+for name, digest in (("openpose-like", "d656ad763915ca4efda457c2629e7f1a2161dbec8c3a5845392b6cb9aae420b4"),
+                     ("perfect", "72c22ec01766fb5b6e50f589de2677f6a687ca8831529d8b045d9c0ba47347da")):
+    a = det.synthesize(px0, inf0, ins0, occ0, data["profiles"][name], np.random.default_rng([3, 4]), 1.5)
+    check(hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest() == digest, "profile %s: same noise as before" % name)
+
 # A per-joint profile: bias moves the joint, sigma 0 means exactly bias, miss 1 drops it, quantile
 # confidences stay in the given distribution; draws are the same as for the old profiles.
 F = 200
@@ -58,6 +69,7 @@ pj = {n: {"bias": [0.0, 0.0], "sigma": [0.0, 0.0], "miss": 0.0} for n in det.BOD
 pj["Neck"] = {"bias": [0.01, -0.03], "sigma": [0.0, 0.0], "miss": 0.0}
 pj["LSmallToe"] = {"miss": 1.0}
 pj["RKnee"] = {"bias": [0.0, 0.0], "sigma": [0.02, 0.01], "miss": 0.25}
+pj["LWrist"] = {"bias": [0.0, 0.0], "sigma": [0.001, 0.001], "miss": 0.0, "outlier": [0.2, 0.1]}
 prof = {"visible": {"sigma_frac_of_height": 0.0, "confidence": [0.0, 1.0],
                     "confidence_quantiles": [0.3, 0.5, 0.6, 0.7, 0.8, 0.9]},
         "occluded": {"sigma_frac_of_height": 0.0, "confidence": [0.0, 1.0], "drop": False,
@@ -74,6 +86,9 @@ check(0.15 < 1 - got.mean() < 0.35, "RKnee missed in %.2f of frames (0.25 asked)
 dx = (out[got, rk, 0] - px[got, rk, 0]) / h[got]
 dy = (out[got, rk, 1] - px[got, rk, 1]) / h[got]
 check(0.016 < dx.std() < 0.024 and 0.008 < dy.std() < 0.012, "RKnee sigma x %.4f, y %.4f (0.02, 0.01 asked)" % (dx.std(), dy.std()))
+lw = det.BODY25_NAMES.index("LWrist")
+far = np.linalg.norm(out[:, lw, :2] - px[:, lw], axis=1) / h > 0.02
+check(0.12 < far.mean() < 0.28, "LWrist outliers in %.2f of frames (0.2 asked)" % far.mean())
 c = out[:, neck, 2]
 check(c.min() >= 0.3 and c.max() <= 0.9 and abs(np.median(c) - 0.6) < 0.05, "visible confidences follow the quantiles")
 c5 = out[:, 5, 2]
