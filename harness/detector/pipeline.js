@@ -181,9 +181,21 @@ class Detector {
       xmin = Math.min(xmin, k.x * W); xmax = Math.max(xmax, k.x * W);
     }
     if (!Number.isFinite(ymin)) return null;
-    const half = (b.crop_scale * Math.max(ymax - ymin, xmax - xmin)) / 2;
-    const cy = (ymin + ymax) / 2;
-    const cx = (xmin + xmax) / 2;
+    let half = (b.crop_scale * Math.max(ymax - ymin, xmax - xmin)) / 2;
+    let cy = (ymin + ymax) / 2;
+    let cx = (xmin + xmax) / 2;
+    if (b.crop_centre === 'mid_hip') {
+      // MediaPipe's pose ROI: centred on the mid-hip, side 2 x crop_scale x the radius of the
+      // body around it (here: the farthest confident primary keypoint).
+      const mk = this.map.models[this.map.primary].keypoints;
+      const lh = mn[mk.indexOf('left_hip')];
+      const rh = mn[mk.indexOf('right_hip')];
+      cy = ((lh.y + rh.y) / 2) * H;
+      cx = ((lh.x + rh.x) / 2) * W;
+      let r = 0;
+      for (const k of mn) if (k.score > b.crop_min_score) r = Math.max(r, Math.hypot(k.y * H - cy, k.x * W - cx));
+      half = b.crop_scale * r;
+    }
     const box = [(cy - half) / H, (cx - half) / W, (cy + half) / H, (cx + half) / W];
     const outs = tf.tidy(() => {
       const input = tf.div(this.crop(img, box, b.input_size), 255);

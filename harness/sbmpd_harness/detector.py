@@ -104,6 +104,7 @@ def evaluate(clip_dir, detected_dir):
                             % (os.path.join(clip_dir, "clip.json"), clip.get("noise_profile")))
     _, cams = sbmpd_rig.load_calibration_rig(os.path.join(clip_dir, "calibration.toml"))
     cam_by_name = {c.name: c for c in cams}
+    group_of = camera_groups(clip)
     frames, lms = read_landmarks(os.path.join(clip_dir, "landmarks.csv"))
     row = {f: i for i, f in enumerate(frames)}
     truth_kp = read_keypoint_dir(os.path.join(clip_dir, "keypoints"))
@@ -124,7 +125,7 @@ def evaluate(clip_dir, detected_dir):
             occluded = inside & ~visible
             ys = px[in_front, 1]
             height = float(ys.max() - ys.min()) if ys.size else 0.0
-            views.append(dict(cam=cam_name, frame=f, group=c.group if hasattr(c, "group") else "", px=px,
+            views.append(dict(cam=cam_name, frame=f, group=group_of.get(cam_name, "other"), px=px,
                               inside=inside, visible=visible, occluded=occluded, height=height, kp=kp))
     if not views:
         raise DetectorError("%s: no detections" % detected_dir)
@@ -182,6 +183,8 @@ def evaluate(clip_dir, detected_dir):
     res = {
         "format": "sbmpd-detector-eval/1",
         "clip": os.path.relpath(os.path.abspath(clip_dir), REPO) if os.path.abspath(clip_dir).startswith(REPO) else os.path.basename(clip_dir),
+        "clip_source": clip.get("source", {}).get("name"),
+        "render_spec": clip.get("render", {}).get("spec"),
         "views": V,
         "cameras": sorted({v["cam"] for v in views}),
         "frames": sorted({v["frame"] for v in views}),
@@ -208,7 +211,29 @@ def evaluate(clip_dir, detected_dir):
             "quantile_levels": QUANTILES.tolist()},
         "per_joint": per_joint,
     }
+    groups = {}
+    for g in sorted({v["group"] for v in views}):
+        sel = np.array([v["group"] == g for v in views])
+        e = dist[sel][all_sel[sel]]
+        vh = vis_has[sel]
+        groups[g] = {"views": int(sel.sum()), "person_found_rate": float(person[sel].mean()),
+                     "detected_rate": float((vh & (conf[sel] >= MIN_CONFIDENCE)).sum() / max(1, vh.sum())),
+                     "median": float(np.median(e)) if e.size else None,
+                     "p90": float(np.percentile(e, 90)) if e.size else None,
+                     "swap_rate_per_view": float(swapped[sel].mean())}
+    res["by_camera_group"] = groups
     return res
+
+
+def camera_groups(clip):
+    """{camera name: 'tower' | 'overhead'} from the clip's rig layout file (rigs/studio53.json);
+    empty when the rig is a calibration file."""
+    rig_file = clip.get("rig_file", "")
+    path = rig_file if os.path.isabs(rig_file) else os.path.join(REPO, rig_file)
+    if not path.endswith(".json") or not os.path.isfile(path):
+        return {}
+    _, cams = sbmpd_rig.load_rig(path)
+    return {c.name: ("overhead" if c.group == "overhead" else "tower") for c in cams}
 
 
 def compare_3d(clip_dir, skeleton_csv):
@@ -379,6 +404,11 @@ def main(argv=None):
               % (ev["views"], ev["person_found_rate"], v["detected_rate"], v["median"], v["p90"],
                  ev["swap_rate_per_view"], 100 * ev["triangulated_3d"]["median_m"],
                  100 * ev["triangulated_3d"]["max_m"], os.path.join(out, "detector_eval.json")))
+        for g, r in ev["by_camera_group"].items():
+            print("detector_eval: %s cameras: %d views, person found %.3f, detected %.3f, median %s, p90 %s, swapped %.3f"
+                  % (g, r["views"], r["person_found_rate"], r["detected_rate"],
+                     "%.4f" % r["median"] if r["median"] is not None else "-",
+                     "%.4f" % r["p90"] if r["p90"] is not None else "-", r["swap_rate_per_view"]))
         for k, t in timing.items():
             rate = t.get("renders_per_s_per_core") or t.get("images_per_s_per_core")
             print("detector_eval: %s: %d images, %.2f per second per core" % (k, t["images"], rate))
@@ -396,8 +426,8 @@ def write_profile(eval_json, profiles_file):
         raise DetectorError("%s: not a detector_eval.json" % eval_json)
     with open(profiles_file) as f:
         data = json.load(f)
-    source = "harness/detector_eval --write-profile on %s (%d views of %s)" % (
-        os.path.basename(os.path.dirname(os.path.abspath(eval_json))) + "/detector_eval.json", ev["views"], ev["clip"])
+    source = "harness/detector_eval --write-profile: %d views (%d cameras x %d frames) of %s" % (
+        ev["views"], len(ev["cameras"]), len(ev["frames"]), ev.get("clip_source") or ev["clip"])
     data["profiles"]["detector-fit"] = fit_profile(ev, source)
     write_text_atomic(profiles_file, format_profiles(data))
     print("detector_eval: wrote profile detector-fit into %s" % profiles_file)
