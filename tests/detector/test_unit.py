@@ -96,6 +96,7 @@ check(((c5 >= 0.1) & (c5 <= 0.2)).all(), "occluded confidences follow their quan
 
 # fit_profile of a measured evaluation round-trips through write_profile into a copy of the file.
 ev = {"format": "sbmpd-detector-eval/1", "views": 8, "clip": "x", "swap_rate_per_view": 0.125,
+      "cameras": ["cam_00", "cam_01", "cam_02", "cam_03"], "frames": [0, 15], "clip_source": "walk.bvh",
       "occluded": {"median": 0.03}, "confidence": {"visible_quantiles": list(np.linspace(0.2, 0.95, 11)),
                                                   "occluded_quantiles": list(np.linspace(0.1, 0.9, 11))},
       "per_joint": {n: ({"detected_rate": 0.0} if "SmallToe" in n else
