@@ -110,7 +110,8 @@ open(copy_file, "w").write(text)
 check(detector.main(["--write-profile", evf, "--profiles", copy_file]) == 0, "--write-profile runs")
 new = json.load(open(copy_file))
 for name in data["profiles"]:
-    check(new["profiles"][name] == data["profiles"][name], "profile %s unchanged by --write-profile" % name)
+    if name != "detector-fit":
+        check(new["profiles"][name] == data["profiles"][name], "profile %s unchanged by --write-profile" % name)
 fit = new["profiles"]["detector-fit"]
 check(fit["swap_left_right_frame_fraction"] == 0.125 and fit["per_joint"]["LSmallToe"]["miss"] == 1.0
       and abs(fit["per_joint"]["Neck"]["miss"] - 0.05) < 1e-9, "detector-fit carries swaps and misses")
