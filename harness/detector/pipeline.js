@@ -309,4 +309,4 @@ function writeAtomic(file, text) {
   }
 }
 
-module.exports = { Detector, DetectError, missingPackages, readMap, openposeJson, isComplete, writeAtomic, MODELS_DIR };
+module.exports = { Detector, DetectError, missingPackages, readMap, blockNetwork, openposeJson, isComplete, writeAtomic, MODELS_DIR };

@@ -70,6 +70,18 @@ with open(bad_map, "w") as f:
     f.write('{"format": "sbmpd-detector-map/1", "models": {}, "body25": []}')
 expect("bad map", run(["--renders", renders, "--out", os.path.join(work, "o8"), "--map", bad_map]), 1, "map.json")
 
+# Network access is refused once the detector starts (models come from files only).
+probe = ("const p = require(%r); p.blockNetwork();"
+         "const tries = [() => fetch('http://127.0.0.1:9/'), () => require('http').get('http://127.0.0.1:9/'),"
+         " () => require('https').request('https://127.0.0.1:9/')];"
+         "let refused = 0; for (const t of tries) { try { t(); } catch (e) { if (/network access refused/.test(e.message)) refused++; } }"
+         "console.log('refused ' + refused);") % os.path.join(SOURCE, "harness", "detector", "pipeline.js")
+p = subprocess.run(["node", "-e", probe], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=60)
+ok = p.returncode == 0 and p.stdout.strip() == "refused 3"
+print("%s: fetch, http.get and https.request refused (%s)" % ("ok" if ok else "FAIL", p.stdout.strip() or p.stderr.strip()))
+if not ok:
+    failures.append("network refused")
+
 shutil.rmtree(work, ignore_errors=True)
 if failures:
     print("FAILED: " + ", ".join(failures))
