@@ -20,7 +20,8 @@ from sbmpd_harness import detector  # noqa: E402
 
 CAMERAS = "cam_01,cam_14,cam_27,cam_38"
 FRAMES = "0,15"
-# Measured on this render look and map (docs/detector.md "Smoke test"), bound = measured + margin.
+# Measured on this render look and map (docs/detector.md "Tests"): median 0.0171, p90 0.0401,
+# detected 0.993, no swaps, 3D median 0.0325 m; bound = measured + margin.
 MAX_MEDIAN_2D = 0.03     # visible joints, fraction of person height
 MAX_P90_2D = 0.07
 MIN_DETECTED = 0.9       # visible joints (of those the map can give) with confidence >= 0.3

@@ -120,4 +120,34 @@ check(np.isfinite(kp).all(), "detector-fit profile synthesizes finite keypoints"
 second = detector.format_profiles(new)
 check(detector.main(["--write-profile", evf, "--profiles", copy_file]) == 0 and open(copy_file).read() == second,
       "writing the same profile twice gives the same file")
+# The render look: cues centred on their landmarks (shape-scaled), hair not over the face.
+import sbmpd_avatar  # noqa: E402
+import sbmpd_render  # noqa: E402
+look = sbmpd_render.load_look(os.path.join(SOURCE, "rigs", "render_look.json"))
+check(look["resolution"] == [512, 512], "render look at 512 px")
+for shape in ("default", "child"):
+    av = sbmpd_avatar.load_avatar(os.path.join(SOURCE, "rigs", "avatar.json"), shape)
+    parts = sbmpd_render.look_geometry(av, look)
+    cues = [p for p in parts if p[0] != "hair"]
+    check(len(cues) == 5, "%s: five face cues" % shape)
+    for cue, (colour, v, f) in zip(look["face_cues"], cues):
+        lm = av.landmark_rest[det.BODY25_NAMES.index(cue["landmark"])]
+        centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
+        assert np.linalg.norm(centre[[0, 2]] - lm[[0, 2]]) < 1e-6, (shape, cue, centre, lm)
+    hair_v, hair_f = parts[-1][1], parts[-1][2]
+    nose = av.landmark_rest[det.BODY25_NAMES.index("Nose")]
+    eyes = [av.landmark_rest[det.BODY25_NAMES.index(n)] for n in ("LEye", "REye")]
+    centroids = np.array([hair_v[fc].mean(axis=0) for fc in hair_f])
+    near = min(np.linalg.norm(centroids - p, axis=1).min() for p in [nose] + eyes)
+    check(near > 0.02, "%s: no hair within 2 cm of the nose and eyes (nearest %.3f m)" % (shape, near))
+bad = os.path.join(work, "look.json")
+for text, needle in (('{"format": "x"}', "not a render look"),
+                     ('{"format": "sbmpd-render-look/1", "resolution": [512]}', "resolution"),
+                     ('{"format": "sbmpd-render-look/1", "resolution": [512, 512], "parts": {"head": "skin"}}', "colour 'skin'")):
+    open(bad, "w").write(text)
+    try:
+        sbmpd_render.load_look(bad)
+        check(False, "bad look %s rejected" % text)
+    except ValueError as e:
+        check(needle in str(e) and bad in str(e), "bad look rejected: %s" % e)
 print("test_unit: OK")
