@@ -134,6 +134,7 @@ async function worker() {
     process.send({ error: e.message });
     return;
   }
+  process.on('disconnect', () => process.exit(1)); // the parent is gone: stop, keep what is written
   process.send({ ready: true });
   process.on('message', (job) => {
     if (job.stop) { process.exit(0); }
