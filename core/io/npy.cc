@@ -1,5 +1,11 @@
 #include "core/io/npy.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <cstring>
 #include <algorithm>
 #include <optional>
@@ -71,6 +77,61 @@ void WriteNpy(const std::filesystem::path& path, const std::vector<int64_t>& sha
 
 void WriteNpyMatrix(const std::filesystem::path& path, const MatrixRM& m, bool as_float32) {
   WriteNpy(path, {m.rows(), m.cols()}, m.data(), as_float32);
+}
+
+NpyMatrixWriter::NpyMatrixWriter(const std::filesystem::path& path, int64_t rows, int64_t cols, bool as_float32)
+    : path_(path), rows_(rows), cols_(cols), float32_(as_float32) {
+  const std::string header = Header({rows, cols}, as_float32 ? "<f4" : "<f8");
+  data_offset_ = static_cast<int64_t>(header.size());
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw Error(path.string(), std::string("cannot write: ") + std::strerror(errno));
+  const int64_t bytes = data_offset_ + rows * cols * (as_float32 ? 4 : 8);
+  if (::ftruncate(fd_, static_cast<off_t>(bytes)) != 0 ||
+      ::pwrite(fd_, header.data(), header.size(), 0) != static_cast<ssize_t>(header.size())) {
+    const std::string why = std::strerror(errno);
+    ::close(fd_);
+    fd_ = -1;
+    throw Error(path.string(), "cannot write " + std::to_string(bytes) + " bytes: " + why);
+  }
+}
+
+NpyMatrixWriter::~NpyMatrixWriter() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void NpyMatrixWriter::WriteBlock(int64_t row0, int64_t col0, int64_t rows, int64_t cols, const double* values,
+                                 int64_t stride) {
+  if (fd_ < 0) throw Error(path_.string(), "written after it was closed");
+  if (row0 < 0 || col0 < 0 || rows < 0 || cols < 0 || row0 + rows > rows_ || col0 + cols > cols_)
+    throw Error(path_.string(), "a block outside the matrix");
+  const size_t item = float32_ ? 4 : 8;
+  std::vector<char> buffer(static_cast<size_t>(cols) * item);
+  for (int64_t r = 0; r < rows; ++r) {
+    const double* in = values + r * stride;
+    if (float32_) {
+      for (int64_t c = 0; c < cols; ++c) {
+        const float f = static_cast<float>(in[c]);
+        std::memcpy(buffer.data() + c * 4, &f, 4);
+      }
+    } else {
+      std::memcpy(buffer.data(), in, buffer.size());
+    }
+    const off_t at = static_cast<off_t>(data_offset_ + ((row0 + r) * cols_ + col0) * static_cast<int64_t>(item));
+    size_t done = 0;
+    while (done < buffer.size()) {
+      const ssize_t n = ::pwrite(fd_, buffer.data() + done, buffer.size() - done, at + static_cast<off_t>(done));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) throw Error(path_.string(), std::string("write failed: ") + std::strerror(errno));
+      done += static_cast<size_t>(n);
+    }
+  }
+}
+
+void NpyMatrixWriter::Close() {
+  if (fd_ < 0) return;
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) throw Error(path_.string(), std::string("write failed: ") + std::strerror(errno));
 }
 
 namespace {

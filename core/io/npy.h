@@ -44,6 +44,29 @@ void WriteNpy(const std::filesystem::path& path, const std::vector<int64_t>& sha
               const float* values);
 void WriteNpyMatrix(const std::filesystem::path& path, const MatrixRM& m, bool as_float32 = false);
 
+// A 2-D .npy written in pieces, for matrices too large to hold: the header first, then blocks of
+// entries at their place in the file (pwrite; several threads at once), as float32 or float64.
+// The file at `path` is created (truncated) at once and sized to the whole matrix; write it to a
+// staged path (OutputSet::Stage) and Close() it before committing, so it is renamed into place
+// only when complete. Throws sbmpd::Error naming `path` on any write failure.
+class NpyMatrixWriter {
+ public:
+  NpyMatrixWriter(const std::filesystem::path& path, int64_t rows, int64_t cols, bool as_float32);
+  ~NpyMatrixWriter();
+  NpyMatrixWriter(const NpyMatrixWriter&) = delete;
+  NpyMatrixWriter& operator=(const NpyMatrixWriter&) = delete;
+  // Entries [row0, row0 + rows) x [col0, col0 + cols) = values[r * stride + c] (thread-safe).
+  void WriteBlock(int64_t row0, int64_t col0, int64_t rows, int64_t cols, const double* values, int64_t stride);
+  // Flushes and closes; throws on failure. Calling it twice is harmless.
+  void Close();
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  int64_t rows_, cols_, data_offset_;
+  bool float32_;
+};
+
 // The bytes of a .npy file (header + data), for in-memory use and tests.
 std::string EncodeNpy(const std::vector<int64_t>& shape, const double* values, bool as_float32);
 

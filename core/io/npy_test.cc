@@ -32,6 +32,29 @@ TEST(Npy, RoundTripFloat64AndFloat32) {
   EXPECT_EQ(f.values[3], 0.25 * 3 - 1.0);
 }
 
+TEST(Npy, MatrixWriterBlocksInAnyOrderEqualWriteNpy) {
+  MatrixRM m(37, 53);
+  for (int64_t k = 0; k < m.size(); ++k) m.data()[k] = std::sin(0.37 * static_cast<double>(k)) * 3.0;
+  m(5, 7) = std::nan("");
+  const auto d = TestDir("npy_writer");
+  for (bool f32 : {true, false}) {
+    const auto path = d / (f32 ? "w32.npy" : "w64.npy");
+    NpyMatrixWriter w(path, m.rows(), m.cols(), f32);
+    // Blocks of 10 x 16 from the last to the first, each passed with the full matrix's stride.
+    for (int64_t r0 = 30; r0 >= 0; r0 -= 10)
+      for (int64_t c0 = 48; c0 >= 0; c0 -= 16) {
+        const int64_t rows = std::min<int64_t>(10, m.rows() - r0), cols = std::min<int64_t>(16, m.cols() - c0);
+        w.WriteBlock(r0, c0, rows, cols, &m(r0, c0), m.cols());
+      }
+    EXPECT_THROW(w.WriteBlock(30, 50, 10, 4, m.data(), m.cols()), Error);  // outside the matrix
+    w.Close();
+    WriteNpyMatrix(d / "dense.npy", m, f32);
+    EXPECT_EQ(ReadFile(path), ReadFile(d / "dense.npy"));  // byte-identical to the one-shot writer
+    EXPECT_EQ(ReadNpy(path).was_float32, f32);
+  }
+  EXPECT_THROW(NpyMatrixWriter(d / "no" / "such" / "folder.npy", 2, 2, true), Error);
+}
+
 TEST(Npy, HeaderIsAlignedAndParsable) {
   const double v[2] = {1, 2};
   const std::string bytes = EncodeNpy({2}, v, false);

@@ -1,4 +1,4 @@
-// Progress lines on stderr for long work: "label: done/total (pct%), rate unit/s".
+// Progress lines on stderr for long work: "label: done/total (pct%), rate unit/s, ETA s".
 #pragma once
 
 #include <chrono>

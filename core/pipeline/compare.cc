@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/io/error.h"
+#include "core/io/limits.h"
 #include "core/pipeline/options.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/similarity/temporal_filter.h"
@@ -13,6 +14,16 @@ MatrixRM Comparison::Normalized() const {
   return max_filtered_m > 0 ? MatrixRM(filtered / max_filtered_m) : filtered;
 }
 
+void CheckDenseSize(int64_t rows, int64_t cols) {
+  const int64_t cells = rows * cols;  // both < 2^31: no overflow
+  if (cells <= kMaxMatrixCells) return;
+  throw Error("dense comparison", std::to_string(rows) + " x " + std::to_string(cols) + " frames would hold " +
+                                      std::to_string(3 * cells * 8 >> 30) + " GiB of matrices (over the limit of " +
+                                      std::to_string(kMaxMatrixCells) +
+                                      " cells, docs/limits.md): use the streaming path (sbmpd matchpoints, "
+                                      "sbmpd similarity without -o; docs/streaming.md)");
+}
+
 Comparison CompareSkeletons(const std::vector<Pose>& a, const std::vector<Pose>* b,
                             const std::vector<int64_t>& a_clips, const StudyConfig& config) {
   if (!a_clips.empty() && b) throw Error("a clip layout describes the rows' clips only: compare A with itself");
@@ -21,6 +32,7 @@ Comparison CompareSkeletons(const std::vector<Pose>& a, const std::vector<Pose>*
   const std::vector<Pose>& columns = b ? *b : a;
   c.row_clips = a_clips.empty() ? std::vector<int64_t>{static_cast<int64_t>(a.size())} : a_clips;
   c.col_clips = b ? std::vector<int64_t>{static_cast<int64_t>(b->size())} : c.row_clips;
+  CheckDenseSize(static_cast<int64_t>(a.size()), static_cast<int64_t>(columns.size()));
   const MatrixRM S = DistanceMatrix(a, columns, ToDistanceOptions(config.similarity));
   c.filtered = TemporalFilterBlocks(S, c.row_clips, c.col_clips, config.similarity.window_m);
   c.max_filtered_m = 0;

@@ -31,9 +31,16 @@ struct Comparison {
 // Compares `a` with `b`, or with itself when `b` is null. `a_clips` (optional) are the frame
 // counts of clips concatenated in `a` (a clip set laid end to end; then `b` must be null): the
 // temporal filter then runs within each block and never across a clip boundary. Throws
-// sbmpd::Error when a_clips does not add up to the frames of `a`.
+// sbmpd::Error when a_clips does not add up to the frames of `a`, or when the matrices would be over
+// the dense limit (CheckDenseSize). StreamCompare (core/pipeline/streaming.h) gives the same cuts in
+// bounded memory.
 Comparison CompareSkeletons(const std::vector<Pose>& a, const std::vector<Pose>* b,
                             const std::vector<int64_t>& a_clips, const StudyConfig& config);
+
+// Throws sbmpd::Error (suggesting the streaming path, core/pipeline/streaming.h) when a dense
+// rows x cols comparison is over kMaxMatrixCells (core/io/limits.h); CompareSkeletons checks it
+// before it allocates anything.
+void CheckDenseSize(int64_t rows, int64_t cols);
 
 // The clip layout of a concatenated skeleton `a` (read from `a_path`): a clip set JSON
 // (ReadClipSet without skeletons) whose frame counts must add up to a's frames. Throws

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <memory>
 
 #include "core/io/parallel.h"
 #include "core/similarity/alignment.h"
@@ -103,20 +104,41 @@ void RowAgainstBlock(const CentredFrame& a, const ColumnBlock& b, const KernelWe
 
 }  // namespace
 
-MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options) {
-  const bool self = &a == &b;
-  const int64_t n = static_cast<int64_t>(a.size()), m = static_cast<int64_t>(b.size());
-  MatrixRM out(n, m);
-  std::vector<CentredFrame> ca(a.size()), cb(b.size());
-  const JointWeights& weights = options.weights;
-  const KernelWeights kernel_weights = MakeKernelWeights(weights);
-  for (size_t i = 0; i < a.size(); ++i) ca[i] = Centre(a[i], weights);
-  for (size_t i = 0; i < b.size(); ++i) cb[i] = Centre(b[i], weights);
+struct DistanceKernel::Impl {
+  const std::vector<Pose>* a = nullptr;
+  const std::vector<Pose>* b = nullptr;
+  DistanceOptions options;
+  KernelWeights kernel_weights;
+  std::vector<CentredFrame> ca, cb_storage;
+  const std::vector<CentredFrame>* cb = nullptr;
+  std::vector<ColumnBlock> packed;
+  bool fast_ok = false;
+};
+
+DistanceKernel::DistanceKernel(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& k = *impl_;
+  k.a = &a;
+  k.b = &b;
+  k.options = options;
+  const JointWeights& weights = k.options.weights;
+  k.kernel_weights = MakeKernelWeights(weights);
+  k.ca.resize(a.size());
+  for (size_t i = 0; i < a.size(); ++i) k.ca[i] = Centre(a[i], weights);
+  if (&a == &b) {
+    k.cb = &k.ca;
+  } else {
+    k.cb_storage.resize(b.size());
+    for (size_t i = 0; i < b.size(); ++i) k.cb_storage[i] = Centre(b[i], weights);
+    k.cb = &k.cb_storage;
+  }
+  const std::vector<CentredFrame>& cb = *k.cb;
+  const int64_t m = static_cast<int64_t>(b.size());
   // Column blocks of b (unused lanes and incomplete frames are zero: their results are ignored).
   const int64_t blocks = (m + kLanes - 1) / kLanes;
-  std::vector<ColumnBlock> packed(static_cast<size_t>(blocks));
+  k.packed.resize(static_cast<size_t>(blocks));
   for (int64_t blk = 0; blk < blocks; ++blk) {
-    ColumnBlock& B = packed[static_cast<size_t>(blk)];
+    ColumnBlock& B = k.packed[static_cast<size_t>(blk)];
     std::memset(&B, 0, sizeof B);
     for (int l = 0; l < kLanes; ++l) {
       const int64_t col = blk * kLanes + l;
@@ -129,24 +151,46 @@ MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, 
     }
   }
   // Without alignment the raw coordinates are compared, so the centred fast path does not apply.
-  const bool fast_ok = options.align && options.min_common_joints <= kNumJoints;
-  ParallelFor(0, n, [&](int64_t i) {
-    double* row = out.data() + i * m;
-    const int64_t first_block = self ? i / kLanes : 0;
-    float lane_out[kLanes];
-    for (int64_t blk = first_block; blk < blocks; ++blk) {
-      const bool use_fast = fast_ok && ca[static_cast<size_t>(i)].full;
-      if (use_fast) RowAgainstBlock(ca[static_cast<size_t>(i)], packed[static_cast<size_t>(blk)], kernel_weights, lane_out);
-      for (int l = 0; l < kLanes; ++l) {
-        const int64_t j = blk * kLanes + l;
-        if (j >= m) break;
-        if (self && j < i) continue;
-        row[j] = (use_fast && cb[static_cast<size_t>(j)].full)
-                     ? static_cast<double>(lane_out[l])
-                     : AlignedDistance(a[static_cast<size_t>(i)], b[static_cast<size_t>(j)], options.align,
-                                       options.min_common_joints, weights);
-      }
+  k.fast_ok = k.options.align && k.options.min_common_joints <= kNumJoints;
+}
+
+DistanceKernel::~DistanceKernel() = default;
+
+int64_t DistanceKernel::rows() const { return static_cast<int64_t>(impl_->a->size()); }
+int64_t DistanceKernel::cols() const { return static_cast<int64_t>(impl_->b->size()); }
+
+int64_t DistanceKernel::PreparedBytesPerFrame() {
+  return static_cast<int64_t>(sizeof(CentredFrame) + sizeof(ColumnBlock) / kLanes);
+}
+
+void DistanceKernel::Row(int64_t i, int64_t j0, int64_t j1, double* out) const {
+  const Impl& k = *impl_;
+  if (j1 <= j0) return;
+  const std::vector<CentredFrame>& cb = *k.cb;
+  const bool use_fast = k.fast_ok && k.ca[static_cast<size_t>(i)].full;
+  float lane_out[kLanes];
+  for (int64_t blk = j0 / kLanes; blk * kLanes < j1; ++blk) {
+    if (use_fast) RowAgainstBlock(k.ca[static_cast<size_t>(i)], k.packed[static_cast<size_t>(blk)], k.kernel_weights, lane_out);
+    for (int l = 0; l < kLanes; ++l) {
+      const int64_t j = blk * kLanes + l;
+      if (j < j0) continue;
+      if (j >= j1) break;
+      out[j - j0] = (use_fast && cb[static_cast<size_t>(j)].full)
+                        ? static_cast<double>(lane_out[l])
+                        : AlignedDistance((*k.a)[static_cast<size_t>(i)], (*k.b)[static_cast<size_t>(j)], k.options.align,
+                                          k.options.min_common_joints, k.options.weights);
     }
+  }
+}
+
+MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options) {
+  const bool self = &a == &b;
+  const int64_t n = static_cast<int64_t>(a.size()), m = static_cast<int64_t>(b.size());
+  MatrixRM out(n, m);
+  const DistanceKernel kernel(a, b, options);
+  ParallelFor(0, n, [&](int64_t i) {
+    const int64_t j0 = self ? i : 0;
+    kernel.Row(i, j0, m, out.data() + i * m + j0);
   }, 4, options.threads);
   if (self) {
     for (int64_t i = 0; i < n; ++i)

@@ -4,6 +4,7 @@
 // present (the common case) and the exact double-precision AlignedDistance otherwise.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "core/config/study_config.h"
@@ -25,6 +26,31 @@ struct DistanceOptions {
 // is exactly symmetric.
 MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b,
                         const DistanceOptions& options = {});
+
+// The prepared frames of a comparison (centred, packed for the vectorised kernel), from which any
+// entry of S is computed without the full matrix (the streaming path, core/pipeline/streaming.h).
+// Row(i, j0, j1) gives exactly the values DistanceMatrix(a, b) puts in row i (same kernel, same
+// rounding); DistanceMatrix itself is built on it. When `b` is the same object as `a`,
+// DistanceMatrix fills only j >= i with Row and mirrors the rest, so a caller wanting identical
+// values below the diagonal takes Row(j, i, i + 1) for (i, j), j < i. `a`, `b` and the options'
+// weights must outlive the kernel.
+class DistanceKernel {
+ public:
+  DistanceKernel(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options = {});
+  ~DistanceKernel();
+  DistanceKernel(const DistanceKernel&) = delete;
+  DistanceKernel& operator=(const DistanceKernel&) = delete;
+  // out[j - j0] = S(i, j) for j in [j0, j1) as computed from row i (thread-safe).
+  void Row(int64_t i, int64_t j0, int64_t j1, double* out) const;
+  int64_t rows() const;
+  int64_t cols() const;
+  // Bytes the kernel holds per frame of a and of b (memory budgets, core/pipeline/streaming.h).
+  static int64_t PreparedBytesPerFrame();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Single-threaded reference built on AlignedDistance only (benchmarks and tests compare to it).
 MatrixRM DistanceMatrixReference(const std::vector<Pose>& a, const std::vector<Pose>& b,

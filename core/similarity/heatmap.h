@@ -10,6 +10,10 @@
 
 namespace sbmpd {
 
+// The most cells a side a heatmap shows; longer comparisons are pooled down to it (the streaming
+// path's min pooling, core/pipeline/streaming.h), so the PNG stays openable for any length.
+constexpr int64_t kHeatmapCells = 1024;
+
 struct HeatmapMarks {
   std::vector<std::pair<int64_t, int64_t>> points;  // (row, col) to mark, e.g. chosen cuts
 };

@@ -28,25 +28,38 @@ std::vector<double> TemporalFilterWeights(int m) {
   return w;
 }
 
-MatrixRM TemporalFilter(const MatrixRM& S, int m) {
-  if (m == 0) return S;
-  const std::vector<double> w = TemporalFilterWeights(m);
-  const int64_t rows = S.rows(), cols = S.cols();
-  MatrixRM out(rows, cols);
-  ParallelFor(0, rows, [&](int64_t i) {
-    for (int64_t j = 0; j < cols; ++j) {
+void TemporalFilterRegion(const FilterWindow& s, int64_t rows, int64_t cols, int m, const std::vector<double>& w,
+                          int64_t r0, int64_t r1, int64_t c0, int64_t c1, double* out, int64_t out_stride) {
+  for (int64_t i = r0; i < r1; ++i) {
+    double* o = out + (i - r0) * out_stride - c0;
+    if (m == 0) {
+      for (int64_t j = c0; j < c1; ++j) o[j] = s.at(i, j);
+      continue;
+    }
+    for (int64_t j = c0; j < c1; ++j) {
       double sum = 0, wsum = 0;
       for (int k = -m; k < m; ++k) {
         const int64_t a = i + k, b = j + k;
         if (a < 0 || b < 0 || a >= rows || b >= cols) continue;
-        const double v = S(a, b);
+        const double v = s.at(a, b);
         if (std::isnan(v)) continue;
         const double wk = w[static_cast<size_t>(k + m)];
         sum += wk * v;
         wsum += wk;
       }
-      out(i, j) = wsum > 0 ? sum / wsum : std::nan("");
+      o[j] = wsum > 0 ? sum / wsum : std::nan("");
     }
+  }
+}
+
+MatrixRM TemporalFilter(const MatrixRM& S, int m) {
+  if (m == 0) return S;
+  const std::vector<double> w = TemporalFilterWeights(m);
+  const int64_t rows = S.rows(), cols = S.cols();
+  MatrixRM out(rows, cols);
+  const FilterWindow window{S.data(), 0, 0, cols};
+  ParallelFor(0, rows, [&](int64_t i) {
+    TemporalFilterRegion(window, rows, cols, m, w, i, i + 1, 0, cols, out.data() + i * cols, cols);
   }, 8);
   return out;
 }

@@ -20,6 +20,21 @@ std::vector<double> TemporalFilterWeights(int m);
 
 MatrixRM TemporalFilter(const MatrixRM& S, int m);
 
+// A window onto S of one block: S(a, b) = data[(a - row0) * stride + (b - col0)].
+struct FilterWindow {
+  const double* data;
+  int64_t row0, col0, stride;
+  double at(int64_t a, int64_t b) const { return data[(a - row0) * stride + (b - col0)]; }
+};
+
+// S'(i, j) for (i, j) in [r0, r1) x [c0, c1) of a block of `rows` x `cols`, written to
+// out[(i - r0) * out_stride + (j - c0)], from S on a window that holds every tap (i + k, j + k),
+// k in [-m, m), inside the block; w = TemporalFilterWeights(m). The one implementation of the
+// filter: TemporalFilter runs it row by row and the streaming path (core/pipeline/streaming.h)
+// tile by tile, so both give the same values to the last bit.
+void TemporalFilterRegion(const FilterWindow& s, int64_t rows, int64_t cols, int m, const std::vector<double>& w,
+                          int64_t r0, int64_t r1, int64_t c0, int64_t c1, double* out, int64_t out_stride);
+
 // The temporal filter applied to each block [row clip a] x [column clip b] separately, so the
 // window never crosses from one clip into the next (a clip set's concatenated matrix: the
 // detector's S' and the ground truth alike). `row_frames` / `col_frames` are the clips' frame

@@ -1,0 +1,651 @@
+#include "core/pipeline/streaming.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <unordered_set>
+
+#include "core/io/error.h"
+#include "core/io/parallel.h"
+#include "core/io/progress.h"
+#include "core/pipeline/options.h"
+#include "core/similarity/distance_matrix.h"
+#include "core/similarity/temporal_filter.h"
+
+namespace sbmpd {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// The plateau tolerance of FindBlockMinima: 1e-9 of the block's maximum.
+constexpr double kPlateauRelative = 1e-9;
+// Candidates whose cost against the running maximum is below this many times the threshold are
+// kept; the others are dropped, and their tile recomputed at the end should the final maximum
+// make one of them pass (docs/streaming.md).
+constexpr double kKeepFactor = 1.25;
+
+// One block [row clip p] x [column clip q] of the comparison.
+struct Block {
+  int p = 0, q = 0;
+  int64_t row0 = 0, col0 = 0, rows = 0, cols = 0;  // offsets in the whole matrix, size
+  bool same_clip = false;  // a clip against itself: the band |i - j| <= 2m is no cut
+  int mirror = -1;         // a self-comparison's block (q, p) filled from this one's transpose
+};
+
+struct TileJob {
+  int block = 0;
+  int64_t r0 = 0, r1 = 0, c0 = 0, c1 = 0;  // the interior, block coordinates
+  bool mirror_in_block = false;            // same-clip block above the diagonal: (j, i) from (i, j)
+};
+
+enum Kind : uint8_t { kLone = 0, kAmbiguous = 1, kPlateau = 2 };
+
+struct Candidate {
+  int32_t block;
+  int32_t i, j;  // block coordinates
+  uint8_t kind;
+  double v;      // S'
+  double wmin;   // smallest finite S' of the neighbourhood (kAmbiguous)
+};
+
+struct TileResult {
+  std::vector<Candidate> kept;
+  double dropped_min = kInf;  // smallest S' of a candidate dropped by the running maximum
+};
+
+struct Scratch {
+  std::vector<double> s, e, h, t, row;
+};
+
+class Streamer {
+ public:
+  Streamer(const std::vector<Pose>& a, const std::vector<Pose>* b, const std::vector<int64_t>& a_clips,
+           const StudyConfig& config, const StreamingOptions& options)
+      : a_(a), columns_(b ? *b : a), self_(b == nullptr), config_(config), options_(options),
+        cut_options_(ToCutSearchOptions(config)), kernel_(a, columns_, cut_options_.distance),
+        m_(config.similarity.window_m), M_(std::max(1, m_)), w_(TemporalFilterWeights(m_)) {
+    if (!a_clips.empty() && b) throw Error("a clip layout describes the rows' clips only: compare A with itself");
+    result_.same_sequence = self_;
+    result_.rows = static_cast<int64_t>(a.size());
+    result_.cols = static_cast<int64_t>(columns_.size());
+    result_.row_clips = a_clips.empty() ? std::vector<int64_t>{result_.rows} : a_clips;
+    result_.col_clips = b ? std::vector<int64_t>{result_.cols} : result_.row_clips;
+    int64_t total = 0;
+    for (int64_t f : result_.row_clips) total += f;
+    if (total != result_.rows)
+      throw Error("clip layout: the clips hold " + std::to_string(total) + " frames but the matrix has " +
+                  std::to_string(result_.rows) + " rows");
+    threads_ = options.threads > 0 ? options.threads : DefaultThreadCount();
+    const int64_t frames = result_.rows + (self_ ? 0 : result_.cols);
+    const int64_t fixed = frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame());
+    if (fixed > options.memory_bytes / 2)
+      throw Error("memory budget", "the " + std::to_string(frames) + " frames alone need " +
+                                       std::to_string(fixed >> 10) + " KiB, more than half of the budget of " +
+                                       std::to_string(options.memory_bytes >> 10) + " KiB: raise --memory");
+    tile_ = options.tile > 0 ? options.tile : StreamingTileSide(options.memory_bytes, threads_, m_);
+    max_candidates_ = std::max<int64_t>(1 << 16, options.memory_bytes / 4 / static_cast<int64_t>(sizeof(Candidate)));
+    tau_ = kPlateauRelative * UpperBoundOfS();
+    MakeBlocks();
+  }
+
+  StreamingResult Run() {
+    result_.stats.tile_side = tile_;
+    if (options_.heatmap_side > 0 && result_.rows > 0 && result_.cols > 0) {
+      const int64_t longest = std::max(result_.rows, result_.cols);
+      pool_ = (longest + options_.heatmap_side - 1) / options_.heatmap_side;
+      pooled_.assign(static_cast<size_t>(PoolRows() * PoolCols()), kInf);
+    }
+    // Tiles in a strided order, so that the running maximum nears the final one early and few
+    // candidates are dropped against a low one (the result does not depend on the order).
+    std::vector<TileJob> jobs = MakeJobs();
+    const int64_t n = static_cast<int64_t>(jobs.size());
+    std::vector<int64_t> order(static_cast<size_t>(n));
+    int64_t stride = 1;
+    if (n > 2) {
+      stride = static_cast<int64_t>(std::sqrt(static_cast<double>(n))) | 1;
+      while (std::gcd(stride, n) != 1) stride += 2;
+    }
+    for (int64_t k = 0; k < n; ++k) order[static_cast<size_t>(k)] = (k * stride) % n;
+    int64_t cells = 0;
+    for (const TileJob& j : jobs) cells += (j.r1 - j.r0) * (j.c1 - j.c0);
+    Progress progress(options_.progress_label, cells, "pairs", options_.progress);
+    std::vector<TileResult> results(static_cast<size_t>(n));
+    ParallelFor(0, n, [&](int64_t k) {
+      CheckCancel();
+      const int64_t t = order[static_cast<size_t>(k)];
+      thread_local Scratch scratch;
+      results[static_cast<size_t>(t)] = RunTile(jobs[static_cast<size_t>(t)], scratch, /*first_pass=*/true);
+      const TileJob& j = jobs[static_cast<size_t>(t)];
+      progress.Add((j.r1 - j.r0) * (j.c1 - j.c0));
+    }, 1, threads_);
+    progress.Finish();
+    result_.stats.tiles = n;
+    double max_all = 0;
+    for (double v : block_max_) max_all = std::max(max_all, v);
+    result_.max_filtered_m = max_all;
+    // Tiles that dropped a candidate the final maximum lets pass are computed again, keeping all.
+    std::vector<int64_t> again;
+    for (int64_t t = 0; t < n; ++t) {
+      const double d = results[static_cast<size_t>(t)].dropped_min;
+      if (d < kInf && (max_all > 0 ? d / max_all : 0.0) < cut_options_.threshold) again.push_back(t);
+    }
+    ParallelFor(0, static_cast<int64_t>(again.size()), [&](int64_t k) {
+      CheckCancel();
+      const int64_t t = again[static_cast<size_t>(k)];
+      thread_local Scratch scratch;
+      kept_total_ -= static_cast<int64_t>(results[static_cast<size_t>(t)].kept.size());
+      results[static_cast<size_t>(t)] = RunTile(jobs[static_cast<size_t>(t)], scratch, /*first_pass=*/false);
+    }, 1, threads_);
+    result_.stats.recomputed_tiles = static_cast<int64_t>(again.size());
+    Resolve(results);
+    if (pool_ > 0) {
+      result_.pool_factor = pool_;
+      result_.pooled.resize(PoolRows(), PoolCols());
+      for (int64_t k = 0; k < result_.pooled.size(); ++k) {
+        const double v = pooled_[static_cast<size_t>(k)];
+        result_.pooled.data()[k] = v < kInf ? v : std::nan("");
+      }
+    }
+    result_.undefined = undefined_.load();
+    return std::move(result_);
+  }
+
+ private:
+  int64_t PoolRows() const { return (result_.rows + pool_ - 1) / pool_; }
+  int64_t PoolCols() const { return (result_.cols + pool_ - 1) / pool_; }
+
+  void CheckCancel() const {
+    if (options_.cancel && options_.cancel->load()) throw Error("interrupted");
+  }
+
+  // An upper bound of every S (and so S') entry, from per-frame extents (docs/streaming.md): the
+  // aligned distance of a joint is at most the sum of its distances to the frames' x-y centroids
+  // (any subset's centroid lies within the frame's x-y radius r of its mean, so at most 2r + |z|),
+  // and the raw distance at most the sum of the points' norms.
+  double UpperBoundOfS() const {
+    auto extent = [](const std::vector<Pose>& frames) {
+      double best = 0;
+      for (const Pose& p : frames) {
+        double ox = 0, oy = 0;
+        int n = 0;
+        for (int j = 0; j < kNumJoints; ++j)
+          if (p[j].allFinite()) ox += p[j].x(), oy += p[j].y(), ++n;
+        if (n == 0) continue;
+        ox /= n;
+        oy /= n;
+        double r = 0, z = 0, norm = 0;
+        for (int j = 0; j < kNumJoints; ++j) {
+          if (!p[j].allFinite()) continue;
+          r = std::max(r, std::hypot(p[j].x() - ox, p[j].y() - oy));
+          z = std::max(z, std::abs(p[j].z()));
+          norm = std::max(norm, p[j].norm());
+        }
+        best = std::max(best, std::max(2 * r + z, norm));
+      }
+      return best;
+    };
+    const double ea = extent(a_), eb = self_ ? ea : extent(columns_);
+    return 2.0 * kNumJoints * (ea + eb);  // x2: the float kernel's rounding
+  }
+
+  void MakeBlocks() {
+    const std::vector<int64_t>& rf = result_.row_clips;
+    const std::vector<int64_t>& cf = result_.col_clips;
+    std::vector<int64_t> rs{0}, cs{0};
+    for (int64_t f : rf) rs.push_back(rs.back() + f);
+    for (int64_t f : cf) cs.push_back(cs.back() + f);
+    block_index_.assign(rf.size() * cf.size(), -1);
+    for (size_t p = 0; p < rf.size(); ++p) {
+      for (size_t q = 0; q < cf.size(); ++q) {
+        if (rf[p] == 0 || cf[q] == 0) continue;
+        Block blk;
+        blk.p = static_cast<int>(p);
+        blk.q = static_cast<int>(q);
+        blk.row0 = rs[p];
+        blk.col0 = cs[q];
+        blk.rows = rf[p];
+        blk.cols = cf[q];
+        blk.same_clip = self_ && p == q;
+        block_index_[p * cf.size() + q] = static_cast<int>(blocks_.size());
+        blocks_.push_back(blk);
+      }
+    }
+    if (self_) {
+      for (Block& blk : blocks_)
+        if (blk.p < blk.q) blk.mirror = block_index_[static_cast<size_t>(blk.q) * cf.size() + blk.p];
+    }
+    block_max_.assign(blocks_.size(), 0.0);
+  }
+
+  // The blocks computed: all of A x B; of a self-comparison the blocks p <= q, and of a clip
+  // against itself the tiles on and above the diagonal (the rest are their mirror images).
+  std::vector<TileJob> MakeJobs() const {
+    std::vector<TileJob> jobs;
+    for (size_t k = 0; k < blocks_.size(); ++k) {
+      const Block& blk = blocks_[k];
+      if (self_ && blk.p > blk.q) continue;
+      for (int64_t r0 = 0; r0 < blk.rows; r0 += tile_) {
+        for (int64_t c0 = blk.same_clip ? r0 : 0; c0 < blk.cols; c0 += tile_) {
+          TileJob j;
+          j.block = static_cast<int>(k);
+          j.r0 = r0;
+          j.r1 = std::min(blk.rows, r0 + tile_);
+          j.c0 = c0;
+          j.c1 = std::min(blk.cols, c0 + tile_);
+          j.mirror_in_block = blk.same_clip && c0 != r0;
+          jobs.push_back(j);
+        }
+      }
+    }
+    return jobs;
+  }
+
+  // S(i, j) of the whole matrix as DistanceMatrix gives it: with a self-comparison the entries
+  // below the diagonal are those above it (computed as row j).
+  void FillDistances(const Block& blk, int64_t r0, int64_t r1, int64_t c0, int64_t c1, Scratch& sc,
+                     double* s, int64_t stride) const {
+    for (int64_t a = r0; a < r1; ++a) {
+      const int64_t gi = blk.row0 + a;
+      const int64_t g0 = blk.col0 + c0, g1 = blk.col0 + c1;
+      const int64_t lo = self_ ? std::max(g0, gi) : g0;
+      if (lo < g1) kernel_.Row(gi, lo, g1, s + (a - r0) * stride + (lo - g0));
+    }
+    if (!self_) return;
+    for (int64_t b = c0; b < c1; ++b) {
+      const int64_t gj = blk.col0 + b;
+      const int64_t lo = std::max(gj + 1, blk.row0 + r0), hi = blk.row0 + r1;
+      if (lo >= hi) continue;
+      sc.row.resize(static_cast<size_t>(hi - lo));
+      kernel_.Row(gj, lo, hi, sc.row.data());
+      for (int64_t gi = lo; gi < hi; ++gi)
+        s[(gi - blk.row0 - r0) * stride + (b - c0)] = sc.row[static_cast<size_t>(gi - lo)];
+    }
+  }
+
+  // S' over [r0, r1) x [c0, c1) of a block into sc.e (row-major, width c1 - c0).
+  void FilteredRegion(const Block& blk, int64_t r0, int64_t r1, int64_t c0, int64_t c1, Scratch& sc) const {
+    const int64_t fr0 = std::max<int64_t>(0, r0 - m_), fr1 = std::min(blk.rows, r1 + std::max(0, m_ - 1));
+    const int64_t fc0 = std::max<int64_t>(0, c0 - m_), fc1 = std::min(blk.cols, c1 + std::max(0, m_ - 1));
+    const int64_t fw = fc1 - fc0;
+    sc.s.resize(static_cast<size_t>((fr1 - fr0) * fw));
+    FillDistances(blk, fr0, fr1, fc0, fc1, sc, sc.s.data(), fw);
+    sc.e.resize(static_cast<size_t>((r1 - r0) * (c1 - c0)));
+    TemporalFilterRegion(FilterWindow{sc.s.data(), fr0, fc0, fw}, blk.rows, blk.cols, m_, w_, r0, r1, c0, c1,
+                         sc.e.data(), c1 - c0);
+  }
+
+  void UpdateMax(int block, double v) {
+    std::lock_guard<std::mutex> lock(max_mutex_);
+    block_max_[static_cast<size_t>(block)] = std::max(block_max_[static_cast<size_t>(block)], v);
+    if (blocks_[static_cast<size_t>(block)].mirror >= 0)
+      block_max_[static_cast<size_t>(blocks_[static_cast<size_t>(block)].mirror)] =
+          block_max_[static_cast<size_t>(block)];
+    running_max_ = std::max(running_max_, v);
+  }
+
+  double RunningMax() {
+    std::lock_guard<std::mutex> lock(max_mutex_);
+    return running_max_;
+  }
+
+  TileResult RunTile(const TileJob& job, Scratch& sc, bool first_pass) {
+    const Block& blk = blocks_[static_cast<size_t>(job.block)];
+    const int64_t er0 = std::max<int64_t>(0, job.r0 - M_), er1 = std::min(blk.rows, job.r1 + M_);
+    const int64_t ec0 = std::max<int64_t>(0, job.c0 - M_), ec1 = std::min(blk.cols, job.c1 + M_);
+    const int64_t ew = ec1 - ec0;
+    FilteredRegion(blk, er0, er1, ec0, ec1, sc);
+    const double* e = sc.e.data();
+    auto E = [&](int64_t i, int64_t j) { return e[(i - er0) * ew + (j - ec0)]; };
+    const int64_t iw = job.c1 - job.c0;
+    const bool mirrored = blk.mirror >= 0 || job.mirror_in_block;
+    if (first_pass) {
+      double tile_max = 0;
+      int64_t nan = 0;
+      for (int64_t i = job.r0; i < job.r1; ++i) {
+        for (int64_t j = job.c0; j < job.c1; ++j) {
+          const double v = E(i, j);
+          if (std::isnan(v)) ++nan;
+          else if (std::isfinite(v) && v > tile_max) tile_max = v;
+        }
+      }
+      undefined_ += mirrored ? 2 * nan : nan;
+      UpdateMax(job.block, tile_max);
+      if (options_.sink) {
+        const double* first = e + (job.r0 - er0) * ew + (job.c0 - ec0);
+        options_.sink->Put(blk.row0 + job.r0, blk.col0 + job.c0, job.r1 - job.r0, iw, first, ew);
+        if (mirrored) {
+          const Block& target = blk.mirror >= 0 ? blocks_[static_cast<size_t>(blk.mirror)] : blk;
+          sc.t.resize(static_cast<size_t>((job.r1 - job.r0) * iw));
+          for (int64_t i = job.r0; i < job.r1; ++i)
+            for (int64_t j = job.c0; j < job.c1; ++j)
+              sc.t[static_cast<size_t>((j - job.c0) * (job.r1 - job.r0) + (i - job.r0))] = E(i, j);
+          options_.sink->Put(target.row0 + job.c0, target.col0 + job.r0, iw, job.r1 - job.r0, sc.t.data(),
+                             job.r1 - job.r0);
+        }
+      }
+      if (pool_ > 0) Pool(blk, job, E, mirrored);
+    }
+    // The neighbourhood minimum, separable: over columns into h, then over rows.
+    sc.h.resize(static_cast<size_t>((er1 - er0) * iw));
+    for (int64_t a = er0; a < er1; ++a) {
+      for (int64_t j = job.c0; j < job.c1; ++j) {
+        double cur = kInf;
+        const int64_t b1 = std::min(blk.cols - 1, j + M_);
+        for (int64_t b = std::max<int64_t>(0, j - M_); b <= b1; ++b) {
+          const double x = E(a, b);
+          cur = x < cur ? x : cur;
+        }
+        sc.h[static_cast<size_t>((a - er0) * iw + (j - job.c0))] = cur;
+      }
+    }
+    const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
+    auto eligible = [&](int64_t i, int64_t j, double v) {
+      return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
+    };
+    const double max_joint = cut_options_.max_mean_joint_distance_m;
+    const double running = first_pass ? RunningMax() : 0.0;
+    const double keep_below = kKeepFactor * cut_options_.threshold;
+    TileResult out;
+    auto add = [&](int block, int64_t i, int64_t j, uint8_t kind, double v, double wmin) {
+      out.kept.push_back({block, static_cast<int32_t>(i), static_cast<int32_t>(j), kind, v, wmin});
+    };
+    for (int64_t i = job.r0; i < job.r1; ++i) {
+      const int64_t a0 = std::max<int64_t>(0, i - M_), a1 = std::min(blk.rows - 1, i + M_);
+      for (int64_t j = job.c0; j < job.c1; ++j) {
+        const double v = E(i, j);
+        if (!eligible(i, j, v)) continue;
+        double wmin = kInf;
+        for (int64_t a = a0; a <= a1; ++a) wmin = std::min(wmin, sc.h[static_cast<size_t>((a - er0) * iw + (j - job.c0))]);
+        // Not a window minimum for any plateau tolerance up to tau_ (FindBlockMinima's is at most it).
+        if (wmin < v - tau_) continue;
+        bool near = false;
+        const int64_t b0 = std::max<int64_t>(0, j - M_), b1 = std::min(blk.cols - 1, j + M_);
+        for (int64_t a = a0; a <= a1 && !near; ++a)
+          for (int64_t b = b0; b <= b1 && !near; ++b)
+            near = !(a == i && b == j) && eligible(a, b, E(a, b)) && std::abs(E(a, b) - v) <= tau_;
+        uint8_t kind = near ? kPlateau : (!(wmin < v) ? kLone : kAmbiguous);
+        if (kind != kPlateau) {
+          // A lone cell's cut is itself: its value decides whether it can ever pass.
+          if (!PassesMeanJointDistance(v, max_joint)) continue;
+          if (running > 0 && !(v / running < keep_below)) {
+            out.dropped_min = std::min(out.dropped_min, v);
+            continue;
+          }
+        }
+        add(job.block, i, j, kind, v, wmin);
+        if (blk.mirror >= 0) add(blk.mirror, j, i, kind, v, wmin);
+        else if (job.mirror_in_block) add(job.block, j, i, kind, v, wmin);
+      }
+    }
+    kept_total_ += static_cast<int64_t>(out.kept.size());
+    if (kept_total_.load() > max_candidates_)
+      throw Error("memory budget", "more than " + std::to_string(max_candidates_) +
+                                       " candidate cuts: lower matching.threshold, set matching.max_mean_joint_m "
+                                       "or raise --memory");
+    return out;
+  }
+
+  template <typename At>
+  void Pool(const Block& blk, const TileJob& job, const At& E, bool mirrored) {
+    const int64_t g_r0 = blk.row0 + job.r0, g_r1 = blk.row0 + job.r1;
+    const int64_t g_c0 = blk.col0 + job.c0, g_c1 = blk.col0 + job.c1;
+    const int64_t br0 = g_r0 / pool_, br1 = (g_r1 - 1) / pool_ + 1, bc0 = g_c0 / pool_, bc1 = (g_c1 - 1) / pool_ + 1;
+    std::vector<double> local(static_cast<size_t>((br1 - br0) * (bc1 - bc0)), kInf);
+    for (int64_t i = job.r0; i < job.r1; ++i) {
+      for (int64_t j = job.c0; j < job.c1; ++j) {
+        const double v = E(i, j);
+        if (!std::isfinite(v)) continue;
+        double& slot = local[static_cast<size_t>(((blk.row0 + i) / pool_ - br0) * (bc1 - bc0) + (blk.col0 + j) / pool_ - bc0)];
+        slot = std::min(slot, v);
+      }
+    }
+    const Block& target = blk.mirror >= 0 ? blocks_[static_cast<size_t>(blk.mirror)] : blk;
+    std::lock_guard<std::mutex> lock(pool_mutex_);
+    const int64_t pc = PoolCols();
+    for (int64_t r = br0; r < br1; ++r) {
+      for (int64_t c = bc0; c < bc1; ++c) {
+        const double v = local[static_cast<size_t>((r - br0) * (bc1 - bc0) + c - bc0)];
+        if (!(v < kInf)) continue;
+        double& slot = pooled_[static_cast<size_t>(r * pc + c)];
+        slot = std::min(slot, v);
+      }
+    }
+    if (!mirrored) return;
+    // The mirror image: entry (i, j) of this block is entry (j, i) of the target block.
+    const int64_t t_r0 = target.row0 + job.c0, t_r1 = target.row0 + job.c1;
+    const int64_t t_c0 = target.col0 + job.r0, t_c1 = target.col0 + job.r1;
+    const int64_t tr0 = t_r0 / pool_, tr1 = (t_r1 - 1) / pool_ + 1, tc0 = t_c0 / pool_, tc1 = (t_c1 - 1) / pool_ + 1;
+    std::vector<double> mirror_local(static_cast<size_t>((tr1 - tr0) * (tc1 - tc0)), kInf);
+    for (int64_t i = job.r0; i < job.r1; ++i) {
+      for (int64_t j = job.c0; j < job.c1; ++j) {
+        const double v = E(i, j);
+        if (!std::isfinite(v)) continue;
+        double& slot = mirror_local[static_cast<size_t>(((target.row0 + j) / pool_ - tr0) * (tc1 - tc0) +
+                                                        (target.col0 + i) / pool_ - tc0)];
+        slot = std::min(slot, v);
+      }
+    }
+    for (int64_t r = tr0; r < tr1; ++r) {
+      for (int64_t c = tc0; c < tc1; ++c) {
+        const double v = mirror_local[static_cast<size_t>((r - tr0) * (tc1 - tc0) + c - tc0)];
+        if (!(v < kInf)) continue;
+        double& slot = pooled_[static_cast<size_t>(r * pc + c)];
+        slot = std::min(slot, v);
+      }
+    }
+  }
+
+  // The candidates of every tile become the raw cuts FindCutsInBlocks would collect, now that
+  // every block's maximum (and so its plateau tolerance) is known.
+  void Resolve(std::vector<TileResult>& results) {
+    std::vector<ClipCut> raw;
+    std::vector<std::vector<std::pair<int32_t, int32_t>>> seeds(blocks_.size());
+    int64_t kept = 0;
+    for (TileResult& r : results) {
+      kept += static_cast<int64_t>(r.kept.size());
+      for (const Candidate& c : r.kept) {
+        const Block& blk = blocks_[static_cast<size_t>(c.block)];
+        const double tol = kPlateauRelative * block_max_[static_cast<size_t>(c.block)];
+        if (c.kind == kPlateau) {
+          seeds[static_cast<size_t>(c.block)].push_back({c.i, c.j});
+          continue;
+        }
+        if (c.kind == kAmbiguous) {
+          ++result_.stats.ambiguous;
+          if (c.wmin < c.v - tol) continue;
+        }
+        raw.push_back(MakeCut(blk, c.i, c.j, c.v));
+      }
+      r.kept.clear();
+      r.kept.shrink_to_fit();
+    }
+    result_.stats.candidates_kept = kept;
+    for (size_t k = 0; k < blocks_.size(); ++k) {
+      std::vector<std::pair<int32_t, int32_t>>& s = seeds[k];
+      if (s.empty()) continue;
+      std::sort(s.begin(), s.end());
+      result_.stats.plateau_seeds += static_cast<int64_t>(s.size());
+      ResolvePlateaus(static_cast<int>(k), s, raw);
+    }
+    result_.found = NormalizeCuts(raw, result_.max_filtered_m, cut_options_);
+  }
+
+  static ClipCut MakeCut(const Block& blk, int64_t i, int64_t j, double v) {
+    ClipCut c;
+    c.from_clip = blk.p;
+    c.from_frame = i;
+    c.to_clip = blk.q;
+    c.to_frame = j;
+    c.distance_m = v;
+    return c;
+  }
+
+  // LocalMinima's flat-basin search (match_points.cc) for the seeds of one block, on regions of
+  // S' computed around each seed and grown until the basin lies inside.
+  void ResolvePlateaus(int block, const std::vector<std::pair<int32_t, int32_t>>& seeds, std::vector<ClipCut>& raw) {
+    const Block& blk = blocks_[static_cast<size_t>(block)];
+    const double tol = kPlateauRelative * block_max_[static_cast<size_t>(block)];
+    const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
+    const int64_t cols = blk.cols;
+    std::unordered_set<int64_t> visited;
+    Scratch sc;
+    for (const auto& [si, sj] : seeds) {
+      const int64_t seed = si * cols + sj;
+      if (visited.count(seed)) continue;
+      for (int64_t radius = std::max<int64_t>(32, 4 * M_);; radius *= 2) {
+        const int64_t r0 = std::max<int64_t>(0, si - radius), r1 = std::min(blk.rows, si + radius + 1);
+        const int64_t c0 = std::max<int64_t>(0, sj - radius), c1 = std::min(blk.cols, sj + radius + 1);
+        const int64_t region = (r1 - r0) * (c1 - c0) * static_cast<int64_t>(3 * sizeof(double));
+        if (region > options_.memory_bytes / 4)
+          throw Error("memory budget", "a flat basin of S' around (" + std::to_string(si) + ", " +
+                                           std::to_string(sj) + ") is larger than the budget allows: raise --memory");
+        FilteredRegion(blk, r0, r1, c0, c1, sc);
+        const int64_t w = c1 - c0;
+        auto S = [&](int64_t i, int64_t j) { return sc.e[static_cast<size_t>((i - r0) * w + (j - c0))]; };
+        // Cells whose neighbourhood lies in the region (or ends at the block's edge).
+        auto inside = [&](int64_t i, int64_t j) {
+          return (r0 == 0 || i - M_ >= r0) && (r1 == blk.rows || i + M_ < r1) && (c0 == 0 || j - M_ >= c0) &&
+                 (c1 == blk.cols || j + M_ < c1);
+        };
+        auto eligible = [&](int64_t i, int64_t j) {
+          const double v = S(i, j);
+          return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
+        };
+        auto window_min = [&](int64_t i, int64_t j) {
+          double wmin = kInf;
+          for (int64_t a = std::max<int64_t>(0, i - M_); a <= std::min(blk.rows - 1, i + M_); ++a)
+            for (int64_t b = std::max<int64_t>(0, j - M_); b <= std::min(blk.cols - 1, j + M_); ++b)
+              wmin = S(a, b) < wmin ? S(a, b) : wmin;
+          return !(wmin < S(i, j) - tol) && eligible(i, j);
+        };
+        if (!inside(si, sj)) continue;
+        if (!window_min(si, sj)) break;  // not a minimum at the block's tolerance: no cut from it
+        std::vector<int64_t> basin, queue{seed};
+        std::unordered_set<int64_t> seen{seed};
+        bool escaped = false;
+        while (!queue.empty() && !escaped) {
+          const int64_t c = queue.back();
+          queue.pop_back();
+          basin.push_back(c);
+          const int64_t i = c / cols, j = c % cols;
+          if (!inside(i, j)) {
+            escaped = true;
+            break;
+          }
+          const double v = S(i, j);
+          for (int64_t a = std::max<int64_t>(0, i - M_); a <= std::min(blk.rows - 1, i + M_); ++a) {
+            for (int64_t b = std::max<int64_t>(0, j - M_); b <= std::min(blk.cols - 1, j + M_); ++b) {
+              const int64_t n = a * cols + b;
+              if (seen.count(n) || visited.count(n) || !eligible(a, b) || !(std::abs(S(a, b) - v) <= tol)) continue;
+              seen.insert(n);
+              queue.push_back(n);
+            }
+          }
+        }
+        if (escaped) continue;  // grow the region
+        for (int64_t c : basin) visited.insert(c);
+        if (basin.size() == 1) {
+          raw.push_back(MakeCut(blk, si, sj, S(si, sj)));
+          break;
+        }
+        bool all_min = true;
+        double ci = 0, cj = 0;
+        for (int64_t c : basin) {
+          all_min = all_min && window_min(c / cols, c % cols);
+          ci += static_cast<double>(c / cols);
+          cj += static_cast<double>(c % cols);
+        }
+        if (!all_min) break;
+        std::sort(basin.begin(), basin.end());
+        ci /= static_cast<double>(basin.size());
+        cj /= static_cast<double>(basin.size());
+        int64_t best = basin.front();
+        double best_d = kInf;
+        for (int64_t c : basin) {
+          const double d = std::hypot(static_cast<double>(c / cols) - ci, static_cast<double>(c % cols) - cj);
+          if (d < best_d - 1e-12) {
+            best_d = d;
+            best = c;
+          }
+        }
+        raw.push_back(MakeCut(blk, best / cols, best % cols, S(best / cols, best % cols)));
+        break;
+      }
+    }
+  }
+
+  const std::vector<Pose>& a_;
+  const std::vector<Pose>& columns_;
+  const bool self_;
+  const StudyConfig& config_;
+  const StreamingOptions& options_;
+  const CutSearchOptions cut_options_;
+  const DistanceKernel kernel_;
+  const int m_, M_;
+  const std::vector<double> w_;
+  int threads_ = 1;
+  int64_t tile_ = 256;
+  int64_t max_candidates_ = 0;
+  double tau_ = 0;
+  std::vector<Block> blocks_;
+  std::vector<int> block_index_;
+  std::vector<double> block_max_;
+  double running_max_ = 0;
+  std::mutex max_mutex_, pool_mutex_;
+  std::atomic<int64_t> undefined_{0}, kept_total_{0};
+  int64_t pool_ = 0;
+  std::vector<double> pooled_;
+  StreamingResult result_;
+};
+
+}  // namespace
+
+int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m) {
+  // Per thread: S with the filter's halo, S' with the neighbourhood's, the column minima and a
+  // transposed copy, ~4 (T + halo)^2 doubles; a quarter of the budget goes to tiles.
+  const int64_t halo = 2 * std::max(1, window_m) + 2 * window_m;
+  const double per_thread = static_cast<double>(memory_bytes) / 4 / std::max(1, threads);
+  int64_t side = static_cast<int64_t>(std::sqrt(per_thread / (4 * sizeof(double)))) - halo;
+  side = std::clamp<int64_t>(side, 16, 512);
+  return side >= 64 ? side / 32 * 32 : side;
+}
+
+StreamingResult StreamCompare(const std::vector<Pose>& a, const std::vector<Pose>* b,
+                              const std::vector<int64_t>& a_clips, const StudyConfig& config,
+                              const StreamingOptions& options) {
+  Streamer s(a, b, a_clips, config, options);
+  return s.Run();
+}
+
+int64_t ParseMemorySize(const std::string& text, const std::string& what) {
+  const auto bad = [&] {
+    return Error(what, "'" + text + "' is not a memory size (e.g. 2G, 512M, or bytes)");
+  };
+  if (text.empty()) throw bad();
+  size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    throw bad();
+  }
+  std::string unit = text.substr(used);
+  for (char& ch : unit) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  if (unit.size() >= 2 && unit.substr(unit.size() - 2) == "IB") unit.resize(unit.size() - 2);
+  else if (!unit.empty() && unit.back() == 'B') unit.pop_back();
+  double scale = 1;
+  if (unit == "K") scale = 1024.0;
+  else if (unit == "M") scale = 1024.0 * 1024;
+  else if (unit == "G") scale = 1024.0 * 1024 * 1024;
+  else if (unit == "T") scale = 1024.0 * 1024 * 1024 * 1024;
+  else if (!unit.empty()) throw bad();
+  const double bytes = value * scale;
+  if (!std::isfinite(bytes) || bytes < (1 << 20) || bytes > 9e18)
+    throw Error(what, "'" + text + "' must be between 1M and 8E bytes");
+  return static_cast<int64_t>(bytes);
+}
+
+}  // namespace sbmpd

@@ -1,0 +1,82 @@
+// The streaming comparison (docs/streaming.md): the cuts of CompareSkeletons + FindCuts, the same
+// to the last bit, without ever holding an n x n matrix. S is computed tile by tile (with the halo
+// the temporal filter and the (2m+1)^2 local-minimum neighbourhood need), filtered and searched for
+// local minima in the same pass; only the candidate cuts, the running maximum and O(frames) state
+// are kept, so peak memory is bounded by a budget and independent of the length. `sbmpd
+// matchpoints` and `sbmpd similarity` run it.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config/study_config.h"
+#include "core/io/npy.h"
+#include "core/matching/match_points.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+// The default memory budget of the streaming path (the CLI's --memory): 2 GiB.
+constexpr int64_t kDefaultStreamingMemoryBytes = int64_t{2} << 30;
+
+// Receives the filtered matrix S' (metres) in tiles, every entry exactly once, from several
+// threads at once: rows [row0, row0 + rows) x columns [col0, col0 + cols) of the whole matrix,
+// values[r * stride + c].
+class FilteredTileSink {
+ public:
+  virtual ~FilteredTileSink() = default;
+  virtual void Put(int64_t row0, int64_t col0, int64_t rows, int64_t cols, const double* values, int64_t stride) = 0;
+};
+
+struct StreamingOptions {
+  int64_t memory_bytes = kDefaultStreamingMemoryBytes;  // the budget the tile side is chosen from
+  int64_t tile = 0;         // > 0: the tile side in frames (tests force small tiles); 0: from the budget
+  int threads = 0;          // 0 = DefaultThreadCount()
+  bool progress = false;    // progress lines (pairs done / total, rate, ETA) on stderr
+  std::string progress_label = "compare";
+  const std::atomic<bool>* cancel = nullptr;  // when it turns true: throws sbmpd::Error("interrupted")
+  FilteredTileSink* sink = nullptr;           // receives S' (the full matrix only on request)
+  int64_t heatmap_side = 0;  // > 0: min-pool S' to at most this many cells a side (StreamingResult::pooled)
+};
+
+struct StreamingStats {
+  int64_t tile_side = 0;
+  int64_t tiles = 0;             // tiles computed in the pass (a self-comparison: the upper triangle)
+  int64_t recomputed_tiles = 0;  // tiles computed again once the maximum was known (docs/streaming.md)
+  int64_t plateau_seeds = 0;     // candidates resolved at the end by the flat-basin search
+  int64_t ambiguous = 0;         // lone candidates whose test depended on the plateau tolerance
+  int64_t candidates_kept = 0;   // candidate cuts held at the end of the pass
+  int64_t pairs_computed = 0;    // distance entries computed (tiles with their halos)
+};
+
+struct StreamingResult {
+  CutSearchResult found;               // exactly FindCuts(CompareSkeletons(...))
+  std::vector<int64_t> row_clips, col_clips;
+  bool same_sequence = false;
+  int64_t rows = 0, cols = 0;
+  double max_filtered_m = 0;           // max of S' (Comparison::max_filtered_m)
+  int64_t undefined = 0;               // NaN entries of S' (Comparison::undefined)
+  // With heatmap_side: pooled(r, c) = min of the finite S' over rows [r f, (r+1) f) x columns
+  // [c f, (c+1) f), f = pool_factor (NaN when none is finite).
+  MatrixRM pooled;
+  int64_t pool_factor = 1;
+  StreamingStats stats;
+};
+
+// CompareSkeletons(a, b, a_clips, config) followed by FindCuts, streamed (same arguments, same
+// errors). Throws sbmpd::Error when the frames alone do not fit the memory budget, when the
+// candidate cuts outgrow it (say which settings bound them), or when cancelled.
+StreamingResult StreamCompare(const std::vector<Pose>& a, const std::vector<Pose>* b,
+                              const std::vector<int64_t>& a_clips, const StudyConfig& config,
+                              const StreamingOptions& options = {});
+
+// The tile side the streaming path uses for a budget, a thread count and the window m.
+int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m);
+
+// "2G", "512M", "64k", "1.5G" or a plain number of bytes (K/M/G/T binary, optional trailing
+// "B" or "iB"); throws sbmpd::Error naming `what` otherwise.
+int64_t ParseMemorySize(const std::string& text, const std::string& what = "--memory");
+
+}  // namespace sbmpd

@@ -1,0 +1,213 @@
+#include "core/pipeline/streaming.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <random>
+
+#include "core/io/error.h"
+#include "core/pipeline/compare.h"
+#include "core/synthetic/synthetic.h"
+
+namespace sbmpd {
+namespace {
+
+// A walking skeleton with openpose-like jitter, a few missing joints and whole missing frames, and
+// stretches held perfectly still (exact ties in S: flat basins for the plateau search).
+std::vector<Pose> Clip(int frames, uint32_t seed, double yaw, bool holes, int still_every = 0) {
+  std::vector<Pose> poses = MakeWalkingSkeleton(frames, frames / 10, yaw);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  std::uniform_int_distribution<int> joint(0, kNumJoints - 1);
+  for (Pose& p : poses)
+    for (auto& v : p) v += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  if (still_every > 0) {
+    for (int f = 0; f + 6 < frames; f += still_every)
+      for (int k = 1; k < 6; ++k) poses[static_cast<size_t>(f + k)] = poses[static_cast<size_t>(f)];
+  }
+  if (holes) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int f = 3; f < frames; f += 17) poses[static_cast<size_t>(f)][static_cast<size_t>(joint(rng))].setConstant(nan);
+    for (int f = 11; f < frames; f += 53) poses[static_cast<size_t>(f)] = MissingPose();
+  }
+  return poses;
+}
+
+StudyConfig Config(int m, const std::string& weights, double threshold, double max_joint) {
+  StudyConfig c = DefaultStudyConfig();
+  c.similarity.window_m = m;
+  c.similarity.joint_weights = weights;
+  c.matching.threshold = threshold;
+  c.matching.max_mean_joint_m = max_joint;
+  return c;
+}
+
+// Collects the streamed S' into a dense matrix, checking every entry arrives exactly once.
+class Collect : public FilteredTileSink {
+ public:
+  Collect(int64_t rows, int64_t cols) : m(MatrixRM::Constant(rows, cols, -1.0)), count(rows, cols) { count.setZero(); }
+  void Put(int64_t r0, int64_t c0, int64_t rows, int64_t cols, const double* v, int64_t stride) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (int64_t i = 0; i < rows; ++i)
+      for (int64_t j = 0; j < cols; ++j) {
+        m(r0 + i, c0 + j) = v[i * stride + j];
+        count(r0 + i, c0 + j) += 1;
+      }
+  }
+  MatrixRM m;
+  Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> count;
+  std::mutex mutex;
+};
+
+void ExpectSameMatrix(const MatrixRM& got, const MatrixRM& want) {
+  ASSERT_EQ(got.rows(), want.rows());
+  ASSERT_EQ(got.cols(), want.cols());
+  int64_t differ = 0;
+  for (int64_t k = 0; k < got.size(); ++k) {
+    const double g = got.data()[k], w = want.data()[k];
+    if (!(g == w || (std::isnan(g) && std::isnan(w)))) ++differ;
+  }
+  EXPECT_EQ(differ, 0) << "entries differ";
+}
+
+// The streamed cuts equal the dense path's exactly (frames, clips, S' and cost to the last bit).
+void ExpectSameAsDense(const std::vector<Pose>& a, const std::vector<Pose>* b, const std::vector<int64_t>& clips,
+                       const StudyConfig& config, int64_t tile, bool check_matrix = true) {
+  const Comparison dense = CompareSkeletons(a, b, clips, config);
+  const CutSearchResult want = FindCuts(dense, config);
+  StreamingOptions o;
+  o.tile = tile;
+  Collect sink(dense.filtered.rows(), dense.filtered.cols());
+  if (check_matrix) o.sink = &sink;
+  o.heatmap_side = check_matrix ? 7 : 0;
+  const StreamingResult got = StreamCompare(a, b, clips, config, o);
+  EXPECT_EQ(got.max_filtered_m, dense.max_filtered_m);
+  EXPECT_EQ(got.undefined, dense.undefined);
+  EXPECT_EQ(got.found.max_filtered_distance_m, want.max_filtered_distance_m);
+  ASSERT_EQ(got.found.cuts.size(), want.cuts.size()) << "tile " << tile;
+  for (size_t k = 0; k < want.cuts.size(); ++k) {
+    ASSERT_EQ(got.found.cuts[k], want.cuts[k]) << "cut " << k << ": got " << got.found.cuts[k].from_frame << " -> "
+                                               << got.found.cuts[k].to_frame << ", want " << want.cuts[k].from_frame
+                                               << " -> " << want.cuts[k].to_frame;
+  }
+  if (!check_matrix) return;
+  ExpectSameMatrix(sink.m, dense.filtered);
+  EXPECT_EQ(sink.count.minCoeff(), 1);
+  EXPECT_EQ(sink.count.maxCoeff(), 1);
+  // The pooled heatmap: the min of each f x f cell of S'.
+  const int64_t f = got.pool_factor;
+  ASSERT_GE(f, 1);
+  MatrixRM pooled = MatrixRM::Constant(got.pooled.rows(), got.pooled.cols(), std::nan(""));
+  for (int64_t i = 0; i < dense.filtered.rows(); ++i)
+    for (int64_t j = 0; j < dense.filtered.cols(); ++j) {
+      const double v = dense.filtered(i, j);
+      double& p = pooled(i / f, j / f);
+      if (std::isfinite(v) && !(p <= v)) p = v;
+    }
+  ExpectSameMatrix(got.pooled, pooled);
+}
+
+TEST(Streaming, SelfComparisonMatchesDenseForEveryWindowAndTile) {
+  const auto a = Clip(260, 1, 0.0, false);
+  for (int m : {0, 2, 5})
+    for (int64_t tile : {16, 37, 64, 512}) ExpectSameAsDense(a, nullptr, {}, Config(m, "uniform", 0.3, 0.05), tile);
+}
+
+TEST(Streaming, LooseThresholdKeepsEveryMinimumAndStillMatches) {
+  // threshold 1 and no absolute criterion: every local minimum is a cut (the most candidates).
+  const auto a = Clip(230, 2, 0.3, true);
+  for (int m : {0, 2, 5})
+    for (int64_t tile : {16, 41}) ExpectSameAsDense(a, nullptr, {}, Config(m, "uniform", 1.0, 0.0), tile);
+}
+
+TEST(Streaming, AgainstAnotherClipWithMissingJointsAndBodySurfaceWeights) {
+  const auto a = Clip(210, 3, 0.0, true), b = Clip(170, 4, 1.1, true);
+  for (const char* w : {"uniform", "body-surface"})
+    for (int m : {0, 2, 5})
+      for (int64_t tile : {16, 50, 512}) {
+        ExpectSameAsDense(a, &b, {}, Config(m, w, 0.3, 0.05), tile);
+        ExpectSameAsDense(a, &b, {}, Config(m, w, 0.8, 0.0), tile);
+      }
+}
+
+TEST(Streaming, ClipSetBlocksMatchDense) {
+  const auto a = Clip(300, 5, 0.2, true);
+  const std::vector<int64_t> clips{90, 0, 130, 80};
+  for (const char* w : {"uniform", "body-surface"})
+    for (int m : {0, 2, 5})
+      for (int64_t tile : {16, 45, 512}) {
+        ExpectSameAsDense(a, nullptr, clips, Config(m, w, 0.3, 0.05), tile);
+        ExpectSameAsDense(a, nullptr, clips, Config(m, w, 1.0, 0.0), tile);
+      }
+}
+
+TEST(Streaming, FlatBasinsAcrossTilesMatchDense) {
+  // Frames held still give exactly equal S' over squares: flat basins the plateau search resolves,
+  // many of them cut by tile edges.
+  const auto a = Clip(240, 6, 0.0, false, 23);
+  const auto b = Clip(200, 7, 0.5, false, 19);
+  for (int m : {0, 2, 5}) {
+    for (int64_t tile : {16, 33, 512}) {
+      ExpectSameAsDense(a, nullptr, {}, Config(m, "uniform", 1.0, 0.0), tile);
+      ExpectSameAsDense(a, &b, {}, Config(m, "uniform", 1.0, 0.0), tile);
+      ExpectSameAsDense(a, nullptr, {100, 140}, Config(m, "body-surface", 1.0, 0.0), tile);
+    }
+  }
+  StreamingOptions o;
+  o.tile = 16;
+  const StreamingResult r = StreamCompare(a, nullptr, {}, Config(2, "uniform", 1.0, 0.0), o);
+  EXPECT_GT(r.stats.plateau_seeds, 0);  // the case does exercise the basin search
+}
+
+TEST(Streaming, FiveThousandFramesMatchDense) {
+  const auto a = Clip(5000, 8, 0.0, true);
+  ExpectSameAsDense(a, nullptr, {}, Config(2, "uniform", 0.3, 0.05), 0, /*check_matrix=*/false);
+}
+
+TEST(Streaming, EmptyAndTinyInputs) {
+  const std::vector<Pose> none;
+  const auto one = Clip(1, 9, 0.0, false), few = Clip(7, 9, 0.0, false);
+  for (int m : {0, 2}) {
+    ExpectSameAsDense(few, nullptr, {}, Config(m, "uniform", 1.0, 0.0), 16);
+    ExpectSameAsDense(one, &few, {}, Config(m, "uniform", 1.0, 0.0), 16);
+    const StreamingResult r = StreamCompare(none, nullptr, {}, Config(m, "uniform", 0.3, 0.05));
+    EXPECT_TRUE(r.found.cuts.empty());
+    EXPECT_EQ(r.max_filtered_m, 0);
+  }
+}
+
+TEST(Streaming, BadLayoutBudgetAndCancelAreErrors) {
+  const auto a = Clip(100, 10, 0.0, false), b = Clip(50, 11, 0.0, false);
+  const StudyConfig c = Config(2, "uniform", 0.3, 0.05);
+  EXPECT_THROW(StreamCompare(a, nullptr, {40, 50}, c), Error);
+  EXPECT_THROW(StreamCompare(a, &b, {50, 50}, c), Error);
+  StreamingOptions tiny;
+  tiny.memory_bytes = 1 << 16;  // the frames alone do not fit
+  EXPECT_THROW(StreamCompare(a, nullptr, {}, c, tiny), Error);
+  std::atomic<bool> cancel{true};
+  StreamingOptions o;
+  o.cancel = &cancel;
+  try {
+    StreamCompare(a, nullptr, {}, c, o);
+    ADD_FAILURE() << "no error when cancelled";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("interrupted"), std::string::npos);
+  }
+}
+
+TEST(Streaming, MemorySizesParse) {
+  EXPECT_EQ(ParseMemorySize("2G"), int64_t{2} << 30);
+  EXPECT_EQ(ParseMemorySize("512M"), int64_t{512} << 20);
+  EXPECT_EQ(ParseMemorySize("1.5GiB"), int64_t{3} << 29);
+  EXPECT_EQ(ParseMemorySize("4194304"), int64_t{4} << 20);
+  for (const char* bad : {"", "G", "2X", "-1G", "nanG", "1k", "inf"}) EXPECT_THROW(ParseMemorySize(bad), Error) << bad;
+  // The tile side follows the budget and stays within its bounds.
+  EXPECT_LE(StreamingTileSide(int64_t{64} << 20, 2, 2), StreamingTileSide(int64_t{2} << 30, 2, 2));
+  EXPECT_GE(StreamingTileSide(int64_t{1} << 20, 16, 5), 16);
+  EXPECT_LE(StreamingTileSide(int64_t{1} << 40, 1, 0), 512);
+}
+
+}  // namespace
+}  // namespace sbmpd
