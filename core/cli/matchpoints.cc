@@ -1,4 +1,5 @@
-// sbmpd matchpoints: candidate cuts between two skeleton sequences (method.md section 7).
+// sbmpd matchpoints: candidate cuts between two skeleton sequences (method.md section 7), by the
+// streaming comparison (core/pipeline/streaming.h): bounded memory, the dense path's cuts exactly.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -7,8 +8,11 @@
 
 #include "core/cli/command.h"
 #include "core/cli/config_args.h"
+#include "core/cli/streaming_args.h"
+#include "core/io/output_set.h"
 #include "core/io/error.h"
 #include "core/pipeline/compare.h"
+#include "core/pipeline/streaming.h"
 #include "core/pipeline/options.h"
 #include "core/similarity/joint_weights.h"
 #include "core/similarity/heatmap.h"
@@ -20,6 +24,7 @@ namespace {
 struct Options {
   explicit Options(CLI::App* sub) : config(sub) {}
   ConfigArgs config;
+  StreamingArgs streaming;
   std::string a, b, heatmap, clips;
   bool json = false;
 };
@@ -38,8 +43,14 @@ int Run(const Options& o) {
   if (!o.clips.empty() && !same_clip) throw Error(o.clips, "--clips describes A's concatenated clips: give A only");
   ClipSet layout;
   if (!o.clips.empty()) layout = ReadClipLayout(o.clips, a.size(), o.a);
-  const Comparison comparison = CompareSkeletons(a.poses, same_clip ? nullptr : &b.poses, ClipFrames(layout), config);
-  const CutSearchResult found = FindCuts(comparison, config);
+  StreamingOptions so = o.streaming.Options("matchpoints", !o.json);
+  so.heatmap_side = o.heatmap.empty() ? 0 : kHeatmapCells;
+  // Staged before the comparison, so a bad output path fails at once and Ctrl-C leaves nothing.
+  OutputSet out({o.a, o.b, o.clips});
+  const std::filesystem::path heatmap = o.heatmap.empty() ? std::filesystem::path() : out.Stage(o.heatmap);
+  const StreamingInterrupt interrupt;
+  const StreamingResult comparison = StreamCompare(a.poses, same_clip ? nullptr : &b.poses, ClipFrames(layout), config, so);
+  const CutSearchResult& found = comparison.found;
   std::vector<int64_t> offset{0};
   for (const int64_t f : comparison.row_clips) offset.push_back(offset.back() + f);
 
@@ -61,13 +72,16 @@ int Run(const Options& o) {
   const double threshold = config.matching.threshold, max_joint = config.matching.max_mean_joint_m;
   if (!o.heatmap.empty()) {
     HeatmapMarks marks;
-    for (const auto& c : cuts) marks.points.emplace_back(c["from"].get<int64_t>(), c["to"].get<int64_t>());
-    WriteHeatmapPng(o.heatmap, comparison.Normalized(), threshold, marks);
+    const int64_t f = comparison.pool_factor;
+    for (const auto& c : cuts) marks.points.emplace_back(c["from"].get<int64_t>() / f, c["to"].get<int64_t>() / f);
+    const double mx = comparison.max_filtered_m;
+    WriteHeatmapPng(heatmap, mx > 0 ? MatrixRM(comparison.pooled / mx) : comparison.pooled, threshold, marks);
   }
+  out.Commit();
   if (o.json) {
     nlohmann::json j = {{"format", "sbmpd-matchpoints"}, {"version", 1}, {"a", o.a},
                         {"b", same_clip ? nlohmann::json() : nlohmann::json(o.b)},
-                        {"rows", comparison.filtered.rows()}, {"cols", comparison.filtered.cols()},
+                        {"rows", comparison.rows}, {"cols", comparison.cols},
                         {"window_m", window}, {"threshold", threshold},
                         {"max_mean_joint_distance_m", max_joint > 0 ? nlohmann::json(max_joint) : nlohmann::json()},
                         {"align", config.similarity.align}, {"same_clip", same_clip},
@@ -75,6 +89,9 @@ int Run(const Options& o) {
                         {"normalization", o.clips.empty() ? "max of S' over the A-B matrix"
                                                           : "max of S' over all clip blocks"},
                         {"max_filtered_distance_m", found.max_filtered_distance_m}, {"cuts", cuts},
+                        {"streaming", {{"memory_bytes", so.memory_bytes}, {"tile", comparison.stats.tile_side},
+                                       {"tiles", comparison.stats.tiles},
+                                       {"recomputed_tiles", comparison.stats.recomputed_tiles}}},
                         {"config", StudyConfigJson(config)},
                         {"joint_weights", JointWeightsRecord(ToDistanceOptions(config.similarity).weights)}};
     if (!o.clips.empty()) {
@@ -86,8 +103,8 @@ int Run(const Options& o) {
     PrintJson(j);
   } else {
     std::printf("matchpoints: %zu cuts, %lld x %lld frames, window m = %d, threshold %.3g, max S' %.4f m%s\n",
-                cuts.size(), static_cast<long long>(comparison.filtered.rows()),
-                static_cast<long long>(comparison.filtered.cols()), window, threshold,
+                cuts.size(), static_cast<long long>(comparison.rows),
+                static_cast<long long>(comparison.cols), window, threshold,
                 found.max_filtered_distance_m, same_clip ? " (same clip: |i - j| > 2m)" : "");
     for (const auto& c : cuts)
       std::printf("  %6lld -> %6lld  cost %.4f\n", static_cast<long long>(c["from"].get<int64_t>()),
@@ -112,7 +129,10 @@ const CommandRegistrar reg("matchpoints", "Candidate cuts A[i] -> B[j]: true loc
     sub->add_option("--clips", o->clips,
                     "A is several clips concatenated: a clip set JSON giving their names and frame counts in order "
                     "(blocks are filtered and searched separately; the band applies within each clip)");
-    sub->add_option("--heatmap", o->heatmap, "Write a heatmap PNG of the normalised score with the cuts circled");
+    sub->add_option("--heatmap", o->heatmap,
+                    "Write a heatmap PNG of the normalised score with the cuts circled (beyond 1024 frames each "
+                    "pixel is the minimum of the cells it covers)");
+    o->streaming.Bind(sub);
     o->config.BindFlag("--no-align", "similarity.align", false, "Compare raw world coordinates (ablation)");
     o->config.Bind("--joint-weights", "similarity.joint_weights");
     sub->add_flag("--json", o->json, "Print the cuts as JSON (stable; see docs)");
