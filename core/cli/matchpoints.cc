@@ -11,6 +11,7 @@
 #include "core/cli/streaming_args.h"
 #include "core/io/output_set.h"
 #include "core/io/error.h"
+#include "core/io/json_file.h"
 #include "core/pipeline/compare.h"
 #include "core/pipeline/streaming.h"
 #include "core/pipeline/options.h"
@@ -54,8 +55,8 @@ int Run(const Options& o) {
   std::vector<int64_t> offset{0};
   for (const int64_t f : comparison.row_clips) offset.push_back(offset.back() + f);
 
-  nlohmann::json cuts = nlohmann::json::array();
-  for (const ClipCut& c : found.cuts) {
+  // One cut as JSON, made when printed: the cut list may hold millions (no document of them all).
+  auto cut_json = [&](const ClipCut& c) {
     const int64_t from = offset[c.from_clip] + c.from_frame;
     const int64_t to = (same_clip ? offset[c.to_clip] : 0) + c.to_frame;
     nlohmann::json cut = {{"from", from}, {"to", to}, {"cost", c.cost}, {"distance_m", c.distance_m},
@@ -66,14 +67,20 @@ int Run(const Options& o) {
       cut["to_clip"] = layout.clips[c.to_clip].name;
       cut["to_clip_frame"] = c.to_frame;
     }
-    cuts.push_back(cut);
-  }
+    return cut;
+  };
+  auto row = [&](const ClipCut& c, int64_t clip_offset_from, int64_t clip_offset_to) {
+    return std::make_pair(clip_offset_from + c.from_frame, clip_offset_to + c.to_frame);
+  };
   const int window = config.similarity.window_m;
   const double threshold = config.matching.threshold, max_joint = config.matching.max_mean_joint_m;
   if (!o.heatmap.empty()) {
     HeatmapMarks marks;
     const int64_t f = comparison.pool_factor;
-    for (const auto& c : cuts) marks.points.emplace_back(c["from"].get<int64_t>() / f, c["to"].get<int64_t>() / f);
+    for (const ClipCut& c : found.cuts) {
+      const auto [from, to] = row(c, offset[c.from_clip], same_clip ? offset[c.to_clip] : 0);
+      marks.points.emplace_back(from / f, to / f);
+    }
     const double mx = comparison.max_filtered_m;
     WriteHeatmapPng(heatmap, mx > 0 ? MatrixRM(comparison.pooled / mx) : comparison.pooled, threshold, marks);
   }
@@ -88,7 +95,7 @@ int Run(const Options& o) {
                         {"band", same_clip ? nlohmann::json(2 * window) : nlohmann::json()},
                         {"normalization", o.clips.empty() ? "max of S' over the A-B matrix"
                                                           : "max of S' over all clip blocks"},
-                        {"max_filtered_distance_m", found.max_filtered_distance_m}, {"cuts", cuts},
+                        {"max_filtered_distance_m", found.max_filtered_distance_m}, {"cuts", nlohmann::json::array()},
                         {"streaming", {{"memory_bytes", so.memory_bytes}, {"tile", comparison.stats.tile_side},
                                        {"tiles", comparison.stats.tiles},
                                        {"recomputed_tiles", comparison.stats.recomputed_tiles}}},
@@ -100,15 +107,34 @@ int Run(const Options& o) {
         jl.push_back({{"name", layout.clips[c].name}, {"first_row", offset[c]}, {"frames", layout.clips[c].frames}});
       j["clips"] = jl;
     }
-    PrintJson(j);
+    // The document without its cuts, then the cuts streamed into its empty "cuts" array, one a line.
+    const std::string text = DumpJson(j);
+    const std::string marker = "\"cuts\": []";
+    const size_t at = text.find(marker);
+    if (at == std::string::npos) throw Error("matchpoints", "internal: no cuts array in the JSON");
+    std::string buffer = text.substr(0, at) + "\"cuts\": [";
+    for (size_t k = 0; k < found.cuts.size(); ++k) {
+      buffer += k ? ",\n    " : "\n    ";
+      buffer += DumpJson(cut_json(found.cuts[k]), -1);
+      if (buffer.size() > (1 << 20)) {
+        std::fwrite(buffer.data(), 1, buffer.size(), stdout);
+        buffer.clear();
+      }
+    }
+    buffer += found.cuts.empty() ? "]" : "\n  ]";
+    buffer += text.substr(at + marker.size());
+    buffer += "\n";
+    std::fwrite(buffer.data(), 1, buffer.size(), stdout);
+    std::fflush(stdout);
   } else {
     std::printf("matchpoints: %zu cuts, %lld x %lld frames, window m = %d, threshold %.3g, max S' %.4f m%s\n",
-                cuts.size(), static_cast<long long>(comparison.rows),
+                found.cuts.size(), static_cast<long long>(comparison.rows),
                 static_cast<long long>(comparison.cols), window, threshold,
                 found.max_filtered_distance_m, same_clip ? " (same clip: |i - j| > 2m)" : "");
-    for (const auto& c : cuts)
-      std::printf("  %6lld -> %6lld  cost %.4f\n", static_cast<long long>(c["from"].get<int64_t>()),
-                  static_cast<long long>(c["to"].get<int64_t>()), c["cost"].get<double>());
+    for (const ClipCut& c : found.cuts) {
+      const auto [from, to] = row(c, offset[c.from_clip], same_clip ? offset[c.to_clip] : 0);
+      std::printf("  %6lld -> %6lld  cost %.4f\n", static_cast<long long>(from), static_cast<long long>(to), c.cost);
+    }
   }
   return 0;
 }

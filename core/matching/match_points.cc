@@ -162,15 +162,18 @@ ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<
   return out;
 }
 
-CutSearchResult NormalizeCuts(const std::vector<ClipCut>& raw, double max_value, const CutSearchOptions& options) {
+CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options) {
   CutSearchResult result;
   result.max_filtered_distance_m = max_value;
-  result.cuts.reserve(raw.size());
+  // In place: the raw list may hold millions (the streaming path moves its list in).
+  size_t kept = 0;
   for (ClipCut c : raw) {
     c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
     if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
-      result.cuts.push_back(c);
+      raw[kept++] = c;
   }
+  raw.resize(kept);
+  result.cuts = std::move(raw);
   std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
     return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
            std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);

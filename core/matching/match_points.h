@@ -114,7 +114,7 @@ ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<
 // The cut search's last step: each raw cut's cost = distance_m / max_filtered_distance_m (0 when
 // the maximum is 0), kept when cost < threshold and it passes the mean joint distance criterion;
 // sorted by (from_clip, from_frame, to_clip, to_frame).
-CutSearchResult NormalizeCuts(const std::vector<ClipCut>& raw, double max_filtered_distance_m,
+CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_filtered_distance_m,
                               const CutSearchOptions& options);
 
 // The same over one filtered matrix S' (metres) whose rows are the concatenation of clips of

@@ -470,7 +470,7 @@ class Streamer {
       result_.stats.plateau_seeds += static_cast<int64_t>(s.size());
       ResolvePlateaus(static_cast<int>(k), s, raw);
     }
-    result_.found = NormalizeCuts(raw, result_.max_filtered_m, cut_options_);
+    result_.found = NormalizeCuts(std::move(raw), result_.max_filtered_m, cut_options_);
   }
 
   static ClipCut MakeCut(const Block& blk, int64_t i, int64_t j, double v) {

@@ -1,0 +1,8 @@
+# The streaming comparison from the command line (docs/streaming.md): the cuts and matrices equal the
+# dense path's (`import sbmpd`), float32 output, --memory, Ctrl-C leaves nothing behind.
+if(TARGET sbmpd_python)
+  add_test(NAME streaming_cli
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_streaming_cli.py ${SBMPD_EXE} ${CMAKE_CURRENT_BINARY_DIR}/work)
+  set_tests_properties(streaming_cli PROPERTIES TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${SBMPD_SOURCE_DIR}/harness")
+endif()
