@@ -30,6 +30,11 @@ find_package(SQLite3 REQUIRED)
 # Hot float kernels: let sqrt vectorise (no errno) and unroll.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matrix.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
+# The streaming path's per-tile loops (filter, neighbourhood minima): -O3 vectorises them (no
+# reassociation, and no FMA contraction in the AVX clones: every clone and the scalar tails give
+# the same bits, so the values stay those of the dense path, which shares the filter).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline/streaming.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/similarity/temporal_filter.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
 target_include_directories(sbmpd_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(sbmpd_core PRIVATE -Wall -Wextra)
 target_compile_definitions(sbmpd_core PUBLIC SBMPD_VERSION="${PROJECT_VERSION}")

@@ -7,6 +7,7 @@
 #include <limits>
 #include <mutex>
 #include <numeric>
+#include <tuple>
 #include <unordered_set>
 
 #include "core/io/error.h"
@@ -59,6 +60,18 @@ struct TileResult {
 struct Scratch {
   std::vector<double> s, e, h, t, row;
 };
+
+// h[j] = x[j] < h[j] ? x[j] : h[j] (NaN never compares smaller) and w[j] = min(w[j], h[j]), for
+// the neighbourhood minima; clones per instruction set, as the distance kernel.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void MinInto(double* __restrict h, const double* __restrict x, int64_t n) {
+  for (int64_t j = 0; j < n; ++j) h[j] = x[j] < h[j] ? x[j] : h[j];
+}
+
+// Grows a scratch buffer (never shrinks it, so tiles of changing size do not refill it).
+void Grow(std::vector<double>& v, int64_t n) {
+  if (static_cast<int64_t>(v.size()) < n) v.resize(static_cast<size_t>(n));
+}
 
 class Streamer {
  public:
@@ -258,7 +271,7 @@ class Streamer {
       const int64_t gj = blk.col0 + b;
       const int64_t lo = std::max(gj + 1, blk.row0 + r0), hi = blk.row0 + r1;
       if (lo >= hi) continue;
-      sc.row.resize(static_cast<size_t>(hi - lo));
+      Grow(sc.row, hi - lo);
       kernel_.Row(gj, lo, hi, sc.row.data());
       for (int64_t gi = lo; gi < hi; ++gi)
         s[(gi - blk.row0 - r0) * stride + (b - c0)] = sc.row[static_cast<size_t>(gi - lo)];
@@ -270,9 +283,9 @@ class Streamer {
     const int64_t fr0 = std::max<int64_t>(0, r0 - m_), fr1 = std::min(blk.rows, r1 + std::max(0, m_ - 1));
     const int64_t fc0 = std::max<int64_t>(0, c0 - m_), fc1 = std::min(blk.cols, c1 + std::max(0, m_ - 1));
     const int64_t fw = fc1 - fc0;
-    sc.s.resize(static_cast<size_t>((fr1 - fr0) * fw));
+    Grow(sc.s, (fr1 - fr0) * fw);
     FillDistances(blk, fr0, fr1, fc0, fc1, sc, sc.s.data(), fw);
-    sc.e.resize(static_cast<size_t>((r1 - r0) * (c1 - c0)));
+    Grow(sc.e, (r1 - r0) * (c1 - c0));
     TemporalFilterRegion(FilterWindow{sc.s.data(), fr0, fc0, fw}, blk.rows, blk.cols, m_, w_, r0, r1, c0, c1,
                          sc.e.data(), c1 - c0);
   }
@@ -318,7 +331,7 @@ class Streamer {
         options_.sink->Put(blk.row0 + job.r0, blk.col0 + job.c0, job.r1 - job.r0, iw, first, ew);
         if (mirrored) {
           const Block& target = blk.mirror >= 0 ? blocks_[static_cast<size_t>(blk.mirror)] : blk;
-          sc.t.resize(static_cast<size_t>((job.r1 - job.r0) * iw));
+          Grow(sc.t, (job.r1 - job.r0) * iw);
           for (int64_t i = job.r0; i < job.r1; ++i)
             for (int64_t j = job.c0; j < job.c1; ++j)
               sc.t[static_cast<size_t>((j - job.c0) * (job.r1 - job.r0) + (i - job.r0))] = E(i, j);
@@ -328,17 +341,17 @@ class Streamer {
       }
       if (pool_ > 0) Pool(blk, job, E, mirrored);
     }
-    // The neighbourhood minimum, separable: over columns into h, then over rows.
-    sc.h.resize(static_cast<size_t>((er1 - er0) * iw));
+    // The neighbourhood minimum, separable: over columns into h, then over rows into wrow (loops
+    // over the offset outside, so they vectorise; NaN never compares smaller, as in LocalMinima).
+    Grow(sc.h, (er1 - er0) * iw + iw);
+    double* wrow = sc.h.data() + (er1 - er0) * iw;
     for (int64_t a = er0; a < er1; ++a) {
-      for (int64_t j = job.c0; j < job.c1; ++j) {
-        double cur = kInf;
-        const int64_t b1 = std::min(blk.cols - 1, j + M_);
-        for (int64_t b = std::max<int64_t>(0, j - M_); b <= b1; ++b) {
-          const double x = E(a, b);
-          cur = x < cur ? x : cur;
-        }
-        sc.h[static_cast<size_t>((a - er0) * iw + (j - job.c0))] = cur;
+      double* hrow = sc.h.data() + (a - er0) * iw - job.c0;
+      const double* erow = e + (a - er0) * ew - ec0;
+      for (int64_t j = job.c0; j < job.c1; ++j) hrow[j] = kInf;
+      for (int64_t d = -M_; d <= M_; ++d) {
+        const int64_t lo = std::max(job.c0, -d), hi = std::min(job.c1, blk.cols - d);
+        if (lo < hi) MinInto(hrow + lo, erow + lo + d, hi - lo);
       }
     }
     const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
@@ -354,13 +367,16 @@ class Streamer {
     };
     for (int64_t i = job.r0; i < job.r1; ++i) {
       const int64_t a0 = std::max<int64_t>(0, i - M_), a1 = std::min(blk.rows - 1, i + M_);
+      for (int64_t j = 0; j < iw; ++j) wrow[j] = kInf;
+      for (int64_t a = a0; a <= a1; ++a) {
+        MinInto(wrow, sc.h.data() + (a - er0) * iw, iw);  // h is never NaN: std::min's result
+      }
+      const double* vrow = e + (i - er0) * ew - ec0;
       for (int64_t j = job.c0; j < job.c1; ++j) {
-        const double v = E(i, j);
-        if (!eligible(i, j, v)) continue;
-        double wmin = kInf;
-        for (int64_t a = a0; a <= a1; ++a) wmin = std::min(wmin, sc.h[static_cast<size_t>((a - er0) * iw + (j - job.c0))]);
+        const double v = vrow[j];
+        const double wmin = wrow[j - job.c0];
         // Not a window minimum for any plateau tolerance up to tau_ (FindBlockMinima's is at most it).
-        if (wmin < v - tau_) continue;
+        if (wmin < v - tau_ || !eligible(i, j, v)) continue;
         bool near = false;
         const int64_t b0 = std::max<int64_t>(0, j - M_), b1 = std::min(blk.cols - 1, j + M_);
         for (int64_t a = a0; a <= a1 && !near; ++a)
@@ -466,7 +482,6 @@ class Streamer {
     for (size_t k = 0; k < blocks_.size(); ++k) {
       std::vector<std::pair<int32_t, int32_t>>& s = seeds[k];
       if (s.empty()) continue;
-      std::sort(s.begin(), s.end());
       result_.stats.plateau_seeds += static_cast<int64_t>(s.size());
       ResolvePlateaus(static_cast<int>(k), s, raw);
     }
@@ -484,49 +499,66 @@ class Streamer {
   }
 
   // LocalMinima's flat-basin search (match_points.cc) for the seeds of one block, on regions of
-  // S' computed around each seed and grown until the basin lies inside.
-  void ResolvePlateaus(int block, const std::vector<std::pair<int32_t, int32_t>>& seeds, std::vector<ClipCut>& raw) {
+  // S' computed around them: the seed's tile with a margin (shared by the seeds of that tile),
+  // grown around the seed (x2) until the basin lies inside.
+  void ResolvePlateaus(int block, std::vector<std::pair<int32_t, int32_t>>& seeds, std::vector<ClipCut>& raw) {
     const Block& blk = blocks_[static_cast<size_t>(block)];
     const double tol = kPlateauRelative * block_max_[static_cast<size_t>(block)];
     const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
-    const int64_t cols = blk.cols;
+    const int64_t cols = blk.cols, pad = std::max<int64_t>(32, 4 * M_);
+    std::sort(seeds.begin(), seeds.end(), [&](const auto& x, const auto& y) {
+      return std::make_tuple(x.first / tile_, x.second / tile_, x.first, x.second) <
+             std::make_tuple(y.first / tile_, y.second / tile_, y.first, y.second);
+    });
     std::unordered_set<int64_t> visited;
     Scratch sc;
+    int64_t r0 = 0, r1 = 0, c0 = 0, c1 = 0;  // the region held in sc.e (empty at first)
+    auto compute = [&](int64_t a0, int64_t a1, int64_t b0, int64_t b1) {
+      r0 = std::max<int64_t>(0, a0);
+      r1 = std::min(blk.rows, a1);
+      c0 = std::max<int64_t>(0, b0);
+      c1 = std::min(blk.cols, b1);
+      const int64_t bytes = (r1 - r0) * (c1 - c0) * static_cast<int64_t>(3 * sizeof(double));
+      if (bytes > options_.memory_bytes / 4)
+        throw Error("memory budget", "a flat basin of S' is larger than the budget allows: raise --memory");
+      FilteredRegion(blk, r0, r1, c0, c1, sc);
+    };
+    auto S = [&](int64_t i, int64_t j) { return sc.e[static_cast<size_t>((i - r0) * (c1 - c0) + (j - c0))]; };
+    // Cells whose neighbourhood lies in the region (or ends at the block's edge).
+    auto inside = [&](int64_t i, int64_t j) {
+      return i >= r0 && i < r1 && j >= c0 && j < c1 && (r0 == 0 || i - M_ >= r0) && (r1 == blk.rows || i + M_ < r1) &&
+             (c0 == 0 || j - M_ >= c0) && (c1 == blk.cols || j + M_ < c1);
+    };
+    auto eligible = [&](int64_t i, int64_t j) {
+      const double v = S(i, j);
+      return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
+    };
+    auto window_min = [&](int64_t i, int64_t j) {
+      double wmin = kInf;
+      for (int64_t a = std::max<int64_t>(0, i - M_); a <= std::min(blk.rows - 1, i + M_); ++a)
+        for (int64_t b = std::max<int64_t>(0, j - M_); b <= std::min(blk.cols - 1, j + M_); ++b)
+          wmin = S(a, b) < wmin ? S(a, b) : wmin;
+      return !(wmin < S(i, j) - tol) && eligible(i, j);
+    };
+    std::vector<int64_t> basin, queue;
+    std::unordered_set<int64_t> seen;
     for (const auto& [si, sj] : seeds) {
       const int64_t seed = si * cols + sj;
       if (visited.count(seed)) continue;
-      for (int64_t radius = std::max<int64_t>(32, 4 * M_);; radius *= 2) {
-        const int64_t r0 = std::max<int64_t>(0, si - radius), r1 = std::min(blk.rows, si + radius + 1);
-        const int64_t c0 = std::max<int64_t>(0, sj - radius), c1 = std::min(blk.cols, sj + radius + 1);
-        const int64_t region = (r1 - r0) * (c1 - c0) * static_cast<int64_t>(3 * sizeof(double));
-        if (region > options_.memory_bytes / 4)
-          throw Error("memory budget", "a flat basin of S' around (" + std::to_string(si) + ", " +
-                                           std::to_string(sj) + ") is larger than the budget allows: raise --memory");
-        FilteredRegion(blk, r0, r1, c0, c1, sc);
-        const int64_t w = c1 - c0;
-        auto S = [&](int64_t i, int64_t j) { return sc.e[static_cast<size_t>((i - r0) * w + (j - c0))]; };
-        // Cells whose neighbourhood lies in the region (or ends at the block's edge).
-        auto inside = [&](int64_t i, int64_t j) {
-          return (r0 == 0 || i - M_ >= r0) && (r1 == blk.rows || i + M_ < r1) && (c0 == 0 || j - M_ >= c0) &&
-                 (c1 == blk.cols || j + M_ < c1);
-        };
-        auto eligible = [&](int64_t i, int64_t j) {
-          const double v = S(i, j);
-          return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
-        };
-        auto window_min = [&](int64_t i, int64_t j) {
-          double wmin = kInf;
-          for (int64_t a = std::max<int64_t>(0, i - M_); a <= std::min(blk.rows - 1, i + M_); ++a)
-            for (int64_t b = std::max<int64_t>(0, j - M_); b <= std::min(blk.cols - 1, j + M_); ++b)
-              wmin = S(a, b) < wmin ? S(a, b) : wmin;
-          return !(wmin < S(i, j) - tol) && eligible(i, j);
-        };
-        if (!inside(si, sj)) continue;
+      for (int64_t radius = 0;; radius = radius ? 2 * radius : 2 * (tile_ + pad)) {
+        if (radius > 0) {
+          compute(si - radius, si + radius + 1, sj - radius, sj + radius + 1);
+        } else if (!inside(si, sj)) {
+          const int64_t ti = si / tile_ * tile_, tj = sj / tile_ * tile_;
+          compute(ti - pad, ti + tile_ + pad, tj - pad, tj + tile_ + pad);
+        }
         if (!window_min(si, sj)) break;  // not a minimum at the block's tolerance: no cut from it
-        std::vector<int64_t> basin, queue{seed};
-        std::unordered_set<int64_t> seen{seed};
+        basin.clear();
+        queue.assign(1, seed);
+        seen.clear();
+        seen.insert(seed);
         bool escaped = false;
-        while (!queue.empty() && !escaped) {
+        while (!queue.empty()) {
           const int64_t c = queue.back();
           queue.pop_back();
           basin.push_back(c);

@@ -1,5 +1,6 @@
 #include "core/similarity/temporal_filter.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -28,26 +29,57 @@ std::vector<double> TemporalFilterWeights(int m) {
   return w;
 }
 
+namespace {
+
+// o[j] += wk * src[j]: one tap of the filter over a row (clones per instruction set; this file is
+// built with -ffp-contract=off, core/CMakeLists.txt, so no clone fuses it into an FMA and every
+// clone gives the bits of the scalar code).
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void AddTap(double* __restrict o, const double* __restrict src, double wk, int64_t n) {
+  for (int64_t j = 0; j < n; ++j) o[j] += wk * src[j];
+}
+
+}  // namespace
+
 void TemporalFilterRegion(const FilterWindow& s, int64_t rows, int64_t cols, int m, const std::vector<double>& w,
                           int64_t r0, int64_t r1, int64_t c0, int64_t c1, double* out, int64_t out_stride) {
+  // The entry with every tap inside the block and defined: sum_k w_k S(i+k, j+k) / sum_k w_k, the
+  // sums in k order (as below, so both give the same bits).
+  double wsum_full = 0;
+  for (int k = -m; k < m; ++k) wsum_full += w[static_cast<size_t>(k + m)];
+  auto general = [&](int64_t i, int64_t j) {
+    double sum = 0, wsum = 0;
+    for (int k = -m; k < m; ++k) {
+      const int64_t a = i + k, b = j + k;
+      if (a < 0 || b < 0 || a >= rows || b >= cols) continue;
+      const double v = s.at(a, b);
+      if (std::isnan(v)) continue;
+      const double wk = w[static_cast<size_t>(k + m)];
+      sum += wk * v;
+      wsum += wk;
+    }
+    return wsum > 0 ? sum / wsum : std::nan("");
+  };
   for (int64_t i = r0; i < r1; ++i) {
     double* o = out + (i - r0) * out_stride - c0;
     if (m == 0) {
       for (int64_t j = c0; j < c1; ++j) o[j] = s.at(i, j);
       continue;
     }
-    for (int64_t j = c0; j < c1; ++j) {
-      double sum = 0, wsum = 0;
+    // Columns whose taps all lie inside the block, vectorised over j (k outer keeps each entry's
+    // order of additions); an entry whose sum is not finite had an undefined tap: redone in full.
+    const bool row_inside = i - m >= 0 && i + m - 1 < rows;
+    const int64_t lo = row_inside ? std::max<int64_t>(c0, m) : c1, hi = row_inside ? std::min<int64_t>(c1, cols - m + 1) : c1;
+    for (int64_t j = c0; j < std::min(lo, c1); ++j) o[j] = general(i, j);
+    if (lo < hi) {
+      for (int64_t j = lo; j < hi; ++j) o[j] = 0;
       for (int k = -m; k < m; ++k) {
-        const int64_t a = i + k, b = j + k;
-        if (a < 0 || b < 0 || a >= rows || b >= cols) continue;
-        const double v = s.at(a, b);
-        if (std::isnan(v)) continue;
         const double wk = w[static_cast<size_t>(k + m)];
-        sum += wk * v;
-        wsum += wk;
+        const double* src = &s.data[(i + k - s.row0) * s.stride + (k - s.col0)];
+        AddTap(o + lo, src + lo, wk, hi - lo);
       }
-      o[j] = wsum > 0 ? sum / wsum : std::nan("");
+      for (int64_t j = lo; j < hi; ++j) o[j] = std::isfinite(o[j]) ? o[j] / wsum_full : general(i, j);
+      for (int64_t j = hi; j < c1; ++j) o[j] = general(i, j);
     }
   }
 }
