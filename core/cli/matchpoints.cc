@@ -46,6 +46,7 @@ int Run(const Options& o) {
   if (!o.clips.empty()) layout = ReadClipLayout(o.clips, a.size(), o.a);
   StreamingOptions so = o.streaming.Options("matchpoints", !o.json);
   so.heatmap_side = o.heatmap.empty() ? 0 : kHeatmapCells;
+  so.compact_cuts = true;  // millions of cuts: 16 bytes each, read in order with ForEachCut
   // Staged before the comparison, so a bad output path fails at once and Ctrl-C leaves nothing.
   OutputSet out({o.a, o.b, o.clips});
   const std::filesystem::path heatmap = o.heatmap.empty() ? std::filesystem::path() : out.Stage(o.heatmap);
@@ -77,10 +78,10 @@ int Run(const Options& o) {
   if (!o.heatmap.empty()) {
     HeatmapMarks marks;
     const int64_t f = comparison.pool_factor;
-    for (const ClipCut& c : found.cuts) {
+    comparison.ForEachCut([&](const ClipCut& c) {
       const auto [from, to] = row(c, offset[c.from_clip], same_clip ? offset[c.to_clip] : 0);
       marks.points.emplace_back(from / f, to / f);
-    }
+    });
     const double mx = comparison.max_filtered_m;
     WriteHeatmapPng(heatmap, mx > 0 ? MatrixRM(comparison.pooled / mx) : comparison.pooled, threshold, marks);
   }
@@ -113,28 +114,30 @@ int Run(const Options& o) {
     const size_t at = text.find(marker);
     if (at == std::string::npos) throw Error("matchpoints", "internal: no cuts array in the JSON");
     std::string buffer = text.substr(0, at) + "\"cuts\": [";
-    for (size_t k = 0; k < found.cuts.size(); ++k) {
-      buffer += k ? ",\n    " : "\n    ";
-      buffer += DumpJson(cut_json(found.cuts[k]), -1);
+    bool first = true;
+    comparison.ForEachCut([&](const ClipCut& c) {
+      buffer += first ? "\n    " : ",\n    ";
+      first = false;
+      buffer += DumpJson(cut_json(c), -1);
       if (buffer.size() > (1 << 20)) {
         std::fwrite(buffer.data(), 1, buffer.size(), stdout);
         buffer.clear();
       }
-    }
-    buffer += found.cuts.empty() ? "]" : "\n  ]";
+    });
+    buffer += first ? "]" : "\n  ]";
     buffer += text.substr(at + marker.size());
     buffer += "\n";
     std::fwrite(buffer.data(), 1, buffer.size(), stdout);
     std::fflush(stdout);
   } else {
     std::printf("matchpoints: %zu cuts, %lld x %lld frames, window m = %d, threshold %.3g, max S' %.4f m%s\n",
-                found.cuts.size(), static_cast<long long>(comparison.rows),
+                static_cast<size_t>(comparison.cut_count), static_cast<long long>(comparison.rows),
                 static_cast<long long>(comparison.cols), window, threshold,
                 found.max_filtered_distance_m, same_clip ? " (same clip: |i - j| > 2m)" : "");
-    for (const ClipCut& c : found.cuts) {
+    comparison.ForEachCut([&](const ClipCut& c) {
       const auto [from, to] = row(c, offset[c.from_clip], same_clip ? offset[c.to_clip] : 0);
       std::printf("  %6lld -> %6lld  cost %.4f\n", static_cast<long long>(from), static_cast<long long>(to), c.cost);
-    }
+    });
   }
   return 0;
 }

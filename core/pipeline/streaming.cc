@@ -44,6 +44,7 @@ struct TileJob {
 
 enum Kind : uint8_t { kLone = 0, kAmbiguous = 1, kPlateau = 2 };
 
+// An ambiguous lone cell or a plateau seed (rare: kept with everything the end needs).
 struct Candidate {
   int32_t block;
   int32_t i, j;  // block coordinates
@@ -52,13 +53,35 @@ struct Candidate {
   double wmin;   // smallest finite S' of the neighbourhood (kAmbiguous)
 };
 
-struct TileResult {
-  std::vector<Candidate> kept;
-  double dropped_min = kInf;  // smallest S' of a candidate dropped by the running maximum
+// A lone minimum (the common candidate) of a known block: 16 bytes.
+struct Lone {
+  int32_t i, j;
+  double v;
 };
+
+struct TileResult {
+  std::vector<Candidate> rare;
+  double dropped_min = kInf;  // smallest S' of a candidate dropped by the running maximum
+  double running_used = 0;    // the running maximum it was dropped against
+};
+
+}  // namespace
+
+// The cuts of every block, sorted by (from_frame, to_frame); blocks in (p, q) order.
+struct CompactCuts {
+  struct BlockCuts {
+    int p = 0, q = 0;
+    std::vector<Lone> cuts;
+  };
+  std::vector<BlockCuts> blocks;
+  double max = 0;
+};
+
+namespace {
 
 struct Scratch {
   std::vector<double> s, e, h, t, row;
+  std::vector<Lone> own, mirror;
 };
 
 // h[j] = x[j] < h[j] ? x[j] : h[j] (NaN never compares smaller) and w[j] = min(w[j], h[j]), for
@@ -99,7 +122,7 @@ class Streamer {
                                        std::to_string(fixed >> 10) + " KiB, more than half of the budget of " +
                                        std::to_string(options.memory_bytes >> 10) + " KiB: raise --memory");
     tile_ = options.tile > 0 ? options.tile : StreamingTileSide(options.memory_bytes, threads_, m_);
-    max_candidates_ = std::max<int64_t>(1 << 16, options.memory_bytes / 4 / static_cast<int64_t>(sizeof(Candidate)));
+    max_candidates_ = std::max<int64_t>(1 << 16, options.memory_bytes / 4 / static_cast<int64_t>(sizeof(Lone)));
     tau_ = kPlateauRelative * UpperBoundOfS();
     MakeBlocks();
   }
@@ -149,8 +172,9 @@ class Streamer {
       CheckCancel();
       const int64_t t = again[static_cast<size_t>(k)];
       thread_local Scratch scratch;
-      kept_total_ -= static_cast<int64_t>(results[static_cast<size_t>(t)].kept.size());
-      results[static_cast<size_t>(t)] = RunTile(jobs[static_cast<size_t>(t)], scratch, /*first_pass=*/false);
+      TileResult& r = results[static_cast<size_t>(t)];
+      TileResult more = RunTile(jobs[static_cast<size_t>(t)], scratch, /*first_pass=*/false, r.running_used);
+      r.rare.insert(r.rare.end(), more.rare.begin(), more.rare.end());
     }, 1, threads_);
     result_.stats.recomputed_tiles = static_cast<int64_t>(again.size());
     Resolve(results);
@@ -231,6 +255,7 @@ class Streamer {
         if (blk.p < blk.q) blk.mirror = block_index_[static_cast<size_t>(blk.q) * cf.size() + blk.p];
     }
     block_max_.assign(blocks_.size(), 0.0);
+    lone_.assign(blocks_.size(), {});
   }
 
   // The blocks computed: all of A x B; of a self-comparison the blocks p <= q, and of a clip
@@ -304,7 +329,9 @@ class Streamer {
     return running_max_;
   }
 
-  TileResult RunTile(const TileJob& job, Scratch& sc, bool first_pass) {
+  // Pass 1 (first_pass): keeps the candidates whose cost against the running maximum may pass;
+  // pass 2 (a recomputed tile): adds exactly those pass 1 dropped against `running_used`.
+  TileResult RunTile(const TileJob& job, Scratch& sc, bool first_pass, double running_used = 0) {
     const Block& blk = blocks_[static_cast<size_t>(job.block)];
     const int64_t er0 = std::max<int64_t>(0, job.r0 - M_), er1 = std::min(blk.rows, job.r1 + M_);
     const int64_t ec0 = std::max<int64_t>(0, job.c0 - M_), ec1 = std::min(blk.cols, job.c1 + M_);
@@ -359,11 +386,21 @@ class Streamer {
       return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
     };
     const double max_joint = cut_options_.max_mean_joint_distance_m;
-    const double running = first_pass ? RunningMax() : 0.0;
+    const double running = first_pass ? RunningMax() : running_used;
     const double keep_below = kKeepFactor * cut_options_.threshold;
     TileResult out;
-    auto add = [&](int block, int64_t i, int64_t j, uint8_t kind, double v, double wmin) {
-      out.kept.push_back({block, static_cast<int32_t>(i), static_cast<int32_t>(j), kind, v, wmin});
+    out.running_used = running;
+    std::vector<Lone>& own = sc.own;
+    std::vector<Lone>& mirror = sc.mirror;
+    own.clear();
+    mirror.clear();
+    const int mirror_block = blk.mirror >= 0 ? blk.mirror : job.block;
+    auto add = [&](int64_t i, int64_t j, uint8_t kind, double v, double wmin) {
+      if (kind == kLone) own.push_back({static_cast<int32_t>(i), static_cast<int32_t>(j), v});
+      else out.rare.push_back({job.block, static_cast<int32_t>(i), static_cast<int32_t>(j), kind, v, wmin});
+      if (!mirrored) return;
+      if (kind == kLone) mirror.push_back({static_cast<int32_t>(j), static_cast<int32_t>(i), v});
+      else out.rare.push_back({mirror_block, static_cast<int32_t>(j), static_cast<int32_t>(i), kind, v, wmin});
     };
     for (int64_t i = job.r0; i < job.r1; ++i) {
       const int64_t a0 = std::max<int64_t>(0, i - M_), a1 = std::min(blk.rows - 1, i + M_);
@@ -383,20 +420,26 @@ class Streamer {
           for (int64_t b = b0; b <= b1 && !near; ++b)
             near = !(a == i && b == j) && eligible(a, b, E(a, b)) && std::abs(E(a, b) - v) <= tau_;
         uint8_t kind = near ? kPlateau : (!(wmin < v) ? kLone : kAmbiguous);
-        if (kind != kPlateau) {
-          // A lone cell's cut is itself: its value decides whether it can ever pass.
-          if (!PassesMeanJointDistance(v, max_joint)) continue;
-          if (running > 0 && !(v / running < keep_below)) {
-            out.dropped_min = std::min(out.dropped_min, v);
-            continue;
-          }
+        if (kind == kPlateau) {
+          if (first_pass) add(i, j, kind, v, wmin);
+          continue;
         }
-        add(job.block, i, j, kind, v, wmin);
-        if (blk.mirror >= 0) add(blk.mirror, j, i, kind, v, wmin);
-        else if (job.mirror_in_block) add(job.block, j, i, kind, v, wmin);
+        // A lone cell's cut is itself: its value decides whether it can ever pass.
+        if (!PassesMeanJointDistance(v, max_joint)) continue;
+        const bool dropped = running > 0 && !(v / running < keep_below);
+        if (dropped) out.dropped_min = std::min(out.dropped_min, v);
+        if (dropped != first_pass) add(i, j, kind, v, wmin);
       }
     }
-    kept_total_ += static_cast<int64_t>(out.kept.size());
+    const int64_t added = static_cast<int64_t>(own.size() + mirror.size() + out.rare.size());
+    if (added > 0) {
+      std::lock_guard<std::mutex> lock(lone_mutex_);
+      std::vector<Lone>& a = lone_[static_cast<size_t>(job.block)];
+      a.insert(a.end(), own.begin(), own.end());
+      std::vector<Lone>& b = lone_[static_cast<size_t>(mirror_block)];
+      b.insert(b.end(), mirror.begin(), mirror.end());
+    }
+    kept_total_ += added;
     if (kept_total_.load() > max_candidates_)
       throw Error("memory budget", "more than " + std::to_string(max_candidates_) +
                                        " candidate cuts: lower matching.threshold, set matching.max_mean_joint_m "
@@ -454,54 +497,61 @@ class Streamer {
     }
   }
 
-  // The candidates of every tile become the raw cuts FindCutsInBlocks would collect, now that
-  // every block's maximum (and so its plateau tolerance) is known.
+  // The candidates of every tile become the cuts FindCutsInBlocks would give, now that every
+  // block's maximum (and so its plateau tolerance) and the global maximum are known.
   void Resolve(std::vector<TileResult>& results) {
-    std::vector<ClipCut> raw;
     std::vector<std::vector<std::pair<int32_t, int32_t>>> seeds(blocks_.size());
-    int64_t kept = 0;
     for (TileResult& r : results) {
-      kept += static_cast<int64_t>(r.kept.size());
-      for (const Candidate& c : r.kept) {
-        const Block& blk = blocks_[static_cast<size_t>(c.block)];
+      for (const Candidate& c : r.rare) {
         const double tol = kPlateauRelative * block_max_[static_cast<size_t>(c.block)];
         if (c.kind == kPlateau) {
           seeds[static_cast<size_t>(c.block)].push_back({c.i, c.j});
           continue;
         }
-        if (c.kind == kAmbiguous) {
-          ++result_.stats.ambiguous;
-          if (c.wmin < c.v - tol) continue;
-        }
-        raw.push_back(MakeCut(blk, c.i, c.j, c.v));
+        ++result_.stats.ambiguous;
+        if (!(c.wmin < c.v - tol)) lone_[static_cast<size_t>(c.block)].push_back({c.i, c.j, c.v});
       }
-      r.kept.clear();
-      r.kept.shrink_to_fit();
+      r.rare = {};
     }
-    result_.stats.candidates_kept = kept;
+    result_.stats.candidates_kept = kept_total_.load();
     for (size_t k = 0; k < blocks_.size(); ++k) {
       std::vector<std::pair<int32_t, int32_t>>& s = seeds[k];
       if (s.empty()) continue;
       result_.stats.plateau_seeds += static_cast<int64_t>(s.size());
-      ResolvePlateaus(static_cast<int>(k), s, raw);
+      ResolvePlateaus(static_cast<int>(k), s);
     }
-    result_.found = NormalizeCuts(std::move(raw), result_.max_filtered_m, cut_options_);
-  }
-
-  static ClipCut MakeCut(const Block& blk, int64_t i, int64_t j, double v) {
-    ClipCut c;
-    c.from_clip = blk.p;
-    c.from_frame = i;
-    c.to_clip = blk.q;
-    c.to_frame = j;
-    c.distance_m = v;
-    return c;
+    // NormalizeCuts' test, in place: cost = S' / max < threshold, and the absolute criterion.
+    auto compact = std::make_shared<CompactCuts>();
+    const double mx = result_.max_filtered_m;
+    compact->max = mx;
+    result_.found.max_filtered_distance_m = mx;
+    for (size_t k = 0; k < blocks_.size(); ++k) {
+      std::vector<Lone>& v = lone_[k];
+      size_t kept = 0;
+      for (const Lone& c : v) {
+        const double cost = mx > 0 ? c.v / mx : 0.0;
+        if (cost < cut_options_.threshold && PassesMeanJointDistance(c.v, cut_options_.max_mean_joint_distance_m))
+          v[kept++] = c;
+      }
+      v.resize(kept);
+      std::sort(v.begin(), v.end(), [](const Lone& a, const Lone& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+      result_.cut_count += static_cast<int64_t>(kept);
+      compact->blocks.push_back({blocks_[k].p, blocks_[k].q, std::move(v)});
+    }
+    lone_.clear();
+    result_.compact = std::move(compact);
+    if (!options_.compact_cuts) {
+      result_.found.cuts.reserve(static_cast<size_t>(result_.cut_count));
+      result_.ForEachCut([&](const ClipCut& c) { result_.found.cuts.push_back(c); });
+      result_.compact.reset();
+    }
   }
 
   // LocalMinima's flat-basin search (match_points.cc) for the seeds of one block, on regions of
   // S' computed around them: the seed's tile with a margin (shared by the seeds of that tile),
   // grown around the seed (x2) until the basin lies inside.
-  void ResolvePlateaus(int block, std::vector<std::pair<int32_t, int32_t>>& seeds, std::vector<ClipCut>& raw) {
+  void ResolvePlateaus(int block, std::vector<std::pair<int32_t, int32_t>>& seeds) {
+    std::vector<Lone>& raw = lone_[static_cast<size_t>(block)];
     const Block& blk = blocks_[static_cast<size_t>(block)];
     const double tol = kPlateauRelative * block_max_[static_cast<size_t>(block)];
     const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
@@ -580,7 +630,7 @@ class Streamer {
         if (escaped) continue;  // grow the region
         for (int64_t c : basin) visited.insert(c);
         if (basin.size() == 1) {
-          raw.push_back(MakeCut(blk, si, sj, S(si, sj)));
+          raw.push_back({si, sj, S(si, sj)});
           break;
         }
         bool all_min = true;
@@ -603,7 +653,7 @@ class Streamer {
             best = c;
           }
         }
-        raw.push_back(MakeCut(blk, best / cols, best % cols, S(best / cols, best % cols)));
+        raw.push_back({static_cast<int32_t>(best / cols), static_cast<int32_t>(best % cols), S(best / cols, best % cols)});
         break;
       }
     }
@@ -626,7 +676,8 @@ class Streamer {
   std::vector<int> block_index_;
   std::vector<double> block_max_;
   double running_max_ = 0;
-  std::mutex max_mutex_, pool_mutex_;
+  std::mutex max_mutex_, pool_mutex_, lone_mutex_;
+  std::vector<std::vector<Lone>> lone_;  // per block: the lone cuts (candidates, then the cuts)
   std::atomic<int64_t> undefined_{0}, kept_total_{0};
   int64_t pool_ = 0;
   std::vector<double> pooled_;
@@ -634,6 +685,42 @@ class Streamer {
 };
 
 }  // namespace
+
+void StreamingResult::ForEachCut(const std::function<void(const ClipCut&)>& f) const {
+  if (!compact) {
+    for (const ClipCut& c : found.cuts) f(c);
+    return;
+  }
+  // Blocks are in (p, q) order: for each row clip p, merge its blocks by (from_frame, to_clip, to_frame).
+  const auto& blocks = compact->blocks;
+  const double mx = compact->max;
+  for (size_t first = 0; first < blocks.size();) {
+    size_t last = first;
+    while (last < blocks.size() && blocks[last].p == blocks[first].p) ++last;
+    std::vector<size_t> at(last - first, 0);
+    for (;;) {
+      int32_t row = std::numeric_limits<int32_t>::max();
+      for (size_t b = first; b < last; ++b)
+        if (at[b - first] < blocks[b].cuts.size()) row = std::min(row, blocks[b].cuts[at[b - first]].i);
+      if (row == std::numeric_limits<int32_t>::max()) break;
+      for (size_t b = first; b < last; ++b) {
+        size_t& k = at[b - first];
+        for (; k < blocks[b].cuts.size() && blocks[b].cuts[k].i == row; ++k) {
+          const Lone& l = blocks[b].cuts[k];
+          ClipCut c;
+          c.from_clip = blocks[b].p;
+          c.from_frame = l.i;
+          c.to_clip = blocks[b].q;
+          c.to_frame = l.j;
+          c.distance_m = l.v;
+          c.cost = mx > 0 ? l.v / mx : 0.0;
+          f(c);
+        }
+      }
+    }
+    first = last;
+  }
+}
 
 int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m) {
   // Per thread: S with the filter's halo, S' with the neighbourhood's, the column minima and a

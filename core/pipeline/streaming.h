@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,7 +41,12 @@ struct StreamingOptions {
   const std::atomic<bool>* cancel = nullptr;  // when it turns true: throws sbmpd::Error("interrupted")
   FilteredTileSink* sink = nullptr;           // receives S' (the full matrix only on request)
   int64_t heatmap_side = 0;  // > 0: min-pool S' to at most this many cells a side (StreamingResult::pooled)
+  // true: the cuts stay in a compact form (16 bytes a cut instead of a ClipCut's 48), read with
+  // StreamingResult::ForEachCut; found.cuts is left empty. For comparisons with millions of cuts.
+  bool compact_cuts = false;
 };
+
+struct CompactCuts;  // the cuts per clip block, 16 bytes each (streaming.cc)
 
 struct StreamingStats {
   int64_t tile_side = 0;
@@ -52,7 +59,12 @@ struct StreamingStats {
 };
 
 struct StreamingResult {
-  CutSearchResult found;               // exactly FindCuts(CompareSkeletons(...))
+  CutSearchResult found;               // exactly FindCuts(CompareSkeletons(...)) (cuts empty with compact_cuts)
+  int64_t cut_count = 0;               // found's cuts, also with compact_cuts
+  // Every cut, in found.cuts' order (from_clip, from_frame, to_clip, to_frame), with or without
+  // compact_cuts.
+  void ForEachCut(const std::function<void(const ClipCut&)>& f) const;
+  std::shared_ptr<const CompactCuts> compact;
   std::vector<int64_t> row_clips, col_clips;
   bool same_sequence = false;
   int64_t rows = 0, cols = 0;

@@ -92,6 +92,17 @@ void ExpectSameAsDense(const std::vector<Pose>& a, const std::vector<Pose>* b, c
                                                << got.found.cuts[k].to_frame << ", want " << want.cuts[k].from_frame
                                                << " -> " << want.cuts[k].to_frame;
   }
+  EXPECT_EQ(got.cut_count, static_cast<int64_t>(want.cuts.size()));
+  // The compact form gives the same cuts in the same order.
+  StreamingOptions oc;
+  oc.tile = tile;
+  oc.compact_cuts = true;
+  const StreamingResult compact = StreamCompare(a, b, clips, config, oc);
+  EXPECT_TRUE(compact.found.cuts.empty());
+  std::vector<ClipCut> streamed;
+  compact.ForEachCut([&](const ClipCut& c) { streamed.push_back(c); });
+  EXPECT_EQ(compact.cut_count, static_cast<int64_t>(streamed.size()));
+  EXPECT_TRUE(streamed == want.cuts) << "compact cuts differ";
   if (!check_matrix) return;
   ExpectSameMatrix(sink.m, dense.filtered);
   EXPECT_EQ(sink.count.minCoeff(), 1);
