@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <deque>
 #include <limits>
 #include <mutex>
 #include <numeric>
@@ -71,7 +72,7 @@ struct TileResult {
 struct CompactCuts {
   struct BlockCuts {
     int p = 0, q = 0;
-    std::vector<Lone> cuts;
+    std::deque<Lone> cuts;  // chunked: grows without copying (millions of cuts)
   };
   std::vector<BlockCuts> blocks;
   double max = 0;
@@ -117,12 +118,12 @@ class Streamer {
     threads_ = options.threads > 0 ? options.threads : DefaultThreadCount();
     const int64_t frames = result_.rows + (self_ ? 0 : result_.cols);
     const int64_t fixed = frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame());
-    if (fixed > options.memory_bytes / 2)
+    if (fixed > options.memory_bytes / 4)
       throw Error("memory budget", "the " + std::to_string(frames) + " frames alone need " +
-                                       std::to_string(fixed >> 10) + " KiB, more than half of the budget of " +
+                                       std::to_string(fixed >> 10) + " KiB, more than a quarter of the budget of " +
                                        std::to_string(options.memory_bytes >> 10) + " KiB: raise --memory");
     tile_ = options.tile > 0 ? options.tile : StreamingTileSide(options.memory_bytes, threads_, m_);
-    max_candidates_ = std::max<int64_t>(1 << 16, options.memory_bytes / 4 / static_cast<int64_t>(sizeof(Lone)));
+    max_candidates_ = std::max<int64_t>(1 << 16, options.memory_bytes / 2 / static_cast<int64_t>(sizeof(Lone)));
     tau_ = kPlateauRelative * UpperBoundOfS();
     MakeBlocks();
   }
@@ -434,9 +435,9 @@ class Streamer {
     const int64_t added = static_cast<int64_t>(own.size() + mirror.size() + out.rare.size());
     if (added > 0) {
       std::lock_guard<std::mutex> lock(lone_mutex_);
-      std::vector<Lone>& a = lone_[static_cast<size_t>(job.block)];
+      std::deque<Lone>& a = lone_[static_cast<size_t>(job.block)];
       a.insert(a.end(), own.begin(), own.end());
-      std::vector<Lone>& b = lone_[static_cast<size_t>(mirror_block)];
+      std::deque<Lone>& b = lone_[static_cast<size_t>(mirror_block)];
       b.insert(b.end(), mirror.begin(), mirror.end());
     }
     kept_total_ += added;
@@ -526,7 +527,7 @@ class Streamer {
     compact->max = mx;
     result_.found.max_filtered_distance_m = mx;
     for (size_t k = 0; k < blocks_.size(); ++k) {
-      std::vector<Lone>& v = lone_[k];
+      std::deque<Lone>& v = lone_[k];
       size_t kept = 0;
       for (const Lone& c : v) {
         const double cost = mx > 0 ? c.v / mx : 0.0;
@@ -551,7 +552,7 @@ class Streamer {
   // S' computed around them: the seed's tile with a margin (shared by the seeds of that tile),
   // grown around the seed (x2) until the basin lies inside.
   void ResolvePlateaus(int block, std::vector<std::pair<int32_t, int32_t>>& seeds) {
-    std::vector<Lone>& raw = lone_[static_cast<size_t>(block)];
+    std::deque<Lone>& raw = lone_[static_cast<size_t>(block)];
     const Block& blk = blocks_[static_cast<size_t>(block)];
     const double tol = kPlateauRelative * block_max_[static_cast<size_t>(block)];
     const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
@@ -677,7 +678,7 @@ class Streamer {
   std::vector<double> block_max_;
   double running_max_ = 0;
   std::mutex max_mutex_, pool_mutex_, lone_mutex_;
-  std::vector<std::vector<Lone>> lone_;  // per block: the lone cuts (candidates, then the cuts)
+  std::vector<std::deque<Lone>> lone_;  // per block: the lone cuts (candidates, then the cuts)
   std::atomic<int64_t> undefined_{0}, kept_total_{0};
   int64_t pool_ = 0;
   std::vector<double> pooled_;
