@@ -208,6 +208,17 @@ TEST(Streaming, BadLayoutBudgetAndCancelAreErrors) {
   }
 }
 
+TEST(Streaming, DensePathRefusesWhatOnlyStreamingCanHold) {
+  EXPECT_NO_THROW(CheckDenseSize(100, 100));
+  EXPECT_NO_THROW(CheckDenseSize(32768, 32768));  // exactly kMaxMatrixCells
+  try {
+    CheckDenseSize(40000, 40000);
+    ADD_FAILURE() << "no error for a 40000 x 40000 dense comparison";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("streaming"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Streaming, MemorySizesParse) {
   EXPECT_EQ(ParseMemorySize("2G"), int64_t{2} << 30);
   EXPECT_EQ(ParseMemorySize("512M"), int64_t{512} << 20);
