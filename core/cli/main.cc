@@ -77,9 +77,12 @@ int main(int argc, char** argv) {
   for (auto& [sub, entry] : runners) {
     if (!sub->parsed()) continue;
     try {
-      return entry.second();
+      const int rc = entry.second();
+      sbmpd::EndByPendingInterrupt();  // a Ctrl-C that came after the last check still ends the run by it
+      return rc;
     } catch (const sbmpd::Error& e) {
       std::fprintf(stderr, "sbmpd %s: error: %s\n", entry.first.c_str(), e.what());
+      sbmpd::EndByPendingInterrupt();  // stopped by Ctrl-C: end by that signal (exit status 130 in a shell)
       return 1;
     } catch (const std::filesystem::filesystem_error& e) {
       // The environment, not a bug (a folder that cannot be created, a link loop): name the path.

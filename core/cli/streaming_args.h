@@ -2,47 +2,20 @@
 // (core/pipeline/streaming.h, docs/streaming.md): the --memory budget, --quiet, Ctrl-C.
 #pragma once
 
-#include <atomic>
-#include <csignal>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
+#include "core/io/interrupt.h"
 #include "core/pipeline/streaming.h"
 
 namespace sbmpd::cli {
 
-// Set by SIGINT / SIGTERM while a StreamingInterrupt lives; the streaming path checks it per tile
-// and stops with sbmpd::Error("interrupted"), so every staged output is removed (OutputSet).
-inline std::atomic<bool>& InterruptFlag() {
-  static std::atomic<bool> flag{false};
-  return flag;
-}
-
-class StreamingInterrupt {
- public:
-  StreamingInterrupt() {
-    InterruptFlag() = false;
-    old_int_ = std::signal(SIGINT, &Handle);
-    old_term_ = std::signal(SIGTERM, &Handle);
-  }
-  ~StreamingInterrupt() {
-    std::signal(SIGINT, old_int_);
-    std::signal(SIGTERM, old_term_);
-  }
-  StreamingInterrupt(const StreamingInterrupt&) = delete;
-  StreamingInterrupt& operator=(const StreamingInterrupt&) = delete;
-
- private:
-  static void Handle(int sig) {
-    if (InterruptFlag().exchange(true)) {  // a second signal: stop at once
-      std::signal(sig, SIG_DFL);
-      std::raise(sig);
-    }
-  }
-  using Handler = void (*)(int);
-  Handler old_int_ = SIG_DFL, old_term_ = SIG_DFL;
-};
+// Ctrl-C during a comparison: a CooperativeInterrupt (core/io/interrupt.h) makes the first
+// SIGINT / SIGTERM set InterruptRequested(); the streaming path checks it per tile and stops with
+// sbmpd::Error("interrupted"), so every staged output is removed (OutputSet), and main ends the
+// process by the signal. A second signal ends it at once.
+using StreamingInterrupt = CooperativeInterrupt;
 
 struct StreamingArgs {
   std::string memory = "2G";
@@ -61,7 +34,7 @@ struct StreamingArgs {
     o.memory_bytes = ParseMemorySize(memory, "--memory");
     o.progress = progress && !quiet;
     o.progress_label = label;
-    o.cancel = &InterruptFlag();
+    o.cancel = &InterruptRequested();
     return o;
   }
 };

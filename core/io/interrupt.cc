@@ -19,11 +19,27 @@ struct Slot {
 Slot g_slots[TemporaryGuard::kMaxTemporaries];
 std::atomic<bool> g_installed{false};
 
-void OnInterrupt(int sig) {
+std::atomic<int> g_cooperative{0};     // live CooperativeInterrupt guards
+std::atomic<bool> g_requested{false};  // InterruptRequested()
+std::atomic<int> g_pending_signal{0};  // the signal that set it
+
+void RemoveRegistered() {
   for (Slot& s : g_slots)
     if (s.state.load(std::memory_order_acquire) == 2) ::unlink(s.path);  // async-signal-safe
+}
+
+void EndBy(int sig) {
+  RemoveRegistered();
   ::signal(sig, SIG_DFL);
   ::raise(sig);
+}
+
+void OnInterrupt(int sig) {
+  if (g_cooperative.load(std::memory_order_acquire) > 0 && !g_requested.exchange(true)) {
+    g_pending_signal.store(sig);
+    return;  // the computation stops at its next check
+  }
+  EndBy(sig);
 }
 
 }  // namespace
@@ -40,6 +56,17 @@ void RemoveTemporariesOnInterrupt() {
     if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
     ::sigaction(sig, &sa, nullptr);
   }
+}
+
+CooperativeInterrupt::CooperativeInterrupt() { g_cooperative.fetch_add(1); }
+CooperativeInterrupt::~CooperativeInterrupt() { g_cooperative.fetch_sub(1); }
+
+std::atomic<bool>& InterruptRequested() { return g_requested; }
+
+void EndByPendingInterrupt() {
+  if (!g_requested.load()) return;
+  const int sig = g_pending_signal.load();
+  EndBy(sig > 0 ? sig : SIGINT);
 }
 
 TemporaryGuard::TemporaryGuard(const std::filesystem::path& path) {

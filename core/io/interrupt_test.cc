@@ -86,6 +86,41 @@ TEST(Interrupt, SigtermRemovesEveryStagedOutputButKeepsCommittedOnesAndOldOutput
   EXPECT_EQ(ReadFile(d / "old.csv"), "kept\n");
 }
 
+// Inside a CooperativeInterrupt the first signal only raises the flag: the computation notices,
+// unwinds (its staged output removed by the OutputSet's destructor) and ends by the pending signal.
+TEST(Interrupt, CooperativeFirstSignalSetsTheFlagAndTheRunEndsByItAfterUnwinding) {
+  const auto d = FreshTestDir("interrupt_cooperative");
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  const pid_t child = ::fork();
+  if (child == 0) {
+    ::close(ready[0]);
+    RemoveTemporariesOnInterrupt();
+    const CooperativeInterrupt cooperative;
+    {
+      OutputSet out;
+      out.Write(d / "S.npy", "partial");
+      const char byte = 'r';
+      if (::write(ready[1], &byte, 1) != 1) ::_exit(10);
+      while (!InterruptRequested().load()) ::usleep(1000);  // a tile loop checking the flag
+      if (Entries(d).size() != 1) ::_exit(11);  // the first signal removed nothing by itself
+    }
+    if (!Entries(d).empty()) ::_exit(12);  // unwinding removed the staged output
+    EndByPendingInterrupt();
+    ::_exit(13);  // not reached
+  }
+  ::close(ready[1]);
+  char byte = 0;
+  ASSERT_EQ(::read(ready[0], &byte, 1), 1);
+  ::close(ready[0]);
+  ASSERT_EQ(::kill(child, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << (WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  EXPECT_TRUE(Entries(d).empty());
+}
+
 TEST(Interrupt, CommittedAndDestroyedTemporariesLeaveTheRegistry) {
   const auto d = FreshTestDir("interrupt_registry");
   const int before = RegisteredTemporaries();

@@ -113,6 +113,8 @@ void OutputSet::Write(const fs::path& final_path, const std::string& contents) {
 
 void OutputSet::Commit() {
   if (committed_) throw Error("outputs", "committed twice");
+  // Ctrl-C while the outputs were being computed (interrupt.h): none is renamed into place.
+  if (InterruptRequested().load() && !staged_.empty()) throw Error(staged_.front().first.string(), "interrupted: no output written");
   committed_ = true;
   std::error_code ec;
   for (const auto& [out, tmp] : staged_)

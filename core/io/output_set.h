@@ -53,7 +53,8 @@ class OutputSet {
   std::filesystem::path Stage(const std::filesystem::path& final_path);
   // Stage + write `contents`.
   void Write(const std::filesystem::path& final_path, const std::string& contents);
-  // Renames every staged file onto its final path, in Stage order. Throws sbmpd::Error naming the
+  // Renames every staged file onto its final path, in Stage order; throws (renaming nothing) when
+  // an interrupt was requested (interrupt.h). Throws sbmpd::Error naming the
   // file when a staged file is missing (never written) or a rename fails; the files not renamed
   // yet are removed. Calling it twice is an error.
   void Commit();
