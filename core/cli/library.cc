@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/cli/command.h"
+#include "core/cli/library_args.h"
 #include "core/io/json_file.h"
 #include "core/cli/config_args.h"
 #include "core/io/atomic_file.h"
@@ -25,6 +26,33 @@
 #include "core/pipeline/options.h"
 
 namespace sbmpd::cli {
+
+// An add allocates and frees a few matrices of take x take frames (6.5 MB at 900 x 900) per
+// earlier take, a read vectors of millions of cuts. glibc's defaults hand each back to the kernel and page-fault it in again: about a
+// third of an add's CPU time, measured (docs/library.md). Keep freed memory in the process instead.
+void KeepFreedMatrices() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: matrices up to 32 MB come from the heap
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);   // and the heap is not trimmed after each
+#endif
+}
+
+// "walk=41:149" -> label walk, frames 41..149 (0-based, inclusive).
+void ParseLabel(const std::string& text, std::map<std::string, std::vector<FrameRange>>* labels) {
+  const size_t eq = text.find('='), colon = text.find(':', eq == std::string::npos ? 0 : eq);
+  const std::string problem = "'" + text + "': expected NAME=FIRST:LAST (0-based frames, inclusive)";
+  if (eq == std::string::npos || eq == 0 || colon == std::string::npos) throw Error("--label", problem);
+  try {
+    size_t used_first = 0, used_last = 0;
+    const std::string first = text.substr(eq + 1, colon - eq - 1), last = text.substr(colon + 1);
+    const FrameRange r{std::stoll(first, &used_first), std::stoll(last, &used_last)};
+    if (used_first != first.size() || used_last != last.size()) throw Error("--label", problem);
+    (*labels)[text.substr(0, eq)].push_back(r);
+  } catch (const std::logic_error&) {
+    throw Error("--label", problem);
+  }
+}
+
 namespace {
 
 // The similarity section's flags (init records them; add must match them).
@@ -58,16 +86,6 @@ Script LoadScript(const std::string& text, const std::string& file, bool require
   s.source = text.empty() ? file : "script";
   s.steps = ParseScript(s.text, s.source);
   return s;
-}
-
-// An add allocates and frees a few matrices of take x take frames (6.5 MB at 900 x 900) per
-// earlier take, a read vectors of millions of cuts. glibc's defaults hand each back to the kernel and page-fault it in again: about a
-// third of an add's CPU time, measured (docs/library.md). Keep freed memory in the process instead.
-void KeepFreedMatrices() {
-#if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: matrices up to 32 MB come from the heap
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);   // and the heap is not trimmed after each
-#endif
 }
 
 // A library read under the config's thresholds (the library's own similarity), with its cuts.
@@ -147,22 +165,6 @@ struct AddOptions {
   std::vector<std::string> labels;
   bool replace = false, json = false;
 };
-
-// "walk=41:149" -> label walk, frames 41..149 (0-based, inclusive).
-void ParseLabel(const std::string& text, std::map<std::string, std::vector<FrameRange>>* labels) {
-  const size_t eq = text.find('='), colon = text.find(':', eq == std::string::npos ? 0 : eq);
-  const std::string problem = "'" + text + "': expected NAME=FIRST:LAST (0-based frames, inclusive)";
-  if (eq == std::string::npos || eq == 0 || colon == std::string::npos) throw Error("--label", problem);
-  try {
-    size_t used_first = 0, used_last = 0;
-    const std::string first = text.substr(eq + 1, colon - eq - 1), last = text.substr(colon + 1);
-    const FrameRange r{std::stoll(first, &used_first), std::stoll(last, &used_last)};
-    if (used_first != first.size() || used_last != last.size()) throw Error("--label", problem);
-    (*labels)[text.substr(0, eq)].push_back(r);
-  } catch (const std::logic_error&) {
-    throw Error("--label", problem);
-  }
-}
 
 // The usable cuts (those passing the thresholds) touching take `index`, as text lines and JSON.
 struct TakeCuts {
@@ -516,7 +518,10 @@ const CommandRegistrar reg("library", "A take library: every cut between and wit
     compose->add_option("--csv", po->csv, "Write the playlist as an EDL-style CSV");
     compose->add_flag("--json", po->json, "Print the playlist and its meshing cost as JSON");
 
+    const auto tasks = AddLibraryTaskCommands(sub);  // match, merge: an add in pieces
+
     return [=]() -> int {
+      if (const std::optional<int> rc = tasks()) return *rc;
       if (init->parsed()) return RunInit(*io);
       if (add->parsed()) return RunAdd(*ao);
       if (list->parsed()) return RunList(*lo);

@@ -307,9 +307,7 @@ TakeLibrary::TakeLibrary(const std::filesystem::path& path, bool writable) : pat
 TakeLibrary::~TakeLibrary() { sqlite3_close(db_); }
 
 SimilarityConfig TakeLibrary::Similarity() const {
-  Statement s(db_, path_.string(), "SELECT value FROM meta WHERE key = 'similarity'");
-  if (!s.Step()) throw Error(path_.string(), "no similarity section recorded");
-  const nlohmann::json j = nlohmann::json::parse(s.Text(0));
+  const nlohmann::json j = nlohmann::json::parse(SimilarityText());
   StudyConfig c = DefaultStudyConfig();
   for (const ConfigField& f : ConfigFields(c)) {
     if (f.section != "similarity") continue;
@@ -321,10 +319,10 @@ SimilarityConfig TakeLibrary::Similarity() const {
 
 std::vector<LibraryTake> TakeLibrary::Takes() const { return ReadTakes(db_, path_.string()); }
 
-AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const std::function<void()>& before_commit) {
-  const std::string where = path_.string();
+PreparedTake PrepareTake(const NewTake& take) {
   const std::filesystem::path csv = std::filesystem::absolute(take.skeleton_path).lexically_normal();
-  LibraryTake row;
+  PreparedTake p;
+  LibraryTake& row = p.row;
   row.name = take.name.empty() ? csv.stem().string() : take.name;
   row.skeleton_path = csv;
   row.fps = take.fps;
@@ -334,8 +332,8 @@ AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const
   // Read once: the checksum is of the very bytes parsed (capped, so a stream cannot hang it).
   const std::string text = ReadFile(csv);
   row.sha256 = Sha256Hex(text);
-  const std::vector<Pose> poses = ParseSkeletonCsv(text, csv.string()).poses;
-  row.frames = static_cast<int64_t>(poses.size());
+  p.poses = ParseSkeletonCsv(text, csv.string()).poses;
+  row.frames = static_cast<int64_t>(p.poses.size());
   if (row.frames == 0) throw Error(csv.string(), "no frames");
   if (row.frames > std::numeric_limits<int32_t>::max()) throw Error(csv.string(), "too many frames for a take");
   for (const auto& [label, ranges] : row.labels)
@@ -344,14 +342,58 @@ AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const
         throw Error(csv.string(), "label '" + label + "': range [" + std::to_string(r.first) + ", " +
                                       std::to_string(r.last) + "] is outside the take's " +
                                       std::to_string(row.frames) + " frames");
+  return p;
+}
+
+std::vector<TakeBlock> ComputeTakeBlocks(const std::vector<Pose>& take, int64_t take_id,
+                                         const std::vector<Pose>* other, int64_t other_id,
+                                         const CutSearchOptions& options) {
+  if (!other) return {{take_id, take_id, std::move(FindClipPairMinima(take, nullptr, 0, 0, options).a_to_b)}};
+  const bool other_first = other_id < take_id;
+  ClipPairMinima pair = other_first ? FindClipPairMinima(*other, &take, 0, 1, options)
+                                    : FindClipPairMinima(take, other, 0, 1, options);
+  const int64_t a = other_first ? other_id : take_id, b = other_first ? take_id : other_id;
+  std::vector<TakeBlock> out;
+  out.push_back({a, b, std::move(pair.a_to_b)});
+  out.push_back({b, a, std::move(pair.b_to_a)});
+  return out;
+}
+
+std::string TakeLibrary::SimilarityText() const {
+  Statement s(db_, path_.string(), "SELECT value FROM meta WHERE key = 'similarity'");
+  if (!s.Step()) throw Error(path_.string(), "no similarity section recorded");
+  return s.Text(0);
+}
+
+std::vector<Pose> TakeLibrary::StoredPoses(const LibraryTake& take) const {
+  const std::string where = path_.string();
+  Statement s(db_, where, "SELECT poses FROM skeletons WHERE take = ?");
+  s.Bind(1, take.id);
+  if (!s.Step()) throw Error(where, "take '" + take.name + "': no stored skeleton");
+  const auto [data, bytes] = s.Blob(0);
+  return PosesFromBlob(data, bytes, take.frames, where + ": take '" + take.name + "'");
+}
+
+AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const std::function<void()>& before_commit) {
+  return AddImpl(take, config, nullptr, before_commit);
+}
+
+AddReport TakeLibrary::AddBlocks(const NewTake& take, const StudyConfig& config, const BlockSource& blocks,
+                                 const std::function<void()>& before_commit) {
+  if (take.replace) throw Error(path_.string(), "a take added from pieces cannot replace one (use `sbmpd library add --replace`)");
+  return AddImpl(take, config, &blocks, before_commit);
+}
+
+AddReport TakeLibrary::AddImpl(const NewTake& take, const StudyConfig& config, const BlockSource* source,
+                               const std::function<void()>& before_commit) {
+  const std::string where = path_.string();
+  const PreparedTake prepared = PrepareTake(take);
+  LibraryTake row = prepared.row;
+  const std::vector<Pose>& poses = prepared.poses;
 
   Transaction txn(db_, where, /*write=*/true);
   {
-    const nlohmann::json stored = nlohmann::json::parse([&] {
-      Statement s(db_, where, "SELECT value FROM meta WHERE key = 'similarity'");
-      if (!s.Step()) throw Error(where, "no similarity section recorded");
-      return s.Text(0);
-    }());
+    const nlohmann::json stored = nlohmann::json::parse(SimilarityText());
     const nlohmann::json given = nlohmann::json::parse(SimilarityJson(config));
     for (const auto& [key, value] : given.items())
       if (!stored.contains(key) || stored[key] != value)
@@ -375,48 +417,43 @@ AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const
   VerifyChecksums(others, where);
   row.id = replaced_id >= 0 ? replaced_id : (takes.empty() ? 1 : takes.back().id + 1);
 
-  // The earlier takes' skeletons, as stored when they were added (their CSVs match, checked above).
-  std::vector<std::vector<Pose>> other_poses(others.size());
-  {
-    Statement s(db_, where, "SELECT poses FROM skeletons WHERE take = ?");
-    for (size_t k = 0; k < others.size(); ++k) {
-      s.Bind(1, others[k].id);
-      if (!s.Step()) throw Error(where, "take '" + others[k].name + "': no stored skeleton");
-      const auto [data, bytes] = s.Blob(0);
-      other_poses[k] = PosesFromBlob(data, bytes, others[k].frames, where + ": take '" + others[k].name + "'");
-      s.Reset();
+  std::vector<std::vector<TakeBlock>> blocks;
+  if (source) {
+    PreparedTake placed{row, {}};
+    placed.poses = poses;
+    std::vector<TakeBlock> given = (*source)(others, placed);
+    // Exactly the blocks Add computes: each earlier take's pair both ways, and the take itself.
+    std::map<std::pair<int64_t, int64_t>, int> seen;
+    for (const TakeBlock& b : given) ++seen[{b.from_take, b.to_take}];
+    std::map<std::pair<int64_t, int64_t>, int> want{{{row.id, row.id}, 1}};
+    for (const LibraryTake& t : others) {
+      want[{t.id, row.id}] = 1;
+      want[{row.id, t.id}] = 1;
     }
-  }
+    if (seen != want)
+      throw Error(where, "take '" + row.name + "': the given blocks are not exactly the " +
+                             std::to_string(want.size()) + " of its add (" + std::to_string(given.size()) + " given)");
+    blocks.push_back(std::move(given));
+  } else {
+    // The earlier takes' skeletons, as stored when they were added (their CSVs match, checked above).
+    std::vector<std::vector<Pose>> other_poses(others.size());
+    for (size_t k = 0; k < others.size(); ++k) other_poses[k] = StoredPoses(others[k]);
 
-  // Blocks: the new take against each other take (the lower id is the distance matrix's rows, as
-  // FindCutsBetweenClips orders a pair) and against itself. In parallel over takes when there are
-  // enough of them, else each distance matrix is parallel; the result is the same either way.
-  CutSearchOptions options = ToCutSearchOptions(config);
-  const int64_t jobs = static_cast<int64_t>(others.size()) + 1;
-  const bool parallel_blocks = jobs >= DefaultThreadCount();
-  if (parallel_blocks) options.distance.threads = 1;
-  struct Block {
-    int64_t from_take, to_take;
-    BlockMinima minima;
-  };
-  std::vector<std::vector<Block>> blocks(static_cast<size_t>(jobs));
-  ParallelFor(
-      0, jobs,
-      [&](int64_t k) {
-        if (k == jobs - 1) {
-          ClipPairMinima self = FindClipPairMinima(poses, nullptr, 0, 0, options);
-          blocks[k].push_back({row.id, row.id, std::move(self.a_to_b)});
-          return;
-        }
-        const int64_t other = others[k].id;
-        const bool other_first = other < row.id;
-        ClipPairMinima pair = other_first ? FindClipPairMinima(other_poses[k], &poses, 0, 1, options)
-                                          : FindClipPairMinima(poses, &other_poses[k], 0, 1, options);
-        const int64_t a = other_first ? other : row.id, b = other_first ? row.id : other;
-        blocks[k].push_back({a, b, std::move(pair.a_to_b)});
-        blocks[k].push_back({b, a, std::move(pair.b_to_a)});
-      },
-      1, parallel_blocks ? 0 : 1);
+    // Blocks: the new take against each other take and against itself. In parallel over takes when
+    // there are enough of them, else each distance matrix is parallel; the result is the same either way.
+    CutSearchOptions options = ToCutSearchOptions(config);
+    const int64_t jobs = static_cast<int64_t>(others.size()) + 1;
+    const bool parallel_blocks = jobs >= DefaultThreadCount();
+    if (parallel_blocks) options.distance.threads = 1;
+    blocks.resize(static_cast<size_t>(jobs));
+    ParallelFor(
+        0, jobs,
+        [&](int64_t k) {
+          blocks[k] = k == jobs - 1 ? ComputeTakeBlocks(poses, row.id, nullptr, row.id, options)
+                                    : ComputeTakeBlocks(poses, row.id, &other_poses[k], others[k].id, options);
+        },
+        1, parallel_blocks ? 0 : 1);
+  }
 
   if (replaced_id >= 0) {
     Statement del(db_, where, "DELETE FROM blocks WHERE from_take = ? OR to_take = ?");
@@ -441,7 +478,7 @@ AddReport TakeLibrary::Add(const NewTake& take, const StudyConfig& config, const
   Statement ins(db_, where,
                 "INSERT INTO blocks(from_take, to_take, max_filtered_m, min_m, minima_count, minima) VALUES (?, ?, ?, ?, ?, ?)");
   for (const auto& job : blocks) {
-    for (const Block& b : job) {
+    for (const TakeBlock& b : job) {
       const std::string blob = MinimaBlob(b.minima.cuts);
       ins.Bind(1, b.from_take).Bind(2, b.to_take).Bind(3, b.minima.max_filtered_distance_m);
       if (b.minima.cuts.empty()) ins.BindNull(4);

@@ -44,6 +44,27 @@ struct NewTake {
   bool replace = false;  // a take of that name is replaced (keeping its place) instead of an error
 };
 
+// One stored block of an add: the raw minima of take `from_take` against `to_take` (row ids).
+struct TakeBlock {
+  int64_t from_take = 0, to_take = 0;
+  BlockMinima minima;
+};
+
+// A new take's CSV read once and checked (name, fps, frames, labels), with its SHA-256 and poses:
+// what Add checks before it touches the library (row.id is 0 until the take is placed).
+struct PreparedTake {
+  LibraryTake row;
+  std::vector<Pose> poses;
+};
+PreparedTake PrepareTake(const NewTake& take);
+
+// The blocks of a new take (row id `take_id`) against an earlier take (`other`, id `other_id`;
+// both directions, the lower id as the distance matrix's rows, as FindCutsBetweenClips orders a
+// pair) or, with `other` null, against itself (one block). What Add stores for that pair.
+std::vector<TakeBlock> ComputeTakeBlocks(const std::vector<Pose>& take, int64_t take_id,
+                                         const std::vector<Pose>* other, int64_t other_id,
+                                         const CutSearchOptions& options);
+
 struct AddReport {
   LibraryTake take;
   int index = 0;              // the take's place in library order (0-based)
@@ -86,12 +107,28 @@ class TakeLibrary {
   // the library is then unchanged.
   AddReport Add(const NewTake& take, const StudyConfig& config, const std::function<void()>& before_commit = {});
 
+  // Add with the blocks from `blocks` instead of computed (sbmpd library merge: pieces computed
+  // elsewhere). It is called inside the add's write transaction with the earlier takes (library
+  // order, checksums verified) and the new take's row (its id set); it returns every block of the
+  // add (each earlier take's pair both ways and the take against itself), checked here to be
+  // exactly those, or throws (the library is then unchanged). Not with `take.replace`.
+  using BlockSource = std::function<std::vector<TakeBlock>(const std::vector<LibraryTake>& earlier,
+                                                           const PreparedTake& take)>;
+  AddReport AddBlocks(const NewTake& take, const StudyConfig& config, const BlockSource& blocks,
+                      const std::function<void()>& before_commit = {});
+
+  // The similarity section as recorded (JSON text), and a take's skeleton as stored when added.
+  std::string SimilarityText() const;
+  std::vector<Pose> StoredPoses(const LibraryTake& take) const;
+
   // The library in one read transaction: its takes and the raw minima that can pass `options`'
   // thresholds (window and distance options are the library's). With `verify_checksums` every
   // take's CSV must still have its recorded SHA-256 (else sbmpd::Error naming the take).
   LibrarySnapshot Read(const CutSearchOptions& options, bool verify_checksums) const;
 
  private:
+  AddReport AddImpl(const NewTake& take, const StudyConfig& config, const BlockSource* blocks,
+                    const std::function<void()>& before_commit);
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;
 };

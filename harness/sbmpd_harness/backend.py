@@ -640,8 +640,9 @@ class Progress:
         self.stream.flush()
 
 
-def run_commands(backend, cmds, workdir, label, capture=False, names=None, outputs=None, cache=True):
-    """Runs argv lists on `backend` (stdout captured when `capture`), logs in WORKDIR/LABEL/; their
+def run_commands(backend, cmds, workdir, label, capture=False, names=None, outputs=None, cache=True, env=None):
+    """Runs argv lists on `backend` (stdout captured when `capture`; `env` set for each, as Task's),
+    logs in WORKDIR/LABEL/; their
     stdouts in order (or Nones). A command whose record in WORKDIR/cache/ matches is skipped.
     BackendError naming the first task that failed, with its last error line and log."""
     folder = os.path.join(workdir, label)
@@ -652,7 +653,7 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
         tasks.append(Task(names[i], cmd, os.path.join(folder, "logs", "%d.log" % i),
                           stdout=os.path.join(folder, "stdout", "%d.txt" % i) if capture else None,
                           mkdirs=[os.path.join(folder, "stdout")] if capture else [],
-                          outputs=(outputs[i] if outputs else [])))
+                          outputs=(outputs[i] if outputs else []), env=env))
     store = CommandCache(os.path.join(workdir, "cache")) if cache else None
     todo = []
     for t in tasks:
