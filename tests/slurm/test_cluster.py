@@ -3,9 +3,11 @@
 folder and ports): the outputs equal the local backend's byte for byte (the sidecar's timing
 aside), a clip that keeps failing is retried and then named with its log, SIGINT scancels the
 jobs and leaves nothing behind, and `slurm-cluster stop` leaves no daemon running. No Blender:
-the fake exporter of tests/motions. Skipped (77) when not root or Slurm / munge are missing.
+the fake exporter of tests/motions. With SBMPD (the executable) also harness/library_add: the
+library it builds through Slurm job arrays equals the local backend's. Skipped (77) when not root
+or Slurm / munge are missing.
 
-Usage: test_cluster.py SOURCE_DIR WORK_DIR"""
+Usage: test_cluster.py SOURCE_DIR WORK_DIR [SBMPD]"""
 
 import json
 import os
@@ -23,6 +25,8 @@ CLUSTER = os.path.join(SOURCE, "harness", "slurm-cluster")
 BATCH = os.path.join(SOURCE, "harness", "export_batch")
 FAKE = os.path.join(SOURCE, "tests", "motions", "fake_exporter.py")
 PY = sys.executable
+LIBRARY_ADD = os.path.join(SOURCE, "harness", "library_add")
+SBMPD = os.path.abspath(sys.argv[3]) if len(sys.argv) > 3 else None
 
 if os.geteuid() != 0:
     print("not root: the one-node Slurm cluster needs root: skipped")
@@ -156,6 +160,54 @@ class Cluster(unittest.TestCase):
             with self.assertRaises(ProcessLookupError):
                 os.kill(pid, 0)
         self.assertEqual(sorted(n for n in os.listdir(out) if n not in (".batch-logs", ".batch.lock")), [])
+
+    @unittest.skipIf(SBMPD is None, "no sbmpd executable given")
+    def test_library_add_slurm_equals_local(self):
+        import sqlite3
+        d = os.path.join(WORK, "library")
+        os.makedirs(d)
+        csvs = []
+        for name, frames, yaw, seed in (("sw", 120, 0, 1), ("turn", 90, 40, 2), ("walk2", 100, 100, 3)):
+            out = os.path.join(d, "synth_" + name)
+            subprocess.run([SBMPD, "synth", "-o", out, "--frames", str(frames), "--stand-frames", "10", "--cameras",
+                            "4", "--yaw-deg", str(yaw), "--seed", str(seed)], check=True, capture_output=True)
+            csvs.append(os.path.join(d, name + ".csv"))
+            shutil.copyfile(os.path.join(out, "landmarks.csv"), csvs[-1])
+
+        def content(lib):
+            db = sqlite3.connect("file:%s?mode=ro" % lib, uri=True)
+            try:
+                return {t: sorted(db.execute("SELECT * FROM %s" % t).fetchall(), key=repr)
+                        for (t,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            finally:
+                db.close()
+
+        libs = {}
+        for how in ("local", "slurm"):
+            libs[how] = os.path.join(d, how + ".sbmpdlib")
+            subprocess.run([SBMPD, "library", "init", libs[how]], check=True, capture_output=True)
+            r = subprocess.run([PY, LIBRARY_ADD, libs[how], *csvs, "--sbmpd", SBMPD, "--backend", how]
+                               + (["--time", "5:00", "--cpus-per-task", "1"] if how == "slurm" else []),
+                               env=ENV, capture_output=True, text=True, timeout=180)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("take 3/3 'walk2': 3 pieces (0 cached)", r.stdout)
+        a, b = content(libs["local"]), content(libs["slurm"])
+        self.assertEqual(sorted(a), ["blocks", "meta", "skeletons", "takes"])
+        for table in a:
+            self.assertEqual(a[table], b[table], table)
+        # One job array per take: 1, 2 and 3 match tasks.
+        runs = os.path.join(libs["slurm"] + ".work", "slurm")
+        for label, tasks in (("match-sw-1", 1), ("match-turn-1", 2), ("match-walk2-1", 3)):
+            with open(os.path.join(runs, label, "merged.json")) as f:
+                self.assertEqual(json.load(f)["tasks"], tasks, label)
+        # A rerun submits nothing: every take is already in the library.
+        before = sorted(os.listdir(runs))
+        r = subprocess.run([PY, LIBRARY_ADD, libs["slurm"], *csvs, "--sbmpd", SBMPD, "--backend", "slurm"],
+                           env=ENV, capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(r.stdout.count("already in the library"), 3, r.stdout)
+        self.assertEqual(sorted(os.listdir(runs)), before)
+        self.assertEqual(squeue(), [])
 
 
 if __name__ == "__main__":
