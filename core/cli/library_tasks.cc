@@ -1,9 +1,9 @@
 // sbmpd library match / merge: an add split into independent pieces and one merge, so that the
-// comparisons of a new take with N earlier takes can run as N + 1 tasks (a Slurm job array,
+// comparisons of a new take with N earlier takes can run as up to N + 1 tasks (a Slurm job array,
 // harness/library_add) and land in the library in one transaction (docs/library.md "An add in
-// pieces"). `match` computes the raw minima of the new take against one earlier take (both
-// directions) or against itself, with the library's own similarity section, and writes them as a
-// piece file; `merge` checks that every piece is there exactly once and still matches the library
+// pieces"). `match` computes the raw minima of the new take against some earlier takes (both
+// directions) and/or against itself, with the library's own similarity section, and writes them as
+// a piece file; `merge` checks that every piece is there exactly once and still matches the library
 // and the CSV, then inserts the take and every block as `sbmpd library add` would: the library
 // afterwards holds the same content.
 #include <cmath>
@@ -50,13 +50,14 @@ nlohmann::json BlockJson(const TakeBlock& b, int64_t take_id) {
 struct MatchOptions {
   explicit MatchOptions(CLI::App* sub) : config(sub) {}
   ConfigArgs config;
-  std::string library, csv, against, output;
+  std::string library, csv, output;
+  std::vector<std::string> against;
   bool self = false;
 };
 
 int RunMatch(const MatchOptions& o) {
   KeepFreedMatrices();
-  if (o.self == !o.against.empty()) throw Error("library match", "give exactly one of --against TAKE_NAME or --self");
+  if (!o.self && o.against.empty()) throw Error("library match", "give --against TAKE_NAME (repeatable) and/or --self");
   const TakeLibrary library(o.library, /*writable=*/false);
   const std::string similarity = library.SimilarityText();
   const StudyConfig config = WithSimilarity(o.config.Resolve(), library.Similarity());
@@ -67,52 +68,69 @@ int RunMatch(const MatchOptions& o) {
   // The new take's place: after every take there now (a take added meanwhile makes the piece
   // set incomplete, which merge refuses).
   const int64_t take_id = takes.empty() ? 1 : takes.back().id + 1;
-  const LibraryTake* other = nullptr;
-  for (const LibraryTake& t : takes)
-    if (t.name == o.against) other = &t;
-  if (!o.self && !other) {
-    std::string names;
-    for (const LibraryTake& t : takes) names += (names.empty() ? "" : ", ") + t.name;
-    throw Error(o.library, "no take '" + o.against + "' (takes: " + (names.empty() ? "none" : names) + ")");
+  std::vector<const LibraryTake*> others;
+  for (const std::string& name : o.against) {
+    const LibraryTake* other = nullptr;
+    for (const LibraryTake& t : takes)
+      if (t.name == name) other = &t;
+    if (!other) {
+      std::string names;
+      for (const LibraryTake& t : takes) names += (names.empty() ? "" : ", ") + t.name;
+      throw Error(o.library, "no take '" + name + "' (takes: " + (names.empty() ? "none" : names) + ")");
+    }
+    for (const LibraryTake* seen : others)
+      if (seen == other) throw Error("--against", "take '" + name + "' given twice");
+    others.push_back(other);
   }
-  std::vector<Pose> other_poses;
-  if (other) {
+  std::vector<std::vector<Pose>> other_poses(others.size());
+  std::vector<const std::vector<Pose>*> pointers;
+  std::vector<int64_t> ids;
+  for (size_t k = 0; k < others.size(); ++k) {
+    const LibraryTake& other = *others[k];
     std::string sha;
     try {
-      sha = Sha256FileHex(other->skeleton_path);
+      sha = Sha256FileHex(other.skeleton_path);
     } catch (const Error&) {
-      throw Error(o.library, "take '" + other->name + "': cannot read its skeleton " + other->skeleton_path.string());
+      throw Error(o.library, "take '" + other.name + "': cannot read its skeleton " + other.skeleton_path.string());
     }
-    if (sha != other->sha256)
-      throw Error(o.library, "take '" + other->name + "': its skeleton " + other->skeleton_path.string() +
+    if (sha != other.sha256)
+      throw Error(o.library, "take '" + other.name + "': its skeleton " + other.skeleton_path.string() +
                                  " changed since it was added; re-add it with --replace");
-    other_poses = library.StoredPoses(*other);
+    other_poses[k] = library.StoredPoses(other);
+    pointers.push_back(&other_poses[k]);
+    ids.push_back(other.id);
   }
   const std::vector<TakeBlock> blocks =
-      ComputeTakeBlocks(take.poses, take_id, other ? &other_poses : nullptr, other ? other->id : take_id,
-                        ToCutSearchOptions(config));
-  nlohmann::json jb = nlohmann::json::array();
+      ComputeAddBlocks(take.poses, take_id, pointers, ids, o.self, ToCutSearchOptions(config));
+  // Pairs in the order computed: two blocks per earlier take, then one against itself.
+  nlohmann::json pairs = nlohmann::json::array();
   int64_t minima = 0;
-  for (const TakeBlock& b : blocks) {
-    jb.push_back(BlockJson(b, take_id));
-    minima += static_cast<int64_t>(b.minima.cuts.size());
+  for (size_t k = 0, b = 0; k < others.size() + (o.self ? 1 : 0); ++k) {
+    const bool self = k == others.size();
+    nlohmann::json jb = nlohmann::json::array();
+    for (size_t n = 0; n < (self ? 1u : 2u); ++n, ++b) {
+      jb.push_back(BlockJson(blocks[b], take_id));
+      minima += static_cast<int64_t>(blocks[b].minima.cuts.size());
+    }
+    pairs.push_back({{"against", self ? nlohmann::json() : nlohmann::json{{"name", others[k]->name},
+                                                                            {"sha256", others[k]->sha256},
+                                                                            {"frames", others[k]->frames}}},
+                     {"blocks", jb}});
   }
   const nlohmann::json j = {
       {"format", kPieceFormat}, {"version", kPieceVersion}, {"library", o.library},
       {"similarity", nlohmann::json::parse(similarity)},
       {"take", {{"skeleton", take.row.skeleton_path.string()}, {"sha256", take.row.sha256}, {"frames", take.row.frames}}},
-      {"against", other ? nlohmann::json{{"name", other->name}, {"sha256", other->sha256}, {"frames", other->frames}}
-                        : nlohmann::json()},
-      {"blocks", jb}};
+      {"pairs", pairs}};
   OutputSet out;  // never onto the library or a skeleton; written under a temporary name, renamed
   for (const char* suffix : {"", "-wal", "-shm"}) out.AddInput(o.library + suffix);
   out.AddInput(take.row.skeleton_path);
-  if (other) out.AddInput(other->skeleton_path);
+  for (const LibraryTake* other : others) out.AddInput(other->skeleton_path);
   out.Write(o.output, DumpJson(j, -1) + "\n");
   out.Commit();
-  std::printf("library match: %s against %s: %zu blocks, %lld raw minima -> %s\n", o.csv.c_str(),
-              other ? ("take '" + other->name + "'").c_str() : "itself", blocks.size(),
-              static_cast<long long>(minima), o.output.c_str());
+  std::printf("library match: %s against %zu takes%s: %zu blocks, %lld raw minima -> %s\n", o.csv.c_str(),
+              others.size(), o.self ? " and itself" : "", blocks.size(), static_cast<long long>(minima),
+              o.output.c_str());
   return 0;
 }
 
@@ -128,10 +146,16 @@ struct MergeOptions {
   bool json = false;
 };
 
+// One take pair of a piece: the earlier take's name ("" for the take against itself).
+struct PiecePair {
+  std::string against;
+  size_t index = 0;  // in the piece's "pairs": {"against", "blocks"}
+};
+
 struct Piece {
   std::string path;
   nlohmann::json j;
-  std::string against;  // "" for the piece against itself
+  std::vector<PiecePair> pairs;
 };
 
 // A piece file, its format checked (its content is checked against the library in the merge).
@@ -151,27 +175,34 @@ Piece ReadPiece(const std::string& path) {
   has(j, "similarity", &nlohmann::json::is_object);
   has(j, "take", &nlohmann::json::is_object);
   has(j["take"], "sha256", &nlohmann::json::is_string);
-  has(j, "blocks", &nlohmann::json::is_array);
-  if (!j.contains("against")) throw Error(path, "damaged piece: bad \"against\"");
-  if (!j["against"].is_null()) {
-    has(j["against"], "name", &nlohmann::json::is_string);
-    has(j["against"], "sha256", &nlohmann::json::is_string);
-    p.against = j["against"]["name"].get<std::string>();
-    if (p.against.empty()) throw Error(path, "damaged piece: empty take name");
+  has(j, "pairs", &nlohmann::json::is_array);
+  for (size_t k = 0; k < j["pairs"].size(); ++k) {
+    const nlohmann::json& pair = j["pairs"][k];
+    has(pair, "blocks", &nlohmann::json::is_array);
+    if (!pair.contains("against")) throw Error(path, "damaged piece: bad \"against\"");
+    PiecePair pp;
+    pp.index = k;
+    if (!pair["against"].is_null()) {
+      has(pair["against"], "name", &nlohmann::json::is_string);
+      has(pair["against"], "sha256", &nlohmann::json::is_string);
+      pp.against = pair["against"]["name"].get<std::string>();
+      if (pp.against.empty()) throw Error(path, "damaged piece: empty take name");
+    }
+    p.pairs.push_back(pp);
   }
   return p;
 }
 
-// The blocks of a piece as row ids, each checked (frames inside the takes, finite distances).
-std::vector<TakeBlock> PieceBlocks(const Piece& p, int64_t take_id, int64_t take_frames, int64_t other_id,
-                                   int64_t other_frames) {
+// The blocks of a piece's pair as row ids, each checked (frames inside the takes, finite distances).
+std::vector<TakeBlock> PairBlocks(const Piece& p, const PiecePair& pair, int64_t take_id, int64_t take_frames,
+                                  int64_t other_id, int64_t other_frames) {
   std::vector<TakeBlock> out;
-  for (const nlohmann::json& b : p.j["blocks"]) {
+  for (const nlohmann::json& b : p.j["pairs"][pair.index]["blocks"]) {
     if (!b.is_object() || !b.contains("from") || !b.contains("to") || !b.contains("minima") || !b["minima"].is_array())
       throw Error(p.path, "damaged piece: a block lacks from, to or minima");
     const auto role = [&](const nlohmann::json& r, int64_t* id, int64_t* frames) {
       if (r == "take") *id = take_id, *frames = take_frames;
-      else if (r == "against" && !p.against.empty()) *id = other_id, *frames = other_frames;
+      else if (r == "against" && !pair.against.empty()) *id = other_id, *frames = other_frames;
       else throw Error(p.path, "damaged piece: a block names " + r.dump());
     };
     TakeBlock t;
@@ -205,12 +236,14 @@ int RunMerge(const MergeOptions& o) {
   std::vector<Piece> pieces;
   std::map<std::string, std::string> by_against;  // against name ("" = itself) -> piece path
   for (const std::string& path : o.pieces) {
-    Piece p = ReadPiece(path);
-    const auto [it, fresh] = by_against.emplace(p.against, path);
-    if (!fresh)
-      throw Error(path, "duplicate piece: " + (p.against.empty() ? "the take against itself" : "against take '" + p.against + "'") +
-                            " is also " + it->second);
-    pieces.push_back(std::move(p));
+    pieces.push_back(ReadPiece(path));
+    for (const PiecePair& pair : pieces.back().pairs) {
+      const auto [it, fresh] = by_against.emplace(pair.against, path);
+      if (!fresh)
+        throw Error(path, "duplicate piece: " +
+                              (pair.against.empty() ? "the take against itself" : "against take '" + pair.against + "'") +
+                              " is also in " + it->second);
+    }
   }
   AddReport report;
   {
@@ -229,19 +262,22 @@ int RunMerge(const MergeOptions& o) {
         if (sha != t.row.sha256)
           throw Error(p.path, "stale piece: computed for a take with SHA-256 " + Short(sha) + "..., but " + o.csv +
                                   " has " + Short(t.row.sha256) + "...");
-        int64_t other_id = t.row.id, other_frames = t.row.frames;
-        if (!p.against.empty()) {
-          const auto e = by_name.find(p.against);
-          if (e == by_name.end())
-            throw Error(p.path, "stale piece: against take '" + p.against + "', which " + o.library + " does not hold");
-          const std::string other_sha = p.j["against"]["sha256"].get<std::string>();
-          if (other_sha != e->second->sha256)
-            throw Error(p.path, "stale piece: against take '" + p.against + "' with SHA-256 " + Short(other_sha) +
-                                    "..., but " + o.library + " records " + Short(e->second->sha256) + "...");
-          other_id = e->second->id;
-          other_frames = e->second->frames;
+        for (const PiecePair& pair : p.pairs) {
+          int64_t other_id = t.row.id, other_frames = t.row.frames;
+          if (!pair.against.empty()) {
+            const auto e = by_name.find(pair.against);
+            if (e == by_name.end())
+              throw Error(p.path, "stale piece: against take '" + pair.against + "', which " + o.library + " does not hold");
+            const std::string other_sha = p.j["pairs"][pair.index]["against"]["sha256"].get<std::string>();
+            if (other_sha != e->second->sha256)
+              throw Error(p.path, "stale piece: against take '" + pair.against + "' with SHA-256 " + Short(other_sha) +
+                                      "..., but " + o.library + " records " + Short(e->second->sha256) + "...");
+            other_id = e->second->id;
+            other_frames = e->second->frames;
+          }
+          for (TakeBlock& b : PairBlocks(p, pair, t.row.id, t.row.frames, other_id, other_frames))
+            blocks.push_back(std::move(b));
         }
-        for (TakeBlock& b : PieceBlocks(p, t.row.id, t.row.frames, other_id, other_frames)) blocks.push_back(std::move(b));
       }
       // A missing piece is named (the block check after this only counts).
       if (!by_against.count(""))
@@ -278,8 +314,9 @@ std::function<std::optional<int>()> AddLibraryTaskCommands(CLI::App* sub) {
   auto mo = std::make_shared<MatchOptions>(match);
   match->add_option("LIBRARY", mo->library, lib_help)->required();
   match->add_option("TAKE", mo->csv, "The new take's skeleton CSV")->required();
-  match->add_option("--against", mo->against, "The earlier take (its name in the library)");
-  match->add_flag("--self", mo->self, "The new take against itself");
+  match->add_option("--against", mo->against, "An earlier take (its name in the library; repeatable)")
+      ->allow_extra_args(false);
+  match->add_flag("--self", mo->self, "The new take against itself (also)");
   match->add_option("-o,--output", mo->output, "Write the piece (JSON)")->required();
 
   CLI::App* merge = sub->add_subcommand(

@@ -359,6 +359,28 @@ std::vector<TakeBlock> ComputeTakeBlocks(const std::vector<Pose>& take, int64_t 
   return out;
 }
 
+std::vector<TakeBlock> ComputeAddBlocks(const std::vector<Pose>& take, int64_t take_id,
+                                        const std::vector<const std::vector<Pose>*>& others,
+                                        const std::vector<int64_t>& other_ids, bool with_self,
+                                        CutSearchOptions options) {
+  const int64_t pairs = static_cast<int64_t>(others.size());
+  const int64_t jobs = pairs + (with_self ? 1 : 0);
+  const bool parallel_blocks = jobs >= DefaultThreadCount();
+  if (parallel_blocks) options.distance.threads = 1;
+  std::vector<std::vector<TakeBlock>> blocks(static_cast<size_t>(jobs));
+  ParallelFor(
+      0, jobs,
+      [&](int64_t k) {
+        blocks[k] = k == pairs ? ComputeTakeBlocks(take, take_id, nullptr, take_id, options)
+                               : ComputeTakeBlocks(take, take_id, others[k], other_ids[k], options);
+      },
+      1, parallel_blocks ? 0 : 1);
+  std::vector<TakeBlock> out;
+  for (auto& job : blocks)
+    for (TakeBlock& b : job) out.push_back(std::move(b));
+  return out;
+}
+
 std::string TakeLibrary::SimilarityText() const {
   Statement s(db_, path_.string(), "SELECT value FROM meta WHERE key = 'similarity'");
   if (!s.Step()) throw Error(path_.string(), "no similarity section recorded");
@@ -437,22 +459,14 @@ AddReport TakeLibrary::AddImpl(const NewTake& take, const StudyConfig& config, c
   } else {
     // The earlier takes' skeletons, as stored when they were added (their CSVs match, checked above).
     std::vector<std::vector<Pose>> other_poses(others.size());
-    for (size_t k = 0; k < others.size(); ++k) other_poses[k] = StoredPoses(others[k]);
-
-    // Blocks: the new take against each other take and against itself. In parallel over takes when
-    // there are enough of them, else each distance matrix is parallel; the result is the same either way.
-    CutSearchOptions options = ToCutSearchOptions(config);
-    const int64_t jobs = static_cast<int64_t>(others.size()) + 1;
-    const bool parallel_blocks = jobs >= DefaultThreadCount();
-    if (parallel_blocks) options.distance.threads = 1;
-    blocks.resize(static_cast<size_t>(jobs));
-    ParallelFor(
-        0, jobs,
-        [&](int64_t k) {
-          blocks[k] = k == jobs - 1 ? ComputeTakeBlocks(poses, row.id, nullptr, row.id, options)
-                                    : ComputeTakeBlocks(poses, row.id, &other_poses[k], others[k].id, options);
-        },
-        1, parallel_blocks ? 0 : 1);
+    std::vector<const std::vector<Pose>*> pointers;
+    std::vector<int64_t> ids;
+    for (size_t k = 0; k < others.size(); ++k) {
+      other_poses[k] = StoredPoses(others[k]);
+      pointers.push_back(&other_poses[k]);
+      ids.push_back(others[k].id);
+    }
+    blocks.push_back(ComputeAddBlocks(poses, row.id, pointers, ids, /*with_self=*/true, ToCutSearchOptions(config)));
   }
 
   if (replaced_id >= 0) {

@@ -65,6 +65,14 @@ std::vector<TakeBlock> ComputeTakeBlocks(const std::vector<Pose>& take, int64_t 
                                          const std::vector<Pose>* other, int64_t other_id,
                                          const CutSearchOptions& options);
 
+// ComputeTakeBlocks of a new take against each of `others` (row ids `other_ids`) and, with
+// `with_self`, against itself (last): in parallel over the pairs when there are enough of them,
+// else each distance matrix in parallel; the result is the same either way. What Add computes.
+std::vector<TakeBlock> ComputeAddBlocks(const std::vector<Pose>& take, int64_t take_id,
+                                        const std::vector<const std::vector<Pose>*>& others,
+                                        const std::vector<int64_t>& other_ids, bool with_self,
+                                        CutSearchOptions options);
+
 struct AddReport {
   LibraryTake take;
   int index = 0;              // the take's place in library order (0-based)

@@ -84,6 +84,16 @@ def case_pieces(sbmpd, work):
     run([sbmpd, "library", "match", lib3, sw, "--self", "-o", piece])
     line = run([sbmpd, "library", "merge", lib3, sw, piece]).stdout
     check(line.startswith("library merge: take 'sw'") and "take 1 of 1 from 1 pieces" in line, line)
+    # A piece may hold several pairs (a tile): turn against sw and itself in one piece, walk2 in two.
+    run([sbmpd, "library", "match", lib3, turn, "--against", "sw", "--self", "-o", piece])
+    run([sbmpd, "library", "merge", lib3, turn, piece, "--name", "the_turn"])
+    tile_a, tile_b = os.path.join(work, "tile_a.json"), os.path.join(work, "tile_b.json")
+    run([sbmpd, "library", "match", lib3, walk2, "--against", "the_turn", "--against", "sw", "-o", tile_a])
+    run([sbmpd, "library", "match", lib3, walk2, "--self", "-o", tile_b])
+    run([sbmpd, "library", "merge", lib3, walk2, tile_b, tile_a])
+    # (sw was added without its label here: compare everything but the takes' labels.)
+    c3 = content(lib3)
+    check(c3["blocks"] == a["blocks"] and c3["skeletons"] == a["skeletons"], "tiles: the blocks of add")
 
 
 def case_refused(sbmpd, work):
@@ -95,7 +105,8 @@ def case_refused(sbmpd, work):
     run([sbmpd, "library", "add", lib, sw])
     run([sbmpd, "library", "add", lib, turn])
     piece = {}
-    for key, flags in (("sw", ["--against", "sw"]), ("turn", ["--against", "turn"]), ("self", ["--self"])):
+    for key, flags in (("sw", ["--against", "sw"]), ("turn", ["--against", "turn"]), ("self", ["--self"]),
+                       ("tile", ["--against", "turn", "--self"])):
         piece[key] = os.path.join(work, "walk2-%s.json" % key)
         run([sbmpd, "library", "match", lib, walk2, *flags, "-o", piece[key]])
     before = content(lib)
@@ -108,6 +119,8 @@ def case_refused(sbmpd, work):
     refused("missing self", [walk2, piece["sw"], piece["turn"]], "no piece against itself")
     refused("duplicate", [walk2, piece["sw"], piece["turn"], piece["self"], piece["sw"]], "duplicate piece",
             piece["sw"])
+    refused("duplicate in a tile", [walk2, piece["sw"], piece["turn"], piece["tile"]], "duplicate piece",
+            piece["tile"], "against take 'turn'", "also in " + piece["turn"])
     # The pieces of another take's CSV (same stem, other content).
     os.makedirs(os.path.join(work, "other"))
     walk2_b = synth(sbmpd, os.path.join(work, "other"), "walk2", 100, 5, yaw=70, seed=9)
@@ -151,15 +164,15 @@ def case_refused(sbmpd, work):
         json.dump({"format": "something else"}, f)
     refused("not a piece", [walk2, bad, piece["turn"], piece["self"]], bad, "not an sbmpd library piece")
     j = json.loads(text)
-    block = next(b for b in j["blocks"] if b["minima"])
+    block = next(b for b in j["pairs"][0]["blocks"] if b["minima"])
     block["minima"][0][0] = 10 ** 6
     with open(bad, "w") as f:
         json.dump(j, f)
     refused("frame outside", [walk2, bad, piece["turn"], piece["self"]], bad, "frame")
     # match: its own errors, and no piece left behind.
     out = os.path.join(work, "none.json")
-    for args, needle in (([lib, walk2, "-o", out], "--against"), ([lib, walk2, "--self", "--against", "sw", "-o", out],
-                                                                 "--against"),
+    for args, needle in (([lib, walk2, "-o", out], "--against"),
+                         ([lib, walk2, "--against", "sw", "--against", "sw", "-o", out], "given twice"),
                          ([lib, walk2, "--against", "nobody", "-o", out], "no take 'nobody'"),
                          ([lib, walk2, "--self", "-o", lib], "")):
         one_line_error(run([sbmpd, "library", "match", *args], expect_rc=1), f"match {args}", needle)
@@ -180,10 +193,10 @@ def case_harness(sbmpd, work):
     for csv in (sw, turn, walk2):
         run([sbmpd, "library", "add", lib_add, csv])
     py = "/usr/bin/python3"
-    p = run([py, HARNESS, lib_h, sw, turn, "--sbmpd", sbmpd, "--jobs", "2"])
+    p = run([py, HARNESS, lib_h, sw, turn, "--sbmpd", sbmpd, "--jobs", "2", "--tile", "1"])
     check("take 2/2 'turn': 2 pieces (0 cached)" in p.stdout and "2/2 takes done" in p.stdout, p.stdout)
     # A rerun with one more take: the first two are skipped, only walk2's 3 pieces are computed.
-    p = run([py, HARNESS, lib_h, sw, turn, walk2, "--sbmpd", sbmpd])
+    p = run([py, HARNESS, lib_h, sw, turn, walk2, "--sbmpd", sbmpd, "--tile", "1"])
     check(p.stdout.count("already in the library") == 2 and "take 3/3 'walk2': 3 pieces (0 cached)" in p.stdout,
           p.stdout)
     a, b = content(lib_add), content(lib_h)
@@ -201,14 +214,22 @@ def case_harness(sbmpd, work):
     run([sbmpd, "library", "add", lib2, turn])
     before = content(lib2)
     os.rename(turn, turn + ".away")
-    p = run([py, HARNESS, lib2, walk2, "--sbmpd", sbmpd], expect_rc=1)
+    p = run([py, HARNESS, lib2, walk2, "--sbmpd", sbmpd, "--tile", "1"], expect_rc=1)
     err = p.stderr.strip()
     check("\n" not in err and "take 'walk2' against 'turn' failed" in err and "cannot read" in err, err)
     check(content(lib2) == before, "failed piece: library unchanged")
     os.rename(turn + ".away", turn)
-    p = run([py, HARNESS, lib2, walk2, "--sbmpd", sbmpd])
+    p = run([py, HARNESS, lib2, walk2, "--sbmpd", sbmpd, "--tile", "1"])
     check("take 1/1 'walk2': 3 pieces (2 cached)" in p.stdout, f"rerun computes only the failed piece: {p.stdout}")
     check(content(lib2)["blocks"] == content(lib_add)["blocks"], "after the rerun: the blocks of add")
+    # The default tiles (8 earlier takes per task): one piece per take here, the same library.
+    lib_t = os.path.join(work, "tiles.sbmpdlib")
+    run([sbmpd, "library", "init", lib_t])
+    p = run([py, HARNESS, lib_t, sw, turn, walk2, "--sbmpd", sbmpd])
+    check("take 3/3 'walk2': 1 pieces (0 cached)" in p.stdout, p.stdout)
+    t = content(lib_t)
+    for table in a:
+        check(a[table] == t[table], f"table {table}: library_add --tile 8 == add")
     work_dir = lib2 + ".work"
     # A piece that cannot be computed is named with its take, in one line.
     bad = os.path.join(work, "empty.csv")

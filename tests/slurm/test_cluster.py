@@ -186,7 +186,7 @@ class Cluster(unittest.TestCase):
         for how in ("local", "slurm"):
             libs[how] = os.path.join(d, how + ".sbmpdlib")
             subprocess.run([SBMPD, "library", "init", libs[how]], check=True, capture_output=True)
-            r = subprocess.run([PY, LIBRARY_ADD, libs[how], *csvs, "--sbmpd", SBMPD, "--backend", how]
+            r = subprocess.run([PY, LIBRARY_ADD, libs[how], *csvs, "--sbmpd", SBMPD, "--backend", how, "--tile", "1"]
                                + (["--time", "5:00", "--cpus-per-task", "1"] if how == "slurm" else []),
                                env=ENV, capture_output=True, text=True, timeout=180)
             self.assertEqual(r.returncode, 0, r.stderr)
@@ -195,7 +195,7 @@ class Cluster(unittest.TestCase):
         self.assertEqual(sorted(a), ["blocks", "meta", "skeletons", "takes"])
         for table in a:
             self.assertEqual(a[table], b[table], table)
-        # One job array per take: 1, 2 and 3 match tasks.
+        # One job array per take: 1, 2 and 3 match tasks (--tile 1: one earlier take per task).
         runs = os.path.join(libs["slurm"] + ".work", "slurm")
         for label, tasks in (("match-sw-1", 1), ("match-turn-1", 2), ("match-walk2-1", 3)):
             with open(os.path.join(runs, label, "merged.json")) as f:
