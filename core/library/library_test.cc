@@ -223,5 +223,78 @@ TEST(Library, KilledMidAddLosesNothingCommittedAndReadersGoOn) {
   EXPECT_EQ(LibraryCuts(TakeLibrary(lib, false).Read(o, true), o).cuts, Reference({a, b, c}, o).cuts);
 }
 
+// ---- TakeLibrary::AddBlocks (the write path of `sbmpd library merge`): blocks computed outside
+// the add, one pair at a time, give the library Add gives; a wrong block set is refused, unchanged.
+
+// Every pair of the add computed on its own (as `library match --against` does), from the stored skeletons.
+TakeLibrary::BlockSource PairByPair(const TakeLibrary& library, const CutSearchOptions& options, bool drop_self) {
+  return [&library, options, drop_self](const std::vector<LibraryTake>& earlier, const PreparedTake& take) {
+    std::vector<TakeBlock> out;
+    for (const LibraryTake& e : earlier) {
+      const std::vector<Pose> poses = library.StoredPoses(e);
+      for (TakeBlock& b : ComputeTakeBlocks(take.poses, take.row.id, &poses, e.id, options)) out.push_back(std::move(b));
+    }
+    if (!drop_self)
+      for (TakeBlock& b : ComputeTakeBlocks(take.poses, take.row.id, nullptr, take.row.id, options))
+        out.push_back(std::move(b));
+    return out;
+  };
+}
+
+TEST(LibraryTasks, BlocksComputedPairByPairGiveTheLibraryOfAdd) {
+  const auto dir = FreshTestDir("library_tasks");
+  const StudyConfig config = DefaultStudyConfig();
+  const CutSearchOptions options = ToCutSearchOptions(config);
+  const std::vector<std::filesystem::path> csvs = {WriteTake(dir, "a", 80, 10, 0.0), WriteTake(dir, "b", 60, 0, 1.2),
+                                                   WriteTake(dir, "c", 70, 15, 2.4)};
+  const auto by_add = dir / "add.sbmpdlib", by_blocks = dir / "blocks.sbmpdlib";
+  TakeLibrary::Create(by_add, config);
+  TakeLibrary::Create(by_blocks, config);
+  for (const auto& csv : csvs) {
+    TakeLibrary(by_add, true).Add(Take(csv), config);
+    TakeLibrary library(by_blocks, true);
+    const AddReport r = library.AddBlocks(Take(csv), config, PairByPair(library, options, false));
+    EXPECT_EQ(r.take.name, csv.stem().string());
+  }
+  const LibrarySnapshot a = TakeLibrary(by_add, false).Read(options, true);
+  const LibrarySnapshot b = TakeLibrary(by_blocks, false).Read(options, true);
+  EXPECT_EQ(a.stored_minima, b.stored_minima);
+  EXPECT_GT(a.stored_minima, 0);
+  EXPECT_EQ(a.max_filtered_distance_m, b.max_filtered_distance_m);
+  const CutSearchResult ca = LibraryCuts(a, options), cb = LibraryCuts(b, options);
+  ASSERT_EQ(ca.cuts.size(), cb.cuts.size());
+  ASSERT_GT(ca.cuts.size(), 0u);
+  for (size_t k = 0; k < ca.cuts.size(); ++k) {
+    EXPECT_EQ(ca.cuts[k].from_clip, cb.cuts[k].from_clip);
+    EXPECT_EQ(ca.cuts[k].from_frame, cb.cuts[k].from_frame);
+    EXPECT_EQ(ca.cuts[k].to_clip, cb.cuts[k].to_clip);
+    EXPECT_EQ(ca.cuts[k].to_frame, cb.cuts[k].to_frame);
+    EXPECT_EQ(ca.cuts[k].distance_m, cb.cuts[k].distance_m);  // the same bits
+  }
+}
+
+TEST(LibraryTasks, AnIncompleteBlockSetOrAReplaceIsRefusedAndChangesNothing) {
+  const auto dir = FreshTestDir("library_tasks_refused");
+  const StudyConfig config = DefaultStudyConfig();
+  const CutSearchOptions options = ToCutSearchOptions(config);
+  const auto lib = dir / "takes.sbmpdlib";
+  TakeLibrary::Create(lib, config);
+  const auto a = WriteTake(dir, "a", 80, 10, 0.0), b = WriteTake(dir, "b", 60, 0, 1.2);
+  TakeLibrary(lib, true).Add(Take(a), config);
+  TakeLibrary library(lib, true);
+  const int64_t minima_before = library.Read(options, true).stored_minima;
+  const std::string err = ErrorOf([&] { library.AddBlocks(Take(b), config, PairByPair(library, options, true)); });
+  EXPECT_NE(err.find("not exactly the 3"), std::string::npos) << err;
+  NewTake replace = Take(a);
+  replace.replace = true;
+  EXPECT_NE(ErrorOf([&] { library.AddBlocks(replace, config, PairByPair(library, options, false)); }).find("replace"),
+            std::string::npos);
+  EXPECT_EQ(library.Takes().size(), 1u);
+  EXPECT_EQ(library.Read(options, true).stored_minima, minima_before);
+  // And the complete set then goes in.
+  library.AddBlocks(Take(b), config, PairByPair(library, options, false));
+  EXPECT_EQ(library.Takes().size(), 2u);
+}
+
 }  // namespace
 }  // namespace sbmpd
