@@ -27,18 +27,20 @@ std::vector<std::string> Entries(const fs::path& d) {
   return out;
 }
 
-// Forks a child that installs the handlers, runs `write` (which leaves temporaries on disk and
-// returns), tells the parent, and waits; the parent sends `sig`. Returns the child's wait status.
-int InterruptMidWrite(int sig, const std::function<void()>& write) {
+// Forks a child that installs the handlers and runs `body`, which calls ready() once its
+// temporaries are on disk (the parent then sends `sig`); a body that returns waits for the signal.
+// Returns the child's wait status.
+int InterruptChild(int sig, const std::function<void(const std::function<void()>& ready)>& body) {
   int ready[2];
   EXPECT_EQ(::pipe(ready), 0);
   const pid_t child = ::fork();
   if (child == 0) {
     ::close(ready[0]);
     RemoveTemporariesOnInterrupt();
-    write();
-    const char byte = 'r';
-    if (::write(ready[1], &byte, 1) != 1) ::_exit(10);
+    body([&] {
+      const char byte = 'r';
+      if (::write(ready[1], &byte, 1) != 1) ::_exit(10);
+    });
     for (;;) ::pause();  // the signal ends the child
   }
   ::close(ready[1]);
@@ -49,6 +51,14 @@ int InterruptMidWrite(int sig, const std::function<void()>& write) {
   int status = 0;
   EXPECT_EQ(::waitpid(child, &status, 0), child);
   return status;
+}
+
+// The same for a `write` that leaves temporaries on disk and returns.
+int InterruptMidWrite(int sig, const std::function<void()>& write) {
+  return InterruptChild(sig, [&](const std::function<void()>& ready) {
+    write();
+    ready();
+  });
 }
 
 TEST(Interrupt, CtrlCRemovesAnAtomicFileBeingWrittenAndStillDiesBySigint) {
@@ -90,32 +100,19 @@ TEST(Interrupt, SigtermRemovesEveryStagedOutputButKeepsCommittedOnesAndOldOutput
 // unwinds (its staged output removed by the OutputSet's destructor) and ends by the pending signal.
 TEST(Interrupt, CooperativeFirstSignalSetsTheFlagAndTheRunEndsByItAfterUnwinding) {
   const auto d = FreshTestDir("interrupt_cooperative");
-  int ready[2];
-  ASSERT_EQ(::pipe(ready), 0);
-  const pid_t child = ::fork();
-  if (child == 0) {
-    ::close(ready[0]);
-    RemoveTemporariesOnInterrupt();
+  const int status = InterruptChild(SIGTERM, [&](const std::function<void()>& ready) {
     const CooperativeInterrupt cooperative;
     {
       OutputSet out;
       out.Write(d / "S.npy", "partial");
-      const char byte = 'r';
-      if (::write(ready[1], &byte, 1) != 1) ::_exit(10);
+      ready();
       while (!InterruptRequested().load()) ::usleep(1000);  // a tile loop checking the flag
       if (Entries(d).size() != 1) ::_exit(11);  // the first signal removed nothing by itself
     }
     if (!Entries(d).empty()) ::_exit(12);  // unwinding removed the staged output
     EndByPendingInterrupt();
     ::_exit(13);  // not reached
-  }
-  ::close(ready[1]);
-  char byte = 0;
-  ASSERT_EQ(::read(ready[0], &byte, 1), 1);
-  ::close(ready[0]);
-  ASSERT_EQ(::kill(child, SIGTERM), 0);
-  int status = 0;
-  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  });
   ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << (WIFEXITED(status) ? WEXITSTATUS(status) : -1);
   EXPECT_EQ(WTERMSIG(status), SIGTERM);
   EXPECT_TRUE(Entries(d).empty());

@@ -23,6 +23,27 @@ double FiniteMax(const MatrixRM& m) {
 
 }  // namespace
 
+int64_t BasinCentre(std::vector<int64_t>& basin, int64_t cols) {
+  std::sort(basin.begin(), basin.end());
+  double ci = 0, cj = 0;  // sums of integers: exact, whatever the order
+  for (int64_t c : basin) {
+    ci += static_cast<double>(c / cols);
+    cj += static_cast<double>(c % cols);
+  }
+  ci /= static_cast<double>(basin.size());
+  cj /= static_cast<double>(basin.size());
+  int64_t best = basin.front();
+  double best_d = std::numeric_limits<double>::infinity();
+  for (int64_t c : basin) {
+    const double d = std::hypot(static_cast<double>(c / cols) - ci, static_cast<double>(c % cols) - cj);
+    if (d < best_d - 1e-12) {
+      best_d = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
 std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
   const int64_t rows = S.rows(), cols = S.cols();
   const int64_t m = std::max(1, o.window_m);
@@ -92,25 +113,9 @@ std::vector<Cut> LocalMinima(const MatrixRM& S, const LocalMinimaOptions& o) {
       continue;
     }
     bool all_min = true;
-    double ci = 0, cj = 0;
-    for (int64_t c : basin) {
-      all_min = all_min && (flags[c] & kWindowMin);
-      ci += static_cast<double>(c / cols);
-      cj += static_cast<double>(c % cols);
-    }
+    for (int64_t c : basin) all_min = all_min && (flags[c] & kWindowMin);
     if (!all_min) continue;
-    std::sort(basin.begin(), basin.end());
-    ci /= static_cast<double>(basin.size());
-    cj /= static_cast<double>(basin.size());
-    int64_t best = basin.front();
-    double best_d = inf;
-    for (int64_t c : basin) {
-      const double d = std::hypot(static_cast<double>(c / cols) - ci, static_cast<double>(c % cols) - cj);
-      if (d < best_d - 1e-12) {
-        best_d = d;
-        best = c;
-      }
-    }
+    const int64_t best = BasinCentre(basin, cols);
     cuts.push_back({best / cols, best % cols, S.data()[best]});
   }
   std::sort(cuts.begin(), cuts.end(), [](const Cut& a, const Cut& b) {

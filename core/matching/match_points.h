@@ -38,6 +38,11 @@ struct LocalMinimaOptions {
 // (ties: lowest row, then column). Output sorted by (from, to). Deterministic.
 std::vector<Cut> LocalMinima(const MatrixRM& scores, const LocalMinimaOptions& options);
 
+// The cell of a plateau basin (flat indices into a block of `cols` columns) nearest the basin's
+// centroid, ties to the first in row-major order; sorts `basin`. LocalMinima and the streaming
+// search (core/pipeline/streaming.cc) both pick a plateau's cut with it.
+int64_t BasinCentre(std::vector<int64_t>& basin, int64_t cols);
+
 struct MatchPointOptions {
   int window_m = DefaultStudyConfig().similarity.window_m;  // temporal window m (method.md section 5); also the neighbourhood
   double threshold = DefaultStudyConfig().matching.threshold;  // on the normalised score S' / max(S')

@@ -450,47 +450,37 @@ class Streamer {
 
   template <typename At>
   void Pool(const Block& blk, const TileJob& job, const At& E, bool mirrored) {
-    const int64_t g_r0 = blk.row0 + job.r0, g_r1 = blk.row0 + job.r1;
-    const int64_t g_c0 = blk.col0 + job.c0, g_c1 = blk.col0 + job.c1;
-    const int64_t br0 = g_r0 / pool_, br1 = (g_r1 - 1) / pool_ + 1, bc0 = g_c0 / pool_, bc1 = (g_c1 - 1) / pool_ + 1;
-    std::vector<double> local(static_cast<size_t>((br1 - br0) * (bc1 - bc0)), kInf);
-    for (int64_t i = job.r0; i < job.r1; ++i) {
-      for (int64_t j = job.c0; j < job.c1; ++j) {
-        const double v = E(i, j);
-        if (!std::isfinite(v)) continue;
-        double& slot = local[static_cast<size_t>(((blk.row0 + i) / pool_ - br0) * (bc1 - bc0) + (blk.col0 + j) / pool_ - bc0)];
-        slot = std::min(slot, v);
-      }
-    }
-    const Block& target = blk.mirror >= 0 ? blocks_[static_cast<size_t>(blk.mirror)] : blk;
-    std::lock_guard<std::mutex> lock(pool_mutex_);
-    const int64_t pc = PoolCols();
-    for (int64_t r = br0; r < br1; ++r) {
-      for (int64_t c = bc0; c < bc1; ++c) {
-        const double v = local[static_cast<size_t>((r - br0) * (bc1 - bc0) + c - bc0)];
-        if (!(v < kInf)) continue;
-        double& slot = pooled_[static_cast<size_t>(r * pc + c)];
-        slot = std::min(slot, v);
-      }
-    }
+    PoolImage(job, E, blk.row0, blk.col0, false);
     if (!mirrored) return;
     // The mirror image: entry (i, j) of this block is entry (j, i) of the target block.
-    const int64_t t_r0 = target.row0 + job.c0, t_r1 = target.row0 + job.c1;
-    const int64_t t_c0 = target.col0 + job.r0, t_c1 = target.col0 + job.r1;
-    const int64_t tr0 = t_r0 / pool_, tr1 = (t_r1 - 1) / pool_ + 1, tc0 = t_c0 / pool_, tc1 = (t_c1 - 1) / pool_ + 1;
-    std::vector<double> mirror_local(static_cast<size_t>((tr1 - tr0) * (tc1 - tc0)), kInf);
+    const Block& target = blk.mirror >= 0 ? blocks_[static_cast<size_t>(blk.mirror)] : blk;
+    PoolImage(job, E, target.row0, target.col0, true);
+  }
+
+  // Min-pools the tile's entries E(i, j) into the heatmap cells of the global entries
+  // (row0 + i, col0 + j), or (row0 + j, col0 + i) when `transposed`: into a local buffer first,
+  // then under the lock (min is order-free, so the result does not depend on the tiles' order).
+  template <typename At>
+  void PoolImage(const TileJob& job, const At& E, int64_t row0, int64_t col0, bool transposed) {
+    const int64_t r_lo = row0 + (transposed ? job.c0 : job.r0), r_hi = row0 + (transposed ? job.c1 : job.r1);
+    const int64_t c_lo = col0 + (transposed ? job.r0 : job.c0), c_hi = col0 + (transposed ? job.r1 : job.c1);
+    const int64_t pr0 = r_lo / pool_, pr1 = (r_hi - 1) / pool_ + 1, pc0 = c_lo / pool_, pc1 = (c_hi - 1) / pool_ + 1;
+    const int64_t width = pc1 - pc0;
+    std::vector<double> local(static_cast<size_t>((pr1 - pr0) * width), kInf);
     for (int64_t i = job.r0; i < job.r1; ++i) {
       for (int64_t j = job.c0; j < job.c1; ++j) {
         const double v = E(i, j);
         if (!std::isfinite(v)) continue;
-        double& slot = mirror_local[static_cast<size_t>(((target.row0 + j) / pool_ - tr0) * (tc1 - tc0) +
-                                                        (target.col0 + i) / pool_ - tc0)];
+        const int64_t gr = row0 + (transposed ? j : i), gc = col0 + (transposed ? i : j);
+        double& slot = local[static_cast<size_t>((gr / pool_ - pr0) * width + gc / pool_ - pc0)];
         slot = std::min(slot, v);
       }
     }
-    for (int64_t r = tr0; r < tr1; ++r) {
-      for (int64_t c = tc0; c < tc1; ++c) {
-        const double v = mirror_local[static_cast<size_t>((r - tr0) * (tc1 - tc0) + c - tc0)];
+    std::lock_guard<std::mutex> lock(pool_mutex_);
+    const int64_t pc = PoolCols();
+    for (int64_t r = pr0; r < pr1; ++r) {
+      for (int64_t c = pc0; c < pc1; ++c) {
+        const double v = local[static_cast<size_t>((r - pr0) * width + c - pc0)];
         if (!(v < kInf)) continue;
         double& slot = pooled_[static_cast<size_t>(r * pc + c)];
         slot = std::min(slot, v);
@@ -635,25 +625,9 @@ class Streamer {
           break;
         }
         bool all_min = true;
-        double ci = 0, cj = 0;
-        for (int64_t c : basin) {
-          all_min = all_min && window_min(c / cols, c % cols);
-          ci += static_cast<double>(c / cols);
-          cj += static_cast<double>(c % cols);
-        }
+        for (int64_t c : basin) all_min = all_min && window_min(c / cols, c % cols);
         if (!all_min) break;
-        std::sort(basin.begin(), basin.end());
-        ci /= static_cast<double>(basin.size());
-        cj /= static_cast<double>(basin.size());
-        int64_t best = basin.front();
-        double best_d = kInf;
-        for (int64_t c : basin) {
-          const double d = std::hypot(static_cast<double>(c / cols) - ci, static_cast<double>(c % cols) - cj);
-          if (d < best_d - 1e-12) {
-            best_d = d;
-            best = c;
-          }
-        }
+        const int64_t best = BasinCentre(basin, cols);
         raw.push_back({static_cast<int32_t>(best / cols), static_cast<int32_t>(best % cols), S(best / cols, best % cols)});
         break;
       }
