@@ -385,17 +385,31 @@ def label_for(path):
     return re.sub(r"_\d+$", "", base)
 
 
-def contact_sheet(image_paths, out_path, columns=8, labels=True, gap=2, background=(24, 24, 24)):
+def _shrink(tile, factor):
+    """The tile made `factor` times smaller by averaging factor x factor blocks (a box filter; the
+    edges that do not fill a block are cut)."""
+    h, w = (tile.shape[0] // factor) * factor, (tile.shape[1] // factor) * factor
+    blocks = tile[:h, :w].reshape(h // factor, factor, w // factor, factor, -1).astype(np.uint32)
+    return ((blocks.sum(axis=(1, 3)) + factor * factor // 2) // (factor * factor)).astype(np.uint8)
+
+
+def contact_sheet(image_paths, out_path, columns=8, labels=True, gap=2, background=(24, 24, 24), tile_px=None):
     """Composes the images (e.g. one frame from all 53 cameras) into one PNG grid.
 
     image_paths: PNG files, placed row by row in the given order; every tile has the first
     image's size (others are resampled, nearest neighbour); out_path: the PNG written
     (atomically); columns: tiles per row (fewer when there are fewer images); labels: draw each
     tile's camera name (label_for) at its top-left corner on a dark strip; gap: pixels between
-    tiles. Returns out_path."""
+    tiles; tile_px: shrink every image by the integer factor that brings its shorter side closest
+    to this without going below it (box filter), so a sheet of 512 px renders stays small. Returns
+    out_path."""
     if not image_paths:
         raise ValueError("contact_sheet: no images")
     tiles = [_load_image(p) for p in image_paths]
+    if tile_px:
+        factor = max(1, min(tiles[0].shape[:2]) // int(tile_px))
+        if factor > 1:
+            tiles = [_shrink(t, factor) for t in tiles]
     th, tw = tiles[0].shape[:2]
     cols = max(1, min(int(columns), len(tiles)))
     rows = int(math.ceil(len(tiles) / cols))
@@ -426,6 +440,7 @@ def main(argv):
     ap.add_argument("--columns", type=int, default=8)
     ap.add_argument("--no-labels", action="store_true")
     ap.add_argument("--frame", type=int, help="keep only the renders of this frame")
+    ap.add_argument("--tile-px", type=int, help="shrink the tiles (box filter, integer factor) to about this size")
     ap.add_argument("images", nargs="+", help="PNG files or folders of them")
     args = ap.parse_args(argv)
     paths = []
@@ -441,7 +456,9 @@ def main(argv):
         paths = paths_for_frame(paths, args.frame)
     if not paths:
         ap.error("no images")
-    print(contact_sheet(paths, args.out, columns=args.columns, labels=not args.no_labels))
+    if args.tile_px is not None and args.tile_px < 1:
+        ap.error("--tile-px must be at least 1")
+    print(contact_sheet(paths, args.out, columns=args.columns, labels=not args.no_labels, tile_px=args.tile_px))
     return 0
 
 

@@ -67,6 +67,21 @@ class ContactSheet(unittest.TestCase):
         with self.assertRaises(ValueError):
             sbmpd_render.contact_sheet([], os.path.join(WORK, "none.png"))
 
+    def test_tiles_shrunk_by_a_box_filter(self):
+        """tile_px: 80 x 60 images shrunk by 2 (the factor keeping the shorter side >= 25) with
+        2 x 2 averages: a checkerboard of 0 and 200 becomes a flat 100."""
+        img = np.zeros((80, 60, 3), np.uint8)
+        img[0::2, 0::2] = 200
+        img[1::2, 1::2] = 200
+        paths = [sbmpd_render.write_png(os.path.join(WORK, "cam_%02d_000001.png" % i), img) for i in range(3)]
+        s = sbmpd_render.read_png(sbmpd_render.contact_sheet(paths, os.path.join(WORK, "small.png"), columns=3,
+                                                             labels=False, tile_px=25))
+        self.assertEqual(s.shape, (40 + 4, 3 * 30 + 8, 3))
+        self.assertTrue((s[2:42, 2:32] == 100).all())
+        same = sbmpd_render.read_png(sbmpd_render.contact_sheet(paths, os.path.join(WORK, "same.png"), columns=3,
+                                                                labels=False, tile_px=60))
+        self.assertEqual(same.shape, (80 + 4, 3 * 60 + 8, 3))
+
     def test_command_line(self):
         import subprocess
         d = os.path.join(WORK, "renders")
