@@ -38,6 +38,10 @@ void KeepFreedMatrices() {
 }
 
 // "walk=41:149" -> label walk, frames 41..149 (0-based, inclusive).
+void AddLibraryFileInputs(OutputSet& out, const std::string& library_path) {
+  for (const char* suffix : {"", "-wal", "-shm"}) out.AddInput(library_path + suffix);
+}
+
 void ParseLabel(const std::string& text, std::map<std::string, std::vector<FrameRange>>* labels) {
   const size_t eq = text.find('='), colon = text.find(':', eq == std::string::npos ? 0 : eq);
   const std::string problem = "'" + text + "': expected NAME=FIRST:LAST (0-based frames, inclusive)";
@@ -108,10 +112,9 @@ Loaded Load(const std::string& library_path, const ConfigArgs& args) {
   return l;
 }
 
-// The inputs a reader's outputs must never overwrite: the library (with SQLite's -wal and -shm
-// files) and every take's skeleton CSV.
+// The inputs a reader's outputs must never overwrite: the library files and every take's CSV.
 void AddLibraryInputs(OutputSet& out, const std::string& library_path, const Loaded& l) {
-  for (const char* suffix : {"", "-wal", "-shm"}) out.AddInput(library_path + suffix);
+  AddLibraryFileInputs(out, library_path);
   for (const LibraryTake& t : l.snapshot.takes) out.AddInput(t.skeleton_path);
 }
 

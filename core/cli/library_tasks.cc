@@ -123,7 +123,7 @@ int RunMatch(const MatchOptions& o) {
       {"take", {{"skeleton", take.row.skeleton_path.string()}, {"sha256", take.row.sha256}, {"frames", take.row.frames}}},
       {"pairs", pairs}};
   OutputSet out;  // never onto the library or a skeleton; written under a temporary name, renamed
-  for (const char* suffix : {"", "-wal", "-shm"}) out.AddInput(o.library + suffix);
+  AddLibraryFileInputs(out, o.library);
   out.AddInput(take.row.skeleton_path);
   for (const LibraryTake* other : others) out.AddInput(other->skeleton_path);
   out.Write(o.output, DumpJson(j, -1) + "\n");

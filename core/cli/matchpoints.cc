@@ -50,7 +50,7 @@ int Run(const Options& o) {
   // Staged before the comparison, so a bad output path fails at once and Ctrl-C leaves nothing.
   OutputSet out({o.a, o.b, o.clips});
   const std::filesystem::path heatmap = o.heatmap.empty() ? std::filesystem::path() : out.Stage(o.heatmap);
-  const StreamingInterrupt interrupt;
+  const CooperativeInterrupt interrupt;
   const StreamingResult comparison = StreamCompare(a.poses, same_clip ? nullptr : &b.poses, ClipFrames(layout), config, so);
   const CutSearchResult& found = comparison.found;
   std::vector<int64_t> offset{0};

@@ -63,7 +63,7 @@ int Run(const Options& o) {
   const std::filesystem::path s_path = o.output.empty() ? std::filesystem::path() : out.Stage(o.output);
   const std::filesystem::path n_path = o.normalized.empty() ? std::filesystem::path() : out.Stage(o.normalized);
   const std::filesystem::path h_path = o.heatmap.empty() ? std::filesystem::path() : out.Stage(o.heatmap);
-  const StreamingInterrupt interrupt;
+  const CooperativeInterrupt interrupt;
   so.heatmap_side = o.heatmap.empty() ? 0 : kHeatmapCells;
   // The normalised matrix needs max(S') before its first tile: a first pass finds it.
   double max_known = 0;
