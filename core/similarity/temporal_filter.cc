@@ -79,8 +79,10 @@ void TemporalFilterRegion(const FilterWindow& s, int64_t rows, int64_t cols, int
         AddTap(o + lo, src + lo, wk, hi - lo);
       }
       for (int64_t j = lo; j < hi; ++j) o[j] = std::isfinite(o[j]) ? o[j] / wsum_full : general(i, j);
-      for (int64_t j = hi; j < c1; ++j) o[j] = general(i, j);
     }
+    // The columns right of the vectorised ones (all of [lo, c1) when there are none: a region at
+    // the block's right edge, or a block narrower than the window).
+    for (int64_t j = lo < hi ? hi : std::min(lo, c1); j < c1; ++j) o[j] = general(i, j);
   }
 }
 

@@ -54,6 +54,43 @@ TEST(TemporalFilter, BordersRenormaliseTheTapsThatExist) {
   EXPECT_TRUE(std::isnan(TemporalFilter(all_nan, 2)(1, 1)));
 }
 
+// The filter by its definition (sum over the taps inside the matrix and defined, renormalised).
+double Direct(const MatrixRM& S, int m, int64_t i, int64_t j) {
+  const std::vector<double> w = TemporalFilterWeights(m);
+  double sum = 0, wsum = 0;
+  for (int k = -m; k < m; ++k) {
+    const int64_t a = i + k, b = j + k;
+    if (a < 0 || b < 0 || a >= S.rows() || b >= S.cols() || std::isnan(S(a, b))) continue;
+    sum += w[static_cast<size_t>(k + m)] * S(a, b);
+    wsum += w[static_cast<size_t>(k + m)];
+  }
+  return wsum > 0 ? sum / wsum : std::nan("");
+}
+
+// Every entry is written and right, also where no column has all its taps inside (a matrix
+// narrower than the window) and for a region at the right edge (the streaming path's last tile):
+// both once left entries unwritten.
+TEST(TemporalFilter, NarrowMatricesAndRightEdgeRegionsAreFilledByTheDefinition) {
+  for (int m : {1, 2, 3}) {
+    for (int cols : {1, 2, 3, 4, 5, 6, 9}) {
+      const MatrixRM S = Random(14, cols, 10 + cols, false);
+      const MatrixRM F = TemporalFilter(S, m);
+      for (int64_t i = 0; i < S.rows(); ++i)
+        for (int64_t j = 0; j < S.cols(); ++j)
+          ASSERT_NEAR(F(i, j), Direct(S, m, i, j), 1e-12) << "m " << m << " cols " << cols << " (" << i << ", " << j << ")";
+      // Regions of one column each, from the left edge to the right.
+      const std::vector<double> w = TemporalFilterWeights(m);
+      const FilterWindow window{S.data(), 0, 0, S.cols()};
+      for (int64_t c0 = 0; c0 < S.cols(); ++c0) {
+        std::vector<double> out(static_cast<size_t>(S.rows()), -1.0);
+        TemporalFilterRegion(window, S.rows(), S.cols(), m, w, 0, S.rows(), c0, c0 + 1, out.data(), 1);
+        for (int64_t i = 0; i < S.rows(); ++i)
+          ASSERT_NEAR(out[static_cast<size_t>(i)], Direct(S, m, i, c0), 1e-12) << "m " << m << " column " << c0;
+      }
+    }
+  }
+}
+
 TEST(TemporalFilter, SymmetricInSymmetricOut) {
   const MatrixRM S = Random(30, 30, 3, true);
   for (int m : {1, 2, 3}) {
