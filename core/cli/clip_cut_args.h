@@ -14,7 +14,7 @@
 namespace sbmpd::cli {
 
 struct ClipCutArgs {
-  // Adds CSV..., --clips, --config, --fps, -m/--window, -t/--threshold, --max-joint-m,
+  // Adds CSV..., --clips, --config, --fps, -m/--window, -t/--threshold, --max-joint-m, --gate-weights,
   // --no-align and --joint-weights to `sub`.
   ClipCutArgs(CLI::App* sub, const std::string& csv_help, const std::string& clips_help) : config(sub) {
     sub->add_option("CSV", csvs, csv_help);
@@ -22,6 +22,7 @@ struct ClipCutArgs {
     config.Bind("--fps", "triangulation.fps", "Frame rate of CSV clips");
     config.Bind("-m,--window", "similarity.window_m");
     config.Bind("--max-joint-m", "matching.max_mean_joint_m");
+    config.Bind("--gate-weights", "matching.gate_joint_weights");
     config.Bind("-t,--threshold", "matching.threshold");
     config.BindFlag("--no-align", "similarity.align", false, "Compare raw world coordinates (ablation)");
     config.Bind("--joint-weights", "similarity.joint_weights");

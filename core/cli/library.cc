@@ -71,6 +71,7 @@ void BindSimilarity(ConfigArgs& c) {
 void BindThresholds(ConfigArgs& c) {
   c.Bind("-t,--threshold", "matching.threshold");
   c.Bind("--max-joint-m", "matching.max_mean_joint_m");
+  c.Bind("--gate-weights", "matching.gate_joint_weights");
 }
 
 // The script of --script TEXT or --script-file FILE (text and its source name), parsed.

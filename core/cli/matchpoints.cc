@@ -155,6 +155,7 @@ const CommandRegistrar reg("matchpoints", "Candidate cuts A[i] -> B[j]: true loc
     o->config.Bind("-m,--window", "similarity.window_m");
     o->config.Bind("-t,--threshold", "matching.threshold");
     o->config.Bind("--max-joint-m", "matching.max_mean_joint_m");
+    o->config.Bind("--gate-weights", "matching.gate_joint_weights");
     sub->add_option("--clips", o->clips,
                     "A is several clips concatenated: a clip set JSON giving their names and frame counts in order "
                     "(blocks are filtered and searched separately; the band applies within each clip)");

@@ -107,6 +107,7 @@ std::vector<ConfigField> ConfigFields(StudyConfig& c) {
       F("similarity", "joint_weights", &s.joint_weights),
       F("matching", "threshold", &m.threshold, 0, 1),
       F("matching", "max_mean_joint_m", &m.max_mean_joint_m, 0, 10),
+      F("matching", "gate_joint_weights", &m.gate_joint_weights),
       F("matching", "loop_min_s", &m.loop_min_s, 0, 1e6),
       F("matching", "loop_max_s", &m.loop_max_s, 0, 1e6),
       F("matching", "blend_margin", &m.blend_margin, 0, 1000000),

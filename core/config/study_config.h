@@ -40,6 +40,7 @@ struct SimilarityConfig {  // method.md sections 4-5
 struct MatchingConfig {  // method.md section 7
   double threshold;
   double max_mean_joint_m;
+  std::string gate_joint_weights;
   double loop_min_s;
   double loop_max_s;
   int blend_margin;

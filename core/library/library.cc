@@ -14,6 +14,7 @@
 #include "core/io/input_file.h"
 #include "core/io/parallel.h"
 #include "core/library/sha256.h"
+#include "core/matching/cut_gate.h"
 #include "core/pipeline/options.h"
 #include "core/skeleton/skeleton.h"
 
@@ -543,8 +544,12 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
     // NormalizeCuts then applies.
     double bound = std::numeric_limits<double>::infinity();
     if (snap.max_filtered_distance_m > 0) bound = options.threshold * snap.max_filtered_distance_m * (1 + 1e-9);
-    if (options.max_mean_joint_distance_m > 0)
+    // The cut gate bounds S' only when it reads S' itself; otherwise it needs the takes' poses.
+    const bool gate_reads_score = GateReadsScore(options);
+    if (options.max_mean_joint_distance_m > 0 && gate_reads_score)
       bound = std::min(bound, options.max_mean_joint_distance_m * kNumJoints * (1 + 1e-9));
+    if (!gate_reads_score)
+      for (const LibraryTake& t : snap.takes) snap.poses.push_back(StoredPoses(t));
     {
       Statement count(db_, where, "SELECT COALESCE(SUM(minima_count), 0) FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
       count.Bind(1, std::isfinite(bound) ? bound : std::numeric_limits<double>::max());
@@ -588,7 +593,18 @@ StudyConfig WithSimilarity(const StudyConfig& config, const SimilarityConfig& si
 }
 
 CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOptions& options) {
-  return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options);
+  if (GateReadsScore(options)) return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options);
+  if (snapshot.poses.size() != snapshot.takes.size())
+    throw Error("library cuts: the snapshot was read without the takes' poses the cut gate needs");
+  // The gate of FindCutsBetweenClips over the takes in library order.
+  std::vector<ClipPoses> frames;
+  int64_t first = 0;
+  for (const std::vector<Pose>& p : snapshot.poses) {
+    frames.push_back({p.data(), static_cast<int64_t>(p.size()), first});
+    first += static_cast<int64_t>(p.size());
+  }
+  const CutGate gate(frames, frames, /*same_sequence=*/true, options);
+  return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options, &gate);
 }
 
 ClipSet LibraryClipSet(const LibrarySnapshot& snapshot) {

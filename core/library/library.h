@@ -89,6 +89,9 @@ struct LibrarySnapshot {
   double max_filtered_distance_m = 0;  // over every stored block
   int64_t stored_minima = 0;           // all raw minima held
   SimilarityConfig similarity;         // the library's
+  // The takes' stored skeletons (library order), read only when the cut gate computes its own
+  // distance (GateReadsScore false, core/matching/cut_gate.h); else empty.
+  std::vector<std::vector<Pose>> poses;
 };
 
 class TakeLibrary {

@@ -10,6 +10,7 @@
 #include "core/io/error.h"
 #include "core/io/test_dirs.h"
 #include "core/library/sha256.h"
+#include "core/matching/cut_gate.h"
 #include "core/pipeline/options.h"
 #include "core/synthetic/synthetic.h"
 
@@ -110,6 +111,38 @@ TEST(Library, CutsEqualTheClipSetSearchAfterEveryAdd) {
   ASSERT_EQ(set.clips.size(), 4u);
   EXPECT_EQ(set.clips[1].name, "t2");
   EXPECT_EQ(set.clips[1].frames, 80);
+}
+
+// Ranked by one set of weights and gated by another (the default: body-surface ranking, a plain
+// mean joint distance gate): the snapshot carries the takes' poses and the cuts are still exactly
+// the clip-set search's.
+TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
+  const auto dir = FreshTestDir("library_gate");
+  const auto lib = dir / "takes.sbmpdlib";
+  StudyConfig config = DefaultStudyConfig();
+  config.similarity.joint_weights = "body-surface";
+  TakeLibrary::Create(lib, config);
+  const std::vector<std::filesystem::path> csvs = {WriteTake(dir, "t1", 90, 10, 0.0), WriteTake(dir, "t2", 70, 0, 1.0),
+                                                   WriteTake(dir, "t3", 60, 20, 2.5)};
+  for (const auto& csv : csvs) TakeLibrary(lib, true).Add(Take(csv), config);
+  size_t differ = 0;
+  for (const char* gate : {"uniform", "segment-mass", "body-surface"}) {
+    for (double joint_m : {0.05, 0.03}) {
+      StudyConfig c = config;
+      c.matching.gate_joint_weights = gate;
+      c.matching.max_mean_joint_m = joint_m;
+      const CutSearchOptions o = ToCutSearchOptions(c);
+      const LibrarySnapshot snap = TakeLibrary(lib, false).Read(o, true);
+      EXPECT_EQ(snap.poses.size(), GateReadsScore(o) ? 0u : csvs.size());
+      const CutSearchResult got = LibraryCuts(snap, o), want = Reference(csvs, o);
+      EXPECT_EQ(got.cuts, want.cuts) << "gate " << gate << ", " << joint_m << " m";
+      EXPECT_FALSE(got.cuts.empty());
+      CutSearchOptions same = o;
+      same.gate_weights = same.distance.weights;
+      differ += Reference(csvs, same).cuts != want.cuts;
+    }
+  }
+  EXPECT_GT(differ, 0u);  // the gate's weights do change which cuts pass
 }
 
 TEST(Library, RefusesAnotherSimilarityAndReportsChangedTakes) {

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "core/io/error.h"
+#include "core/matching/cut_gate.h"
 #include "core/similarity/temporal_filter.h"
 
 namespace sbmpd {
@@ -167,14 +168,18 @@ ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<
   return out;
 }
 
-CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options) {
+CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const CutSearchOptions& options,
+                              const CutGate* gate) {
+  if (!gate && !GateReadsScore(options))
+    throw Error("cut search: the cut gate's weights differ from the ranking's, but no clips were given to compute it");
   CutSearchResult result;
   result.max_filtered_distance_m = max_value;
   // In place: the raw list may hold millions (the streaming path moves its list in).
   size_t kept = 0;
   for (ClipCut c : raw) {
     c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
-    if (c.cost < options.threshold && PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
+    if (!(c.cost < options.threshold)) continue;
+    if (gate ? gate->Passes(c) : PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
       raw[kept++] = c;
   }
   raw.resize(kept);
@@ -202,12 +207,19 @@ CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>
       append(std::move(pair.b_to_a));
     }
   }
-  return NormalizeCuts(raw, max_value, options);
+  std::vector<ClipPoses> frames;
+  int64_t first = 0;
+  for (const std::vector<Pose>* c : clips) {
+    frames.push_back({c->data(), static_cast<int64_t>(c->size()), first});
+    first += static_cast<int64_t>(c->size());
+  }
+  const CutGate gate(frames, frames, /*same_sequence=*/true, options);
+  return NormalizeCuts(raw, max_value, options, &gate);
 }
 
 CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int64_t>& row_frames,
                                  const std::vector<int64_t>& col_frames, bool same_sequence,
-                                 const CutSearchOptions& options) {
+                                 const CutSearchOptions& options, const CutGate* gate) {
   std::vector<int64_t> row_start{0}, col_start{0};
   for (int64_t f : row_frames) row_start.push_back(row_start.back() + f);
   for (int64_t f : col_frames) col_start.push_back(col_start.back() + f);
@@ -227,7 +239,7 @@ CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int
       raw.insert(raw.end(), b.cuts.begin(), b.cuts.end());
     }
   }
-  return NormalizeCuts(raw, max_value, options);
+  return NormalizeCuts(raw, max_value, options, gate);
 }
 
 }  // namespace sbmpd

@@ -76,7 +76,13 @@ struct CutSearchOptions {
   // normalised threshold loosens when the set holds a crouch or a jump; method.md section 6b).
   double max_mean_joint_distance_m = 0;
   DistanceOptions distance;
+  // The weights of that mean joint distance (matching.gate_joint_weights, uniform by default):
+  // when they are not distance.weights, the gate computes its own filtered distance at each cut
+  // (core/matching/cut_gate.h, docs/joint-weights.md "The cut gate").
+  JointWeights gate_weights;
 };
+
+class CutGate;
 
 // True when a cut of filtered distance `distance_m` passes the absolute criterion (or it is off).
 inline bool PassesMeanJointDistance(double distance_m, double max_mean_joint_distance_m) {
@@ -117,10 +123,11 @@ ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<
                                   const CutSearchOptions& options);
 
 // The cut search's last step: each raw cut's cost = distance_m / max_filtered_distance_m (0 when
-// the maximum is 0), kept when cost < threshold and it passes the mean joint distance criterion;
-// sorted by (from_clip, from_frame, to_clip, to_frame).
+// the maximum is 0), kept when cost < threshold and it passes the cut gate (the mean joint
+// distance criterion); sorted by (from_clip, from_frame, to_clip, to_frame). `gate` holds the
+// clips the raw cuts index; it may be null only when GateReadsScore(options) (else sbmpd::Error).
 CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_filtered_distance_m,
-                              const CutSearchOptions& options);
+                              const CutSearchOptions& options, const CutGate* gate = nullptr);
 
 // The same over one filtered matrix S' (metres) whose rows are the concatenation of clips of
 // `row_frames` frames and whose columns that of `col_frames` (TemporalFilterBlocks makes it):
@@ -128,8 +135,9 @@ CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_filtered_dist
 // normalised by the maximum over all blocks. With `same_sequence` the rows and columns are the
 // same clips, so the diagonal blocks are a clip against itself (the band |i - j| <= 2m is left
 // out). Throws sbmpd::Error when the layout's frame counts differ from the matrix's.
+// `gate` as for NormalizeCuts.
 CutSearchResult FindCutsInBlocks(const MatrixRM& filtered, const std::vector<int64_t>& row_frames,
                                  const std::vector<int64_t>& col_frames, bool same_sequence,
-                                 const CutSearchOptions& options);
+                                 const CutSearchOptions& options, const CutGate* gate = nullptr);
 
 }  // namespace sbmpd

@@ -4,6 +4,7 @@
 
 #include "core/io/error.h"
 #include "core/io/limits.h"
+#include "core/matching/cut_gate.h"
 #include "core/pipeline/options.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/similarity/temporal_filter.h"
@@ -58,9 +59,12 @@ std::vector<int64_t> ClipFrames(const ClipSet& layout) {
   return frames;
 }
 
-CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config) {
+CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config, const std::vector<Pose>& a,
+                         const std::vector<Pose>* b) {
+  const CutSearchOptions options = ToCutSearchOptions(config);
+  const CutGate gate = CutGate::ForComparison(a, b, b ? std::vector<int64_t>{} : comparison.row_clips, options);
   return FindCutsInBlocks(comparison.filtered, comparison.row_clips, comparison.col_clips, comparison.same_sequence,
-                          ToCutSearchOptions(config));
+                          options, &gate);
 }
 
 }  // namespace sbmpd

@@ -48,8 +48,11 @@ void CheckDenseSize(int64_t rows, int64_t cols);
 ClipSet ReadClipLayout(const std::filesystem::path& clips_json, int64_t a_frames, const std::string& a_path);
 std::vector<int64_t> ClipFrames(const ClipSet& layout);
 
-// The match points of a comparison (method.md section 7): the local minima of each block of S',
-// normalised by max(S'), below matching.threshold and, when set, matching.max_mean_joint_m.
-CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config);
+// The match points of a comparison of `a` with `b` (null: itself; as given to CompareSkeletons)
+// (method.md section 7): the local minima of each block of S', normalised by max(S'), below
+// matching.threshold and passing the cut gate (matching.max_mean_joint_m with
+// matching.gate_joint_weights, core/matching/cut_gate.h).
+CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config, const std::vector<Pose>& a,
+                         const std::vector<Pose>* b);
 
 }  // namespace sbmpd

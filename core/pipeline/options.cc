@@ -37,6 +37,7 @@ CutSearchOptions ToCutSearchOptions(const StudyConfig& c) {
   o.threshold = c.matching.threshold;
   o.max_mean_joint_distance_m = c.matching.max_mean_joint_m;
   o.distance = ToDistanceOptions(c.similarity);
+  o.gate_weights = ResolveJointWeights(c.matching.gate_joint_weights);
   return o;
 }
 

@@ -8,12 +8,14 @@
 #include <limits>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <tuple>
 #include <unordered_set>
 
 #include "core/io/error.h"
 #include "core/io/parallel.h"
 #include "core/io/progress.h"
+#include "core/matching/cut_gate.h"
 #include "core/pipeline/options.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/similarity/temporal_filter.h"
@@ -115,6 +117,7 @@ class Streamer {
     if (total != result_.rows)
       throw Error("clip layout: the clips hold " + std::to_string(total) + " frames but the matrix has " +
                   std::to_string(result_.rows) + " rows");
+    gate_.emplace(CutGate::ForComparison(a, b, a_clips, cut_options_));
     threads_ = options.threads > 0 ? options.threads : DefaultThreadCount();
     const int64_t frames = result_.rows + (self_ ? 0 : result_.cols);
     const int64_t fixed = frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame());
@@ -425,8 +428,9 @@ class Streamer {
           if (first_pass) add(i, j, kind, v, wmin);
           continue;
         }
-        // A lone cell's cut is itself: its value decides whether it can ever pass.
-        if (!PassesMeanJointDistance(v, max_joint)) continue;
+        // A lone cell's cut is itself: its value decides whether it can ever pass the gate (when
+        // the gate reads S'; else it is computed once the threshold has chosen the cuts).
+        if (gate_reads_score_ && !PassesMeanJointDistance(v, max_joint)) continue;
         const bool dropped = running > 0 && !(v / running < keep_below);
         if (dropped) out.dropped_min = std::min(out.dropped_min, v);
         if (dropped != first_pass) add(i, j, kind, v, wmin);
@@ -511,7 +515,7 @@ class Streamer {
       result_.stats.plateau_seeds += static_cast<int64_t>(s.size());
       ResolvePlateaus(static_cast<int>(k), s);
     }
-    // NormalizeCuts' test, in place: cost = S' / max < threshold, and the absolute criterion.
+    // NormalizeCuts' test, in place: cost = S' / max < threshold, and the cut gate.
     auto compact = std::make_shared<CompactCuts>();
     const double mx = result_.max_filtered_m;
     compact->max = mx;
@@ -521,12 +525,14 @@ class Streamer {
       size_t kept = 0;
       for (const Lone& c : v) {
         const double cost = mx > 0 ? c.v / mx : 0.0;
-        if (cost < cut_options_.threshold && PassesMeanJointDistance(c.v, cut_options_.max_mean_joint_distance_m))
+        if (cost < cut_options_.threshold &&
+            (!gate_reads_score_ || PassesMeanJointDistance(c.v, cut_options_.max_mean_joint_distance_m)))
           v[kept++] = c;
       }
       v.resize(kept);
+      if (!gate_reads_score_) KeepPassingGate(blocks_[k], v);
       std::sort(v.begin(), v.end(), [](const Lone& a, const Lone& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
-      result_.cut_count += static_cast<int64_t>(kept);
+      result_.cut_count += static_cast<int64_t>(v.size());
       compact->blocks.push_back({blocks_[k].p, blocks_[k].q, std::move(v)});
     }
     lone_.clear();
@@ -536,6 +542,26 @@ class Streamer {
       result_.ForEachCut([&](const ClipCut& c) { result_.found.cuts.push_back(c); });
       result_.compact.reset();
     }
+  }
+
+  // The cuts of block `blk` that pass the cut gate computed at each (core/matching/cut_gate.h), in
+  // parallel; the order is kept.
+  void KeepPassingGate(const Block& blk, std::deque<Lone>& v) {
+    std::vector<uint8_t> pass(v.size(), 0);
+    ParallelFor(0, static_cast<int64_t>(v.size()), [&](int64_t n) {
+      const Lone& l = v[static_cast<size_t>(n)];
+      ClipCut c;
+      c.from_clip = blk.p;
+      c.from_frame = l.i;
+      c.to_clip = blk.q;
+      c.to_frame = l.j;
+      c.distance_m = l.v;
+      pass[static_cast<size_t>(n)] = gate_->Passes(c) ? 1 : 0;
+    }, 256, threads_);
+    size_t kept = 0;
+    for (size_t n = 0; n < v.size(); ++n)
+      if (pass[n]) v[kept++] = v[n];
+    v.resize(kept);
   }
 
   // LocalMinima's flat-basin search (match_points.cc) for the seeds of one block, on regions of
@@ -640,6 +666,10 @@ class Streamer {
   const StudyConfig& config_;
   const StreamingOptions& options_;
   const CutSearchOptions cut_options_;
+  // The cut gate; when it reads S' itself, candidates failing it are dropped in the tiles,
+  // otherwise it is computed at the end for the cuts that pass the threshold.
+  const bool gate_reads_score_ = GateReadsScore(cut_options_);
+  std::optional<CutGate> gate_;
   const DistanceKernel kernel_;
   const int m_, M_;
   const std::vector<double> w_;

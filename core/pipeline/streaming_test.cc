@@ -76,7 +76,7 @@ void ExpectSameMatrix(const MatrixRM& got, const MatrixRM& want) {
 void ExpectSameAsDense(const std::vector<Pose>& a, const std::vector<Pose>* b, const std::vector<int64_t>& clips,
                        const StudyConfig& config, int64_t tile, bool check_matrix = true) {
   const Comparison dense = CompareSkeletons(a, b, clips, config);
-  const CutSearchResult want = FindCuts(dense, config);
+  const CutSearchResult want = FindCuts(dense, config, a, b);
   StreamingOptions o;
   o.tile = tile;
   Collect sink(dense.filtered.rows(), dense.filtered.cols());

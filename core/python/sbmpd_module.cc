@@ -189,8 +189,16 @@ PYBIND11_MODULE(sbmpd, m) {
   m.def("match_points", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
                            const std::string& config, const py::dict& overrides) {
         const StudyConfig c = Resolve(config, overrides);
-        const Comparison cmp = Compare(a, b, clips, c);
-        return CutsList(FindCuts(cmp, c));
+        const std::vector<Pose> pa = Poses(a, "a");
+        std::vector<Pose> pb;
+        if (b) pb = Poses(*b, "b");
+        CutSearchResult found;
+        {
+          py::gil_scoped_release release;
+          const std::vector<Pose>* columns = b ? &pb : nullptr;
+          found = FindCuts(CompareSkeletons(pa, columns, clips, c), c, pa, columns);
+        }
+        return CutsList(found);
       }, py::arg("a"), py::arg("b") = py::none(), py::arg("clips") = std::vector<int64_t>{},
       py::arg("config") = "", py::arg("overrides") = py::dict(),
       "The cuts of `sbmpd matchpoints`: dicts with from_clip, from, to_clip, to, cost, distance_m.");

@@ -1,0 +1,84 @@
+#include "core/matching/cut_gate.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "core/io/error.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/temporal_filter.h"
+
+namespace sbmpd {
+
+bool GateReadsScore(const CutSearchOptions& options) {
+  if (options.max_mean_joint_distance_m <= 0) return true;
+  const JointWeights &g = options.gate_weights, &w = options.distance.weights;
+  for (int j = 0; j < kNumJoints; ++j)
+    if (g.weight(j) != w.weight(j)) return false;
+  return true;
+}
+
+CutGate::CutGate(std::vector<ClipPoses> row_clips, std::vector<ClipPoses> col_clips, bool same_sequence,
+                 const CutSearchOptions& options)
+    : rows_(std::move(row_clips)),
+      cols_(std::move(col_clips)),
+      same_sequence_(same_sequence),
+      reads_score_(GateReadsScore(options)),
+      max_mean_joint_m_(options.max_mean_joint_distance_m),
+      window_m_(options.window_m),
+      taps_(TemporalFilterWeights(options.window_m)),
+      distance_(options.distance) {
+  distance_.weights = options.gate_weights;
+}
+
+CutGate CutGate::ForComparison(const std::vector<Pose>& a, const std::vector<Pose>* b,
+                               const std::vector<int64_t>& a_clips, const CutSearchOptions& options) {
+  std::vector<ClipPoses> rows;
+  int64_t first = 0;
+  if (a_clips.empty()) rows.push_back({a.data(), static_cast<int64_t>(a.size()), 0});
+  for (int64_t frames : a_clips) {
+    if (frames < 0 || first + frames > static_cast<int64_t>(a.size()))
+      throw Error("clip layout: the clips hold more frames than the sequence's " + std::to_string(a.size()));
+    rows.push_back({a.data() + first, frames, first});
+    first += frames;
+  }
+  if (!b) return CutGate(rows, rows, true, options);
+  return CutGate(std::move(rows), {{b->data(), static_cast<int64_t>(b->size()), 0}}, false, options);
+}
+
+double CutGate::Distance(const ClipCut& cut) const {
+  if (cut.from_clip < 0 || static_cast<size_t>(cut.from_clip) >= rows_.size() || cut.to_clip < 0 ||
+      static_cast<size_t>(cut.to_clip) >= cols_.size())
+    throw Error("cut gate: a cut names a clip outside the comparison");
+  const ClipPoses &r = rows_[static_cast<size_t>(cut.from_clip)], &c = cols_[static_cast<size_t>(cut.to_clip)];
+  const int64_t i = cut.from_frame, j = cut.to_frame;
+  if (i < 0 || i >= r.frames || j < 0 || j >= c.frames) throw Error("cut gate: a cut's frame is outside its clip");
+  // S at (a, b) of the block, ordered by global frame in a self-comparison (S is symmetric there).
+  auto S = [&](int64_t a, int64_t b) {
+    const Pose *pa = &r.data[a], *pb = &c.data[b];
+    if (same_sequence_ && r.first + a > c.first + b) std::swap(pa, pb);
+    return AlignedDistance(*pa, *pb, distance_.align, distance_.min_common_joints, distance_.weights);
+  };
+  const int m = window_m_;
+  if (m == 0) return S(i, j);
+  // The taps (i + k, j + k), k in [-m, m), on a 2m x 2m window around the cut (only its diagonal
+  // is read), filtered by the one implementation of the filter.
+  const int64_t side = 2 * static_cast<int64_t>(m);
+  std::vector<double> window(static_cast<size_t>(side * side), std::numeric_limits<double>::quiet_NaN());
+  for (int k = -m; k < m; ++k) {
+    const int64_t a = i + k, b = j + k;
+    if (a < 0 || b < 0 || a >= r.frames || b >= c.frames) continue;
+    window[static_cast<size_t>((k + m) * side + (k + m))] = S(a, b);
+  }
+  const FilterWindow w{window.data(), i - m, j - m, side};
+  double out = 0;
+  TemporalFilterRegion(w, r.frames, c.frames, m, taps_, i, i + 1, j, j + 1, &out, 1);
+  return out;
+}
+
+bool CutGate::Passes(const ClipCut& cut) const {
+  return PassesMeanJointDistance(reads_score_ ? cut.distance_m : Distance(cut), max_mean_joint_m_);
+}
+
+}  // namespace sbmpd

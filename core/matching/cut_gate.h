@@ -1,0 +1,62 @@
+// The cut gate (docs/joint-weights.md, "The cut gate"): the absolute criterion a cut must pass
+// beside the normalised threshold, matching.max_mean_joint_m. It reads the mean joint distance in
+// metres of the cut's two frames, filtered over the temporal window, with the gate's own joint
+// weights (matching.gate_joint_weights, uniform by default): every joint counts the same, so the
+// gate says what "the skeletons agree within 5 cm" says whatever weights rank the cuts
+// (similarity.joint_weights). When the two sets are the same, the gate reads S' itself; otherwise
+// CutGate computes the gate's S' at each cut that passes the threshold: 2m aligned distances
+// (AlignedDistance with the gate's weights) filtered with the same taps and edge rule as S'
+// (TemporalFilterRegion), so its value is the entry the gate's own S' matrix would hold.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/matching/match_points.h"
+#include "core/similarity/distance_matrix.h"
+#include "core/skeleton/skeleton.h"
+
+namespace sbmpd {
+
+// The frames of one clip: `frames` poses from `data`; `first` is the clip's first frame in the
+// comparison's global frame order (a self-comparison orders every pair by it, so the gate is
+// symmetric as S' is).
+struct ClipPoses {
+  const Pose* data = nullptr;
+  int64_t frames = 0;
+  int64_t first = 0;
+};
+
+// True when the gate reads S' itself: the criterion is off, or its weights are the ranking's.
+bool GateReadsScore(const CutSearchOptions& options);
+
+class CutGate {
+ public:
+  // The clips along the rows (ClipCut::from_clip indexes them) and the columns (to_clip); with
+  // `same_sequence` the columns are the rows' clips (a self-comparison). The poses must outlive
+  // the gate.
+  CutGate(std::vector<ClipPoses> row_clips, std::vector<ClipPoses> col_clips, bool same_sequence,
+          const CutSearchOptions& options);
+
+  // The clips of a concatenated sequence `a` laid out as `a_clips` (frame counts; empty: one
+  // clip) against `b` (null: a against itself).
+  static CutGate ForComparison(const std::vector<Pose>& a, const std::vector<Pose>* b,
+                               const std::vector<int64_t>& a_clips, const CutSearchOptions& options);
+
+  // The gate's filtered distance S'_gate at the cut, metres (25 times the mean joint distance, as
+  // ClipCut::distance_m); NaN when no tap is defined.
+  double Distance(const ClipCut& cut) const;
+  // PassesMeanJointDistance on Distance(cut) (or on cut.distance_m when GateReadsScore).
+  bool Passes(const ClipCut& cut) const;
+
+ private:
+  std::vector<ClipPoses> rows_, cols_;
+  bool same_sequence_ = false;
+  bool reads_score_ = true;
+  double max_mean_joint_m_ = 0;
+  int window_m_ = 0;
+  std::vector<double> taps_;
+  DistanceOptions distance_;  // the gate's weights
+};
+
+}  // namespace sbmpd

@@ -1,0 +1,144 @@
+#include "core/matching/cut_gate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "core/io/error.h"
+#include "core/pipeline/compare.h"
+#include "core/pipeline/options.h"
+#include "core/synthetic/synthetic.h"
+
+namespace sbmpd {
+namespace {
+
+// A walk with jitter, some joints and whole frames missing (the gate's taps skip them).
+std::vector<Pose> Clip(int frames, uint32_t seed, double yaw) {
+  std::vector<Pose> poses = MakeWalkingSkeleton(frames, frames / 8, yaw);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  for (Pose& p : poses)
+    for (auto& v : p) v += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int f = 5; f < frames; f += 13) poses[static_cast<size_t>(f)][static_cast<size_t>(f % kNumJoints)].setConstant(nan);
+  for (int f = 9; f < frames; f += 41) poses[static_cast<size_t>(f)] = MissingPose();
+  return poses;
+}
+
+StudyConfig Config(const std::string& ranking, const std::string& gate, int m, double max_joint) {
+  StudyConfig c = DefaultStudyConfig();
+  c.similarity.joint_weights = ranking;
+  c.similarity.window_m = m;
+  c.matching.gate_joint_weights = gate;
+  c.matching.max_mean_joint_m = max_joint;
+  return c;
+}
+
+bool Close(double got, double want) {
+  if (std::isnan(want)) return std::isnan(got);
+  // The dense matrix's kernel runs in float for frames with all 25 joints; the gate in double.
+  return std::abs(got - want) <= 1e-5 * std::max(1.0, std::abs(want));
+}
+
+TEST(CutGate, ReadsTheScoreOnlyWhenItsWeightsAreTheRankings) {
+  EXPECT_TRUE(GateReadsScore(ToCutSearchOptions(Config("uniform", "uniform", 2, 0.05))));
+  EXPECT_TRUE(GateReadsScore(ToCutSearchOptions(Config("body-surface", "body-surface", 2, 0.05))));
+  EXPECT_TRUE(GateReadsScore(ToCutSearchOptions(Config("body-surface", "uniform", 2, 0.0))));  // gate off
+  EXPECT_FALSE(GateReadsScore(ToCutSearchOptions(Config("body-surface", "uniform", 2, 0.05))));
+  EXPECT_FALSE(GateReadsScore(ToCutSearchOptions(Config("uniform", "segment-mass", 2, 0.05))));
+}
+
+// Every entry the gate computes is the entry of the dense S' made with the gate's weights, for a
+// clip against itself, against another clip and within a clip set's blocks, at every window.
+TEST(CutGate, DistanceIsTheFilteredDistanceUnderTheGatesWeights) {
+  const auto a = Clip(120, 1, 0.0), b = Clip(90, 2, 0.9);
+  const std::vector<int64_t> layout{50, 0, 70};
+  for (int m : {0, 1, 2, 5}) {
+    const StudyConfig ranked = Config("body-surface", "uniform", m, 0.05);
+    const StudyConfig plain = Config("uniform", "uniform", m, 0.05);
+    const CutSearchOptions o = ToCutSearchOptions(ranked);
+    struct Case {
+      const std::vector<Pose>* b;
+      std::vector<int64_t> clips;
+    };
+    for (const Case& k : {Case{nullptr, {}}, Case{&b, {}}, Case{nullptr, layout}}) {
+      const Comparison want = CompareSkeletons(a, k.b, k.clips, plain);
+      const CutGate gate = CutGate::ForComparison(a, k.b, k.clips, o);
+      int64_t r0 = 0, checked = 0;
+      for (size_t p = 0; p < want.row_clips.size(); ++p) {
+        int64_t c0 = 0;
+        for (size_t q = 0; q < want.col_clips.size(); ++q) {
+          for (int64_t i = 0; i < want.row_clips[p]; ++i) {
+            for (int64_t j = 0; j < want.col_clips[q]; j += 3) {
+              ClipCut c;
+              c.from_clip = static_cast<int>(p);
+              c.from_frame = i;
+              c.to_clip = static_cast<int>(q);
+              c.to_frame = j;
+              const double got = gate.Distance(c), w = want.filtered(r0 + i, c0 + j);
+              ASSERT_TRUE(Close(got, w)) << "m " << m << " (" << r0 + i << ", " << c0 + j << "): " << got << " vs " << w;
+              ++checked;
+            }
+          }
+          c0 += want.col_clips[q];
+        }
+        r0 += want.row_clips[p];
+      }
+      EXPECT_GT(checked, 1000);
+    }
+  }
+  // The gate is symmetric in a self-comparison, as S' is.
+  const CutGate gate = CutGate::ForComparison(a, nullptr, layout, ToCutSearchOptions(Config("body-surface", "uniform", 2, 0.05)));
+  ClipCut ij, ji;
+  ij.from_clip = 0, ij.from_frame = 7, ij.to_clip = 2, ij.to_frame = 30;
+  ji.from_clip = 2, ji.from_frame = 30, ji.to_clip = 0, ji.to_frame = 7;
+  EXPECT_EQ(gate.Distance(ij), gate.Distance(ji));
+}
+
+// With ranking weights that are not the gate's, the cuts are those the threshold alone keeps whose
+// gate distance (the dense S' under the gate's weights) is below the criterion: checked against
+// the two dense matrices, independently of NormalizeCuts' own test.
+TEST(CutGate, CutsAreTheThresholdsCutsThatPassTheGatesOwnDistance) {
+  const auto a = Clip(160, 3, 0.0), b = Clip(140, 4, 2.0);
+  const std::vector<int64_t> layout{160, 140};
+  std::vector<Pose> ab = a;
+  ab.insert(ab.end(), b.begin(), b.end());
+  const double max_joint = 0.06;
+  const StudyConfig ranked = Config("body-surface", "uniform", 2, max_joint);
+  StudyConfig threshold_only = ranked;
+  threshold_only.matching.max_mean_joint_m = 0;
+  const Comparison cmp = CompareSkeletons(ab, nullptr, layout, ranked);
+  const CutSearchResult all = FindCuts(cmp, threshold_only, ab, nullptr);
+  const CutSearchResult gated = FindCuts(cmp, ranked, ab, nullptr);
+  const Comparison plain = CompareSkeletons(ab, nullptr, layout, Config("uniform", "uniform", 2, max_joint));
+  std::vector<ClipCut> want;
+  int64_t near = 0;
+  for (const ClipCut& c : all.cuts) {
+    const double u = plain.filtered((c.from_clip ? 160 : 0) + c.from_frame, (c.to_clip ? 160 : 0) + c.to_frame);
+    near += std::abs(u / kNumJoints - max_joint) < 1e-6;
+    if (u / kNumJoints < max_joint) want.push_back(c);
+  }
+  ASSERT_EQ(near, 0) << "a cut sits on the criterion: pick another max_joint";
+  ASSERT_GT(want.size(), 2u);
+  ASSERT_LT(want.size(), all.cuts.size());
+  EXPECT_EQ(gated.cuts, want);
+  // The clip-set search (one pair's matrix at a time) gives the same cuts.
+  EXPECT_EQ(FindCutsBetweenClips({&a, &b}, ToCutSearchOptions(ranked)).cuts, want);
+  // The weighted S' alone would have kept other cuts: the gate is not the ranking's distance.
+  CutSearchOptions weighted_gate = ToCutSearchOptions(ranked);
+  weighted_gate.gate_weights = weighted_gate.distance.weights;
+  EXPECT_NE(FindCutsBetweenClips({&a, &b}, weighted_gate).cuts, want);
+}
+
+TEST(CutGate, NormalizeCutsRefusesToGuessWithoutTheClips) {
+  const CutSearchOptions o = ToCutSearchOptions(Config("body-surface", "uniform", 2, 0.05));
+  std::vector<ClipCut> raw(1);
+  EXPECT_THROW(NormalizeCuts(raw, 1.0, o), Error);
+  const CutSearchOptions same = ToCutSearchOptions(Config("body-surface", "body-surface", 2, 0.05));
+  EXPECT_NO_THROW(NormalizeCuts(raw, 1.0, same));
+}
+
+}  // namespace
+}  // namespace sbmpd
