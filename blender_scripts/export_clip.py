@@ -353,7 +353,6 @@ def export(args, tmp):
     bone_dirs = np.zeros((N, len(av.bone_names), 3))
     centres = np.array([c.centre for c in cams])
     ray_origins = [Vector(o) for o in centres for _ in range(25)]
-    lm_local = np.einsum("pji,pj->pi", av.rest[av.landmark_bone], av.landmark_rest - av.head[av.landmark_bone])
     tol = av.landmark_tolerance
     pbs = [arm_obj.pose.bones[n] for n in av.bone_names]
     buf = np.zeros(V * 3, np.float32)
@@ -370,7 +369,8 @@ def export(args, tmp):
         verts = buf.reshape(V, 3)
         verts_out[f] = verts
         mats = np.array([pb.matrix for pb in pbs])  # armature space == world (identity object)
-        lm = mats[av.landmark_bone, :3, 3] + np.einsum("pij,pj->pi", mats[av.landmark_bone, :3, :3], lm_local)
+        # Bone-fixed, blended and derived landmarks (docs/avatars.md "Landmarks").
+        lm = sbmpd_avatar.pose_landmarks(av, mats[None, :, :3, 3], mats[None, :, :3, :3])[0]
         landmarks[f] = lm
         bone_dirs[f] = mats[:, :3, 1] / np.linalg.norm(mats[:, :3, 1], axis=1, keepdims=True)
         tp2 = time.perf_counter()

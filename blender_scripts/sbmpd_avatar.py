@@ -1,7 +1,9 @@
 """The avatar: built from rigs/avatar.json, in one of its named body shapes.
 
 `load_avatar` (plain numpy, no Blender) returns the armature (bone rest frames), the mesh
-(vertices, faces, <= 4 skin weights per vertex) and the BODY_25 landmarks as bone-fixed points.
+(vertices, faces, <= 4 skin weights per vertex) and the BODY_25 landmarks as bone-fixed points
+(or blended over several bones, "blend", or the mean of other landmarks, "mean_of":
+`pose_landmarks`; docs/avatars.md "Landmarks").
 `build_blender_avatar` turns that data into a Blender armature and a skinned mesh object.
 
 Shapes (the description's "shapes", parameters defined in its "shape_parameters"; docs/avatars.md):
@@ -61,7 +63,8 @@ def _expand_mirror(entries, vec_keys, name_keys):
                     m[k] = _mirror_vec(m[k])
             for k in name_keys:
                 if k in m:
-                    m[k] = _mirror_name(m[k])
+                    v = m[k]
+                    m[k] = {_mirror_name(b): w for b, w in v.items()} if isinstance(v, dict) else _mirror_name(v)
             out.append(m)
     return out
 
@@ -258,8 +261,10 @@ def _transform_description(desc, new_head, M):
         b = bones[lm["bone"]]
         B = bone_rest_matrix(b["head"], b["tail"], b["z_axis"])
         cross = 0.5 * (np.linalg.norm(M[lm["bone"]] @ B[:, 0]) + np.linalg.norm(M[lm["bone"]] @ B[:, 2]))
-        lms.append(dict(lm, rest=move(lm["bone"], lm["rest"]),
-                        occlusion_tolerance_m=float(lm["occlusion_tolerance_m"] * cross)))
+        n = dict(lm, occlusion_tolerance_m=float(lm["occlusion_tolerance_m"] * cross))
+        if "rest" in lm:  # a derived landmark ("mean_of") is rebuilt from its moved components
+            n["rest"] = move(lm["bone"], lm["rest"])
+        lms.append(n)
     out["landmarks"] = lms
     return out
 
@@ -355,13 +360,41 @@ def _build(desc, path):
     vals /= vals.sum(axis=1, keepdims=True)
     av.weight_bones, av.weight_values = order, vals
 
-    lms = _expand_mirror(desc["landmarks"], ["rest"], ["name", "bone"])
+    lms = _expand_mirror(desc["landmarks"], ["rest"], ["name", "bone", "blend"])
     by_name = {l["name"]: l for l in lms}
     missing = [n for n in BODY25_NAMES if n not in by_name]
     if missing:
         raise AvatarError(f"{path}: landmarks missing: {', '.join(missing)}")
     av.landmark_bone = np.array([av.bone_index[by_name[n]["bone"]] for n in BODY25_NAMES])
-    av.landmark_rest = np.array([by_name[n]["rest"] for n in BODY25_NAMES], float)
+    # Derived landmarks ("mean_of": the mean of other, bone-fixed landmarks, as OpenPose's Neck and
+    # MidHip are the midpoints of the shoulders and hips): (index, component indices) pairs.
+    av.landmark_derived = []
+    for i, n in enumerate(BODY25_NAMES):
+        parts = by_name[n].get("mean_of")
+        if parts is None:
+            if "rest" not in by_name[n]:
+                raise AvatarError(f"{path}: landmark '{n}' has neither 'rest' nor 'mean_of'")
+            continue
+        bad = [q for q in parts if q not in by_name or "mean_of" in by_name[q]] if parts else ["(empty)"]
+        if bad:
+            raise AvatarError(f"{path}: landmark '{n}': mean_of needs bone-fixed landmarks, not {', '.join(bad)}")
+        av.landmark_derived.append((i, [BODY25_NAMES.index(q) for q in parts]))
+    # Blended landmarks ("blend": {bone: weight}): skinned like a vertex, the rest point carried by
+    # its own bone with weight 1 - sum(weights) and by each named bone with its weight.
+    av.landmark_blend = []
+    for i, n in enumerate(BODY25_NAMES):
+        blend = by_name[n].get("blend")
+        if blend is None:
+            continue
+        bad = [b for b in blend if b not in av.bone_index]
+        ws = list(blend.values())
+        if bad or "mean_of" in by_name[n] or not all(isinstance(w, (int, float)) and 0 < w < 1 for w in ws) \
+                or sum(ws) >= 1:
+            raise AvatarError(f"{path}: landmark '{n}': blend needs known bones with weights in (0, 1) summing "
+                              f"below 1, and a rest point (got {blend})")
+        av.landmark_blend.append((i, [(av.bone_index[b], float(w)) for b, w in blend.items()]))
+    rest = np.array([by_name[n].get("rest", [0.0, 0.0, 0.0]) for n in BODY25_NAMES], float)
+    av.landmark_rest = derive_landmarks(av, rest)
     av.landmark_tolerance = np.array([by_name[n]["occlusion_tolerance_m"] for n in BODY25_NAMES])
     # Vertices skinned to a foot bone at all (for placing the feet on the floor).
     foot = [av.bone_index[fb] for fb in desc["foot_bones"]]
@@ -371,15 +404,17 @@ def _build(desc, path):
 
 def rest_measurements(av):
     """The rest (T-pose) body in metres: stature (lowest to highest vertex), shoulder and hip
-    width (distance between the left and right shoulder / hip joint landmarks), leg length (hip
-    joint to ankle joint landmark, left) and head height (the head segment's vertical extent)."""
-    lm = {n: av.landmark_rest[i] for i, n in enumerate(BODY25_NAMES)}
+    width (distance between the left and right shoulder / hip joints: the heads of upper_arm.L/R
+    and thigh.L/R), leg length (hip joint to ankle joint, the head of foot.L) and head height (the
+    head segment's vertical extent). Joints, not landmarks: the shoulder and hip landmarks sit
+    where a detector puts them, off the joints (docs/avatars.md "Landmarks")."""
+    j = {n: av.head[av.bone_index[n]] for n in ("upper_arm.L", "upper_arm.R", "thigh.L", "thigh.R", "foot.L")}
     z = av.vertices[:, 2]
     head = av.vertices[slice(*av.segment_ranges["head"]), 2]
     return {"height_m": round(float(z.max() - z.min()), 6),
-            "shoulder_width_m": round(float(np.linalg.norm(lm["LShoulder"] - lm["RShoulder"])), 6),
-            "hip_width_m": round(float(np.linalg.norm(lm["LHip"] - lm["RHip"])), 6),
-            "leg_length_m": round(float(np.linalg.norm(lm["LHip"] - lm["LAnkle"])), 6),
+            "shoulder_width_m": round(float(np.linalg.norm(j["upper_arm.L"] - j["upper_arm.R"])), 6),
+            "hip_width_m": round(float(np.linalg.norm(j["thigh.L"] - j["thigh.R"])), 6),
+            "leg_length_m": round(float(np.linalg.norm(j["thigh.L"] - j["foot.L"])), 6),
             "head_height_m": round(float(head.max() - head.min()), 6)}
 
 
@@ -395,6 +430,28 @@ def skin_points(av, vertex_index, heads, rots):
         local = np.einsum("nji,nj->ni", av.rest[b], v - av.head[b])
         out += w[None, :, None] * (heads[:, b] + np.einsum("fnij,nj->fni", rots[:, b], local))
     return out
+
+
+def derive_landmarks(av, points):
+    """`points` (..., 25, 3) with the derived landmarks (av.landmark_derived) set to the mean of
+    their components; the others unchanged (a new array)."""
+    out = np.array(points, float)
+    for i, parts in av.landmark_derived:
+        out[..., i, :] = out[..., parts, :].mean(axis=-2)
+    return out
+
+
+def pose_landmarks(av, heads, rots):
+    """World positions (F,25,3) of the BODY_25 landmarks given posed bone heads (F,B,3) and
+    armature-space rotations (F,B,3,3): bone-fixed (pose_points), blended over several bones
+    ("blend") and derived ("mean_of")."""
+    pts = pose_points(av, av.landmark_bone, av.landmark_rest, heads, rots)
+    for i, others in av.landmark_blend:
+        p = (1.0 - sum(w for _, w in others)) * pts[:, i]
+        for b, w in others:
+            p = p + w * pose_points(av, np.array([b]), av.landmark_rest[i:i + 1], heads, rots)[:, 0]
+        pts[:, i] = p
+    return derive_landmarks(av, pts)
 
 
 def pose_points(av, bone_of_point, rest_points, heads, rots):

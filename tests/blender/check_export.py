@@ -11,8 +11,9 @@ Checks, printing the measured numbers:
 - `sbmpd triangulate` of the perfect keypoints == landmarks.csv to 1 mm;
 - some joints occluded, most not;
 - standing frames: lowest vertex within 3 cm of z = 0; no frame sinks below -3 cm;
-- limbs point where the source's limbs point (angle between landmark limb directions and the
-  source BVH's segment directions, recomputed here from the BVH);
+- limbs point where the source's limbs point (angle between landmark limb directions, forearms and
+  shins, and the source BVH's segment directions, recomputed here from the BVH; upper arms and
+  thighs from the export's report of Blender's posed bones);
 - landmarks on the mesh: in every frame each landmark's nearest mesh vertex is within its
   occlusion tolerance (which scales with the body shape);
 - no frame explodes (finite, no vertex jumps > 0.5 m between frames, no edge stretched > 2x, body
@@ -227,7 +228,10 @@ if bvh is not None:
         pos, rot = sbmpd_bvh.forward_kinematics(bvh, rows)
         pos, _ = sbmpd_bvh.to_z_up_metres(pos, rot, fam["units_m"], fam["up_axis"])
     pos = pos @ sbmpd_retarget.yaw_matrix(clip["yaw_deg"]).T
-    limbs = {"upper_arm": ("Shoulder", "Elbow"), "forearm": ("Elbow", "Wrist"), "thigh": ("Hip", "Knee"), "shin": ("Knee", "Ankle")}
+    # Limbs whose both ends are joint-centre landmarks; the shoulder and hip landmarks sit off the
+    # joints (OpenPose convention, docs/avatars.md "Landmarks"), so the upper arms and thighs are
+    # checked on Blender's posed bones (the export's retarget report) below.
+    limbs = {"forearm": ("Elbow", "Wrist"), "shin": ("Knee", "Ankle")}
     angles = []
     for bone, (a, b) in limbs.items():
         for side in "LR":
@@ -238,7 +242,10 @@ if bvh is not None:
             angles.append(np.degrees(np.arccos(np.clip(cosang, -1, 1))))
     angles = np.array(angles)
     check(angles.max() < 1.0, f"limbs point where the source's point: angle error max {angles.max():.4f} deg, "
-          f"mean {angles.mean():.4f} deg (8 limbs x {N} frames)")
+          f"mean {angles.mean():.4f} deg (forearms and shins from the landmarks, 4 limbs x {N} frames)")
+    per_bone = clip["retarget"]["bone_angle_error_deg"]["per_bone_max"]
+    worst = max(per_bone[f"{b}.{side}"] for b in ("upper_arm", "thigh") for side in "LR")
+    check(worst < 1.0, f"upper arms and thighs (Blender's posed bones) point where the source's point: max {worst:.4f} deg")
 else:
     print(f"note: source {clip['source']['file']} not readable from here; limb check skipped")
 lbs = clip["retarget"].get("numpy_skinning_vs_blender_max_m")

@@ -7,6 +7,7 @@ Usage: test_plain.py SOURCE_DIR"""
 
 import math
 import os
+import re
 import sys
 import tomllib
 import unittest
@@ -291,12 +292,14 @@ class Avatar(unittest.TestCase):
         self.assertGreater(len(av.foot_vertices), 100)
 
 
-def rest_fingerprint(av):
-    """sha256 of the rest avatar (vertices, bones, landmarks, tolerances and skin weights rounded
-    to 1e-9, faces, weight bones)."""
+def rest_fingerprint(av, landmarks=True):
+    """sha256 of the rest avatar (vertices, bones, landmarks and tolerances unless landmarks=False,
+    skin weights rounded to 1e-9, faces, weight bones)."""
     import hashlib
     h = hashlib.sha256()
-    for a in (av.vertices, av.head, av.tail, av.landmark_rest, av.landmark_tolerance, av.weight_values):
+    arrays = (av.vertices, av.head, av.tail) + ((av.landmark_rest, av.landmark_tolerance) if landmarks else ()) \
+        + (av.weight_values,)
+    for a in arrays:
         h.update((np.round(a, 9) + 0.0).tobytes())
     h.update(str(av.faces).encode())
     h.update(av.weight_bones.astype(np.int64).tobytes())
@@ -314,10 +317,58 @@ class AvatarShapes(unittest.TestCase):
         cls.shapes = {n: sbmpd_avatar.load_avatar(cls.path, n) for n in sbmpd_avatar.shape_names(cls.desc)}
 
     def test_default_is_the_avatar_of_commit_6ac013d(self):
-        # The fingerprint of the one avatar before shapes existed (load_avatar at 6ac013d).
-        self.assertEqual(rest_fingerprint(self.shapes["default"]),
-                         "828b75a50765e8b6aff04d39ad90f0354831a129974491fa94466d83e5df09d6")
+        # The mesh, bones and skin weights of the one avatar before shapes existed (load_avatar at
+        # 6ac013d; the whole avatar, landmarks included, was 828b75a5... until the landmarks moved
+        # to the OpenPose convention, docs/avatars.md "Landmarks").
+        self.assertEqual(rest_fingerprint(self.shapes["default"], landmarks=False),
+                         "96484240c5c63916c7965ad4bbf9edea103e89f9758daf245bf3fcc0f7753804")
         self.assertEqual(rest_fingerprint(sbmpd_avatar.load_avatar(self.path)), rest_fingerprint(self.shapes["default"]))
+
+    def test_landmarks_in_the_openpose_convention(self):
+        # Neck and MidHip are the midpoints of the shoulders and hips (OpenPose BODY_25), at rest,
+        # posed and on every shape; the shoulders and hips are fixed to the clavicle and pelvis.
+        N = det.BODY25_NAMES
+        rng = np.random.default_rng(3)
+        for name, av in self.shapes.items():
+            with self.subTest(shape=name):
+                q = rng.normal(size=(2, len(av.bone_names), 4))
+                rots = sbmpd_retarget._matrices_from_quaternions(q / np.linalg.norm(q, axis=2, keepdims=True)) @ av.rest
+                heads = sbmpd_avatar.forward_kinematics(av, np.zeros((2, 3)), rots)
+                posed = sbmpd_avatar.pose_landmarks(av, heads, rots)
+                for pts in (av.landmark_rest[None], posed):
+                    for mid, a, b in (("Neck", "LShoulder", "RShoulder"), ("MidHip", "LHip", "RHip")):
+                        np.testing.assert_allclose(pts[:, N.index(mid)], 0.5 * (pts[:, N.index(a)] + pts[:, N.index(b)]),
+                                                   atol=1e-12)
+                # The shoulders: skinned 0.7 to the clavicle, 0.3 to the chest.
+                for side in "LR":
+                    i = N.index(side + "Shoulder")
+                    self.assertEqual(av.bone_names[av.landmark_bone[i]], "shoulder." + side)
+                    by = lambda bone: sbmpd_avatar.pose_points(av, np.array([av.bone_index[bone]]),  # noqa: E731
+                                                               av.landmark_rest[i:i + 1], heads, rots)[:, 0]
+                    np.testing.assert_allclose(posed[:, i], 0.7 * by("shoulder." + side) + 0.3 * by("chest"), atol=1e-12)
+                self.assertEqual(av.bone_names[av.landmark_bone[N.index("RHip")]], "pelvis")
+        av = self.shapes["default"]
+        # Inside the shoulder joint, above the hip joint, above and before the heel's back.
+        self.assertLess(av.landmark_rest[N.index("LShoulder"), 0], av.head[av.bone_index["upper_arm.L"], 0] - 0.01)
+        self.assertGreater(av.landmark_rest[N.index("LHip"), 2], av.head[av.bone_index["thigh.L"], 2] + 0.02)
+        self.assertGreater(av.landmark_rest[N.index("LHeel"), 2], 0.05)
+
+    def test_bad_derived_landmark(self):
+        import json
+        import tempfile
+        cases = [("Neck", dict(mean_of=["LShoulder", "Neck"]), "mean_of needs bone-fixed landmarks, not Neck"),
+                 ("Neck", dict(mean_of=["LShoulder", "Shoulder"]), "not Shoulder"),
+                 ("Neck", dict(mean_of=[]), "(empty)"),
+                 ("LShoulder", dict(blend={"chest": 1.0}), "blend needs known bones"),
+                 ("LShoulder", dict(blend={"ribs": 0.3}), "blend needs known bones"),
+                 ("LShoulder", dict(blend={"chest": 0.6, "neck": 0.5}), "summing below 1")]
+        for name, change, msg in cases:
+            lms = [dict(l, **change) if l["name"] == name else l for l in self.desc["landmarks"]]
+            with tempfile.TemporaryDirectory() as tmp:
+                with open(os.path.join(tmp, "a.json"), "w") as f:
+                    json.dump(dict(self.desc, landmarks=lms), f)
+                with self.assertRaisesRegex(sbmpd_avatar.AvatarError, "landmark '%s'.*%s" % (name.replace("L", "[LR]", 1) if name.startswith("L") else name, re.escape(msg))):
+                    sbmpd_avatar.load_avatar(os.path.join(tmp, "a.json"))
         self.assertEqual(self.shapes["default"].shape_parameters, {})
 
     def test_at_least_four_shapes_besides_default(self):
