@@ -1,5 +1,6 @@
-// The options that graph, loops and compose share: which clips (skeleton CSVs or a clip set JSON)
-// and the study config that says how cuts between them are searched (method.md section 7).
+// The options that graph, loops and compose share: which clips (skeleton CSVs or a clip set JSON),
+// the study config that says how cuts between them are searched (method.md section 7), and the
+// streaming path's budget that search runs in (--memory, -q; core/pipeline/stream_clips.h).
 #pragma once
 
 #include <string>
@@ -8,14 +9,17 @@
 #include <CLI/CLI.hpp>
 
 #include "core/cli/config_args.h"
+#include "core/cli/streaming_args.h"
+#include "core/io/interrupt.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/match_points.h"
+#include "core/pipeline/stream_clips.h"
 
 namespace sbmpd::cli {
 
 struct ClipCutArgs {
   // Adds CSV..., --clips, --config, --fps, -m/--window, -t/--threshold, --max-joint-m,
-  // --no-align and --joint-weights to `sub`.
+  // --no-align, --joint-weights, --memory and -q/--quiet to `sub`.
   ClipCutArgs(CLI::App* sub, const std::string& csv_help, const std::string& clips_help) : config(sub) {
     sub->add_option("CSV", csvs, csv_help);
     sub->add_option("--clips", clips, clips_help);
@@ -25,13 +29,24 @@ struct ClipCutArgs {
     config.Bind("-t,--threshold", "matching.threshold");
     config.BindFlag("--no-align", "similarity.align", false, "Compare raw world coordinates (ablation)");
     config.Bind("--joint-weights", "similarity.joint_weights");
+    streaming.Bind(sub);
   }
 
   ConfigArgs config;
+  StreamingArgs streaming;
   std::vector<std::string> csvs;
   std::string clips;
 
   ClipSet Load(const StudyConfig& c) const { return LoadClips(csvs, clips, c.triangulation.fps); }
+
+  // The cuts between (and within) every clip of the set, by the streaming comparison: those of
+  // FindCutsInClipSet exactly, in the --memory budget, with progress lines on stderr (unless
+  // `progress` is false or -q) labelled `label`; Ctrl-C stops it with sbmpd::Error("interrupted").
+  CutSearchResult FindCuts(const ClipSet& set, const StudyConfig& c, const std::string& label, bool progress) const {
+    const StreamingOptions so = streaming.Options(label, progress);
+    const CooperativeInterrupt interrupt;
+    return StreamCutsInClipSet(set, c, so);
+  }
 };
 
 }  // namespace sbmpd::cli

@@ -34,7 +34,8 @@ int Run(const Options& o) {
   const StudyConfig config = o.cut.config.Resolve();
   const MatchingConfig& mc = config.matching;
   const ClipSet set = o.cut.Load(config);
-  const CutSearchResult found = FindCutsInClipSet(set, ToCutSearchOptions(config));
+  CheckScript(set, steps);  // a misspelt step fails now, not after the search
+  const CutSearchResult found = o.cut.FindCuts(set, config, "compose", !o.json);
   ComposeOptions opt;
   opt.blend_margin_frames = mc.blend_margin;
   const Playlist p = Compose(set, found.cuts, steps, opt, text);

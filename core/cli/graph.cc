@@ -26,7 +26,7 @@ struct Options {
 int Run(const Options& o) {
   const StudyConfig config = o.cut.config.Resolve();
   const ClipSet set = o.cut.Load(config);
-  const MotionGraph g = BuildMotionGraph(set, ToCutSearchOptions(config));
+  const MotionGraph g = BuildMotionGraph(set, o.cut.FindCuts(set, config, "graph", !o.json), ToCutSearchOptions(config));
   // Everything is computed before anything is written; each file atomically.
   const std::string json = MotionGraphJson(g);
   OutputSet out(std::vector<std::filesystem::path>(o.cut.csvs.begin(), o.cut.csvs.end()));

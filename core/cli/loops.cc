@@ -28,7 +28,7 @@ int Run(const Options& o) {
   const StudyConfig config = o.cut.config.Resolve();
   const MatchingConfig& mc = config.matching;
   const ClipSet set = o.cut.Load(config);
-  const CutSearchResult found = FindCutsInClipSet(set, ToCutSearchOptions(config));
+  const CutSearchResult found = o.cut.FindCuts(set, config, "loops", !o.json);
   nlohmann::json clips = nlohmann::json::array();
   for (size_t c = 0; c < set.clips.size(); ++c) {
     const double fps = set.clips[c].fps;

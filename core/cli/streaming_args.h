@@ -1,4 +1,4 @@
-// What `sbmpd similarity` and `sbmpd matchpoints` share for the streaming path
+// What `sbmpd similarity`, `matchpoints`, `graph`, `loops` and `compose` share for the streaming path
 // (core/pipeline/streaming.h, docs/streaming.md): the --memory budget, --quiet, Ctrl-C.
 #pragma once
 
@@ -14,8 +14,8 @@ namespace sbmpd::cli {
 // Ctrl-C during a comparison: a CooperativeInterrupt (core/io/interrupt.h) makes the first
 // SIGINT / SIGTERM set InterruptRequested(); the streaming path checks it per tile and stops with
 // sbmpd::Error("interrupted"), so every staged output is removed (OutputSet), and main ends the
-// process by the signal. A second signal ends it at once. similarity.cc and matchpoints.cc hold a
-// CooperativeInterrupt while they compare.
+// process by the signal. A second signal ends it at once. similarity.cc, matchpoints.cc and
+// ClipCutArgs::FindCuts (clip_cut_args.h) hold a CooperativeInterrupt while they compare.
 
 struct StreamingArgs {
   std::string memory = "2G";

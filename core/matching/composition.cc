@@ -179,8 +179,31 @@ std::vector<ScriptStep> ParseScript(const std::string& text_in, const std::strin
   return steps;
 }
 
-Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std::vector<ScriptStep>& script,
-                 const ComposeOptions& options, const std::string& script_text) {
+namespace {
+
+// The frame ranges a step plays: its label's ranges in every clip, or else the whole clip of that
+// name (none when it names neither, or an empty clip).
+std::vector<std::pair<int, FrameRange>> StepRanges(const ClipSet& set, const ScriptStep& step) {
+  std::vector<std::pair<int, FrameRange>> ranges;
+  for (size_t c = 0; c < set.clips.size(); ++c) {
+    const auto it = set.clips[c].labels.find(step.name);
+    if (it != set.clips[c].labels.end())
+      for (const FrameRange& r : it->second) ranges.emplace_back(static_cast<int>(c), r);
+  }
+  if (ranges.empty()) {
+    const int c = set.Find(step.name);
+    if (c >= 0 && set.clips[c].frames > 0) ranges.emplace_back(c, FrameRange{0, set.clips[c].frames - 1});
+  }
+  return ranges;
+}
+
+std::string StepLabel(const std::vector<ScriptStep>& script, size_t k) {
+  return "step " + std::to_string(k + 1) + " " + Quoted(script[k].text);
+}
+
+}  // namespace
+
+void CheckScript(const ClipSet& set, const std::vector<ScriptStep>& script) {
   if (set.clips.empty()) throw Error("compose: no clips");
   if (script.empty()) throw Error("script: no steps");
   const double fps = set.clips.front().fps;
@@ -188,6 +211,21 @@ Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std
     if (std::abs(c.fps - fps) > 1e-9)
       throw Error("compose: clip '" + c.name + "' has another frame rate than '" + set.clips.front().name +
                   "' (resample the clips to one rate)");
+  for (size_t k = 0; k < script.size(); ++k) {
+    if (!StepRanges(set, script[k]).empty()) continue;
+    std::string known;
+    for (const Clip& c : set.clips) {
+      known += (known.empty() ? "" : ", ") + c.name;
+      for (const auto& [name, r] : c.labels) known += ", " + name;
+    }
+    throw Error("script: " + StepLabel(script, k) + ": no clip or label named '" + script[k].name + "' (known: " + known + ")");
+  }
+}
+
+Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std::vector<ScriptStep>& script,
+                 const ComposeOptions& options, const std::string& script_text) {
+  CheckScript(set, script);
+  const double fps = set.clips.front().fps;
   const size_t num_clips = set.clips.size();
   const std::vector<int64_t> first_node = ClipFirstNodes(ClipFrameCounts(set));
   const int64_t n = first_node.back();
@@ -210,29 +248,12 @@ Playlist Compose(const ClipSet& set, const std::vector<ClipCut>& cuts, const std
     int64_t base = 0;                 // first state index
   };
   std::vector<StepFrames> steps(K);
-  auto label = [&](size_t k) { return "step " + std::to_string(k + 1) + " " + Quoted(script[k].text); };
+  auto label = [&](size_t k) { return StepLabel(script, k); };
   auto to_frames = [&](const DurationBound& b, bool lower) { return BoundFrames(b, fps, lower); };
   int64_t total_states = 0;
   for (size_t k = 0; k < K; ++k) {
     StepFrames& s = steps[k];
-    std::vector<std::pair<int, FrameRange>> ranges;
-    for (size_t c = 0; c < num_clips; ++c) {
-      const auto it = set.clips[c].labels.find(script[k].name);
-      if (it != set.clips[c].labels.end())
-        for (const FrameRange& r : it->second) ranges.emplace_back(static_cast<int>(c), r);
-    }
-    if (ranges.empty()) {
-      const int c = set.Find(script[k].name);
-      if (c >= 0 && set.clips[c].frames > 0) ranges.emplace_back(c, FrameRange{0, set.clips[c].frames - 1});
-    }
-    if (ranges.empty()) {
-      std::string known;
-      for (const Clip& c : set.clips) {
-        known += (known.empty() ? "" : ", ") + c.name;
-        for (const auto& [name, r] : c.labels) known += ", " + name;
-      }
-      throw Error("script: " + label(k) + ": no clip or label named '" + script[k].name + "' (known: " + known + ")");
-    }
+    const std::vector<std::pair<int, FrameRange>> ranges = StepRanges(set, script[k]);  // not empty: CheckScript
     s.local.assign(n, -1);
     for (const auto& [c, r] : ranges) {
       for (int64_t f = r.first; f <= r.last; ++f) {

@@ -50,6 +50,11 @@ struct ComposeOptions {
 // graph, not its strongly connected component: a script's start and stop are not on cycles.
 // All clips must share one frame rate. Throws sbmpd::Error naming the step that cannot be
 // satisfied and why (unknown name, cannot be entered, too short, cannot reach the end).
+// The script's problems that need no cuts, checked before the (long) cut search: no clips or no
+// steps, clips of different frame rates, a step naming neither a label nor a clip. Throws
+// sbmpd::Error naming the step; Compose runs it first.
+void CheckScript(const ClipSet& clips, const std::vector<ScriptStep>& script);
+
 Playlist Compose(const ClipSet& clips, const std::vector<ClipCut>& cuts, const std::vector<ScriptStep>& script,
                  const ComposeOptions& options, const std::string& script_text = "");
 

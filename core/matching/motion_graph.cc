@@ -133,10 +133,13 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
 }
 
 MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchOptions& options) {
+  return BuildMotionGraph(clips, FindCutsInClipSet(clips, options), options);
+}
+
+MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchResult& r, const CutSearchOptions& options) {
   std::vector<std::string> names;
   for (const Clip& c : clips.clips) names.push_back(c.name);
   const std::vector<int64_t> frames = ClipFrameCounts(clips);
-  const CutSearchResult r = FindCutsInClipSet(clips, options);
   MotionGraph g = BuildMotionGraph(names, frames, r.cuts);
   for (size_t c = 0; c < clips.clips.size(); ++c) g.clip_fps[c] = clips.clips[c].fps;
   g.window_m = options.window_m;

@@ -46,6 +46,9 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
 
 // Cuts for the whole clip set (FindCutsBetweenClips) and the pruned graph over them.
 MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchOptions& options);
+// The pruned graph over the clip set's cuts `found` (FindCutsInClipSet's, or the streaming
+// path's StreamCutsInClipSet, core/pipeline/stream_clips.h), searched with `options`.
+MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchResult& found, const CutSearchOptions& options);
 
 // Exports (each written atomically): the graph as JSON (docs/formats.md "Motion graph"), the
 // clip-level graph as Graphviz DOT (one node per clip, one edge per ordered clip pair holding kept

@@ -1,8 +1,8 @@
 // The detector's method, assembled once (method.md sections 4, 5 and 7): skeletons -> aligned
 // frame distance S -> temporal filter per clip block -> S' and its maximum -> match points.
 // `sbmpd similarity`, `sbmpd matchpoints`, the benchmark and the Python bindings all run this.
-// (The clip-set search behind graph / loops / compose, FindCutsInClipSet, computes the same per
-// pair of clips to hold one pair's matrix at a time.)
+// (The dense clip-set search, FindCutsInClipSet, computes the same per pair of clips to hold one
+// pair's matrix at a time; graph / loops / compose stream it, core/pipeline/stream_clips.h.)
 #pragma once
 
 #include <cstdint>

@@ -9,40 +9,10 @@
 
 #include "core/io/error.h"
 #include "core/pipeline/compare.h"
-#include "core/synthetic/synthetic.h"
+#include "core/pipeline/test_poses.h"
 
 namespace sbmpd {
 namespace {
-
-// A walking skeleton with openpose-like jitter, a few missing joints and whole missing frames, and
-// stretches held perfectly still (exact ties in S: flat basins for the plateau search).
-std::vector<Pose> Clip(int frames, uint32_t seed, double yaw, bool holes, int still_every = 0) {
-  std::vector<Pose> poses = MakeWalkingSkeleton(frames, frames / 10, yaw);
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> noise(0.0, 0.01);
-  std::uniform_int_distribution<int> joint(0, kNumJoints - 1);
-  for (Pose& p : poses)
-    for (auto& v : p) v += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-  if (still_every > 0) {
-    for (int f = 0; f + 6 < frames; f += still_every)
-      for (int k = 1; k < 6; ++k) poses[static_cast<size_t>(f + k)] = poses[static_cast<size_t>(f)];
-  }
-  if (holes) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    for (int f = 3; f < frames; f += 17) poses[static_cast<size_t>(f)][static_cast<size_t>(joint(rng))].setConstant(nan);
-    for (int f = 11; f < frames; f += 53) poses[static_cast<size_t>(f)] = MissingPose();
-  }
-  return poses;
-}
-
-StudyConfig Config(int m, const std::string& weights, double threshold, double max_joint) {
-  StudyConfig c = DefaultStudyConfig();
-  c.similarity.window_m = m;
-  c.similarity.joint_weights = weights;
-  c.matching.threshold = threshold;
-  c.matching.max_mean_joint_m = max_joint;
-  return c;
-}
 
 // Collects the streamed S' into a dense matrix, checking every entry arrives exactly once.
 class Collect : public FilteredTileSink {
@@ -121,77 +91,77 @@ void ExpectSameAsDense(const std::vector<Pose>& a, const std::vector<Pose>* b, c
 }
 
 TEST(Streaming, SelfComparisonMatchesDenseForEveryWindowAndTile) {
-  const auto a = Clip(260, 1, 0.0, false);
+  const auto a = NoisyWalk(260, 1, 0.0, false);
   for (int m : {0, 2, 5})
-    for (int64_t tile : {16, 37, 64, 512}) ExpectSameAsDense(a, nullptr, {}, Config(m, "uniform", 0.3, 0.05), tile);
+    for (int64_t tile : {16, 37, 64, 512}) ExpectSameAsDense(a, nullptr, {}, TestConfig(m, "uniform", 0.3, 0.05), tile);
 }
 
 TEST(Streaming, LooseThresholdKeepsEveryMinimumAndStillMatches) {
   // threshold 1 and no absolute criterion: every local minimum is a cut (the most candidates).
-  const auto a = Clip(230, 2, 0.3, true);
+  const auto a = NoisyWalk(230, 2, 0.3, true);
   for (int m : {0, 2, 5})
-    for (int64_t tile : {16, 41}) ExpectSameAsDense(a, nullptr, {}, Config(m, "uniform", 1.0, 0.0), tile);
+    for (int64_t tile : {16, 41}) ExpectSameAsDense(a, nullptr, {}, TestConfig(m, "uniform", 1.0, 0.0), tile);
 }
 
 TEST(Streaming, AgainstAnotherClipWithMissingJointsAndBodySurfaceWeights) {
-  const auto a = Clip(210, 3, 0.0, true), b = Clip(170, 4, 1.1, true);
+  const auto a = NoisyWalk(210, 3, 0.0, true), b = NoisyWalk(170, 4, 1.1, true);
   for (const char* w : {"uniform", "body-surface"})
     for (int m : {0, 2, 5})
       for (int64_t tile : {16, 50, 512}) {
-        ExpectSameAsDense(a, &b, {}, Config(m, w, 0.3, 0.05), tile);
-        ExpectSameAsDense(a, &b, {}, Config(m, w, 0.8, 0.0), tile);
+        ExpectSameAsDense(a, &b, {}, TestConfig(m, w, 0.3, 0.05), tile);
+        ExpectSameAsDense(a, &b, {}, TestConfig(m, w, 0.8, 0.0), tile);
       }
 }
 
 TEST(Streaming, ClipSetBlocksMatchDense) {
-  const auto a = Clip(300, 5, 0.2, true);
+  const auto a = NoisyWalk(300, 5, 0.2, true);
   const std::vector<int64_t> clips{90, 0, 130, 80};
   for (const char* w : {"uniform", "body-surface"})
     for (int m : {0, 2, 5})
       for (int64_t tile : {16, 45, 512}) {
-        ExpectSameAsDense(a, nullptr, clips, Config(m, w, 0.3, 0.05), tile);
-        ExpectSameAsDense(a, nullptr, clips, Config(m, w, 1.0, 0.0), tile);
+        ExpectSameAsDense(a, nullptr, clips, TestConfig(m, w, 0.3, 0.05), tile);
+        ExpectSameAsDense(a, nullptr, clips, TestConfig(m, w, 1.0, 0.0), tile);
       }
 }
 
 TEST(Streaming, FlatBasinsAcrossTilesMatchDense) {
   // Frames held still give exactly equal S' over squares: flat basins the plateau search resolves,
   // many of them cut by tile edges.
-  const auto a = Clip(240, 6, 0.0, false, 23);
-  const auto b = Clip(200, 7, 0.5, false, 19);
+  const auto a = NoisyWalk(240, 6, 0.0, false, 23);
+  const auto b = NoisyWalk(200, 7, 0.5, false, 19);
   for (int m : {0, 2, 5}) {
     for (int64_t tile : {16, 33, 512}) {
-      ExpectSameAsDense(a, nullptr, {}, Config(m, "uniform", 1.0, 0.0), tile);
-      ExpectSameAsDense(a, &b, {}, Config(m, "uniform", 1.0, 0.0), tile);
-      ExpectSameAsDense(a, nullptr, {100, 140}, Config(m, "body-surface", 1.0, 0.0), tile);
+      ExpectSameAsDense(a, nullptr, {}, TestConfig(m, "uniform", 1.0, 0.0), tile);
+      ExpectSameAsDense(a, &b, {}, TestConfig(m, "uniform", 1.0, 0.0), tile);
+      ExpectSameAsDense(a, nullptr, {100, 140}, TestConfig(m, "body-surface", 1.0, 0.0), tile);
     }
   }
   StreamingOptions o;
   o.tile = 16;
-  const StreamingResult r = StreamCompare(a, nullptr, {}, Config(2, "uniform", 1.0, 0.0), o);
+  const StreamingResult r = StreamCompare(a, nullptr, {}, TestConfig(2, "uniform", 1.0, 0.0), o);
   EXPECT_GT(r.stats.plateau_seeds, 0);  // the case does exercise the basin search
 }
 
 TEST(Streaming, FiveThousandFramesMatchDense) {
-  const auto a = Clip(5000, 8, 0.0, true);
-  ExpectSameAsDense(a, nullptr, {}, Config(2, "uniform", 0.3, 0.05), 0, /*check_matrix=*/false);
+  const auto a = NoisyWalk(5000, 8, 0.0, true);
+  ExpectSameAsDense(a, nullptr, {}, TestConfig(2, "uniform", 0.3, 0.05), 0, /*check_matrix=*/false);
 }
 
 TEST(Streaming, EmptyAndTinyInputs) {
   const std::vector<Pose> none;
-  const auto one = Clip(1, 9, 0.0, false), few = Clip(7, 9, 0.0, false);
+  const auto one = NoisyWalk(1, 9, 0.0, false), few = NoisyWalk(7, 9, 0.0, false);
   for (int m : {0, 2}) {
-    ExpectSameAsDense(few, nullptr, {}, Config(m, "uniform", 1.0, 0.0), 16);
-    ExpectSameAsDense(one, &few, {}, Config(m, "uniform", 1.0, 0.0), 16);
-    const StreamingResult r = StreamCompare(none, nullptr, {}, Config(m, "uniform", 0.3, 0.05));
+    ExpectSameAsDense(few, nullptr, {}, TestConfig(m, "uniform", 1.0, 0.0), 16);
+    ExpectSameAsDense(one, &few, {}, TestConfig(m, "uniform", 1.0, 0.0), 16);
+    const StreamingResult r = StreamCompare(none, nullptr, {}, TestConfig(m, "uniform", 0.3, 0.05));
     EXPECT_TRUE(r.found.cuts.empty());
     EXPECT_EQ(r.max_filtered_m, 0);
   }
 }
 
 TEST(Streaming, BadLayoutBudgetAndCancelAreErrors) {
-  const auto a = Clip(100, 10, 0.0, false), b = Clip(50, 11, 0.0, false);
-  const StudyConfig c = Config(2, "uniform", 0.3, 0.05);
+  const auto a = NoisyWalk(100, 10, 0.0, false), b = NoisyWalk(50, 11, 0.0, false);
+  const StudyConfig c = TestConfig(2, "uniform", 0.3, 0.05);
   EXPECT_THROW(StreamCompare(a, nullptr, {40, 50}, c), Error);
   EXPECT_THROW(StreamCompare(a, &b, {50, 50}, c), Error);
   StreamingOptions tiny;

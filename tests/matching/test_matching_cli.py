@@ -6,6 +6,7 @@ Usage: test_matching_cli.py SBMPD WORKDIR CASE   (CASE: matchpoints, graph, loop
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -39,9 +40,17 @@ def concatenate(paths, out):
     return out
 
 
-def one_line_error(p, what):
-    err = p.stderr.strip()
-    check(err and "\n" not in err and "error" in err, f"{what}: expected a one-line error, got {err!r}")
+# A progress line of the cut search (core/io/progress.h): "compose: 44100/44100 pairs (100%), 9.2M pairs/s, done".
+PROGRESS = re.compile(r"^[a-z]+: \d+/\d+ pairs \(\d+%\), [\d.]+M? pairs/s(, ETA \d+ s|, done)$")
+
+
+def one_line_error(p, what, after_search=False):
+    """The error is one line. `after_search`: an error found once the cut search ran, whose progress
+    lines come first; the error is then the one other line, and the last."""
+    lines = p.stderr.strip().splitlines()
+    rest = [l for l in lines if not (after_search and PROGRESS.match(l))]
+    check(len(rest) == 1 and lines[-1] == rest[0] and "error" in rest[0],
+          f"{what}: expected a one-line error, got {p.stderr.strip()!r}")
 
 
 def case_matchpoints(sbmpd, work):
@@ -206,7 +215,7 @@ def case_compose(sbmpd, work):
     # Threshold 0 leaves no cut, so no loop can stretch the walk.
     p = run([sbmpd, "compose", "--clips", cs, "--script", "start -> walk(>=10s)", "--threshold", "0", "-o", never],
             expect_rc=1)
-    one_line_error(p, "walk too long without loops")
+    one_line_error(p, "walk too long without loops", after_search=True)
     check("step 2 'walk(>=10s)'" in p.stderr and "cannot play" in p.stderr, p.stderr)
     check(not os.path.exists(never), "no playlist after a failure")
 

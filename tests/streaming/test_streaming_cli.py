@@ -1,6 +1,7 @@
 """`sbmpd matchpoints` / `sbmpd similarity` on the streaming path against the dense one (`import
 sbmpd`, CompareSkeletons + FindCuts): identical cuts and matrices; float32 files; a bad --memory;
-a run stopped by SIGINT leaves no output and no temporary behind."""
+a run stopped by SIGINT leaves no output and no temporary behind. `sbmpd graph` / `compose` /
+`loops` on the streaming path against the bindings' pairwise search (FindCutsInClipSet)."""
 
 import json
 import os
@@ -84,6 +85,35 @@ class StreamingCli(unittest.TestCase):
         p = cli("similarity", w("a.csv"), w("b.csv"), "--json", "-q")
         j = json.loads(p.stdout)
         self.assertEqual((j["max_filtered_distance_m"], j["output"], j["rows"], j["cols"]), (mx, None, 900, 500))
+
+    def test_clip_set_commands_equal_the_pairwise_search(self):
+        # Three takes (missing joints in each): graph and compose on the streaming path in a small
+        # budget, against the bindings' dense clip-pair search; progress lines on stderr.
+        takes = [w("a.csv"), w("b.csv"), w("c.csv")]
+        if not os.path.exists(takes[2]):
+            sbmpd.write_skeleton(takes[2], long_walk(700, 4))
+        p = cli("graph", *takes, "--memory", "64M", "-o", w("graph.json"))
+        self.assertRegex(p.stderr, r"graph: \d+/\d+ pairs \(100%\), .* pairs/s, done")
+        with open(w("graph.json")) as f:
+            got = json.load(f)
+        want = sbmpd.graph(takes)
+        self.assertGreater(want["candidate_cuts"], 100)
+        self.assertEqual(got, want)
+        script = "a -> b -> c"
+        got = json.loads(cli("compose", *takes, "--script", script, "--json", "-q", "--memory", "64M").stdout)
+        want = sbmpd.compose(script, takes)
+        self.assertEqual(got["playlist"], want["playlist"])
+        self.assertEqual(got["meshing_cost"], want["meshing_cost"])
+        self.assertGreater(got["candidate_cuts"], 100)
+        # Loops: each loop is a cut of the streamed set, and -q silences the progress.
+        p = cli("loops", *takes, "--top", "0", "--json", "-q")
+        self.assertEqual(p.stderr, "")
+        self.assertGreater(sum(len(c["loops"]) for c in json.loads(p.stdout)["clips"]), 0)
+        for args in (["graph", *takes], ["loops", *takes], ["compose", *takes, "--script", script]):
+            p = cli(*args, "--memory", "lots", check=False)
+            self.assertEqual(p.returncode, 1)
+            self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
+            self.assertIn("not a memory size", p.stderr)
 
     def test_bad_memory_is_a_one_line_error(self):
         for bad, needle in (("lots", "not a memory size"), ("2M", "raise --memory")):
