@@ -12,6 +12,7 @@
 #include "core/io/output_set.h"
 #include "core/io/error.h"
 #include "core/io/json_file.h"
+#include "core/io/text.h"
 #include "core/pipeline/compare.h"
 #include "core/pipeline/streaming.h"
 #include "core/pipeline/options.h"
@@ -134,10 +135,24 @@ int Run(const Options& o) {
                 static_cast<size_t>(comparison.cut_count), static_cast<long long>(comparison.rows),
                 static_cast<long long>(comparison.cols), window, threshold,
                 found.max_filtered_distance_m, same_clip ? " (same clip: |i - j| > 2m)" : "");
+    // "  %6lld -> %6lld  cost %.4f\n" a cut, formatted without printf (millions of lines).
+    std::fflush(stdout);
+    std::string buffer;
     comparison.ForEachCut([&](const ClipCut& c) {
       const auto [from, to] = row(c, offset[c.from_clip], same_clip ? offset[c.to_clip] : 0);
-      std::printf("  %6lld -> %6lld  cost %.4f\n", static_cast<long long>(from), static_cast<long long>(to), c.cost);
+      buffer += "  ";
+      AppendPadded(buffer, from, 6);
+      buffer += " -> ";
+      AppendPadded(buffer, to, 6);
+      buffer += "  cost ";
+      AppendFixed(buffer, c.cost, 4);
+      buffer += '\n';
+      if (buffer.size() > (1 << 20)) {
+        std::fwrite(buffer.data(), 1, buffer.size(), stdout);
+        buffer.clear();
+      }
     });
+    std::fwrite(buffer.data(), 1, buffer.size(), stdout);
   }
   return 0;
 }

@@ -1,7 +1,11 @@
-// Small text helpers shared by the table readers (skeleton CSV, TRC).
+// Small text helpers shared by the table readers (skeleton CSV, TRC) and the writers of long
+// listings (`sbmpd matchpoints`' millions of cut lines).
 #pragma once
 
+#include <charconv>
+#include <cstdio>
 #include <string>
+#include <system_error>
 #include <vector>
 
 namespace sbmpd {
@@ -34,6 +38,32 @@ inline size_t CountCells(const std::string& line, char sep) {
 inline std::string Trim(const std::string& s) {
   const size_t b = s.find_first_not_of(" \t\r"), e = s.find_last_not_of(" \t\r");
   return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+// Appends `value` right-aligned in at least `width` characters: the text of printf's "%*lld".
+inline void AppendPadded(std::string& out, long long value, int width) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, value);
+  const int len = static_cast<int>(r.ptr - buf);
+  if (len < width) out.append(static_cast<size_t>(width - len), ' ');
+  out.append(buf, r.ptr);
+}
+
+// Appends `value` with `decimals` digits after the point: the text of printf's "%.*f" (C++17
+// specifies std::to_chars' fixed form with a precision as printf's in the "C" locale, rounding
+// included, but without the format string's parsing: a listing of millions of numbers writes
+// several times faster). Falls back to snprintf for numbers longer than the buffer.
+inline void AppendFixed(std::string& out, double value, int decimals) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::fixed, decimals);
+  if (r.ec == std::errc()) {
+    out.append(buf, r.ptr);
+    return;
+  }
+  const int len = std::snprintf(nullptr, 0, "%.*f", decimals, value);
+  std::string big(static_cast<size_t>(len) + 1, '\0');
+  std::snprintf(big.data(), big.size(), "%.*f", decimals, value);
+  out.append(big.data(), static_cast<size_t>(len));
 }
 
 }  // namespace sbmpd

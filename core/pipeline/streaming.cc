@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <mutex>
@@ -83,13 +84,114 @@ namespace {
 struct Scratch {
   std::vector<double> s, e, h, t, row;
   std::vector<Lone> own, mirror;
+  std::vector<uint8_t> mask;
+  std::vector<int32_t> cand;
 };
 
-// h[j] = x[j] < h[j] ? x[j] : h[j] (NaN never compares smaller) and w[j] = min(w[j], h[j]), for
-// the neighbourhood minima; clones per instruction set, as the distance kernel.
+// h[j] = min over d = -M..M of x[j + d], taken in d order from +inf as h = y < h ? y : h (NaN never
+// compares smaller, so h is never NaN): LocalMinima's row minima. Small M unrolled (the row read
+// once), larger M one pass per offset; clones per instruction set, as the distance kernel.
+template <int kM>
+__attribute__((always_inline)) inline void MinShiftsFixed(double* __restrict h, const double* __restrict x, int64_t n) {
+  for (int64_t j = 0; j < n; ++j) {
+    double v = std::numeric_limits<double>::infinity();
+    for (int d = -kM; d <= kM; ++d) {
+      const double y = x[j + d];
+      v = y < v ? y : v;
+    }
+    h[j] = v;
+  }
+}
+
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void MinInto(double* __restrict h, const double* __restrict x, int64_t n) {
-  for (int64_t j = 0; j < n; ++j) h[j] = x[j] < h[j] ? x[j] : h[j];
+void MinShifts(double* __restrict h, const double* __restrict x, int M, int64_t n) {
+  switch (M) {
+    case 1: return MinShiftsFixed<1>(h, x, n);
+    case 2: return MinShiftsFixed<2>(h, x, n);
+    case 3: return MinShiftsFixed<3>(h, x, n);
+    case 4: return MinShiftsFixed<4>(h, x, n);
+    case 5: return MinShiftsFixed<5>(h, x, n);
+    default:
+      for (int64_t j = 0; j < n; ++j) h[j] = std::numeric_limits<double>::infinity();
+      for (int d = -M; d <= M; ++d)
+        for (int64_t j = 0; j < n; ++j) h[j] = x[j + d] < h[j] ? x[j + d] : h[j];
+  }
+}
+
+// h[j - c0], j in [c0, c1): MinShifts over the offsets d with 0 <= j + d < cols (a row `x` of the
+// block, indexed by the block's column): the interior at once, the columns near the block's edges
+// one by one, in the same d order.
+void RowWindowMin(double* h, const double* x, int64_t c0, int64_t c1, int64_t cols, int M) {
+  const int64_t lo = std::min(c1, std::max<int64_t>(c0, M)), hi = std::max(lo, std::min(c1, cols - M));
+  auto edge = [&](int64_t j) {
+    double v = std::numeric_limits<double>::infinity();
+    for (int64_t d = -M; d <= M; ++d) {
+      if (j + d < 0 || j + d >= cols) continue;
+      const double y = x[j + d];
+      v = y < v ? y : v;
+    }
+    h[j - c0] = v;
+  };
+  for (int64_t j = c0; j < lo; ++j) edge(j);
+  if (lo < hi) MinShifts(h + (lo - c0), x + lo, M, hi - lo);
+  for (int64_t j = hi; j < c1; ++j) edge(j);
+}
+
+// *max = max(*max, the finite values of v) and *nans += their NaNs (*max >= 0). On the bits: a
+// non-negative finite double orders as its bit pattern does as an integer, and negative values
+// (sign bit set) never exceed *max, so the integer maximum of the bits of the non-negative finite
+// values is the maximum, exactly; integer reductions vectorise (floating ones would not, in order).
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void FiniteMaxAndNans(const double* __restrict v, int64_t n, double* max, int64_t* nans) {
+  constexpr int64_t kInfBits = 0x7ff0000000000000, kAbs = 0x7fffffffffffffff;
+  int64_t best = 0, nan = 0;
+  std::memcpy(&best, max, sizeof best);
+  for (int64_t j = 0; j < n; ++j) {
+    int64_t b;
+    std::memcpy(&b, v + j, sizeof b);
+    nan += (b & kAbs) > kInfBits;
+    const int64_t f = (b >= 0 && b < kInfBits) ? b : 0;
+    best = f > best ? f : best;
+  }
+  std::memcpy(max, &best, sizeof best);
+  *nans += nan;
+}
+
+// mask[j] = 1 where v[j] is finite and not below by more than tau its own row's window minimum
+// h[j], nor the cells above and below it (`up`, `down`: S' of the rows next to it, or v itself at
+// the block's edge): only such a cell can be a window minimum (the neighbourhood's minimum is at
+// most each of them; NaN never compares smaller, as there), so the others need no look at the
+// rows around. Branch-free, so it vectorises.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void RowMask(uint8_t* __restrict mask, const double* __restrict v, const double* __restrict h,
+             const double* __restrict up, const double* __restrict down, double tau, int64_t n) {
+  for (int64_t j = 0; j < n; ++j) {
+    const double floor = v[j] - tau;
+    mask[j] = static_cast<uint8_t>(!(h[j] < floor) & !(up[j] < floor) & !(down[j] < floor) &
+                                   (std::abs(v[j]) <= std::numeric_limits<double>::max()));
+  }
+}
+
+// The columns (0-based in the row) that RowMask lets through, ascending, into `cand`; returns
+// their number. The mask is read eight bytes at a time: most words are zero (minima are rare).
+int64_t RowCandidates(const double* v, const double* h, const double* up, const double* down, double tau, int64_t n,
+                      std::vector<uint8_t>& mask, std::vector<int32_t>& cand) {
+  const int64_t padded = (n + 7) / 8 * 8;
+  if (static_cast<int64_t>(mask.size()) < padded) mask.resize(static_cast<size_t>(padded));
+  if (static_cast<int64_t>(cand.size()) < n) cand.resize(static_cast<size_t>(n));
+  RowMask(mask.data(), v, h, up, down, tau, n);
+  std::fill(mask.begin() + n, mask.begin() + padded, uint8_t{0});
+  int64_t found = 0;
+  for (int64_t w = 0; w < padded; w += 8) {
+    uint64_t bits;
+    std::memcpy(&bits, mask.data() + w, 8);
+    while (bits) {
+      const int byte = __builtin_ctzll(bits) / 8;
+      cand[static_cast<size_t>(found++)] = static_cast<int32_t>(w + byte);
+      bits &= ~(uint64_t{0xff} << (8 * byte));
+    }
+  }
+  return found;
 }
 
 // Grows a scratch buffer (never shrinks it, so tiles of changing size do not refill it).
@@ -345,13 +447,7 @@ class Streamer {
     if (first_pass) {
       double tile_max = 0;
       int64_t nan = 0;
-      for (int64_t i = job.r0; i < job.r1; ++i) {
-        for (int64_t j = job.c0; j < job.c1; ++j) {
-          const double v = E(i, j);
-          if (std::isnan(v)) ++nan;
-          else if (std::isfinite(v) && v > tile_max) tile_max = v;
-        }
-      }
+      for (int64_t i = job.r0; i < job.r1; ++i) FiniteMaxAndNans(e + (i - er0) * ew + (job.c0 - ec0), iw, &tile_max, &nan);
       undefined_ += mirrored ? 2 * nan : nan;
       UpdateMax(job.block, tile_max);
       if (options_.sink) {
@@ -369,19 +465,18 @@ class Streamer {
       }
       if (pool_ > 0) Pool(blk, job, E, mirrored);
     }
-    // The neighbourhood minimum, separable: over columns into h, then over rows into wrow (loops
-    // over the offset outside, so they vectorise; NaN never compares smaller, as in LocalMinima).
-    Grow(sc.h, (er1 - er0) * iw + iw);
-    double* wrow = sc.h.data() + (er1 - er0) * iw;
-    for (int64_t a = er0; a < er1; ++a) {
-      double* hrow = sc.h.data() + (a - er0) * iw - job.c0;
-      const double* erow = e + (a - er0) * ew - ec0;
-      for (int64_t j = job.c0; j < job.c1; ++j) hrow[j] = kInf;
-      for (int64_t d = -M_; d <= M_; ++d) {
-        const int64_t lo = std::max(job.c0, -d), hi = std::min(job.c1, blk.cols - d);
-        if (lo < hi) MinInto(hrow + lo, erow + lo + d, hi - lo);
-      }
-    }
+    // The neighbourhood minimum, separable: over columns into h (RowWindowMin; NaN never compares
+    // smaller, as in LocalMinima), then over rows, for the cells that may be minima only
+    // (RowCandidates). h is a ring of the 2M + 1 rows around the current one (row a in slot
+    // (a - er0) % ring), so it stays in cache.
+    const int64_t ring = 2 * M_ + 1;
+    Grow(sc.h, ring * iw);
+    int64_t h_done = er0;  // rows [er0, h_done) of h computed
+    auto h_row = [&](int64_t a) { return sc.h.data() + ((a - er0) % ring) * iw; };
+    auto fill_h = [&](int64_t last) {
+      for (; h_done <= last; ++h_done)
+        RowWindowMin(h_row(h_done), e + (h_done - er0) * ew - ec0, job.c0, job.c1, blk.cols, M_);
+    };
     const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
     auto eligible = [&](int64_t i, int64_t j, double v) {
       return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
@@ -405,14 +500,20 @@ class Streamer {
     };
     for (int64_t i = job.r0; i < job.r1; ++i) {
       const int64_t a0 = std::max<int64_t>(0, i - M_), a1 = std::min(blk.rows - 1, i + M_);
-      for (int64_t j = 0; j < iw; ++j) wrow[j] = kInf;
-      for (int64_t a = a0; a <= a1; ++a) {
-        MinInto(wrow, sc.h.data() + (a - er0) * iw, iw);  // h is never NaN: std::min's result
-      }
       const double* vrow = e + (i - er0) * ew - ec0;
-      for (int64_t j = job.c0; j < job.c1; ++j) {
+      fill_h(a1);
+      const double* up = i > 0 ? vrow - ew : vrow;
+      const double* down = i + 1 < blk.rows ? vrow + ew : vrow;
+      const int64_t found =
+          RowCandidates(vrow + job.c0, h_row(i), up + job.c0, down + job.c0, tau_, iw, sc.mask, sc.cand);
+      for (int64_t k = 0; k < found; ++k) {
+        const int64_t j = job.c0 + sc.cand[static_cast<size_t>(k)];
         const double v = vrow[j];
-        const double wmin = wrow[j - job.c0];
+        double wmin = kInf;  // over the rows' h in row order, as LocalMinima's win_min (h is never NaN)
+        for (int64_t a = a0; a <= a1; ++a) {
+          const double x = h_row(a)[j - job.c0];
+          wmin = x < wmin ? x : wmin;
+        }
         // Not a window minimum for any plateau tolerance up to tau_ (FindBlockMinima's is at most it).
         if (wmin < v - tau_ || !eligible(i, j, v)) continue;
         bool near = false;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "core/io/error.h"
@@ -31,12 +32,69 @@ std::vector<double> TemporalFilterWeights(int m) {
 
 namespace {
 
-// o[j] += wk * src[j]: one tap of the filter over a row (clones per instruction set; this file is
-// built with -ffp-contract=off, core/CMakeLists.txt, so no clone fuses it into an FMA and every
-// clone gives the bits of the scalar code).
+// o[j] = (((0 + w[0] src[0][j]) + w[1] src[1][j]) + ...) / wsum over the taps, in tap order (the
+// order of every other way this file sums them, so all give the same bits); the row is read and
+// written once instead of once a tap. A power-of-two wsum (1 for every m whose weights are exact
+// dyadic) divides as the multiplication by its exact reciprocal, which rounds the same real
+// number, so gives the same bits. This file is built with -ffp-contract=off (core/CMakeLists.txt),
+// so no clone fuses a product into an FMA and every clone gives the bits of the scalar code.
+template <int kTaps>
+__attribute__((always_inline)) inline bool FilterTapsFixed(double* __restrict o, const double* const* src, const double* w,
+                                                          double wsum, double inv, int64_t n) {
+  const double* __restrict x[kTaps];
+  double wk[kTaps];
+  for (int k = 0; k < kTaps; ++k) x[k] = src[k], wk[k] = w[k];
+  int bad = 0;
+  if (inv > 0) {
+    for (int64_t j = 0; j < n; ++j) {
+      double acc = 0;
+      for (int k = 0; k < kTaps; ++k) acc += wk[k] * x[k][j];
+      o[j] = acc * inv;
+      bad |= !(std::abs(o[j]) <= std::numeric_limits<double>::max());
+    }
+  } else {
+    for (int64_t j = 0; j < n; ++j) {
+      double acc = 0;
+      for (int k = 0; k < kTaps; ++k) acc += wk[k] * x[k][j];
+      o[j] = acc / wsum;
+      bad |= !(std::abs(o[j]) <= std::numeric_limits<double>::max());
+    }
+  }
+  return bad != 0;
+}
+
+// Any number of taps: in chunks whose partial sums stay in L1, each tap a vectorised pass.
+__attribute__((always_inline)) inline bool FilterTapsChunked(double* __restrict o, const double* const* src,
+                                                            const double* w, int taps, double wsum, int64_t n) {
+  constexpr int64_t kChunk = 128;
+  alignas(64) double acc[kChunk];
+  for (int64_t j0 = 0; j0 < n; j0 += kChunk) {
+    const int64_t len = std::min(kChunk, n - j0);
+    for (int64_t j = 0; j < len; ++j) acc[j] = 0;
+    for (int k = 0; k < taps; ++k) {
+      const double wk = w[k];
+      const double* __restrict x = src[k] + j0;
+      for (int64_t j = 0; j < len; ++j) acc[j] += wk * x[j];
+    }
+    for (int64_t j = 0; j < len; ++j) o[j0 + j] = acc[j] / wsum;
+  }
+  return true;  // the caller checks every entry
+}
+
+// Returns false when every o[j] is finite.
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void AddTap(double* __restrict o, const double* __restrict src, double wk, int64_t n) {
-  for (int64_t j = 0; j < n; ++j) o[j] += wk * src[j];
+bool FilterTaps(double* __restrict o, const double* const* src, const double* w, int taps, double wsum, int64_t n) {
+  int e = 0;
+  const bool pow2 = std::frexp(wsum, &e) == 0.5 && e - 1 > -1000 && e - 1 < 1000;
+  const double inv = pow2 ? std::ldexp(1.0, 1 - e) : 0.0;  // 1 / wsum, exact
+  switch (taps) {
+    case 2: return FilterTapsFixed<2>(o, src, w, wsum, inv, n);
+    case 4: return FilterTapsFixed<4>(o, src, w, wsum, inv, n);
+    case 6: return FilterTapsFixed<6>(o, src, w, wsum, inv, n);
+    case 8: return FilterTapsFixed<8>(o, src, w, wsum, inv, n);
+    case 10: return FilterTapsFixed<10>(o, src, w, wsum, inv, n);
+    default: return FilterTapsChunked(o, src, w, taps, wsum, n);
+  }
 }
 
 }  // namespace
@@ -60,6 +118,7 @@ void TemporalFilterRegion(const FilterWindow& s, int64_t rows, int64_t cols, int
     }
     return wsum > 0 ? sum / wsum : std::nan("");
   };
+  std::vector<const double*> taps;
   for (int64_t i = r0; i < r1; ++i) {
     double* o = out + (i - r0) * out_stride - c0;
     if (m == 0) {
@@ -72,13 +131,13 @@ void TemporalFilterRegion(const FilterWindow& s, int64_t rows, int64_t cols, int
     const int64_t lo = row_inside ? std::max<int64_t>(c0, m) : c1, hi = row_inside ? std::min<int64_t>(c1, cols - m + 1) : c1;
     for (int64_t j = c0; j < std::min(lo, c1); ++j) o[j] = general(i, j);
     if (lo < hi) {
-      for (int64_t j = lo; j < hi; ++j) o[j] = 0;
-      for (int k = -m; k < m; ++k) {
-        const double wk = w[static_cast<size_t>(k + m)];
-        const double* src = &s.data[(i + k - s.row0) * s.stride + (k - s.col0)];
-        AddTap(o + lo, src + lo, wk, hi - lo);
-      }
-      for (int64_t j = lo; j < hi; ++j) o[j] = std::isfinite(o[j]) ? o[j] / wsum_full : general(i, j);
+      // sum / wsum_full is finite exactly when the sum is, or else general() gives the same
+      // value from the same defined taps (an overflowing quotient): redo only the non-finite ones.
+      taps.resize(static_cast<size_t>(2 * m));
+      for (int k = -m; k < m; ++k) taps[static_cast<size_t>(k + m)] = &s.data[(i + k - s.row0) * s.stride + (k - s.col0)] + lo;
+      if (FilterTaps(o + lo, taps.data(), w.data(), 2 * m, wsum_full, hi - lo))
+        for (int64_t j = lo; j < hi; ++j)
+          if (!std::isfinite(o[j])) o[j] = general(i, j);
       for (int64_t j = hi; j < c1; ++j) o[j] = general(i, j);
     }
   }
