@@ -5,6 +5,7 @@ protocol, with ablations, on a folder of BVH clips.
                     [--window M] [--jobs J] [--exports DIR] [--gate AUC] [--no-ablations]
                     [--publish DIR] [--config FILE] [--backend local|slurm [--partition P]
                     [--account A] [--time T] [--cpus-per-task C] [--retries R]]
+                    [--only CLIP ...] [--detector [--cameras N]]
 
 Defaults come from the study config (sbmpd.toml, with --config FILE merged over it): the
 detector's window m ([similarity] window_m), the ground truth's m ([evaluation] tgt_window_m,
@@ -21,6 +22,11 @@ Stages (each reads what the previous one wrote; exports are cached and skipped w
   4. truth   sbmpd tgt over the clips' vertices.npy (the method's m);
   5. roc     sbmpd roc per variant and protocol (numbers only); plots (matplotlib, plots.py);
              RUN/summary.json and RUN/summary.md.
+--detector (detector mode, docs/detector.md; module detector_bench.py) adds, on the same clips and
+frames: exports with the detector-fit profile and with renders of --cameras N views (default 12),
+the real 2D detector on the renders (harness/detect per clip, through the backend and its cache),
+and a three-column summary (projected + openpose-like, projected + detector-fit, real detector)
+under both protocols, with the AUC at the benchmark's smaller camera counts.
 --backend slurm runs every fan-out (exports, triangulation per clip, TGT per protocol, similarity
 and matchpoints per clip pair) as Slurm job arrays (docs/slurm.md); --backend local (default)
 runs them here, --jobs at a time. Both keep logs and a command cache in RUN/.tasks/ (a rerun skips
@@ -34,7 +40,7 @@ import os
 import sys
 import time
 
-from . import REPO, backend, config, report, stages
+from . import REPO, backend, config, detector_bench, report, stages
 from .hashing import sha256_file
 from .stages import Evaluation, StageError, export_all, glb_truth_check, log, read_exported_clips, truth_stage
 
@@ -79,12 +85,16 @@ def parse_args(argv):
     ap.add_argument("--no-ablations", action="store_true", help="only the default configuration and the joint-weights comparison (no extra exports)")
     ap.add_argument("--publish", help="also copy the small outputs (summary.json, summary.md, plots/) to this "
                                       "folder, e.g. results/benchmark/mocap (large arrays stay in --out)")
+    ap.add_argument("--only", nargs="+", metavar="CLIP",
+                    help="only these clips of --mocap (file names without .bvh)")
+    detector_bench.add_arguments(ap)
     config.add_argument(ap)
     backend.add_arguments(ap)
     args = ap.parse_args(argv)
     backend.check_arguments(ap, args)
     if args.quick and args.frames is None:
         args.frames = 60
+    detector_bench.check_arguments(ap, args)
     args.config_data = cfg
     args.truth_window = ev["tgt_window_m"]
     args.min_confidence, args.min_views = tri["min_confidence"], tri["min_views"]
@@ -103,6 +113,11 @@ def input_clips(args):
     bvhs = sorted(f for f in os.listdir(args.mocap) if f.lower().endswith(".bvh"))
     if not bvhs:
         raise StageError("%s: no .bvh files" % args.mocap)
+    if args.only:
+        missing = [n for n in args.only if n + ".bvh" not in bvhs and n not in bvhs]
+        if missing:
+            raise StageError("%s: no clip %s (--only)" % (args.mocap, ", ".join(missing)))
+        bvhs = [f for f in bvhs if os.path.splitext(f)[0] in args.only or f in args.only]
     return [{"name": os.path.splitext(f)[0], "bvh": os.path.abspath(os.path.join(args.mocap, f)),
              "bvh_sha256": sha256_file(os.path.join(args.mocap, f))} for f in bvhs]
 
@@ -127,15 +142,23 @@ def main(argv):
         stages.use_backend(args, run_dir)
         t = time.monotonic()
         exports = export_all(args, clips, exports_root)
+        if args.detector:
+            exports.update(export_all(args, clips, exports_root, detector_bench.export_configs(args)))
         stage_seconds["export"] = time.monotonic() - t
         t = time.monotonic()
         blocks = read_exported_clips(clips, exports, run_dir)
         truth = truth_stage(args, sbmpd, exports, clips, run_dir)
         glb_diff = glb_truth_check(args, sbmpd, exports, clips, run_dir, truth)
         stage_seconds["truth"] = time.monotonic() - t
+        if args.detector:
+            t = time.monotonic()
+            rates = detector_bench.detect_stage(args, exports, clips, run_dir)
+            stage_seconds["detect"] = time.monotonic() - t
         t = time.monotonic()
         ev = Evaluation(args, sbmpd, exports, clips, truth, blocks, run_dir, glb_diff)
         ev.run()
+        if args.detector:
+            joint_errors = detector_bench.evaluate(ev, args)
         stage_seconds["skeletons_scores_roc"] = time.monotonic() - t
     except StageError as e:
         print("benchmark: error: %s" % e, file=sys.stderr)
@@ -144,6 +167,9 @@ def main(argv):
     curves = report.draw_plots(args, run_dir, clips, ev.results)
     stage_seconds["plots"] = time.monotonic() - t
     s = report.summary(args, argv, sbmpd, clips, exports, truth, ev, curves, stage_seconds)
+    if args.detector:
+        s["detector"] = detector_bench.summary(args, ev, rates, joint_errors)
+        detector_bench.plot(run_dir, s)
     report.write(run_dir, s)
     log("wrote %s (wall %.1f s)" % (os.path.join(run_dir, "summary.json"), s["metadata"]["wall_seconds"]))
     if args.publish:

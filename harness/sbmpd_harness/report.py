@@ -7,7 +7,7 @@ import os
 import shutil
 import time
 
-from . import REPO, plots
+from . import REPO, detector_bench, plots
 from .hashing import sha256_file
 from .stages import CAMERA_COUNTS, NOISE_SCALES, PROTOCOLS, T0, fmt, git_revision, log, run
 
@@ -104,7 +104,7 @@ def summary(args, argv, sbmpd, clips, exports, truth, ev, curves, stage_seconds)
         "gate": {"all_pairs_min": args.gate, "passed": poster["all_pairs"] >= args.gate},
     }
     for name, per in ev.results.items():
-        if name == "default":
+        if name == "default" or name.startswith("detector_"):  # the detector mode's columns: s["detector"]
             continue
         entry = {}
         if "poster" in per:
@@ -215,6 +215,7 @@ def markdown(s):
                 name, fmt(q.get("self_similarity")), fmt(q.get("all_pairs")),
                 fmt(a["auc_strict"]["self_similarity_off_band"]), fmt(a["auc_strict"]["all_pairs"]),
                 fmt(a.get("cut_precision_strict"))))
+    lines += detector_bench.markdown(s, fmt)
     lines += ["", "Plots: plots/*.png (ROC pooled, per clip, ablations; AUC vs noise and vs cameras); heatmaps/ "
               "per clip pair. TGT rate: %.3g vertex-pair distances/s (%s, %d threads)." % (
                   m["tgt"]["vertex_pair_distances_per_second"], m["tgt"]["kernel"], m["tgt"]["threads"]), ""]

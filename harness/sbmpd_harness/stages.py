@@ -111,10 +111,14 @@ def export_configs(args):
     return cfg
 
 
-def export_all(args, clips, exports_root):
-    """harness/export_batch per export configuration (cached: unchanged clips are skipped)."""
+def export_all(args, clips, exports_root, configs=None):
+    """harness/export_batch per export configuration (cached: unchanged clips are skipped); the
+    configurations of export_configs(args), or `configs` (name -> (protocol, noise, scale[, extra
+    export_clip.py arguments]), e.g. the detector mode's)."""
     done = {}
-    for name, (protocol, noise, scale) in export_configs(args).items():
+    for name, spec in (configs or export_configs(args)).items():
+        protocol, noise, scale = spec[:3]
+        extra = (["--noise-scale", "%g" % scale] if scale != 1.0 else []) + list(spec[3] if len(spec) > 3 else [])
         out = os.path.join(exports_root, name)
         cmd = [os.path.join(REPO, "harness", "export_batch"), "--clips"] + [c["bvh"] for c in clips] + [
             "--out", out, "--noise", noise, "--seed", str(args.seed), "--jobs", str(args.jobs),
@@ -127,8 +131,8 @@ def export_all(args, clips, exports_root):
             cmd += ["--strict-seed", str(args.strict_seed)]
         if getattr(args, "backend", "local") != "local":
             cmd += backend.forward_arguments(args)
-        if scale != 1.0:
-            cmd += ["--extra-args", "--noise-scale", "%g" % scale]
+        if extra:
+            cmd += ["--extra-args"] + extra
         log("export %s (%s, noise %s x %g)" % (name, protocol, noise, scale))
         t = time.monotonic()
         p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)

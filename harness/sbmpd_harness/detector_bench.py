@@ -1,0 +1,269 @@
+"""The benchmark's detector mode (issue 13; docs/detector.md "The benchmark's detector mode"):
+`harness/benchmark --detector` runs the same protocols on three kinds of 2D joints of the same
+clips, frames and cameras, side by side:
+
+  openpose_like   projected landmarks + the `openpose-like` noise profile (the default export);
+  detector_fit    projected landmarks + the `detector-fit` profile (fitted to the real detector);
+  real_detector   the real 2D detector (harness/detect) on Workbench renders of the avatar.
+
+Stages added to the benchmark's (each through the benchmark's backend, --backend local|slurm,
+with its command cache in RUN/.tasks/: a rerun skips what is done):
+  export   per protocol, the detector-fit export (all cameras, like the default's) and a render
+           export: `export_clip.py --noise perfect --cameras N --render all:all`, every exported
+           frame of the N cameras the rig's --cameras rule keeps (rendering is in the export, one
+           Blender process per clip, harness/export_batch's cache);
+  detect   one `harness/detect --workers 1` per protocol and clip (--jobs at a time), into
+           RUN/detected/<protocol>/<clip>/keypoints/ beside a copy of the render export's
+           calibration.toml (an export-like folder the skeleton stage triangulates);
+  evaluate the three columns under both protocols with N cameras, and again with each of the
+           benchmark's smaller camera counts (stages.CAMERA_COUNTS below N; the rule's subsets are
+           nested), and the 3D error of each column's triangulated joints against landmarks.csv.
+"""
+
+import json
+import os
+import re
+
+import numpy as np
+
+from . import REPO
+from .atomic import write_text_atomic
+from .stages import CAMERA_COUNTS, PROTOCOLS, StageError, log, run_all
+
+COLUMNS = (("openpose_like", "openpose", "projected + openpose-like"),
+           ("detector_fit", "detfit", "projected + detector-fit"),
+           ("real_detector", "detector", "real detector on renders"))
+FIT_PROFILE = "detector-fit"
+DETECT = os.path.join(REPO, "harness", "detect")
+MAP_FILE = os.path.join(REPO, "rigs", "detector_body25.json")
+DEFAULT_CAMERAS = 12
+STATS = "detect_stats.json"  # the timing of the detect run that made a folder (not deterministic)
+
+
+def add_arguments(ap):
+    """--detector, --cameras (the benchmark's own flags are untouched)."""
+    ap.add_argument("--detector", action="store_true",
+                    help="detector mode: also render the clips, run the real 2D detector on the renders and "
+                         "score three columns (projected + openpose-like, projected + detector-fit, real "
+                         "detector) with --cameras views; docs/detector.md")
+    ap.add_argument("--cameras", type=int, default=None,
+                    help="detector mode: the N cameras rendered and triangulated (the rig's --cameras rule; "
+                         "default %d); the summary also shows the benchmark's smaller camera counts" % DEFAULT_CAMERAS)
+
+
+def check_arguments(ap, args):
+    """Argument errors of the detector mode (argparse's one-line error, exit 2)."""
+    if args.cameras is not None and not args.detector:
+        ap.error("--cameras needs --detector")
+    if args.detector:
+        args.cameras = DEFAULT_CAMERAS if args.cameras is None else args.cameras
+        if not 1 <= args.cameras <= CAMERA_COUNTS[0]:
+            ap.error("--cameras must be in 1..%d, got %d" % (CAMERA_COUNTS[0], args.cameras))
+        if not args.frames:
+            ap.error("--detector renders every exported frame: give --frames N (or --quick)")
+
+
+def render_key(protocol, args):
+    """The name (and export folder) of one protocol's render export."""
+    return "%s_render_cams%d" % (protocol, args.cameras)
+
+
+def export_configs(args):
+    """name -> (protocol, noise profile, noise scale, export_clip.py extra arguments) of the exports
+    the detector mode adds."""
+    out = {}
+    for protocol in PROTOCOLS:
+        out["%s_detfit" % protocol] = (protocol, FIT_PROFILE, 1.0, [])
+        out[render_key(protocol, args)] = (protocol, "perfect", 1.0,
+                                           ["--cameras", str(args.cameras), "--render", "all:all"])
+    return out
+
+
+def expected_keypoints(keypoints_dir, cameras, frames):
+    """The OpenPose JSON files harness/detect writes for these cameras and frames."""
+    return [os.path.join(keypoints_dir, cam, "%s_%012d_keypoints.json" % (cam, f)) for cam in cameras for f in frames]
+
+
+def detect_stage(args, exports, clips, run_dir):
+    """harness/detect per protocol and clip on the render export's renders (through the backend,
+    cached); adds the export-like folders `<protocol>_detector` to `exports`."""
+    cmds, names, outputs = [], [], []
+    for protocol in PROTOCOLS:
+        e = exports[render_key(protocol, args)]
+        base = os.path.join(run_dir, "detected", protocol)
+        for c in clips:
+            src = os.path.join(e["dir"], c["name"])
+            with open(os.path.join(src, "clip.json")) as f:
+                render = json.load(f).get("render")
+            if not render:
+                raise StageError("%s: the render export has no renders (clip.json has no \"render\")" % src)
+            d = os.path.join(base, c["name"])
+            os.makedirs(d, exist_ok=True)
+            calib = os.path.join(d, "calibration.toml")
+            with open(os.path.join(src, "calibration.toml")) as f:
+                text = f.read()
+            if not os.path.isfile(calib) or open(calib).read() != text:
+                write_text_atomic(calib, text)
+            kp = os.path.join(d, "keypoints")
+            stats = os.path.join(d, STATS)
+            cmds.append([DETECT, "--renders", os.path.join(src, "renders"), "--out", kp, "--calib", calib,
+                         "--workers", "1", "--map", MAP_FILE, "--stats", stats])
+            names.append("detect %s/%s" % (protocol, c["name"]))
+            outputs.append(expected_keypoints(kp, render["cameras"], render["frames"]) + [stats])
+        exports["%s_detector" % protocol] = {
+            "dir": base, "protocol": protocol, "noise": "real detector (harness/detect)", "noise_scale": 1.0,
+            "command": "harness/detect --workers 1 --map %s on %s/<clip>/renders" % (
+                os.path.relpath(MAP_FILE, REPO), e["dir"])}
+    n = sum(len(o) - 1 for o in outputs)
+    log("detect: %d clips x %d protocols, %d images (harness/detect, 1 worker per task, --jobs %d tasks at a time)"
+        % (len(clips), len(PROTOCOLS), n, args.jobs))
+    run_all(args.jobs, cmds, names=names, outputs=outputs)
+    return detect_rates(args, exports, clips, outputs)
+
+
+RENDER_LINE = re.compile(r"export_clip: render: (\d+) images \S+ in [0-9.]+ s wall, ([0-9.]+) s CPU")
+
+
+def detect_rates(args, exports, clips, outputs):
+    """Renders and detections per second per core of the runs that made the files: the render
+    line of each render export's log (harness/export_batch's .batch-logs/CLIP.log) and each detect
+    task's --stats file (a cached rerun reports the same numbers)."""
+    render_cpu = det_cpu = 0.0
+    renders = detections = 0
+    for protocol in PROTOCOLS:
+        for c in clips:
+            try:
+                with open(os.path.join(exports[render_key(protocol, args)]["dir"], ".batch-logs", c["name"] + ".log")) as f:
+                    m = RENDER_LINE.findall(f.read())
+                if m:
+                    renders += int(m[-1][0])
+                    render_cpu += float(m[-1][1])
+            except OSError:
+                pass
+            try:
+                with open(os.path.join(exports["%s_detector" % protocol]["dir"], c["name"], STATS)) as f:
+                    st = json.load(f)
+                detections += int(st["images"])
+                det_cpu += float(st["worker_cpu_s"])
+            except (OSError, ValueError, KeyError):
+                pass
+    return {"renders": renders, "render_cpu_s": render_cpu or None,
+            "renders_per_s_per_core": renders / render_cpu if render_cpu else None,
+            "detections": detections, "detect_cpu_s": det_cpu or None,
+            "detections_per_s_per_core": detections / det_cpu if det_cpu else None,
+            "images": sum(len(o) - 1 for o in outputs)}  # each task's outputs end with its stats file
+
+
+def camera_counts(args):
+    """The camera counts of the columns: N, then the benchmark's smaller counts."""
+    return [args.cameras] + [n for n in CAMERA_COUNTS if n < args.cameras]
+
+
+def variant_name(column, cameras, args):
+    """The Evaluation result name of one column at one camera count."""
+    return "detector_%s" % column + ("" if cameras == args.cameras else "_cams%d" % cameras)
+
+
+def evaluate(ev, args):
+    """The three columns under both protocols at every camera count (Evaluation.evaluate: skeletons,
+    similarity, roc); then each column's 3D joint error at N cameras."""
+    for n in camera_counts(args):
+        for column, key, _ in COLUMNS:
+            for protocol in PROTOCOLS:
+                ev.evaluate(variant_name(column, n, args), protocol, key, "triangulated", True, n, True,
+                            args.window, args.joint_weights)
+    errors = {}
+    for column, key, _ in COLUMNS:
+        errors[column] = {}
+        for protocol in PROTOCOLS:
+            e = ev.exports["%s_%s" % (protocol, key)]
+            csvs = ev.cache[(e["dir"], "triangulated", True, args.cameras)]
+            truth_dir = ev.exports[render_key(protocol, args)]["dir"]
+            errors[column][protocol] = joint_error(ev.clips, csvs, truth_dir)
+    return errors
+
+
+def joint_error(clips, csvs, truth_dir):
+    """Median, p90 and per-joint median 3D distance (metres) of triangulated skeletons from the
+    clips' landmarks.csv, over every frame and joint the skeletons have."""
+    from .skeleton_io import read_skeleton
+
+    d = []
+    for c, path in zip(clips, csvs):
+        lm = np.loadtxt(os.path.join(truth_dir, c["name"], "landmarks.csv"), delimiter=",", skiprows=1, ndmin=2)
+        lm = lm[:, 1:].reshape(len(lm), 25, 3)
+        sk = read_skeleton(path)
+        d.append(np.linalg.norm(sk.joints - lm[sk.frame.astype(int)], axis=2))
+    d = np.concatenate(d)
+    ok = np.isfinite(d)
+    return {"joints": int(ok.sum()), "median_m": float(np.median(d[ok])) if ok.any() else None,
+            "p90_m": float(np.percentile(d[ok], 90)) if ok.any() else None}
+
+
+def summary(args, ev, rates, errors):
+    """summary.json's "detector" section: per column and protocol the AUCs at N cameras, the
+    camera sweep, the 3D joint errors, the detector-fit minus real-detector differences and the
+    render / detection rates."""
+    out = {"cameras": args.cameras, "frames_per_clip": args.frames, "clips": [c["name"] for c in ev.clips],
+           "columns": {}, "cameras_sweep": {}, "joint_error_3d": errors, "rates": rates,
+           "labels": {c: label for c, _, label in COLUMNS}}
+    keys = ("self_similarity", "self_similarity_off_band", "all_pairs")
+    for column, _, _ in COLUMNS:
+        r = ev.results[variant_name(column, args.cameras, args)]
+        out["columns"][column] = {p: {k: r[p]["auc"][k] for k in keys} for p in PROTOCOLS}
+        out["cameras_sweep"][column] = {str(n): {p: ev.results[variant_name(column, n, args)][p]["auc"]["all_pairs"]
+                                                 for p in PROTOCOLS} for n in camera_counts(args)}
+    fit, real = out["columns"]["detector_fit"], out["columns"]["real_detector"]
+    out["detector_fit_minus_real"] = {p: {k: (fit[p][k] - real[p][k]) if None not in (fit[p][k], real[p][k]) else None
+                                          for k in keys} for p in PROTOCOLS}
+    return out
+
+
+def markdown(s, fmt):
+    """summary.md's detector section (every number is one of summary.json's)."""
+    d = s.get("detector")
+    if not d:
+        return []
+    cols = [c for c, _, _ in COLUMNS]
+    lines = ["", "## Real detector on renders (harness/benchmark --detector)", "",
+             "%d clips (%s), the first %d frames each, %d cameras (the rig's --cameras rule), both protocols. "
+             "Columns: the same frames and cameras with projected landmarks + noise profile, or the real 2D "
+             "detector (harness/detect) on renders." % (len(d["clips"]), ", ".join(d["clips"]), d["frames_per_clip"],
+                                                       d["cameras"]), "",
+             "| measure | " + " | ".join(d["labels"][c] for c in cols) + " | detector-fit - real |",
+             "|---|---|---|---|---|"]
+    rows = (("poster", "self_similarity", "poster self-similarity"), ("poster", "all_pairs", "poster all pairs"),
+            ("strict", "self_similarity_off_band", "strict self-similarity off band"),
+            ("strict", "all_pairs", "strict all pairs"))
+    for p, k, label in rows:
+        diff = d["detector_fit_minus_real"][p][k]
+        lines.append("| %s | %s | %s |" % (label, " | ".join(fmt(d["columns"][c][p][k]) for c in cols),
+                                           "—" if diff is None else "%+.4f" % diff))
+    lines.append("| 3D joint error, median (strict) | %s | |" % " | ".join(
+        "%.1f cm" % (100 * d["joint_error_3d"][c]["strict"]["median_m"]) if d["joint_error_3d"][c]["strict"]["median_m"]
+        is not None else "—" for c in cols))
+    lines += ["", "All-pairs AUC against the number of cameras (strict protocol):", "",
+              "| cameras | " + " | ".join(d["labels"][c] for c in cols) + " |", "|---|---|---|---|"]
+    for n in sorted(d["cameras_sweep"][cols[0]], key=int, reverse=True):
+        lines.append("| %s | %s |" % (n, " | ".join(fmt(d["cameras_sweep"][c][n]["strict"]) for c in cols)))
+    r = d["rates"]
+    if r.get("renders_per_s_per_core") and r.get("detections_per_s_per_core"):
+        lines += ["", "Rendering %.2f renders/s per core (%d renders), detection %.2f images/s per core (%d images), "
+                  "as measured by the runs that made them." % (r["renders_per_s_per_core"], r["renders"],
+                                                                r["detections_per_s_per_core"], r["detections"])]
+    return lines
+
+
+def plot(run_dir, s):
+    """plots/auc_vs_cameras_detector.png: strict all-pairs AUC of the three columns vs cameras."""
+    from . import plots
+
+    d = s["detector"]
+    xs = sorted((int(n) for n in d["cameras_sweep"]["real_detector"]))
+    series = [(d["labels"][c], [d["cameras_sweep"][c][str(n)]["strict"] for n in xs]) for c, _, _ in COLUMNS]
+    try:
+        plots.plot_auc_curve(os.path.join(run_dir, "plots", "auc_vs_cameras_detector.png"), xs, series,
+                             xlabel="RGB cameras", title="Strict protocol, all pairs: AUC vs cameras", log_x=True)
+    except (OSError, ValueError) as e:
+        log("warning: auc_vs_cameras_detector.png not drawn: %s" % e)
+

@@ -1,0 +1,113 @@
+#!/usr/bin/python3
+"""CI smoke test of the benchmark's detector mode (harness/benchmark --detector, docs/detector.md).
+
+Usage: test_bench.py SOURCE_DIR WORK_DIR SBMPD_EXE. Two built-in clips (walk, jump), the first
+FRAMES frames, CAMERAS cameras rendered and detected under both protocols, no ablations. Checks:
+the three columns exist under both protocols with AUCs in (0.5, 1]; the camera sweep and the 3D
+joint errors are there (the real detector's 3D error is centimetres, the projected openpose-like
+one millimetres: renders and projections are not mixed up); summary.md shows the section; a
+second run reuses every export and detection (command cache) and gives byte-identical summary
+numbers and detections."""
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+SOURCE, WORK, SBMPD = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3]
+FRAMES, CAMERAS = 6, 3
+failures = []
+
+
+def check(cond, msg):
+    print(("ok: " if cond else "FAIL: ") + msg, flush=True)
+    if not cond:
+        failures.append(msg)
+
+
+def bench(out):
+    cmd = [sys.executable, os.path.join(SOURCE, "harness", "benchmark"), "--mocap", motions, "--out", out,
+           "--sbmpd", SBMPD, "--exports", os.path.join(WORK, "exports"), "--frames", str(FRAMES), "--detector",
+           "--cameras", str(CAMERAS), "--no-ablations", "--gate", "0", "--jobs", "2"]
+    t = time.time()
+    p = subprocess.run(cmd, stderr=subprocess.PIPE, text=True)
+    sys.stderr.write(p.stderr[-3000:])
+    check(p.returncode == 0, "benchmark --detector exit %d (%.0f s)" % (p.returncode, time.time() - t))
+    if p.returncode != 0:
+        sys.exit(1)
+    return p.stderr
+
+
+def detections_digest(run):
+    h = hashlib.sha256()
+    base = os.path.join(run, "detected")
+    for root, dirs, files in os.walk(base):
+        dirs.sort()
+        for f in sorted(files):
+            if f.endswith("_keypoints.json"):
+                h.update(os.path.relpath(os.path.join(root, f), base).encode())
+                h.update(open(os.path.join(root, f), "rb").read())
+    return h.hexdigest()
+
+
+def watched(run):
+    """The render exports' clip.json and every detect run's stats file (rewritten by a new run)."""
+    out = []
+    for root, _, files in os.walk(os.path.join(WORK, "exports")):
+        if "_render_" in root and "clip.json" in files:
+            out.append(os.path.join(root, "clip.json"))
+    for root, _, files in os.walk(os.path.join(run, "detected")):
+        out += [os.path.join(root, f) for f in files if f == "detect_stats.json"]
+    return sorted(out)
+
+
+shutil.rmtree(WORK, ignore_errors=True)
+os.makedirs(WORK)
+motions = os.path.join(WORK, "motions")
+subprocess.run([sys.executable, os.path.join(SOURCE, "harness", "make_motions"), "--out", motions,
+                "--only", "builtin_walk", "builtin_jump"], check=True, stdout=subprocess.DEVNULL)
+run1 = os.path.join(WORK, "run1")
+bench(run1)
+s = json.load(open(os.path.join(run1, "summary.json")))
+d = s.get("detector")
+check(d is not None, "summary.json has a detector section")
+if d is None:
+    sys.exit(1)
+columns = ("openpose_like", "detector_fit", "real_detector")
+check(sorted(d["columns"]) == sorted(columns), "three columns: %s" % sorted(d["columns"]))
+for c in columns:
+    for p in ("poster", "strict"):
+        a = d["columns"][c][p]["all_pairs"]
+        check(a is not None and 0.5 < a <= 1.0, "%s %s all-pairs AUC %s in (0.5, 1]" % (c, p, a))
+check(all(list(d["cameras_sweep"][c]) == [str(CAMERAS)] for c in columns),
+      "camera sweep: the %d rendered cameras (no smaller count of the benchmark's)" % CAMERAS)
+e = d["joint_error_3d"]
+real, proj = e["real_detector"]["strict"]["median_m"], e["openpose_like"]["strict"]["median_m"]
+# Measured: the real detector on renders 3-4 cm (docs/detector.md), openpose-like with 3 views a few mm.
+check(real is not None and 0.01 < real < 0.08, "real detector 3D median %.4f m in (0.01, 0.08)" % (real or -1))
+check(proj is not None and proj < real, "projected openpose-like 3D median %.4f m below the real detector's" % (proj or -1))
+r = d["rates"]
+check(r["images"] == 2 * 2 * FRAMES * CAMERAS and r["detections"] == r["images"],
+      "%d images detected (2 clips x 2 protocols x %d frames x %d cameras)" % (r["detections"], FRAMES, CAMERAS))
+md = open(os.path.join(run1, "summary.md")).read()
+check("## Real detector on renders" in md and "real detector on renders" in md, "summary.md has the detector table")
+check(os.path.isfile(os.path.join(run1, "plots", "auc_vs_cameras_detector.png")), "AUC vs cameras plot")
+
+# Rerun in the same folder: the exports (export_batch's cache) and the detections (the command
+# cache in RUN/.tasks/) are not made again, and the numbers are the same.
+digest1 = detections_digest(run1)
+stamps = {p: os.stat(p).st_mtime_ns for p in watched(run1)}
+bench(run1)
+s2 = json.load(open(os.path.join(run1, "summary.json")))
+check(s2["detector"]["columns"] == d["columns"] and s2["detector"]["cameras_sweep"] == d["cameras_sweep"]
+      and s2["detector"]["joint_error_3d"] == d["joint_error_3d"], "rerun: identical detector numbers")
+check(detections_digest(run1) == digest1, "rerun: identical detections")
+check(stamps == {p: os.stat(p).st_mtime_ns for p in watched(run1)},
+      "rerun: no render export or detection made again (%d files unchanged)" % len(stamps))
+print("%d failure(s)" % len(failures))
+if not failures:
+    shutil.rmtree(WORK, ignore_errors=True)
+sys.exit(1 if failures else 0)
