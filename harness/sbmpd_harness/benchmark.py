@@ -143,7 +143,8 @@ def main(argv):
         t = time.monotonic()
         exports = export_all(args, clips, exports_root)
         if args.detector:
-            exports.update(export_all(args, clips, exports_root, detector_bench.export_configs(args)))
+            with detector_bench.render_progress(args, clips, exports_root):
+                exports.update(export_all(args, clips, exports_root, detector_bench.export_configs(args)))
         stage_seconds["export"] = time.monotonic() - t
         t = time.monotonic()
         blocks = read_exported_clips(clips, exports, run_dir)

@@ -13,7 +13,7 @@ with its command cache in RUN/.tasks/: a rerun skips what is done):
            frame of the N cameras the rig's --cameras rule keeps (rendering is in the export, one
            Blender process per clip, harness/export_batch's cache);
   detect   one `harness/detect --workers 1` per protocol and clip (--jobs at a time), into
-           RUN/detected/<protocol>/<clip>/keypoints/ beside a copy of the render export's
+           RUN/detected/<protocol>_detector/<clip>/keypoints/ beside a copy of the render export's
            calibration.toml (an export-like folder the skeleton stage triangulates);
   evaluate the three columns under both protocols with N cameras, and again with each of the
            benchmark's smaller camera counts (stages.CAMERA_COUNTS below N; the rule's subsets are
@@ -23,6 +23,8 @@ with its command cache in RUN/.tasks/: a rerun skips what is done):
 import json
 import os
 import re
+import threading
+import time
 
 import numpy as np
 
@@ -84,13 +86,65 @@ def expected_keypoints(keypoints_dir, cameras, frames):
     return [os.path.join(keypoints_dir, cam, "%s_%012d_keypoints.json" % (cam, f)) for cam in cameras for f in frames]
 
 
+class Progress:
+    """A progress line every `every` seconds while a stage runs (done / total, rate, ETA): `count()`
+    is polled in a thread, so it works whatever backend runs the tasks. A context manager."""
+
+    def __init__(self, label, total, count, every=10.0):
+        self.label, self.total, self.count, self.every = label, total, count, every
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self.run, daemon=True)
+
+    def run(self):
+        t0 = time.monotonic()
+        first = self.count()
+        while not self.stop.wait(self.every):
+            done = self.count()
+            rate = (done - first) / (time.monotonic() - t0)
+            eta = "%.0f s" % ((self.total - done) / rate) if rate > 0 else "?"
+            log("%s: %d/%d, %.2f/s, ETA %s" % (self.label, done, self.total, rate, eta))
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join()
+
+
+def count_files(root, suffix):
+    """Files under `root` whose names end with `suffix` (0 when it is missing)."""
+    n = 0
+    for _, _, files in os.walk(root):
+        n += sum(1 for f in files if f.endswith(suffix))
+    return n
+
+
+def render_progress(args, clips, exports_root):
+    """Progress of the render exports: renders written (in export_batch's staging folders and the
+    finished clips) out of clips x frames x cameras x protocols."""
+    total = len(clips) * args.frames * args.cameras * len(PROTOCOLS)
+    roots = [os.path.join(exports_root, render_key(p, args)) for p in PROTOCOLS]
+
+    def count():  # a clip re-exported beside its old folder counts twice: capped at the total
+        return min(total, sum(1 for r in roots for _, _, files in os.walk(r)
+                              for f in files if f.endswith(".png") and not f.startswith("contact_sheet")))
+    return Progress("render", total, count)
+
+
+def read_text(path):
+    with open(path) as f:
+        return f.read()
+
+
 def detect_stage(args, exports, clips, run_dir):
     """harness/detect per protocol and clip on the render export's renders (through the backend,
     cached); adds the export-like folders `<protocol>_detector` to `exports`."""
     cmds, names, outputs = [], [], []
     for protocol in PROTOCOLS:
         e = exports[render_key(protocol, args)]
-        base = os.path.join(run_dir, "detected", protocol)
+        base = os.path.join(run_dir, "detected", "%s_detector" % protocol)  # skeletons/<protocol>_detector_...
         for c in clips:
             src = os.path.join(e["dir"], c["name"])
             with open(os.path.join(src, "clip.json")) as f:
@@ -102,7 +156,7 @@ def detect_stage(args, exports, clips, run_dir):
             calib = os.path.join(d, "calibration.toml")
             with open(os.path.join(src, "calibration.toml")) as f:
                 text = f.read()
-            if not os.path.isfile(calib) or open(calib).read() != text:
+            if not os.path.isfile(calib) or read_text(calib) != text:  # unchanged: the cache key holds
                 write_text_atomic(calib, text)
             kp = os.path.join(d, "keypoints")
             stats = os.path.join(d, STATS)
@@ -117,7 +171,9 @@ def detect_stage(args, exports, clips, run_dir):
     n = sum(len(o) - 1 for o in outputs)
     log("detect: %d clips x %d protocols, %d images (harness/detect, 1 worker per task, --jobs %d tasks at a time)"
         % (len(clips), len(PROTOCOLS), n, args.jobs))
-    run_all(args.jobs, cmds, names=names, outputs=outputs)
+    roots = [exports["%s_detector" % p]["dir"] for p in PROTOCOLS]
+    with Progress("detect", n, lambda: sum(count_files(r, "_keypoints.json") for r in roots)):
+        run_all(args.jobs, cmds, names=names, outputs=outputs)
     return detect_rates(args, exports, clips, outputs)
 
 

@@ -70,6 +70,17 @@ motions = os.path.join(WORK, "motions")
 subprocess.run([sys.executable, os.path.join(SOURCE, "harness", "make_motions"), "--out", motions,
                 "--only", "builtin_walk", "builtin_jump"], check=True, stdout=subprocess.DEVNULL)
 run1 = os.path.join(WORK, "run1")
+# Argument errors: one line, exit 2, nothing written.
+for extra, want in ((["--cameras", "3"], "--cameras needs --detector"),
+                    (["--detector"], "give --frames N"),
+                    (["--detector", "--frames", "4", "--cameras", "99"], "--cameras must be in 1..53"),
+                    (["--detector", "--frames", "4", "--only", "nosuch"], "no clip nosuch (--only)")):
+    out = os.path.join(WORK, "bad")
+    p = subprocess.run([sys.executable, os.path.join(SOURCE, "harness", "benchmark"), "--mocap", motions, "--out", out,
+                        "--sbmpd", SBMPD] + extra, capture_output=True, text=True)
+    last = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else ""
+    check(p.returncode == 2 and want in last and not os.path.exists(os.path.join(out, "summary.json")),
+          "%s: exit %d, '%s'" % (" ".join(extra), p.returncode, last))
 bench(run1)
 s = json.load(open(os.path.join(run1, "summary.json")))
 d = s.get("detector")
