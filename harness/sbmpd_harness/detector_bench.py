@@ -173,7 +173,7 @@ def detect_stage(args, exports, clips, run_dir):
         % (len(clips), len(PROTOCOLS), n, args.jobs))
     roots = [exports["%s_detector" % p]["dir"] for p in PROTOCOLS]
     with Progress("detect", n, lambda: sum(count_files(r, "_keypoints.json") for r in roots)):
-        run_all(args.jobs, cmds, names=names, outputs=outputs)
+        run_all(args.jobs, cmds, names=names, outputs=outputs, label="detect")
     return detect_rates(args, exports, clips, outputs)
 
 

@@ -68,13 +68,14 @@ def use_backend(args, run_dir):
         raise StageError(str(e)) from None
 
 
-def run_all(jobs, cmds, capture=False, names=None, outputs=None):
+def run_all(jobs, cmds, capture=False, names=None, outputs=None, label=None):
     """Runs the commands on the chosen backend (local: `jobs` at a time; use_backend()); their
     stdouts in order when `capture`. names: one per command for messages; outputs: the files each
-    writes (checked, and the command cache's key). StageError naming the first failed command."""
+    writes (checked, and the command cache's key); label: the batch's name in logs and progress
+    (default: the first command's subcommand). StageError naming the first failed command."""
     if not cmds:
         return []
-    sub = os.path.basename(cmds[0][1]) if len(cmds[0]) > 1 else "cmd"
+    sub = label or (os.path.basename(cmds[0][1]) if len(cmds[0]) > 1 else "cmd")
     label = "%03d-%s" % (next(CALLS), sub)
     try:
         if RUNNER is None:
