@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cstdio>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -28,7 +29,7 @@ inline std::vector<std::string> SplitLine(const std::string& line, char sep) {
 
 // The number of cells SplitLine(line, sep) would return, without building them: readers check it
 // first, so that a line of a million separators costs nothing but the count.
-inline size_t CountCells(const std::string& line, char sep) {
+inline size_t CountCells(std::string_view line, char sep) {
   size_t n = 1;
   for (char c : line) n += c == sep;
   return n;
@@ -38,6 +39,12 @@ inline size_t CountCells(const std::string& line, char sep) {
 inline std::string Trim(const std::string& s) {
   const size_t b = s.find_first_not_of(" \t\r"), e = s.find_last_not_of(" \t\r");
   return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+// Trim without a copy: the view of `s` it would return.
+inline std::string_view TrimView(std::string_view s) {
+  const size_t b = s.find_first_not_of(" \t\r"), e = s.find_last_not_of(" \t\r");
+  return b == std::string_view::npos ? std::string_view() : s.substr(b, e - b + 1);
 }
 
 // Appends `value` right-aligned in at least `width` characters: the text of printf's "%*lld".

@@ -1,7 +1,9 @@
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
+#include <string_view>
+#include <system_error>
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
@@ -26,9 +28,19 @@ SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
 }
 
 SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p) {
-  std::istringstream in(text);
-  std::string line;
-  if (!std::getline(in, line)) throw Error(p, "empty file (expected a skeleton CSV header)");
+  // Lines as std::getline splits them ('\n'; a last line without one counts), as views.
+  size_t at = 0;
+  auto next_line = [&](std::string_view& out) {
+    if (at >= text.size()) return false;
+    const size_t e = text.find('\n', at);
+    const size_t stop = e == std::string::npos ? text.size() : e;
+    out = std::string_view(text).substr(at, stop - at);
+    at = stop + 1;
+    return true;
+  };
+  std::string_view first;
+  if (!next_line(first)) throw Error(p, "empty file (expected a skeleton CSV header)");
+  const std::string line(first);
   if (CountCells(line, ',') > 1 + 3 * kNumJoints + kMaxExtraColumns)
     throw Error(p, "line 1: " + std::to_string(CountCells(line, ',')) + " columns, more than the 75 joint columns and " +
                        std::to_string(kMaxExtraColumns) + " extras allowed (docs/limits.md)");
@@ -51,31 +63,57 @@ SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p)
   SkeletonSequence seq;
   for (size_t c = 1 + 3 * kNumJoints; c < header.size(); ++c) seq.extras.push_back({header[c], {}});
   int64_t line_no = 1;
-  while (std::getline(in, line)) {
+  std::string_view row;
+  std::vector<std::string_view> cells;
+  std::vector<std::string> cleaned;  // copies of the cells holding '\r' (SplitLine drops it anywhere)
+  while (next_line(row)) {
     ++line_no;
-    if (Trim(line).empty()) continue;
-    if (const size_t n = CountCells(line, ','); n != header.size()) {
+    if (TrimView(row).empty()) continue;
+    if (const size_t n = CountCells(row, ','); n != header.size()) {
       throw Error(p, "line " + std::to_string(line_no) + ": " + std::to_string(n) + " cells, header has " +
                          std::to_string(header.size()));
     }
-    std::vector<std::string> cells = SplitLine(line, ',');
-    auto parse = [&](const std::string& raw, size_t col, bool allow_empty) {
-      const std::string s = Trim(raw);
+    // The cells as SplitLine and Trim make them, without copying (a cell holding '\r' is copied
+    // without it).
+    cells.clear();
+    cleaned.clear();
+    cleaned.reserve(header.size());
+    for (size_t b = 0;;) {
+      const size_t e = row.find(',', b);
+      std::string_view cell = row.substr(b, e == std::string_view::npos ? std::string_view::npos : e - b);
+      if (cell.find('\r') != std::string_view::npos) {
+        std::string clean;
+        for (char c : cell)
+          if (c != '\r') clean += c;
+        cleaned.push_back(std::move(clean));
+        cell = cleaned.back();
+      }
+      cells.push_back(TrimView(cell));
+      if (e == std::string_view::npos) break;
+      b = e + 1;
+    }
+    auto parse = [&](std::string_view s, size_t col, bool allow_empty) {
       if (s.empty()) {
         if (!allow_empty) throw Error(p, "line " + std::to_string(line_no) + ": empty frame number");
         return std::nan("");
       }
+      // std::from_chars rounds as strtod does (correctly); whatever it does not read whole (a
+      // '+' sign, hex, out of range, junk) goes to strtod, which decides as it always did.
+      double v = 0;
+      const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+      if (r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v)) return v;
+      const std::string str(s);
       char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) {
+      v = std::strtod(str.c_str(), &end);
+      if (end == str.c_str() || *end != '\0' || !std::isfinite(v)) {
         throw Error(p, "line " + std::to_string(line_no) + ", column " + Quoted(header[col]) +
-                           ": not a finite number: " + Quoted(s));
+                           ": not a finite number: " + Quoted(str));
       }
       return v;
     };
     const double frame = parse(cells[0], 0, false);
     if (!(std::abs(frame) <= 0x1p53))
-      throw Error(p, "line " + std::to_string(line_no) + ": frame number " + Quoted(Trim(cells[0])) +
+      throw Error(p, "line " + std::to_string(line_no) + ": frame number " + Quoted(cells[0]) +
                          " is out of range (at most 2^53 in size)");
     seq.frame_numbers.push_back(static_cast<long long>(std::llround(frame)));
     Pose pose;
@@ -94,7 +132,7 @@ SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p)
     }
     seq.poses.push_back(pose);
     for (size_t e = 0; e < seq.extras.size(); ++e) {
-      const std::string s = Trim(cells[1 + 3 * kNumJoints + e]);
+      const std::string s(cells[1 + 3 * kNumJoints + e]);
       char* end = nullptr;
       const double v = s.empty() ? std::nan("") : std::strtod(s.c_str(), &end);
       seq.extras[e].values.push_back((s.empty() || (end && *end != '\0')) ? std::nan("") : v);

@@ -1,7 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
@@ -67,6 +73,48 @@ TEST(SkeletonCsv, MalformedInputsNameTheFileAndLine) {
   std::string partial = "0,,1.5,1.5";
   for (int i = 3; i < 75; ++i) partial += ",1.5";
   expect_error("partial.csv", Header() + "\n" + partial + "\n", "only some of x, y, z");
+}
+
+// The reader's numbers are strtod's, whatever the spelling: the fast path (std::from_chars) and
+// the strtod fallback agree on every cell, and a cell either reads or fails as strtod decides.
+TEST(SkeletonCsv, NumbersAreStrtodsInEverySpelling) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  const char* fixed[] = {"+1.5", " 2.25 ", "\t-0.75\t", "0x1p-2", "1e-320", "-0", ".5", "5.", "1E+2", "1.5\r",
+                         "0.1000000000000000055511151231257827", "2.4703282292062328e-324", "007", "1\r.25"};
+  std::vector<std::string> spellings;
+  for (const char* f : fixed) spellings.push_back(f);
+  char buf[64];
+  while (spellings.size() < 75 * 40) {
+    const double v = u(rng);
+    const int style = static_cast<int>(spellings.size() % 4);
+    if (style == 0) std::snprintf(buf, sizeof buf, "%.17g", v);
+    else if (style == 1) std::snprintf(buf, sizeof buf, "%.10g", v);
+    else if (style == 2) std::snprintf(buf, sizeof buf, "%.3e", v);
+    else std::snprintf(buf, sizeof buf, "%a", v);
+    spellings.push_back(buf);
+  }
+  std::string text = Header() + "\n";
+  for (size_t r = 0; r < spellings.size() / 75; ++r) {
+    text += std::to_string(r);
+    for (size_t c = 0; c < 75; ++c) text += "," + spellings[r * 75 + c];
+    text += "\r\n";
+  }
+  const SkeletonSequence seq = ParseSkeletonCsv(text, "spellings.csv");
+  ASSERT_EQ(seq.size(), spellings.size() / 75);
+  for (size_t k = 0; k < seq.size() * 75; ++k) {
+    std::string clean;
+    for (char c : spellings[k]) if (c != '\r') clean += c;
+    const double want = std::strtod(clean.c_str(), nullptr);
+    const double got = seq.poses[k / 75][(k % 75) / 3][static_cast<int>(k % 3)];
+    EXPECT_EQ(std::memcmp(&got, &want, sizeof got), 0) << "cell '" << spellings[k] << "': " << got << " vs " << want;
+  }
+  // What strtod does not read whole is an error, as it was.
+  for (const char* bad : {"1.5x", "1e400", "inf", "0x", "1,5"}) {
+    std::string row = "0";
+    for (int i = 0; i < 75; ++i) row += i == 7 ? std::string(",") + bad : ",1.5";
+    EXPECT_THROW(ParseSkeletonCsv(Header() + "\n" + row + "\n", "bad.csv"), Error) << bad;
+  }
 }
 
 // Regression (issue 12): /dev/zero (an endless stream) as a skeleton CSV read forever.
