@@ -52,12 +52,21 @@ double AlignedDistance(const Pose& a, const Pose& b, bool align, int min_common,
     t = AlignYaw(a, b, min_common, weights);
     if (!t.valid) return std::nan("");
   }
+  // YawAlignment::Apply's arithmetic with its cosine and sine taken once, not per joint (the same
+  // operations in the same order: the same bits, several times faster).
+  const double c = align ? std::cos(t.theta) : 1.0, s = align ? std::sin(t.theta) : 0.0;
   double sum = 0, wsum = 0;
   int n = 0;
   for (int j = 0; j < kNumJoints; ++j) {
     if (!JointPresent(a, j) || !JointPresent(b, j)) continue;
     const double w = weights.relative(j);
-    sum += w * (a[j] - (align ? t.Apply(b[j]) : b[j])).norm();
+    const Eigen::Vector3d& p = b[j];
+    Eigen::Vector3d mapped = p;
+    if (align) {
+      const double x = p.x() - t.centroid_b.x(), y = p.y() - t.centroid_b.y();
+      mapped = {c * x - s * y + t.centroid_a.x(), s * x + c * y + t.centroid_a.y(), p.z()};
+    }
+    sum += w * (a[j] - mapped).norm();
     wsum += w;
     ++n;
   }

@@ -199,6 +199,34 @@ TEST(Alignment, WeightedDistanceIsTheWeightedMeanOverTheCommonJoints) {
   EXPECT_NEAR(AlignedDistance(poses[5], moved, true, kMinCommonJoints, RandomWeights(4)), 0.0, 1e-9);
 }
 
+// AlignedDistance takes the cosine and sine once instead of per joint (YawAlignment::Apply): the
+// same operations in the same order, so exactly the bits of the per-joint form, for every weight
+// set and with missing joints.
+TEST(Alignment, DistanceIsBitForBitTheSumOverAppliedJoints) {
+  const auto poses = MakeWalkingSkeleton(60, 5);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> yaw(-kPi, kPi), off(-2, 2);
+  int checked = 0;
+  for (const JointWeights& w : {UniformJointWeights(), BuiltInJointWeights("body-surface"), RandomWeights(3)}) {
+    for (int f = 0; f + 7 < 60; f += 3) {
+      Pose a = poses[static_cast<size_t>(f)];
+      Pose b = Transform(poses[static_cast<size_t>(f + 7)], Rz(yaw(rng)), Eigen::Vector3d(off(rng), off(rng), 0));
+      if (f % 2) a[static_cast<size_t>(f % kNumJoints)] = Eigen::Vector3d::Constant(std::nan(""));
+      const YawAlignment t = AlignYaw(a, b, kMinCommonJoints, w);
+      ASSERT_TRUE(t.valid);
+      double sum = 0, ws = 0;
+      for (int j = 0; j < kNumJoints; ++j) {
+        if (!JointPresent(a, j) || !JointPresent(b, j)) continue;
+        sum += w.relative(j) * (a[j] - t.Apply(b[j])).norm();
+        ws += w.relative(j);
+      }
+      EXPECT_EQ(AlignedDistance(a, b, true, kMinCommonJoints, w), sum * kNumJoints / ws) << w.name() << " frame " << f;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 40);
+}
+
 TEST(Alignment, ZeroWeightJointsAreIgnoredAndUniformWeightsChangeNothing) {
   const auto poses = MakeWalkingSkeleton(20, 0);
   const JointWeights w = RandomWeights(5);  // joints 3, 10, 17, 24 weigh 0
