@@ -235,7 +235,17 @@ int RunAdd(const AddOptions& o) {
     // The on-set check: the library as it now stands, read back (another add may have landed).
     const TakeLibrary library(o.library, /*writable=*/false);
     const CutSearchOptions options = ToCutSearchOptions(config);
-    const LibrarySnapshot snap = library.Read(options, /*verify_checksums=*/true);
+    // Only the blocks the check can use: the new take's (its cuts into and out of every take) and
+    // those among the takes a step names (a playlist plays only the steps' frames).
+    auto in_script = [&](const LibraryTake& k) {
+      for (const ScriptStep& s : script.steps)
+        if (k.name == s.name || k.labels.count(s.name)) return true;
+      return false;
+    };
+    const TakeLibrary::BlockFilter keep = [&](const LibraryTake& from, const LibraryTake& to) {
+      return from.name == t.name || to.name == t.name || (in_script(from) && in_script(to));
+    };
+    const LibrarySnapshot snap = library.Read(options, /*verify_checksums=*/true, keep);
     const CutSearchResult found = LibraryCuts(snap, options);
     int index = -1;
     for (size_t k = 0; k < snap.takes.size(); ++k)

@@ -519,7 +519,8 @@ AddReport TakeLibrary::AddImpl(const NewTake& take, const StudyConfig& config, c
   return report;
 }
 
-LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_checksums) const {
+LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_checksums,
+                                  const BlockFilter& keep) const {
   const std::string where = path_.string();
   LibrarySnapshot snap;
   snap.similarity = Similarity();
@@ -528,6 +529,11 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
     snap.takes = ReadTakes(db_, where);
     std::map<int64_t, int> index;
     for (size_t k = 0; k < snap.takes.size(); ++k) index[snap.takes[k].id] = static_cast<int>(k);
+    auto place = [&](int64_t id) {
+      const auto it = index.find(id);
+      if (it == index.end()) throw Error(where, "a block names a take that is not there: damaged library");
+      return it->second;
+    };
     int64_t blocks = 0;
     {
       Statement s(db_, where, "SELECT COUNT(*), COALESCE(MAX(max_filtered_m), 0), COALESCE(SUM(minima_count), 0) FROM blocks");
@@ -541,27 +547,34 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
       throw Error(where, "holds " + std::to_string(blocks) + " take-pair blocks for " + std::to_string(n) +
                              " takes (expected " + std::to_string(n * n) + "): damaged library");
     // Only minima that can pass are decoded: slightly above the exact bounds, which
-    // NormalizeCuts then applies.
+    // NormalizeCuts then applies. The cut gate bounds S' only when it reads S' itself; otherwise
+    // it needs the poses of the takes whose blocks are decoded.
+    const bool gate_reads_score = GateReadsScore(options);
     double bound = std::numeric_limits<double>::infinity();
     if (snap.max_filtered_distance_m > 0) bound = options.threshold * snap.max_filtered_distance_m * (1 + 1e-9);
-    // The cut gate bounds S' only when it reads S' itself; otherwise it needs the takes' poses.
-    const bool gate_reads_score = GateReadsScore(options);
     if (options.max_mean_joint_distance_m > 0 && gate_reads_score)
       bound = std::min(bound, options.max_mean_joint_distance_m * kNumJoints * (1 + 1e-9));
-    if (!gate_reads_score)
-      for (const LibraryTake& t : snap.takes) snap.poses.push_back(StoredPoses(t));
+    const double sql_bound = std::isfinite(bound) ? bound : std::numeric_limits<double>::max();
+    auto kept = [&](int64_t from, int64_t to) {
+      return !keep || keep(snap.takes[static_cast<size_t>(place(from))], snap.takes[static_cast<size_t>(place(to))]);
+    };
     {
-      Statement count(db_, where, "SELECT COALESCE(SUM(minima_count), 0) FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
-      count.Bind(1, std::isfinite(bound) ? bound : std::numeric_limits<double>::max());
-      count.Step();
-      snap.raw.reserve(static_cast<size_t>(count.Int(0)));
+      Statement count(db_, where,
+                      "SELECT from_take, to_take, minima_count FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
+      count.Bind(1, sql_bound);
+      int64_t total = 0;
+      while (count.Step())
+        if (kept(count.Int(0), count.Int(1))) total += count.Int(2);
+      snap.raw.reserve(static_cast<size_t>(total));
     }
+    std::vector<bool> involved(snap.takes.size(), false);
     Statement s(db_, where,
                 "SELECT from_take, to_take, minima_count, minima FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
-    s.Bind(1, std::isfinite(bound) ? bound : std::numeric_limits<double>::max());
+    s.Bind(1, sql_bound);
     while (s.Step()) {
-      const auto from = index.find(s.Int(0)), to = index.find(s.Int(1));
-      if (from == index.end() || to == index.end()) throw Error(where, "a block names a take that is not there: damaged library");
+      if (!kept(s.Int(0), s.Int(1))) continue;
+      const int from = place(s.Int(0)), to = place(s.Int(1));
+      involved[static_cast<size_t>(from)] = involved[static_cast<size_t>(to)] = true;
       const auto [data, bytes] = s.Blob(3);
       if (bytes != static_cast<size_t>(s.Int(2)) * kMinimumBytes) throw Error(where, "a block's minima are truncated: damaged library");
       for (size_t off = 0; off < bytes; off += kMinimumBytes) {
@@ -572,13 +585,18 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
         std::memcpy(&d, data + off + 8, 8);
         if (!(d <= bound)) continue;
         ClipCut c;
-        c.from_clip = from->second;
+        c.from_clip = from;
         c.from_frame = f;
-        c.to_clip = to->second;
+        c.to_clip = to;
         c.to_frame = t;
         c.distance_m = d;
         snap.raw.push_back(c);
       }
+    }
+    if (!gate_reads_score) {
+      snap.poses.resize(snap.takes.size());
+      for (size_t k = 0; k < snap.takes.size(); ++k)
+        if (involved[k]) snap.poses[k] = StoredPoses(snap.takes[k]);
     }
     txn.Commit();
   }
@@ -596,12 +614,14 @@ CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOpti
   if (GateReadsScore(options)) return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options);
   if (snapshot.poses.size() != snapshot.takes.size())
     throw Error("library cuts: the snapshot was read without the takes' poses the cut gate needs");
-  // The gate of FindCutsBetweenClips over the takes in library order.
+  // The gate of FindCutsBetweenClips over the takes in library order (a take no decoded block
+  // involves has no poses, but keeps its place in the frame order).
   std::vector<ClipPoses> frames;
   int64_t first = 0;
-  for (const std::vector<Pose>& p : snapshot.poses) {
+  for (size_t k = 0; k < snapshot.takes.size(); ++k) {
+    const std::vector<Pose>& p = snapshot.poses[k];
     frames.push_back({p.data(), static_cast<int64_t>(p.size()), first});
-    first += static_cast<int64_t>(p.size());
+    first += snapshot.takes[k].frames;
   }
   const CutGate gate(frames, frames, /*same_sequence=*/true, options);
   return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options, &gate);

@@ -90,7 +90,8 @@ struct LibrarySnapshot {
   int64_t stored_minima = 0;           // all raw minima held
   SimilarityConfig similarity;         // the library's
   // The takes' stored skeletons (library order), read only when the cut gate computes its own
-  // distance (GateReadsScore false, core/matching/cut_gate.h); else empty.
+  // distance (GateReadsScore false, core/matching/cut_gate.h), and only for the takes of the
+  // decoded blocks (the others' are empty); else no entries.
   std::vector<std::vector<Pose>> poses;
 };
 
@@ -135,7 +136,12 @@ class TakeLibrary {
   // The library in one read transaction: its takes and the raw minima that can pass `options`'
   // thresholds (window and distance options are the library's). With `verify_checksums` every
   // take's CSV must still have its recorded SHA-256 (else sbmpd::Error naming the take).
-  LibrarySnapshot Read(const CutSearchOptions& options, bool verify_checksums) const;
+  // With `keep`, only the blocks it accepts (from take, to take) are decoded: the snapshot's cuts
+  // are then the full read's cuts of those blocks (the maximum, the block count and the checksums
+  // still cover the whole library). The on-set check reads the new take's blocks and those among
+  // the takes its script names.
+  using BlockFilter = std::function<bool(const LibraryTake& from, const LibraryTake& to)>;
+  LibrarySnapshot Read(const CutSearchOptions& options, bool verify_checksums, const BlockFilter& keep = {}) const;
 
  private:
   AddReport AddImpl(const NewTake& take, const StudyConfig& config, const BlockSource* blocks,

@@ -145,6 +145,49 @@ TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
   EXPECT_GT(differ, 0u);  // the gate's weights do change which cuts pass
 }
 
+// A read of some blocks only (the on-set check's) gives exactly the full read's cuts of those
+// blocks, under the same normaliser, with the gate computing its own distance or reading S'.
+TEST(Library, AFilteredReadGivesTheFullReadsCutsOfItsBlocks) {
+  const auto dir = FreshTestDir("library_filter");
+  const auto lib = dir / "takes.sbmpdlib";
+  const StudyConfig config = DefaultStudyConfig();
+  TakeLibrary::Create(lib, config);
+  for (const auto& csv : {WriteTake(dir, "t1", 90, 10, 0.0), WriteTake(dir, "t2", 70, 0, 1.0),
+                          WriteTake(dir, "t3", 60, 20, 2.5), WriteTake(dir, "t4", 50, 5, 4.0)})
+    TakeLibrary(lib, true).Add(Take(csv), config);
+  auto named = [](const LibraryTake& k) { return k.name == "t1" || k.name == "t3"; };
+  // The check of t4 with a script naming t1 and t3: t4's blocks, and t1 / t3 among themselves;
+  // and t1 / t3 alone (t2 and t4 then have no block read, so no poses).
+  const std::vector<TakeLibrary::BlockFilter> filters = {
+      [&](const LibraryTake& a, const LibraryTake& b) { return a.name == "t4" || b.name == "t4" || (named(a) && named(b)); },
+      [&](const LibraryTake& a, const LibraryTake& b) { return named(a) && named(b); }};
+  for (size_t f = 0; f < filters.size(); ++f) {
+    const TakeLibrary::BlockFilter& keep = filters[f];
+    for (const char* gate : {"uniform", "body-surface"}) {
+      StudyConfig c = config;
+      c.matching.gate_joint_weights = gate;
+      const CutSearchOptions o = ToCutSearchOptions(c);
+      const TakeLibrary reader(lib, false);
+      const LibrarySnapshot full = reader.Read(o, true), part = reader.Read(o, true, keep);
+      EXPECT_EQ(part.max_filtered_distance_m, full.max_filtered_distance_m);
+      EXPECT_LT(part.raw.size(), full.raw.size());
+      if (!GateReadsScore(o)) {
+        ASSERT_EQ(part.poses.size(), 4u);
+        EXPECT_FALSE(part.poses[0].empty());
+        EXPECT_EQ(part.poses[1].empty(), f == 1);  // t2
+        EXPECT_EQ(part.poses[3].empty(), f == 1);  // t4
+      }
+      std::vector<ClipCut> want;
+      for (const ClipCut& cut : LibraryCuts(full, o).cuts)
+        if (keep(full.takes[static_cast<size_t>(cut.from_clip)], full.takes[static_cast<size_t>(cut.to_clip)]))
+          want.push_back(cut);
+      const CutSearchResult got = LibraryCuts(part, o);
+      EXPECT_FALSE(want.empty());
+      EXPECT_EQ(got.cuts, want) << "filter " << f << ", gate " << gate;
+    }
+  }
+}
+
 TEST(Library, RefusesAnotherSimilarityAndReportsChangedTakes) {
   const auto dir = FreshTestDir("library_errors");
   const auto lib = dir / "takes.sbmpdlib";

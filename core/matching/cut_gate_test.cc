@@ -3,36 +3,20 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <limits>
-#include <random>
 
 #include "core/io/error.h"
 #include "core/pipeline/compare.h"
 #include "core/pipeline/options.h"
-#include "core/synthetic/synthetic.h"
+#include "core/pipeline/test_poses.h"
 
 namespace sbmpd {
 namespace {
 
-// A walk with jitter, some joints and whole frames missing (the gate's taps skip them).
-std::vector<Pose> Clip(int frames, uint32_t seed, double yaw) {
-  std::vector<Pose> poses = MakeWalkingSkeleton(frames, frames / 8, yaw);
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> noise(0.0, 0.01);
-  for (Pose& p : poses)
-    for (auto& v : p) v += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (int f = 5; f < frames; f += 13) poses[static_cast<size_t>(f)][static_cast<size_t>(f % kNumJoints)].setConstant(nan);
-  for (int f = 9; f < frames; f += 41) poses[static_cast<size_t>(f)] = MissingPose();
-  return poses;
-}
+std::vector<Pose> Clip(int frames, uint32_t seed, double yaw) { return NoisyWalk(frames, seed, yaw, /*holes=*/true); }
 
 StudyConfig Config(const std::string& ranking, const std::string& gate, int m, double max_joint) {
-  StudyConfig c = DefaultStudyConfig();
-  c.similarity.joint_weights = ranking;
-  c.similarity.window_m = m;
+  StudyConfig c = TestConfig(m, ranking, DefaultStudyConfig().matching.threshold, max_joint);
   c.matching.gate_joint_weights = gate;
-  c.matching.max_mean_joint_m = max_joint;
   return c;
 }
 

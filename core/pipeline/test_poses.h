@@ -1,6 +1,7 @@
-// Test skeletons for the streaming path's tests (streaming_test.cc, stream_clips_test.cc): a
-// noisy walk with missing joints and frames (NaN entries of S') and stretches held perfectly still
-// (flat basins for the plateau search), and a study config with the knobs the tests turn.
+// Test skeletons for the streaming path's tests (streaming_test.cc, stream_clips_test.cc) and the
+// cut gate's (core/matching/cut_gate_test.cc): a noisy walk with missing joints and frames (NaN
+// entries of S') and stretches held perfectly still (flat basins for the plateau search), and a
+// study config with the knobs the tests turn.
 #pragma once
 
 #include <cstdint>
