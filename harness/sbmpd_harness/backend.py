@@ -53,6 +53,15 @@ class Interrupted(Exception):
         self.signum = signum
 
 
+class InterruptedRun(BackendError):
+    """run_commands was interrupted by `signum` and cancelled its jobs: the driver should end with
+    exit status 128 + signum, as if the signal had ended it."""
+
+    def __init__(self, message, signum):
+        super().__init__(message)
+        self.signum = signum
+
+
 class Task:
     """One command of a fan-out: argv, log file, and what the command needs and writes.
 
@@ -687,7 +696,8 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
         backend.run(todo, finished, tick=progress, signals=signals, label=label)
     except Interrupted as e:
         backend.cancel()
-        raise BackendError("%s: interrupted (%s): cancelled its jobs" % (label, signal.Signals(e.signum).name))
+        raise InterruptedRun("%s: interrupted (%s): cancelled its jobs" % (label, signal.Signals(e.signum).name),
+                             e.signum) from None
     except BackendError:
         backend.cancel()  # an array already submitted must not run on after the driver gave up
         raise

@@ -164,6 +164,9 @@ def main(argv):
     except StageError as e:
         print("benchmark: error: %s" % e, file=sys.stderr)
         return 2
+    except backend.InterruptedRun as e:  # Ctrl-C under Slurm: the jobs are cancelled
+        print("benchmark: %s" % e, file=sys.stderr)
+        return 128 + e.signum
     t = time.monotonic()
     curves = report.draw_plots(args, run_dir, clips, ev.results)
     stage_seconds["plots"] = time.monotonic() - t

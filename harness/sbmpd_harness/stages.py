@@ -83,6 +83,8 @@ def run_all(jobs, cmds, capture=False, names=None, outputs=None, label=None):
                 return backend.run_commands(backend.LocalBackend(jobs), cmds, tmp, label, capture, names, outputs,
                                             cache=False)
         return backend.run_commands(RUNNER[0], cmds, RUNNER[1], label, capture, names, outputs)
+    except backend.InterruptedRun:
+        raise  # the driver ends with 128 + signal (benchmark.main)
     except backend.BackendError as e:
         raise StageError(str(e)) from None
 

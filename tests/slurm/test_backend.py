@@ -9,6 +9,7 @@ Usage: test_backend.py WORK_DIR"""
 
 import json
 import os
+import signal
 import shutil
 import subprocess
 import sys
@@ -225,6 +226,35 @@ class Backend(unittest.TestCase):
         b.cancel()
         self.assertEqual(sorted(fake.cancelled), sorted(b.submitted))
         self.assertEqual(len(b.submitted), 2)
+
+
+    def test_interrupted_run_is_its_own_error_with_the_signal(self):
+        """run_commands turns a signal under a scheduler into InterruptedRun (a BackendError carrying
+        the signal, so drivers exit 128 + signal) after cancelling the jobs; the benchmark's
+        run_all lets it through instead of making it a StageError (exit 2)."""
+        class Stopped(backend.LocalBackend):
+            name = "slurm"
+            cancelled = 0
+
+            def run(self, tasks, finished, tick=None, signals=None, label=None, **kw):
+                raise backend.Interrupted(signal.SIGINT)
+
+            def cancel(self):
+                Stopped.cancelled += 1
+
+        with self.assertRaises(backend.InterruptedRun) as e:
+            backend.run_commands(Stopped(1), self.flaky_cmds(1), os.path.join(self.dir, "w"), "i", cache=False)
+        self.assertEqual(e.exception.signum, signal.SIGINT)
+        self.assertIsInstance(e.exception, backend.BackendError)
+        self.assertIn("interrupted (SIGINT): cancelled its jobs", str(e.exception))
+        self.assertEqual(Stopped.cancelled, 1)
+        from sbmpd_harness import stages
+        stages.RUNNER = (Stopped(1), os.path.join(self.dir, "w2"))
+        try:
+            with self.assertRaises(backend.InterruptedRun):
+                stages.run_all(1, self.flaky_cmds(1))
+        finally:
+            stages.RUNNER = None
 
 
 if __name__ == "__main__":
