@@ -10,6 +10,55 @@
 #include "core/similarity/temporal_filter.h"
 
 namespace sbmpd {
+namespace {
+
+// AlignedDistance for two frames with all 25 joints (the common case), without its per-joint
+// presence tests and with the rotation's cosine and sine from the yaw sums directly
+// (C / R, S / R with R = hypot(C, S), instead of cos and sin of atan2(S, C)): the same value to
+// rounding (cut_gate_test compares them), a few times faster. Other frames go to AlignedDistance.
+double FullFrameDistance(const Pose& a, const Pose& b, const JointWeights& weights) {
+  double cxa = 0, cya = 0, cxb = 0, cyb = 0, ws = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double w = weights.relative(j);
+    cxa += w * a[j].x();
+    cya += w * a[j].y();
+    cxb += w * b[j].x();
+    cyb += w * b[j].y();
+    ws += w;
+  }
+  cxa /= ws, cya /= ws, cxb /= ws, cyb /= ws;
+  double C = 0, S = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double w = weights.relative(j);
+    const double x = a[j].x() - cxa, y = a[j].y() - cya, xp = b[j].x() - cxb, yp = b[j].y() - cyb;
+    C += w * (x * xp + y * yp);
+    S += w * (y * xp - x * yp);
+  }
+  const double R = std::hypot(C, S);
+  const double c = R > 0 ? C / R : 1.0, s = R > 0 ? S / R : 0.0;  // atan2(0, 0) = 0: no turn
+  double sum = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double xp = b[j].x() - cxb, yp = b[j].y() - cyb;
+    const double dx = a[j].x() - (c * xp - s * yp + cxa), dy = a[j].y() - (s * xp + c * yp + cya);
+    const double dz = a[j].z() - b[j].z();
+    sum += weights.relative(j) * std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  return sum * kNumJoints / ws;
+}
+
+bool Full(const Pose& p) {
+  for (int j = 0; j < kNumJoints; ++j)
+    if (!JointPresent(p, j)) return false;
+  return true;
+}
+
+}  // namespace
+
+double GateFrameDistance(const Pose& a, const Pose& b, const DistanceOptions& options) {
+  if (options.align && Full(a) && Full(b) && options.min_common_joints <= kNumJoints)
+    return FullFrameDistance(a, b, options.weights);
+  return AlignedDistance(a, b, options.align, options.min_common_joints, options.weights);
+}
 
 bool GateReadsScore(const CutSearchOptions& options) {
   if (options.max_mean_joint_distance_m <= 0) return true;
@@ -58,7 +107,7 @@ double CutGate::Distance(const ClipCut& cut) const {
   auto S = [&](int64_t a, int64_t b) {
     const Pose *pa = &r.data[a], *pb = &c.data[b];
     if (same_sequence_ && r.first + a > c.first + b) std::swap(pa, pb);
-    return AlignedDistance(*pa, *pb, distance_.align, distance_.min_common_joints, distance_.weights);
+    return GateFrameDistance(*pa, *pb, distance_);
   };
   const int m = window_m_;
   if (m == 0) return S(i, j);

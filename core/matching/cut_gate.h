@@ -5,8 +5,9 @@
 // gate says what "the skeletons agree within 5 cm" says whatever weights rank the cuts
 // (similarity.joint_weights). When the two sets are the same, the gate reads S' itself; otherwise
 // CutGate computes the gate's S' at each cut that passes the threshold: 2m aligned distances
-// (AlignedDistance with the gate's weights) filtered with the same taps and edge rule as S'
-// (TemporalFilterRegion), so its value is the entry the gate's own S' matrix would hold.
+// (AlignedDistance with the gate's weights, GateFrameDistance) filtered with the same taps and edge
+// rule as S' (TemporalFilterRegion), so its value is the entry the gate's own S' matrix would hold
+// (to rounding: that matrix's kernel runs in float).
 #pragma once
 
 #include <cstdint>
@@ -26,6 +27,10 @@ struct ClipPoses {
   int64_t frames = 0;
   int64_t first = 0;
 };
+
+// The gate's distance of two frames: AlignedDistance(a, b, options) up to rounding, computed
+// faster when both frames have all 25 joints.
+double GateFrameDistance(const Pose& a, const Pose& b, const DistanceOptions& options);
 
 // True when the gate reads S' itself: the criterion is off, or its weights are the ranking's.
 bool GateReadsScore(const CutSearchOptions& options);

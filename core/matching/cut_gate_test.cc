@@ -8,6 +8,7 @@
 #include "core/pipeline/compare.h"
 #include "core/pipeline/options.h"
 #include "core/pipeline/test_poses.h"
+#include "core/similarity/alignment.h"
 
 namespace sbmpd {
 namespace {
@@ -114,6 +115,38 @@ TEST(CutGate, CutsAreTheThresholdsCutsThatPassTheGatesOwnDistance) {
   CutSearchOptions weighted_gate = ToCutSearchOptions(ranked);
   weighted_gate.gate_weights = weighted_gate.distance.weights;
   EXPECT_NE(FindCutsBetweenClips({&a, &b}, weighted_gate).cuts, want);
+}
+
+// The gate's fast frame distance is AlignedDistance to rounding for complete frames, under every
+// weight set and any turn and floor move, and exactly AlignedDistance otherwise.
+TEST(CutGate, FrameDistanceIsTheAlignedDistance) {
+  const auto a = Clip(80, 5, 0.0), b = Clip(80, 6, 2.3);
+  int full = 0, partial = 0;
+  for (const char* w : {"uniform", "body-surface", "segment-mass"}) {
+    DistanceOptions o;
+    o.weights = BuiltInJointWeights(w);
+    for (size_t i = 0; i < a.size(); i += 3) {
+      for (size_t j = 0; j < b.size(); j += 5) {
+        const double want = AlignedDistance(a[i], b[j], true, o.min_common_joints, o.weights);
+        const double got = GateFrameDistance(a[i], b[j], o);
+        bool complete = true;
+        for (int k = 0; k < kNumJoints; ++k) complete = complete && JointPresent(a[i], k) && JointPresent(b[j], k);
+        if (complete) {
+          ASSERT_NEAR(got, want, 1e-12 * std::max(1.0, want)) << w << " " << i << " " << j;
+          ++full;
+        } else {
+          ASSERT_TRUE(got == want || (std::isnan(got) && std::isnan(want))) << w << " " << i << " " << j;
+          ++partial;
+        }
+      }
+    }
+  }
+  EXPECT_GT(full, 500);
+  EXPECT_GT(partial, 10);
+  // A frame against itself turned and moved on the floor: zero.
+  Pose moved = a[4];
+  for (auto& p : moved) p = Eigen::Vector3d(-p.y() + 1.0, p.x() - 2.0, p.z());
+  EXPECT_NEAR(GateFrameDistance(a[4], moved, DistanceOptions{}), 0.0, 1e-9);
 }
 
 TEST(CutGate, NormalizeCutsRefusesToGuessWithoutTheClips) {
