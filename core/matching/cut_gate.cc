@@ -111,16 +111,16 @@ double CutGate::Distance(const ClipCut& cut) const {
   };
   const int m = window_m_;
   if (m == 0) return S(i, j);
-  // The taps (i + k, j + k), k in [-m, m), on a 2m x 2m window around the cut (only its diagonal
-  // is read), filtered by the one implementation of the filter.
-  const int64_t side = 2 * static_cast<int64_t>(m);
-  std::vector<double> window(static_cast<size_t>(side * side), std::numeric_limits<double>::quiet_NaN());
+  // The taps (i + k, j + k), k in [-m, m), filtered by the one implementation of the filter. It
+  // reads only that diagonal, so the window holds just the diagonal: with stride 0, entry (a, b)
+  // is diagonal[b - (j - m)], which for a tap (i + k, j + k) is diagonal[k + m].
+  std::vector<double> diagonal(static_cast<size_t>(2 * m), std::numeric_limits<double>::quiet_NaN());
   for (int k = -m; k < m; ++k) {
     const int64_t a = i + k, b = j + k;
     if (a < 0 || b < 0 || a >= r.frames || b >= c.frames) continue;
-    window[static_cast<size_t>((k + m) * side + (k + m))] = S(a, b);
+    diagonal[static_cast<size_t>(k + m)] = S(a, b);
   }
-  const FilterWindow w{window.data(), i - m, j - m, side};
+  const FilterWindow w{diagonal.data(), i - m, j - m, 0};
   double out = 0;
   TemporalFilterRegion(w, r.frames, c.frames, m, taps_, i, i + 1, j, j + 1, &out, 1);
   return out;
