@@ -616,14 +616,13 @@ CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOpti
     throw Error("library cuts: the snapshot was read without the takes' poses the cut gate needs");
   // The gate of FindCutsBetweenClips over the takes in library order (a take no decoded block
   // involves has no poses, but keeps its place in the frame order).
-  std::vector<ClipPoses> frames;
-  int64_t first = 0;
+  std::vector<const std::vector<Pose>*> clips;
+  std::vector<int64_t> frames;
   for (size_t k = 0; k < snapshot.takes.size(); ++k) {
-    const std::vector<Pose>& p = snapshot.poses[k];
-    frames.push_back({p.data(), static_cast<int64_t>(p.size()), first});
-    first += snapshot.takes[k].frames;
+    clips.push_back(&snapshot.poses[k]);
+    frames.push_back(snapshot.takes[k].frames);
   }
-  const CutGate gate(frames, frames, /*same_sequence=*/true, options);
+  const CutGate gate = CutGate::ForClipSet(clips, options, frames);
   return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options, &gate);
 }
 

@@ -96,6 +96,20 @@ CutGate CutGate::ForComparison(const std::vector<Pose>& a, const std::vector<Pos
   return CutGate(std::move(rows), {{b->data(), static_cast<int64_t>(b->size()), 0}}, false, options);
 }
 
+CutGate CutGate::ForClipSet(const std::vector<const std::vector<Pose>*>& clips, const CutSearchOptions& options,
+                            const std::vector<int64_t>& frames) {
+  if (!frames.empty() && frames.size() != clips.size())
+    throw Error("cut gate: " + std::to_string(frames.size()) + " frame counts for " + std::to_string(clips.size()) +
+                " clips");
+  std::vector<ClipPoses> set;
+  int64_t first = 0;
+  for (size_t k = 0; k < clips.size(); ++k) {
+    set.push_back({clips[k]->data(), static_cast<int64_t>(clips[k]->size()), first});
+    first += frames.empty() ? static_cast<int64_t>(clips[k]->size()) : frames[k];
+  }
+  return CutGate(set, set, /*same_sequence=*/true, options);
+}
+
 double CutGate::Distance(const ClipCut& cut) const {
   if (cut.from_clip < 0 || static_cast<size_t>(cut.from_clip) >= rows_.size() || cut.to_clip < 0 ||
       static_cast<size_t>(cut.to_clip) >= cols_.size())

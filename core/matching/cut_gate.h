@@ -48,6 +48,12 @@ class CutGate {
   static CutGate ForComparison(const std::vector<Pose>& a, const std::vector<Pose>* b,
                                const std::vector<int64_t>& a_clips, const CutSearchOptions& options);
 
+  // A clip set compared with itself, clip k's frames in clips[k] (FindCutsBetweenClips, a take
+  // library). `frames` (optional) gives each clip's length in the global frame order when a clip's
+  // poses are left out (empty: no cut may name it); by default each clip's own size.
+  static CutGate ForClipSet(const std::vector<const std::vector<Pose>*>& clips, const CutSearchOptions& options,
+                            const std::vector<int64_t>& frames = {});
+
   // The gate's filtered distance S'_gate at the cut, metres (25 times the mean joint distance, as
   // ClipCut::distance_m); NaN when no tap is defined.
   double Distance(const ClipCut& cut) const;

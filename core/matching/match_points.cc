@@ -207,13 +207,7 @@ CutSearchResult FindCutsBetweenClips(const std::vector<const std::vector<Pose>*>
       append(std::move(pair.b_to_a));
     }
   }
-  std::vector<ClipPoses> frames;
-  int64_t first = 0;
-  for (const std::vector<Pose>* c : clips) {
-    frames.push_back({c->data(), static_cast<int64_t>(c->size()), first});
-    first += static_cast<int64_t>(c->size());
-  }
-  const CutGate gate(frames, frames, /*same_sequence=*/true, options);
+  const CutGate gate = CutGate::ForClipSet(clips, options);
   return NormalizeCuts(raw, max_value, options, &gate);
 }
 
