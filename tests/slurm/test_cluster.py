@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import unittest
 
@@ -38,9 +39,18 @@ for tool in ("slurmctld", "slurmd", "sbatch", "munged", "mungekey"):
 
 WORK = testing.run_folder(os.path.abspath(sys.argv[2]))
 os.chmod(WORK, 0o755)  # the munge user must reach the cluster folder inside it
+# The cluster's folder: inside WORK when the munge user can reach it, else (a checkout under a
+# private folder such as /root or a `mktemp -d`) a fresh folder under the system's temporary one.
+if subprocess.run(["runuser", "-u", "munge", "--", "test", "-x", WORK]).returncode == 0:
+    CLUSTER_HOME = None
+    CLUSTER_DIR = os.path.join(WORK, "cluster")
+else:
+    CLUSTER_HOME = tempfile.mkdtemp(prefix="sbmpd-slurm-test-")
+    os.chmod(CLUSTER_HOME, 0o755)
+    CLUSTER_DIR = os.path.join(CLUSTER_HOME, "cluster")
 # Its own folder and ports: a cluster a developer started (harness/slurm-cluster) is left alone.
-ENV = dict(os.environ, SBMPD_SLURM_DIR=os.path.join(WORK, "cluster"), SBMPD_SLURMCTLD_PORT="6917",
-           SBMPD_SLURMD_PORT="6918", SLURM_CONF=os.path.join(WORK, "cluster", "slurm.conf"))
+ENV = dict(os.environ, SBMPD_SLURM_DIR=CLUSTER_DIR, SBMPD_SLURMCTLD_PORT="6917",
+           SBMPD_SLURMD_PORT="6918", SLURM_CONF=os.path.join(CLUSTER_DIR, "slurm.conf"))
 BVH = ("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation "
        "Yrotation Xrotation\n\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: %d\nFrame Time: .0333333\n")
 
@@ -86,11 +96,13 @@ class Cluster(unittest.TestCase):
     @classmethod
     def tearDownClass(cls):
         r = subprocess.run([CLUSTER, "stop"], env=ENV, capture_output=True, text=True, timeout=120)
-        pids = [os.path.join(WORK, "cluster", n + ".pid") for n in ("munged", "slurmctld", "slurmd")]
+        pids = [os.path.join(CLUSTER_DIR, n + ".pid") for n in ("munged", "slurmctld", "slurmd")]
         assert r.returncode == 0, r.stderr
         assert not any(os.path.exists(p) for p in pids), "pid files left after stop"
         st = subprocess.run([CLUSTER, "status"], env=ENV, capture_output=True, text=True)
         assert st.returncode == 3, st.stdout
+        if CLUSTER_HOME:
+            shutil.rmtree(CLUSTER_HOME, ignore_errors=True)
 
     def export(self, out, *extra, **env):
         e = dict(ENV, FAKE_REPO=SOURCE)
