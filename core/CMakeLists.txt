@@ -35,6 +35,10 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matr
 # the same bits, so the values stay those of the dense path, which shares the filter).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline/streaming.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/similarity/temporal_filter.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
+# The cut gate's bound (core/matching/cut_gate.cc): vectorised sums in its AVX clones; no FMA
+# contraction anywhere, so its exact distance keeps the bits of the scalar build.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/matching/cut_gate.cc
+  PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
 target_include_directories(sbmpd_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(sbmpd_core PRIVATE -Wall -Wextra)
 target_compile_definitions(sbmpd_core PUBLIC SBMPD_VERSION="${PROJECT_VERSION}")

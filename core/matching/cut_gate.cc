@@ -1,5 +1,6 @@
 #include "core/matching/cut_gate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -12,25 +13,43 @@
 namespace sbmpd {
 namespace {
 
-// AlignedDistance for two frames with all 25 joints (the common case), without its per-joint
-// presence tests and with the rotation's cosine and sine from the yaw sums directly
-// (C / R, S / R with R = hypot(C, S), instead of cos and sin of atan2(S, C)): the same value to
-// rounding (cut_gate_test compares them), a few times faster. Other frames go to AlignedDistance.
-double FullFrameDistance(const Pose& a, const Pose& b, const JointWeights& weights) {
-  double cxa = 0, cya = 0, cxb = 0, cyb = 0, ws = 0;
+// The frame centred as FullFrameDistance centres it: centroid, centred x-y, z and q.
+GateFrame CentreFrame(const Pose& p, const JointWeights& weights) {
+  GateFrame f;
+  for (int j = 0; j < kNumJoints; ++j)
+    if (!p[j].allFinite()) return f;
+  double cx = 0, cy = 0, ws = 0;
   for (int j = 0; j < kNumJoints; ++j) {
     const double w = weights.relative(j);
-    cxa += w * a[j].x();
-    cya += w * a[j].y();
-    cxb += w * b[j].x();
-    cyb += w * b[j].y();
+    cx += w * p[j].x();
+    cy += w * p[j].y();
     ws += w;
   }
-  cxa /= ws, cya /= ws, cxb /= ws, cyb /= ws;
+  cx /= ws, cy /= ws;
+  double q = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double x = p[j].x() - cx, y = p[j].y() - cy;
+    f.x[j] = x;
+    f.y[j] = y;
+    f.z[j] = p[j].z();
+    q += weights.relative(j) * (x * x + y * y);
+  }
+  f.cx = cx, f.cy = cy, f.q = q;
+  f.full = true;
+  return f;
+}
+
+// AlignedDistance for two frames with all 25 joints (the common case), from their centred copies,
+// without its per-joint presence tests and with the rotation's cosine and sine from the yaw sums
+// directly (C / R, S / R with R = hypot(C, S), instead of cos and sin of atan2(S, C)): the same
+// value to rounding (cut_gate_test compares them), a few times faster. `ws` is the sum of the
+// relative weights in joint order.
+double FullFrameDistance(const Pose& a, const GateFrame& fa, const GateFrame& fb, const JointWeights& weights,
+                         double ws) {
   double C = 0, S = 0;
   for (int j = 0; j < kNumJoints; ++j) {
     const double w = weights.relative(j);
-    const double x = a[j].x() - cxa, y = a[j].y() - cya, xp = b[j].x() - cxb, yp = b[j].y() - cyb;
+    const double x = fa.x[j], y = fa.y[j], xp = fb.x[j], yp = fb.y[j];
     C += w * (x * xp + y * yp);
     S += w * (y * xp - x * yp);
   }
@@ -38,25 +57,47 @@ double FullFrameDistance(const Pose& a, const Pose& b, const JointWeights& weigh
   const double c = R > 0 ? C / R : 1.0, s = R > 0 ? S / R : 0.0;  // atan2(0, 0) = 0: no turn
   double sum = 0;
   for (int j = 0; j < kNumJoints; ++j) {
-    const double xp = b[j].x() - cxb, yp = b[j].y() - cyb;
-    const double dx = a[j].x() - (c * xp - s * yp + cxa), dy = a[j].y() - (s * xp + c * yp + cya);
-    const double dz = a[j].z() - b[j].z();
+    const double xp = fb.x[j], yp = fb.y[j];
+    const double dx = a[j].x() - (c * xp - s * yp + fa.cx), dy = a[j].y() - (s * xp + c * yp + fa.cy);
+    const double dz = a[j].z() - fb.z[j];
     sum += weights.relative(j) * std::sqrt(dx * dx + dy * dy + dz * dz);
   }
   return sum * kNumJoints / ws;
 }
 
-bool Full(const Pose& p) {
-  for (int j = 0; j < kNumJoints; ++j)
-    if (!JointPresent(p, j)) return false;
-  return true;
+// The least weighted sum of squared residuals over the yaw and the floor translation of two
+// centred full frames, sum_j w_j |a_j - R b_j - t|^2 = q_a + q_b - 2 hypot(C, S) + sum_j w_j dz_j^2,
+// as a range [lo, hi] that holds it despite the rounding of the sums (their error is below
+// ~1e-14 of the terms' magnitude; the range is 1e-12 of it).
+void SquaredResidualRange(const GateFrame& fa, const GateFrame& fb, const JointWeights& weights, double* lo,
+                          double* hi) {
+  double C = 0, S = 0, Z = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double w = weights.relative(j);
+    const double x = fa.x[j], y = fa.y[j], xp = fb.x[j], yp = fb.y[j], dz = fa.z[j] - fb.z[j];
+    C += w * (x * xp + y * yp);
+    S += w * (y * xp - x * yp);
+    Z += w * dz * dz;
+  }
+  const double R = std::sqrt(C * C + S * S);
+  const double sse = fa.q + fb.q - 2 * R + Z, slack = 1e-12 * (fa.q + fb.q + 2 * R + Z);
+  *lo = std::max(0.0, sse - slack);
+  *hi = std::max(0.0, sse) + slack;
+}
+
+double WeightSum(const JointWeights& weights) {
+  double ws = 0;
+  for (int j = 0; j < kNumJoints; ++j) ws += weights.relative(j);
+  return ws;
 }
 
 }  // namespace
 
 double GateFrameDistance(const Pose& a, const Pose& b, const DistanceOptions& options) {
-  if (options.align && Full(a) && Full(b) && options.min_common_joints <= kNumJoints)
-    return FullFrameDistance(a, b, options.weights);
+  if (options.align && options.min_common_joints <= kNumJoints) {
+    const GateFrame fa = CentreFrame(a, options.weights), fb = CentreFrame(b, options.weights);
+    if (fa.full && fb.full) return FullFrameDistance(a, fa, fb, options.weights, WeightSum(options.weights));
+  }
   return AlignedDistance(a, b, options.align, options.min_common_joints, options.weights);
 }
 
@@ -79,6 +120,35 @@ CutGate::CutGate(std::vector<ClipPoses> row_clips, std::vector<ClipPoses> col_cl
       taps_(TemporalFilterWeights(options.window_m)),
       distance_(options.distance) {
   distance_.weights = options.gate_weights;
+  weight_sum_ = WeightSum(distance_.weights);
+  weight_min_ = 1;
+  for (int j = 0; j < kNumJoints; ++j) weight_min_ = std::min(weight_min_, distance_.weights.relative(j));
+  Prepare();
+}
+
+// The centred frames, only when the gate computes (and the frames take the fast path).
+void CutGate::Prepare() {
+  if (reads_score_ || !distance_.align || distance_.min_common_joints > kNumJoints) return;
+  auto prepare = [&](const std::vector<ClipPoses>& clips, std::vector<std::vector<GateFrame>>* out) {
+    out->resize(clips.size());
+    for (size_t k = 0; k < clips.size(); ++k) {
+      if (!clips[k].data) continue;
+      (*out)[k].resize(static_cast<size_t>(clips[k].frames));
+      for (int64_t f = 0; f < clips[k].frames; ++f)
+        (*out)[k][static_cast<size_t>(f)] = CentreFrame(clips[k].data[f], distance_.weights);
+    }
+  };
+  prepare(rows_, &row_prepared_);
+  if (!same_sequence_) prepare(cols_, &col_prepared_);
+}
+
+int64_t CutGate::BytesPerFrame() { return static_cast<int64_t>(sizeof(GateFrame)); }
+
+int64_t CutGate::MemoryBytes() const {
+  int64_t frames = 0;
+  for (const auto* set : {&row_prepared_, &col_prepared_})
+    for (const auto& clip : *set) frames += static_cast<int64_t>(clip.size());
+  return frames * BytesPerFrame();
 }
 
 CutGate CutGate::ForComparison(const std::vector<Pose>& a, const std::vector<Pose>* b,
@@ -110,17 +180,33 @@ CutGate CutGate::ForClipSet(const std::vector<const std::vector<Pose>*>& clips, 
   return CutGate(set, set, /*same_sequence=*/true, options);
 }
 
-double CutGate::Distance(const ClipCut& cut) const {
+std::pair<const ClipPoses*, const ClipPoses*> CutGate::ClipsOf(const ClipCut& cut) const {
   if (cut.from_clip < 0 || static_cast<size_t>(cut.from_clip) >= rows_.size() || cut.to_clip < 0 ||
       static_cast<size_t>(cut.to_clip) >= cols_.size())
     throw Error("cut gate: a cut names a clip outside the comparison");
   const ClipPoses &r = rows_[static_cast<size_t>(cut.from_clip)], &c = cols_[static_cast<size_t>(cut.to_clip)];
+  if (cut.from_frame < 0 || cut.from_frame >= r.frames || cut.to_frame < 0 || cut.to_frame >= c.frames)
+    throw Error("cut gate: a cut's frame is outside its clip");
+  return {&r, &c};
+}
+
+const GateFrame* CutGate::PreparedFrame(bool row, int64_t clip, int64_t frame) const {
+  const auto& set = row || same_sequence_ ? row_prepared_ : col_prepared_;
+  if (static_cast<size_t>(clip) >= set.size() || set[static_cast<size_t>(clip)].empty()) return nullptr;
+  const GateFrame& f = set[static_cast<size_t>(clip)][static_cast<size_t>(frame)];
+  return f.full ? &f : nullptr;
+}
+
+double CutGate::Distance(const ClipCut& cut) const {
+  const auto [rp, cp] = ClipsOf(cut);
+  const ClipPoses &r = *rp, &c = *cp;
   const int64_t i = cut.from_frame, j = cut.to_frame;
-  if (i < 0 || i >= r.frames || j < 0 || j >= c.frames) throw Error("cut gate: a cut's frame is outside its clip");
   // S at (a, b) of the block, ordered by global frame in a self-comparison (S is symmetric there).
   auto S = [&](int64_t a, int64_t b) {
     const Pose *pa = &r.data[a], *pb = &c.data[b];
-    if (same_sequence_ && r.first + a > c.first + b) std::swap(pa, pb);
+    const GateFrame *fa = PreparedFrame(true, cut.from_clip, a), *fb = PreparedFrame(false, cut.to_clip, b);
+    if (same_sequence_ && r.first + a > c.first + b) std::swap(pa, pb), std::swap(fa, fb);
+    if (fa && fb) return FullFrameDistance(*pa, *fa, *fb, distance_.weights, weight_sum_);
     return GateFrameDistance(*pa, *pb, distance_);
   };
   const int m = window_m_;
@@ -140,8 +226,41 @@ double CutGate::Distance(const ClipCut& cut) const {
   return out;
 }
 
+bool CutGate::Bounds(const ClipCut& cut, double* lo, double* hi) const {
+  if (reads_score_) return false;
+  const auto [r, c] = ClipsOf(cut);
+  const int m = window_m_;
+  const int64_t i = cut.from_frame, j = cut.to_frame;
+  // Every tap inside the block: S' is then sum_k w_k S(i + k, j + k) / sum_k w_k (m = 0: S itself).
+  const int k0 = m == 0 ? 0 : -m, k1 = m == 0 ? 1 : m;
+  if (i + k0 < 0 || j + k0 < 0 || i + k1 - 1 >= r->frames || j + k1 - 1 >= c->frames) return false;
+  const double scale = kNumJoints / weight_sum_;
+  const double up = scale * std::sqrt(weight_sum_), down = scale * std::sqrt(weight_min_);
+  double sum_lo = 0, sum_hi = 0, tap_sum = 0;
+  for (int k = k0; k < k1; ++k) {
+    const GateFrame *fa = PreparedFrame(true, cut.from_clip, i + k), *fb = PreparedFrame(false, cut.to_clip, j + k);
+    if (!fa || !fb) return false;
+    double sse_lo = 0, sse_hi = 0;
+    SquaredResidualRange(*fa, *fb, distance_.weights, &sse_lo, &sse_hi);
+    const double w = m == 0 ? 1.0 : taps_[static_cast<size_t>(k + m)];
+    sum_lo += w * down * std::sqrt(sse_lo);
+    sum_hi += w * up * std::sqrt(sse_hi);
+    tap_sum += w;
+  }
+  // The filter's own sums round too (relative ~1e-15): 1e-9 more room either way.
+  *lo = sum_lo / tap_sum * (1 - 1e-9);
+  *hi = sum_hi / tap_sum * (1 + 1e-9);
+  return true;
+}
+
 bool CutGate::Passes(const ClipCut& cut) const {
-  return PassesMeanJointDistance(reads_score_ ? cut.distance_m : Distance(cut), max_mean_joint_m_);
+  if (reads_score_) return PassesMeanJointDistance(cut.distance_m, max_mean_joint_m_);
+  double lo = 0, hi = 0;
+  if (Bounds(cut, &lo, &hi)) {
+    if (PassesMeanJointDistance(hi, max_mean_joint_m_)) return true;    // Distance <= hi passes
+    if (!PassesMeanJointDistance(lo, max_mean_joint_m_)) return false;  // Distance >= lo fails
+  }
+  return PassesMeanJointDistance(Distance(cut), max_mean_joint_m_);
 }
 
 }  // namespace sbmpd

@@ -10,7 +10,9 @@
 // (to rounding: that matrix's kernel runs in float).
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/matching/match_points.h"
@@ -35,6 +37,15 @@ double GateFrameDistance(const Pose& a, const Pose& b, const DistanceOptions& op
 // True when the gate reads S' itself: the criterion is off, or its weights are the ranking's.
 bool GateReadsScore(const CutSearchOptions& options);
 
+// A frame centred on its gate-weighted x-y centroid as the gate's frame distance centres it (the
+// same bits), with q = sum_j w_j (x_j^2 + y_j^2) of the centred joints; `full` when all 25 joints
+// are present and finite (otherwise the gate uses AlignedDistance and no bound).
+struct GateFrame {
+  std::array<double, kNumJoints> x{}, y{}, z{};
+  double cx = 0, cy = 0, q = 0;
+  bool full = false;
+};
+
 class CutGate {
  public:
   // The clips along the rows (ClipCut::from_clip indexes them) and the columns (to_clip); with
@@ -57,11 +68,31 @@ class CutGate {
   // The gate's filtered distance S'_gate at the cut, metres (25 times the mean joint distance, as
   // ClipCut::distance_m); NaN when no tap is defined.
   double Distance(const ClipCut& cut) const;
-  // PassesMeanJointDistance on Distance(cut) (or on cut.distance_m when GateReadsScore).
+  // PassesMeanJointDistance on Distance(cut) (or on cut.distance_m when GateReadsScore). Most cuts
+  // are decided by Bounds alone; the others compute Distance: the answer is Distance's either way.
   bool Passes(const ClipCut& cut) const;
 
+  // Bounds lo <= Distance(cut) <= hi that cost a fraction of Distance, for a cut whose 2m taps lie
+  // inside its clips on frames with all 25 joints (false otherwise, or when the gate reads S'). Per
+  // tap, with e_j the aligned residual of joint j and SSE = sum_j w_j |e_j|^2 its minimum over the
+  // yaw and floor translation (closed form from the yaw sums: no rotation, no per-joint root),
+  // Cauchy-Schwarz gives sqrt(w_min SSE) <= sum_j w_j |e_j| <= sqrt(sum_j w_j SSE); the bounds
+  // are widened beyond the arithmetic's rounding. docs/joint-weights.md, "The cut gate".
+  bool Bounds(const ClipCut& cut, double* lo, double* hi) const;
+
+  // Memory the gate holds per frame of its clips (the prepared frames, when it computes).
+  static int64_t BytesPerFrame();
+  int64_t MemoryBytes() const;
+
  private:
+  void Prepare();
+  // The clips of a cut, checked (throws for a cut outside the comparison).
+  std::pair<const ClipPoses*, const ClipPoses*> ClipsOf(const ClipCut& cut) const;
+  const GateFrame* PreparedFrame(bool row, int64_t clip, int64_t frame) const;
+
   std::vector<ClipPoses> rows_, cols_;
+  std::vector<std::vector<GateFrame>> row_prepared_, col_prepared_;  // per clip; col_: empty in a self-comparison
+  double weight_sum_ = 0, weight_min_ = 0;
   bool same_sequence_ = false;
   bool reads_score_ = true;
   double max_mean_joint_m_ = 0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core/io/error.h"
 #include "core/pipeline/compare.h"
@@ -147,6 +148,69 @@ TEST(CutGate, FrameDistanceIsTheAlignedDistance) {
   Pose moved = a[4];
   for (auto& p : moved) p = Eigen::Vector3d(-p.y() + 1.0, p.x() - 2.0, p.z());
   EXPECT_NEAR(GateFrameDistance(a[4], moved, DistanceOptions{}), 0.0, 1e-9);
+}
+
+// The bounds hold the gate's distance at every cut they apply to (taps inside the clips, frames
+// with all 25 joints), under every weight set and window, and Passes is Distance's decision even
+// at criteria placed right at a cut's distance, where no bound decides.
+TEST(CutGate, BoundsHoldTheDistanceAndPassesIsItsDecision) {
+  const auto a = NoisyWalk(120, 7, 0.0, /*holes=*/true), b = NoisyWalk(100, 8, 1.7, /*holes=*/false);
+  for (const char* gate_weights : {"uniform", "body-surface", "segment-mass"}) {
+    for (int m : {0, 1, 2, 5}) {
+      const CutSearchOptions o = ToCutSearchOptions(Config("segment-mass", gate_weights, m, 0.05));
+      if (GateReadsScore(o)) continue;
+      const CutGate gate = CutGate::ForComparison(a, &b, {}, o);
+      int64_t bounded = 0, unbounded = 0;
+      double tightest = 1e9;
+      for (int64_t i = 0; i < 120; i += 2) {
+        for (int64_t j = 0; j < 100; j += 3) {
+          ClipCut c;
+          c.from_frame = i, c.to_frame = j;
+          double lo = 0, hi = 0;
+          const double d = gate.Distance(c);
+          if (!gate.Bounds(c, &lo, &hi)) {
+            ++unbounded;
+            continue;
+          }
+          ++bounded;
+          ASSERT_LE(lo, d) << gate_weights << " m " << m << " (" << i << ", " << j << ")";
+          ASSERT_GE(hi, d) << gate_weights << " m " << m << " (" << i << ", " << j << ")";
+          tightest = std::min(tightest, hi / d);
+          if (bounded % 8 != 0) continue;
+          // Criteria just below, at and just above this cut's own mean joint distance.
+          for (double f : {1 - 1e-12, 1.0, 1 + 1e-12, 0.5, 2.0}) {
+            CutSearchOptions at = o;
+            at.max_mean_joint_distance_m = d / kNumJoints * f;
+            const CutGate g = CutGate::ForComparison(a, &b, {}, at);
+            ASSERT_EQ(g.Passes(c), PassesMeanJointDistance(d, at.max_mean_joint_distance_m))
+                << gate_weights << " m " << m << " f " << f;
+          }
+        }
+      }
+      EXPECT_GT(bounded, 200) << gate_weights << " m " << m;
+      EXPECT_GT(unbounded, 20) << gate_weights << " m " << m;  // the holes and the clip edges
+      EXPECT_LT(tightest, 6.0) << gate_weights << " m " << m;  // bounds that can decide something
+    }
+  }
+  // The gate that reads S' has no bounds to give.
+  const CutGate reads = CutGate::ForComparison(a, &b, {}, ToCutSearchOptions(Config("uniform", "uniform", 2, 0.05)));
+  ClipCut c;
+  c.from_frame = 10, c.to_frame = 10;
+  double lo = 0, hi = 0;
+  EXPECT_FALSE(reads.Bounds(c, &lo, &hi));
+}
+
+// A frame with a non-finite coordinate beyond x takes the exact path, not the bound.
+TEST(CutGate, BoundsNeedFiniteFrames) {
+  auto a = NoisyWalk(40, 9, 0.0, /*holes=*/false);
+  a[20][3].y() = std::numeric_limits<double>::infinity();
+  const CutGate gate = CutGate::ForComparison(a, nullptr, {}, ToCutSearchOptions(Config("body-surface", "uniform", 0, 0.05)));
+  ClipCut c;
+  c.from_frame = 20, c.to_frame = 30;
+  double lo = 0, hi = 0;
+  EXPECT_FALSE(gate.Bounds(c, &lo, &hi));
+  c.from_frame = 21;
+  EXPECT_TRUE(gate.Bounds(c, &lo, &hi));
 }
 
 TEST(CutGate, NormalizeCutsRefusesToGuessWithoutTheClips) {

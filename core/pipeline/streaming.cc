@@ -222,7 +222,8 @@ class Streamer {
     gate_.emplace(CutGate::ForComparison(a, b, a_clips, cut_options_));
     threads_ = options.threads > 0 ? options.threads : DefaultThreadCount();
     const int64_t frames = result_.rows + (self_ ? 0 : result_.cols);
-    const int64_t fixed = frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame());
+    const int64_t fixed =
+        frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame()) + gate_->MemoryBytes();
     if (fixed > options.memory_bytes / 4)
       throw Error("memory budget", "the " + std::to_string(frames) + " frames alone need " +
                                        std::to_string(fixed >> 10) + " KiB, more than a quarter of the budget of " +
