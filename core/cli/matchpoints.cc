@@ -100,7 +100,9 @@ int Run(const Options& o) {
                         {"max_filtered_distance_m", found.max_filtered_distance_m}, {"cuts", nlohmann::json::array()},
                         {"streaming", {{"memory_bytes", so.memory_bytes}, {"tile", comparison.stats.tile_side},
                                        {"tiles", comparison.stats.tiles},
-                                       {"recomputed_tiles", comparison.stats.recomputed_tiles}}},
+                                       {"recomputed_tiles", comparison.stats.recomputed_tiles},
+                                       {"plateau_seeds", comparison.stats.plateau_seeds},
+                                       {"ambiguous", comparison.stats.ambiguous}}},
                         {"config", StudyConfigJson(config)},
                         {"joint_weights", JointWeightsRecord(ToDistanceOptions(config.similarity).weights)}};
     if (!o.clips.empty()) {

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <deque>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <optional>
@@ -75,13 +76,43 @@ struct TileResult {
 struct CompactCuts {
   struct BlockCuts {
     int p = 0, q = 0;
-    std::deque<Lone> cuts;  // chunked: grows without copying (millions of cuts)
+    // Per band of rows in row order, each sorted: chunked, grows without copying (millions of cuts).
+    std::vector<std::deque<Lone>> bands;
   };
   std::vector<BlockCuts> blocks;
   double max = 0;
 };
 
 namespace {
+
+// The lone cuts of one block per band of T rows (T the tile side): a tile's own cuts lie in one
+// band and its mirror images in another, so Resolve thresholds, gates and sorts the bands apart,
+// in parallel, and their concatenation is the block's cuts in (from_frame, to_frame) order. A band
+// is allocated when its first cut comes.
+class BandedCuts {
+ public:
+  BandedCuts(int64_t rows, int64_t tile) : tile_(tile), bands_(static_cast<size_t>((rows + tile - 1) / tile)) {}
+  std::deque<Lone>& Band(int64_t k) {
+    std::unique_ptr<std::deque<Lone>>& b = bands_[static_cast<size_t>(k)];
+    if (!b) b = std::make_unique<std::deque<Lone>>();
+    return *b;
+  }
+  std::deque<Lone>& ForRow(int64_t i) { return Band(i / tile_); }
+  int64_t bands() const { return static_cast<int64_t>(bands_.size()); }
+  bool Has(int64_t k) const { return bands_[static_cast<size_t>(k)] != nullptr; }
+  // The allocated bands, in row order (this object is left empty).
+  std::vector<std::deque<Lone>> Take() {
+    std::vector<std::deque<Lone>> out;
+    for (auto& b : bands_)
+      if (b && !b->empty()) out.push_back(std::move(*b));
+    bands_.clear();
+    return out;
+  }
+
+ private:
+  int64_t tile_;
+  std::vector<std::unique_ptr<std::deque<Lone>>> bands_;
+};
 
 struct Scratch {
   std::vector<double> s, e, h, t, row;
@@ -362,7 +393,8 @@ class Streamer {
         if (blk.p < blk.q) blk.mirror = block_index_[static_cast<size_t>(blk.q) * cf.size() + blk.p];
     }
     block_max_.assign(blocks_.size(), 0.0);
-    lone_.assign(blocks_.size(), {});
+    lone_.clear();
+    for (const Block& blk : blocks_) lone_.emplace_back(blk.rows, tile_);
   }
 
   // The blocks computed: all of A x B; of a self-comparison the blocks p <= q, and of a clip
@@ -541,10 +573,15 @@ class Streamer {
     const int64_t added = static_cast<int64_t>(own.size() + mirror.size() + out.rare.size());
     if (added > 0) {
       std::lock_guard<std::mutex> lock(lone_mutex_);
-      std::deque<Lone>& a = lone_[static_cast<size_t>(job.block)];
-      a.insert(a.end(), own.begin(), own.end());
-      std::deque<Lone>& b = lone_[static_cast<size_t>(mirror_block)];
-      b.insert(b.end(), mirror.begin(), mirror.end());
+      // The tile's own cuts lie in its band of rows, the mirror images in the band of its columns.
+      if (!own.empty()) {
+        std::deque<Lone>& a = lone_[static_cast<size_t>(job.block)].ForRow(job.r0);
+        a.insert(a.end(), own.begin(), own.end());
+      }
+      if (!mirror.empty()) {
+        std::deque<Lone>& b = lone_[static_cast<size_t>(mirror_block)].ForRow(job.c0);
+        b.insert(b.end(), mirror.begin(), mirror.end());
+      }
     }
     kept_total_ += added;
     if (kept_total_.load() > max_candidates_)
@@ -606,7 +643,7 @@ class Streamer {
           continue;
         }
         ++result_.stats.ambiguous;
-        if (!(c.wmin < c.v - tol)) lone_[static_cast<size_t>(c.block)].push_back({c.i, c.j, c.v});
+        if (!(c.wmin < c.v - tol)) lone_[static_cast<size_t>(c.block)].ForRow(c.i).push_back({c.i, c.j, c.v});
       }
       r.rare = {};
     }
@@ -617,13 +654,20 @@ class Streamer {
       result_.stats.plateau_seeds += static_cast<int64_t>(s.size());
       ResolvePlateaus(static_cast<int>(k), s);
     }
-    // NormalizeCuts' test, in place: cost = S' / max < threshold, and the cut gate.
+    // NormalizeCuts' test, in place: cost = S' / max < threshold, and the cut gate; then each band
+    // sorted. Bands in parallel when there are enough of them, else each band's gate in parallel.
     auto compact = std::make_shared<CompactCuts>();
     const double mx = result_.max_filtered_m;
     compact->max = mx;
     result_.found.max_filtered_distance_m = mx;
-    for (size_t k = 0; k < blocks_.size(); ++k) {
-      std::deque<Lone>& v = lone_[k];
+    std::vector<std::pair<size_t, int64_t>> bands;  // (block, band)
+    for (size_t k = 0; k < blocks_.size(); ++k)
+      for (int64_t b = 0; b < lone_[k].bands(); ++b)
+        if (lone_[k].Has(b)) bands.push_back({k, b});
+    const bool across = static_cast<int64_t>(bands.size()) >= 4 * static_cast<int64_t>(threads_);
+    auto resolve = [&](int64_t n) {
+      const auto [k, b] = bands[static_cast<size_t>(n)];
+      std::deque<Lone>& v = lone_[k].Band(b);
       size_t kept = 0;
       for (const Lone& c : v) {
         const double cost = mx > 0 ? c.v / mx : 0.0;
@@ -632,10 +676,16 @@ class Streamer {
           v[kept++] = c;
       }
       v.resize(kept);
-      if (!gate_reads_score_) KeepPassingGate(blocks_[k], v);
-      std::sort(v.begin(), v.end(), [](const Lone& a, const Lone& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
-      result_.cut_count += static_cast<int64_t>(v.size());
-      compact->blocks.push_back({blocks_[k].p, blocks_[k].q, std::move(v)});
+      if (!gate_reads_score_) KeepPassingGate(blocks_[k], v, across ? 1 : threads_);
+      std::sort(v.begin(), v.end(), [](const Lone& x, const Lone& y) { return x.i != y.i ? x.i < y.i : x.j < y.j; });
+    };
+    if (across) ParallelFor(0, static_cast<int64_t>(bands.size()), resolve, 1, threads_);
+    else
+      for (int64_t n = 0; n < static_cast<int64_t>(bands.size()); ++n) resolve(n);
+    for (size_t k = 0; k < blocks_.size(); ++k) {
+      CompactCuts::BlockCuts cuts{blocks_[k].p, blocks_[k].q, lone_[k].Take()};
+      for (const std::deque<Lone>& band : cuts.bands) result_.cut_count += static_cast<int64_t>(band.size());
+      compact->blocks.push_back(std::move(cuts));
     }
     lone_.clear();
     result_.compact = std::move(compact);
@@ -648,7 +698,7 @@ class Streamer {
 
   // The cuts of block `blk` that pass the cut gate computed at each (core/matching/cut_gate.h), in
   // parallel; the order is kept.
-  void KeepPassingGate(const Block& blk, std::deque<Lone>& v) {
+  void KeepPassingGate(const Block& blk, std::deque<Lone>& v, int threads) {
     std::vector<uint8_t> pass(v.size(), 0);
     ParallelFor(0, static_cast<int64_t>(v.size()), [&](int64_t n) {
       const Lone& l = v[static_cast<size_t>(n)];
@@ -659,7 +709,7 @@ class Streamer {
       c.to_frame = l.j;
       c.distance_m = l.v;
       pass[static_cast<size_t>(n)] = gate_->Passes(c) ? 1 : 0;
-    }, 256, threads_);
+    }, 256, threads);
     size_t kept = 0;
     for (size_t n = 0; n < v.size(); ++n)
       if (pass[n]) v[kept++] = v[n];
@@ -667,10 +717,10 @@ class Streamer {
   }
 
   // LocalMinima's flat-basin search (match_points.cc) for the seeds of one block, on regions of
-  // S' computed around them: the seed's tile with a margin (shared by the seeds of that tile),
-  // grown around the seed (x2) until the basin lies inside.
+  // S' computed around them: the seed +- pad (reused by the next seeds that lie inside it), grown
+  // around the seed (x2) until the basin lies inside.
   void ResolvePlateaus(int block, std::vector<std::pair<int32_t, int32_t>>& seeds) {
-    std::deque<Lone>& raw = lone_[static_cast<size_t>(block)];
+    BandedCuts& raw = lone_[static_cast<size_t>(block)];
     const Block& blk = blocks_[static_cast<size_t>(block)];
     const double tol = kPlateauRelative * block_max_[static_cast<size_t>(block)];
     const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
@@ -714,13 +764,11 @@ class Streamer {
     for (const auto& [si, sj] : seeds) {
       const int64_t seed = si * cols + sj;
       if (visited.count(seed)) continue;
-      for (int64_t radius = 0;; radius = radius ? 2 * radius : 2 * (tile_ + pad)) {
-        if (radius > 0) {
-          compute(si - radius, si + radius + 1, sj - radius, sj + radius + 1);
-        } else if (!inside(si, sj)) {
-          const int64_t ti = si / tile_ * tile_, tj = sj / tile_ * tile_;
-          compute(ti - pad, ti + tile_ + pad, tj - pad, tj + tile_ + pad);
-        }
+      // The region: the one held when the seed's neighbourhood lies in it, else the seed +- pad
+      // (a chance near-tie of two cells fits; a held pose's large basin grows it x2 until inside).
+      for (int64_t radius = 0;; radius = radius ? 2 * radius : 2 * pad) {
+        if (radius > 0) compute(si - radius, si + radius + 1, sj - radius, sj + radius + 1);
+        else if (!inside(si, sj)) compute(si - pad, si + pad + 1, sj - pad, sj + pad + 1);
         if (!window_min(si, sj)) break;  // not a minimum at the block's tolerance: no cut from it
         basin.clear();
         queue.assign(1, seed);
@@ -749,14 +797,15 @@ class Streamer {
         if (escaped) continue;  // grow the region
         for (int64_t c : basin) visited.insert(c);
         if (basin.size() == 1) {
-          raw.push_back({si, sj, S(si, sj)});
+          raw.ForRow(si).push_back({si, sj, S(si, sj)});
           break;
         }
         bool all_min = true;
         for (int64_t c : basin) all_min = all_min && window_min(c / cols, c % cols);
         if (!all_min) break;
         const int64_t best = BasinCentre(basin, cols);
-        raw.push_back({static_cast<int32_t>(best / cols), static_cast<int32_t>(best % cols), S(best / cols, best % cols)});
+        raw.ForRow(best / cols).push_back(
+            {static_cast<int32_t>(best / cols), static_cast<int32_t>(best % cols), S(best / cols, best % cols)});
         break;
       }
     }
@@ -784,7 +833,7 @@ class Streamer {
   std::vector<double> block_max_;
   double running_max_ = 0;
   std::mutex max_mutex_, pool_mutex_, lone_mutex_;
-  std::vector<std::deque<Lone>> lone_;  // per block: the lone cuts (candidates, then the cuts)
+  std::vector<BandedCuts> lone_;  // per block: the lone cuts (candidates, then the cuts)
   std::atomic<int64_t> undefined_{0}, kept_total_{0};
   int64_t pool_ = 0;
   std::vector<double> pooled_;
@@ -801,26 +850,35 @@ void StreamingResult::ForEachCut(const std::function<void(const ClipCut&)>& f) c
   // Blocks are in (p, q) order: for each row clip p, merge its blocks by (from_frame, to_clip, to_frame).
   const auto& blocks = compact->blocks;
   const double mx = compact->max;
+  // A block's cuts in order, across its bands.
+  struct Cursor {
+    const std::vector<std::deque<Lone>>* bands;
+    size_t band = 0, k = 0;
+    const Lone* Get() {
+      while (band < bands->size() && k >= (*bands)[band].size()) ++band, k = 0;
+      return band < bands->size() ? &(*bands)[band][k] : nullptr;
+    }
+  };
   for (size_t first = 0; first < blocks.size();) {
     size_t last = first;
     while (last < blocks.size() && blocks[last].p == blocks[first].p) ++last;
-    std::vector<size_t> at(last - first, 0);
+    std::vector<Cursor> at;
+    for (size_t b = first; b < last; ++b) at.push_back({&blocks[b].bands});
     for (;;) {
       int32_t row = std::numeric_limits<int32_t>::max();
-      for (size_t b = first; b < last; ++b)
-        if (at[b - first] < blocks[b].cuts.size()) row = std::min(row, blocks[b].cuts[at[b - first]].i);
+      for (Cursor& c : at)
+        if (const Lone* l = c.Get()) row = std::min(row, l->i);
       if (row == std::numeric_limits<int32_t>::max()) break;
       for (size_t b = first; b < last; ++b) {
-        size_t& k = at[b - first];
-        for (; k < blocks[b].cuts.size() && blocks[b].cuts[k].i == row; ++k) {
-          const Lone& l = blocks[b].cuts[k];
+        Cursor& cur = at[b - first];
+        for (const Lone* l = cur.Get(); l && l->i == row; ++cur.k, l = cur.Get()) {
           ClipCut c;
           c.from_clip = blocks[b].p;
-          c.from_frame = l.i;
+          c.from_frame = l->i;
           c.to_clip = blocks[b].q;
-          c.to_frame = l.j;
-          c.distance_m = l.v;
-          c.cost = mx > 0 ? l.v / mx : 0.0;
+          c.to_frame = l->j;
+          c.distance_m = l->v;
+          c.cost = mx > 0 ? l->v / mx : 0.0;
           f(c);
         }
       }
