@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from . import REPO, backend, skeleton_io
+from .provenance import git_revision  # noqa: F401 (report and shapes read it from here)
 from .rig import camera_subset
 
 NOISE_SCALES = [0.0, 0.5, 1.0, 2.0, 4.0]
@@ -87,17 +88,6 @@ def run_all(jobs, cmds, capture=False, names=None, outputs=None, label=None):
         raise  # the driver ends with 128 + signal (benchmark.main)
     except backend.BackendError as e:
         raise StageError(str(e)) from None
-
-
-def git_revision():
-    """HEAD's hash, with '-dirty' when tracked files changed; None without git."""
-    try:
-        rev = subprocess.run(["git", "-C", REPO, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", REPO, "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True).stdout.strip()
-        return rev + ("-dirty" if dirty else "")
-    except OSError:
-        return None
 
 
 # ---------------------------------------------------------------- 1. export

@@ -6,3 +6,7 @@ if(TARGET sbmpd_python)
   set_tests_properties(streaming_cli PROPERTIES TIMEOUT 300
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${SBMPD_SOURCE_DIR}/harness")
 endif()
+# harness/bench_scaling on two small lengths: table, plot, provenance, --publish's rule.
+add_test(NAME bench_scaling
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_scaling.py ${SBMPD_EXE} ${CMAKE_CURRENT_BINARY_DIR}/bench_scaling)
+set_tests_properties(bench_scaling PROPERTIES TIMEOUT 300)
