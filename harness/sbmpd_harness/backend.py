@@ -689,9 +689,9 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
     def on_signal(signum, _frame):
         signals.append(signum)
 
-    old = {}
-    if backend.name != "local":  # Ctrl-C must scancel the jobs (local children die with the group)
-        old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    # Ctrl-C or SIGTERM must stop the jobs: scancel them, or kill the local tasks, which run in
+    # sessions of their own (so a terminal's Ctrl-C does not reach them by itself).
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         backend.run(todo, finished, tick=progress, signals=signals, label=label)
     except Interrupted as e:

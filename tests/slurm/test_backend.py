@@ -13,6 +13,7 @@ import signal
 import shutil
 import subprocess
 import sys
+import time
 import unittest
 
 from sbmpd_harness import backend, testing
@@ -255,6 +256,37 @@ class Backend(unittest.TestCase):
                 stages.run_all(1, self.flaky_cmds(1))
         finally:
             stages.RUNNER = None
+
+    def test_a_signal_stops_the_local_tasks(self):
+        """Local tasks run in their own sessions, so SIGINT or SIGTERM to the driver alone (a
+        terminal's Ctrl-C reaches only its process group) must kill them: run_commands raises
+        InterruptedRun with the signal and no task is left running."""
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            pid_file = os.path.join(self.dir, "child-%d.pid" % signum)
+            cmd = [PY, "-c", "import os, time; open(%r, 'w').write(str(os.getpid())); time.sleep(60)" % pid_file]
+            killer = subprocess.Popen([PY, "-c", "import os, sys, time\n"
+                                       "while not os.path.exists(sys.argv[1]): time.sleep(0.05)\n"
+                                       "time.sleep(0.3); os.kill(int(sys.argv[2]), int(sys.argv[3]))",
+                                       pid_file, str(os.getpid()), str(int(signum))])
+            try:
+                with self.assertRaises(backend.InterruptedRun) as e:
+                    backend.run_commands(backend.LocalBackend(1), [cmd], os.path.join(self.dir, "sig%d" % signum),
+                                         "sleep", cache=False)
+            finally:
+                killer.wait()
+            self.assertEqual(e.exception.signum, signum)
+            child = int(open(pid_file).read())
+            gone = False
+            for _ in range(100):
+                try:
+                    os.kill(child, 0)
+                except ProcessLookupError:
+                    gone = True
+                    break
+                time.sleep(0.05)
+            self.assertTrue(gone, "the local task outlived the interrupted run")
+            self.assertEqual(signal.getsignal(signum), signal.default_int_handler if signum == signal.SIGINT
+                             else signal.SIG_DFL)
 
 
 if __name__ == "__main__":
