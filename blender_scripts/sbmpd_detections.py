@@ -60,7 +60,72 @@ def make_rng(seed, camera_index):
     return np.random.default_rng([int(seed), int(camera_index)])
 
 
-def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0):
+def make_frame_rng(seed):
+    """The one generator per clip for draws shared by all its cameras (the swap model's frame
+    term): a stream no camera's generator uses (camera indices are small)."""
+    return np.random.default_rng([int(seed), FRAME_STREAM])
+
+
+FRAME_STREAM = 1 << 30
+
+
+def frame_swap_normals(rng, frames, time_correlation):
+    """The swap model's frame term: F standard normals, AR(1) over frames with lag-1 correlation
+    `time_correlation` (0: independent frames). Draws exactly F normals."""
+    e = rng.standard_normal(frames)
+    a = float(time_correlation)
+    z = np.empty(frames)
+    for f in range(frames):
+        z[f] = e[f] if f == 0 else a * z[f - 1] + np.sqrt(max(0.0, 1.0 - a * a)) * e[f]
+    return z
+
+
+_NORMAL = None
+
+
+def _normal():
+    global _NORMAL
+    if _NORMAL is None:
+        from statistics import NormalDist
+        _NORMAL = NormalDist()
+    return _NORMAL
+
+
+def swap_probability(model, angle, elevation):
+    """The swap model's probability per view (see rigs/noise_profiles.json "swap_by_view"):
+    by the bin of |angle| (degrees, facing_to_camera) for cameras under the overhead elevation,
+    the overhead probability above it."""
+    edges = np.asarray(model["angle_bins"], float)
+    prob = np.asarray(model["probability"], float)
+    if len(prob) != len(edges) - 1:
+        raise ValueError("swap_by_view: %d probabilities for %d angle bins" % (len(prob), len(edges) - 1))
+    a = np.abs(np.asarray(angle, float))
+    i = np.clip(np.searchsorted(edges, a, side="right") - 1, 0, len(prob) - 1)
+    p = prob[i]
+    return np.where(np.asarray(elevation, float) >= model["overhead_elevation"], model["overhead_probability"], p)
+
+
+def swap_views(model, swap_u, angle, elevation, frame_normal):
+    """Which of one camera's F views swap left and right under the swap model: a Gaussian copula,
+    swap when Phi(sqrt(rho) z_frame + sqrt(1 - rho) z_view) < p(angle, elevation) with z_view =
+    the camera's own term, AR(1) over its frames with lag-1 correlation camera_time_correlation
+    from the innovations Phi^-1(swap_u), and z_frame the frame's draw shared by every camera
+    (frame_swap_normals, AR(1) with time_correlation), rho the model's frame_correlation. The
+    marginal rate of each view is p."""
+    nd = _normal()
+    rho = float(model.get("frame_correlation", 0.0))
+    b = float(model.get("camera_time_correlation", 0.0))
+    u = np.clip(np.asarray(swap_u, float), 1e-12, 1 - 1e-12)
+    e = np.array([nd.inv_cdf(x) for x in u])
+    z_view = np.empty(len(e))
+    for f in range(len(e)):  # AR(1) over the camera's frames (0: independent frames)
+        z_view[f] = e[f] if f == 0 else b * z_view[f - 1] + np.sqrt(max(0.0, 1.0 - b * b)) * e[f]
+    z = np.sqrt(rho) * np.asarray(frame_normal, float) + np.sqrt(1.0 - rho) * z_view
+    joint_u = np.array([nd.cdf(x) for x in z])
+    return joint_u < swap_probability(model, angle, elevation)
+
+
+def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0, view=None):
     """Applies a noise profile to one camera's true projections of F frames.
 
     pixels (F,25,2) true pixel positions (NaN behind the camera); in_front, inside, occluded
@@ -68,7 +133,10 @@ def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0
     landmarks that are in front of the camera (per frame). Draws, per frame, in this fixed order
     regardless of visibility (so a frame's draws never depend on another frame's visibility):
     1 uniform (left/right swap), 25x2 normals (pixel noise), 25 uniforms (confidence),
-    25 uniforms (miss). Returns (F, 25, 3) [x, y, confidence]; 0,0,0 = not detected."""
+    25 uniforms (miss). Returns (F, 25, 3) [x, y, confidence]; 0,0,0 = not detected.
+    A profile with "swap_by_view" needs `view`: {"angle", "elevation", "frame_normal"}, (F,) each
+    (facing_to_camera, frame_swap_normals); it then decides the swaps (swap_views) instead of
+    swap_left_right_frame_fraction, from the same uniform."""
     F, J = pixels.shape[:2]
     swap_u = rng.random(F)
     normals = rng.standard_normal((F, J, 2))
@@ -121,7 +189,13 @@ def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0
     out[keep_v, 2] = conf_v[keep_v]
     out[keep_o, :2] = xy_o[keep_o]
     out[keep_o, 2] = conf_o[keep_o]
-    swap = swap_u < profile["swap_left_right_frame_fraction"]
+    model = profile.get("swap_by_view")
+    if model is None:
+        swap = swap_u < profile["swap_left_right_frame_fraction"]
+    else:
+        if view is None:
+            raise ValueError("the profile's swap_by_view needs the viewing directions (view=)")
+        swap = swap_views(model, swap_u, view["angle"], view["elevation"], view["frame_normal"])
     out[swap] = out[swap][:, LR_SWAP]
     return out
 
@@ -168,3 +242,26 @@ def openpose_json_frames(keypoints):
     kp = np.asarray(keypoints, float).reshape(len(keypoints), 75)
     anyone = (kp != 0).any(axis=1).tolist()
     return [_JSON_TEMPLATE % tuple(r) if a else _JSON_NOBODY for r, a in zip(kp.tolist(), anyone)]
+
+
+def facing_to_camera(landmarks, centre):
+    """The viewing direction of one camera relative to the body, per frame (docs/detector.md
+    "Left/right swaps by viewing direction"). landmarks (F,25,3) in the world (z up), centre (3,)
+    the camera centre. The body faces forward = (L - R) x up, with L - R the mean of the hip and
+    shoulder lines (left minus right), horizontal. Returns (angle (F,), elevation (F,)) in
+    degrees: angle the signed horizontal angle from that forward direction to the direction from
+    the mid-hip to the camera (0 = the camera sees the person from the front, +/-180 = from behind,
+    + = the camera on the person's left), elevation the camera's height angle above the mid-hip.
+    A frame without a horizontal forward or a camera straight above gives angle 0."""
+    lm = np.asarray(landmarks, float)
+    n = BODY25_NAMES.index
+    side = (lm[:, n("LHip")] - lm[:, n("RHip")]) + (lm[:, n("LShoulder")] - lm[:, n("RShoulder")])
+    fwd = np.stack([side[:, 1], -side[:, 0]], axis=1)          # (L - R) x (0, 0, 1), horizontal
+    hip = lm[:, n("MidHip")]
+    to_cam = np.asarray(centre, float)[None, :] - hip
+    cross = fwd[:, 0] * to_cam[:, 1] - fwd[:, 1] * to_cam[:, 0]
+    dot = fwd[:, 0] * to_cam[:, 0] + fwd[:, 1] * to_cam[:, 1]
+    angle = np.degrees(np.arctan2(cross, dot))
+    horiz = np.hypot(to_cam[:, 0], to_cam[:, 1])
+    elevation = np.degrees(np.arctan2(to_cam[:, 2], horiz))
+    return angle, elevation

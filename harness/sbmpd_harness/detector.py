@@ -36,6 +36,10 @@ SIDE_JOINTS = ["RShoulder", "RElbow", "RWrist", "RHip", "RKnee", "RAnkle",
 CONF_BINS = np.linspace(0.0, 1.0, 21)
 QUANTILES = np.linspace(0.0, 1.0, 11)
 OUTLIER_SIGMAS = 3.0
+# The swap model's bins (docs/detector.md "Left/right swaps by viewing direction"): |facing-to-
+# camera angle| edges in degrees, and the elevation from which a camera counts as overhead.
+SWAP_ANGLE_BINS = [0, 15, 30, 45, 60, 90, 135, 180]
+OVERHEAD_ELEVATION = 40.0
 
 
 class DetectorError(Exception):
@@ -125,7 +129,9 @@ def evaluate(clip_dir, detected_dir):
             occluded = inside & ~visible
             ys = px[in_front, 1]
             height = float(ys.max() - ys.min()) if ys.size else 0.0
+            angle, elevation = det.facing_to_camera(lms[row[f]][None], c.centre)
             views.append(dict(cam=cam_name, frame=f, group=group_of.get(cam_name, "other"), px=px,
+                              angle=float(angle[0]), elevation=float(elevation[0]),
                               inside=inside, visible=visible, occluded=occluded, height=height, kp=kp))
     if not views:
         raise DetectorError("%s: no detections" % detected_dir)
@@ -135,6 +141,7 @@ def evaluate(clip_dir, detected_dir):
     vis = np.zeros((V, 25), bool)
     occ = np.zeros((V, 25), bool)
     swapped = np.zeros(V, bool)
+    side_ok = np.zeros(V, int)
     person = np.zeros(V, bool)
     for i, v in enumerate(views):
         kp, h = v["kp"], max(v["height"], 1e-9)
@@ -146,6 +153,7 @@ def evaluate(clip_dir, detected_dir):
         err[i][det_ok & v["inside"]] = d[det_ok & v["inside"]]
         # A swapped view: the side joints fit the mirrored labelling better than the true one.
         ok = det_ok[side] & v["inside"][side]
+        side_ok[i] = int(ok.sum())
         if ok.sum() >= 4:
             straight = np.linalg.norm(kp[side, :2] - v["px"][side], axis=1)[ok].sum()
             mirrored = np.linalg.norm(kp[side, :2] - v["px"][np.array(det.LR_SWAP)[side]], axis=1)[ok].sum()
@@ -192,6 +200,10 @@ def evaluate(clip_dir, detected_dir):
         "person_found_rate": float(person.mean()),
         "swap_rate_per_view": float(swapped.mean()),
         "swapped_views": ["%s:%d" % (v["cam"], v["frame"]) for v, s in zip(views, swapped) if s],
+        # Per view: camera, frame, swapped (1/0, None when under 4 side joints were comparable),
+        # the facing-to-camera angle and the camera's elevation (degrees; det.facing_to_camera).
+        "view_swaps": [[v["cam"], v["frame"], int(s) if n_ok >= 4 else None, round(v["angle"], 2), round(v["elevation"], 2)]
+                       for v, s, n_ok in zip(views, swapped, side_ok)],
         "joints_never_detected": [n for n, h in zip(det.BODY25_NAMES, has) if not h],
         "visible": {"joints": int(vis_has.sum()),
                     "detected_rate": float((vis_has & (conf >= MIN_CONFIDENCE)).sum() / max(1, vis_has.sum())),
@@ -222,6 +234,7 @@ def evaluate(clip_dir, detected_dir):
                      "p90": float(np.percentile(e, 90)) if e.size else None,
                      "swap_rate_per_view": float(swapped[sel].mean())}
     res["by_camera_group"] = groups
+    res["swap_by_angle"] = swap_table(res["view_swaps"])
     return res
 
 
@@ -255,11 +268,12 @@ def compare_3d(clip_dir, skeleton_csv):
             "max_m": float(d[ok].max()) if ok.any() else None, "per_joint_median_m": per}
 
 
-def fit_profile(ev, source):
+def fit_profile(ev, source, swap_evals=None):
     """The `detector-fit` noise profile from an evaluation (see rigs/noise_profiles.json's
     description for the fields). Per joint: bias and sigma in x/y (fractions of height), miss
     rate of visible joints, outlier share and sigma; swap rate per view; confidence quantiles of
-    visible and occluded joints."""
+    visible and occluded joints; the swap model by viewing direction (fit_swap_model) from the
+    view_swaps of `swap_evals` (default: this evaluation), when they have them."""
     pj = ev["per_joint"]
     joints = {}
     for n in det.BODY25_NAMES:
@@ -273,7 +287,7 @@ def fit_profile(ev, source):
                      "miss": round(miss, 4),
                      "outlier": [round(r.get("outlier_share", 0.0), 4), round(r.get("outlier_sigma", 0.0), 5)]}
     occ_sigma = ev["occluded"]["median"] / 1.1774 if ev["occluded"].get("median") else 0.03  # median of a 2D Rayleigh = 1.1774 sigma
-    return {
+    prof = {
         "fitted_from": source,
         "visible": {"sigma_frac_of_height": 0.0, "confidence": [0.0, 1.0],
                     "confidence_quantiles": [round(q, 4) for q in ev["confidence"]["visible_quantiles"]]},
@@ -283,6 +297,124 @@ def fit_profile(ev, source):
         "swap_left_right_frame_fraction": round(ev["swap_rate_per_view"], 4),
         "per_joint": joints,
     }
+    sets = [e["view_swaps"] for e in (swap_evals or [ev]) if e.get("view_swaps")]
+    if sets:
+        prof["swap_by_view"] = fit_swap_model(sets)
+    return prof
+
+
+def swap_table(view_swaps):
+    """Swapped / judged views per |angle| bin (tower cameras) and overhead, from view_swaps rows
+    [cam, frame, swapped, angle, elevation] (rows with swapped None are left out)."""
+    rows = [r for r in view_swaps if r[2] is not None]
+    a = np.array([abs(r[3]) for r in rows], float)
+    s = np.array([r[2] for r in rows], int)
+    over = np.array([r[4] >= OVERHEAD_ELEVATION for r in rows], bool)
+    bins = []
+    for lo, hi in zip(SWAP_ANGLE_BINS[:-1], SWAP_ANGLE_BINS[1:]):
+        m = ~over & (a >= lo) & ((a < hi) if hi < SWAP_ANGLE_BINS[-1] else (a <= hi))
+        bins.append({"from": lo, "to": hi, "views": int(m.sum()), "swapped": int(s[m].sum())})
+    return {"angle_bins": bins, "overhead": {"views": int(over.sum()), "swapped": int(s[over].sum())},
+            "overhead_elevation": OVERHEAD_ELEVATION}
+
+
+def _phi(x):
+    from math import erf, sqrt
+    return 0.5 * (1.0 + np.vectorize(erf)(np.asarray(x, float) / sqrt(2.0)))
+
+
+_GH = np.polynomial.hermite_e.hermegauss(80)  # nodes and weights for a standard normal integral
+
+
+def both_swap(p1, p2, rho):
+    """P(two views swap) under the copula of sbmpd_detections.swap_views: marginals p1, p2 (arrays),
+    their latent normals correlated by rho in [0, 1)."""
+    from statistics import NormalDist
+
+    nd = NormalDist()
+    t1 = np.array([nd.inv_cdf(min(max(p, 1e-12), 1 - 1e-12)) for p in np.atleast_1d(p1)])
+    t2 = np.array([nd.inv_cdf(min(max(p, 1e-12), 1 - 1e-12)) for p in np.atleast_1d(p2)])
+    z, w = _GH
+    w = w / w.sum()
+    r = np.sqrt(rho)
+    q = np.sqrt(1.0 - rho)
+    a = _phi((t1[:, None] - r * z[None]) / q)
+    b = _phi((t2[:, None] - r * z[None]) / q)
+    return (a * b * w[None]).sum(axis=1)
+
+
+def _match_correlation(pairs, offset=0.0, scale=1.0):
+    """The rho in [0, 0.99] for which the pairs' expected number that both swap, with their
+    latents correlated by offset + scale * rho, equals the observed number (bisection; 0 when even
+    that at rho = 0 expects more). pairs: {(p1, p2): [pairs, both swapped]}."""
+    if not pairs:
+        return 0.0
+    keys = list(pairs)
+    p1 = np.array([k[0] for k in keys])
+    p2 = np.array([k[1] for k in keys])
+    n = np.array([pairs[k][0] for k in keys], float)
+    observed = sum(v[1] for v in pairs.values())
+    expect = lambda rho: float((n * both_swap(p1, p2, min(0.99, offset + scale * rho))).sum())  # noqa: E731
+    lo, hi = 0.0, 0.99
+    if expect(lo) >= observed:
+        return 0.0
+    if expect(hi) <= observed:
+        return hi
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if expect(mid) < observed else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def fit_swap_model(view_swap_sets):
+    """The profile's "swap_by_view" from view_swaps lists (one per evaluation, so frames of
+    different clips never pair): the swap rate per |angle| bin of the tower cameras and of the
+    overhead ones, then three correlations of the latents of sbmpd_detections.swap_views, each
+    matched to an observed number of view pairs that both swap: frame_correlation (rho) to pairs
+    of cameras in one frame, time_correlation (a, the frame term's lag-1 correlation) to pairs of
+    different cameras in consecutive frames (latent correlation rho * a), camera_time_correlation
+    (b) to one camera's consecutive frames (rho * a + (1 - rho) * b). Without consecutive frames
+    a and b are 0."""
+    table = swap_table([r for vs in view_swap_sets for r in vs])
+    tower_views = sum(b["views"] for b in table["angle_bins"])
+    tower_rate = sum(b["swapped"] for b in table["angle_bins"]) / tower_views if tower_views else 0.0
+    prob = [b["swapped"] / b["views"] if b["views"] else tower_rate for b in table["angle_bins"]]
+    ov = table["overhead"]
+    model = {"angle_bins": SWAP_ANGLE_BINS, "probability": [round(p, 4) for p in prob],
+             "overhead_elevation": OVERHEAD_ELEVATION,
+             "overhead_probability": round(ov["swapped"] / ov["views"], 4) if ov["views"] else round(tower_rate, 4)}
+    same, near, cam = {}, {}, {}
+
+    def add(group, pa, pb, both):
+        k = (pa, pb) if pa <= pb else (pb, pa)
+        e = group.setdefault(k, [0, 0])
+        e[0] += 1
+        e[1] += both
+
+    for vs in view_swap_sets:
+        rows = [r for r in vs if r[2] is not None]
+        if not rows:
+            continue
+        p = det.swap_probability(model, [r[3] for r in rows], [r[4] for r in rows])
+        by_frame = {}
+        for r, pr in zip(rows, p):
+            by_frame.setdefault(r[1], []).append((r[0], r[2], float(pr)))
+        for f, vf in by_frame.items():
+            for i in range(len(vf)):
+                for j in range(i + 1, len(vf)):
+                    add(same, vf[i][2], vf[j][2], vf[i][1] * vf[j][1])
+            for v in vf:
+                for w in by_frame.get(f + 1, []):
+                    add(cam if w[0] == v[0] else near, v[2], w[2], v[1] * w[1])
+    rho = _match_correlation(same)
+    a = min(1.0, _match_correlation(near) / rho) if rho > 0 and near else 0.0
+    bb = _match_correlation(cam, rho * a, 1.0 - rho) if cam else 0.0
+    model.update(frame_correlation=round(rho, 4), time_correlation=round(a, 4), camera_time_correlation=round(bb, 4))
+    count = lambda g: [sum(v[0] for v in g.values()), sum(v[1] for v in g.values())]  # noqa: E731
+    model["fitted_from"] = {"views": sum(b["views"] for b in table["angle_bins"]) + ov["views"],
+                            "pairs_one_frame": count(same), "pairs_consecutive_frames": count(near),
+                            "pairs_one_camera_consecutive_frames": count(cam)}
+    return model
 
 
 def plot(ev, out_dir):
@@ -323,6 +455,37 @@ def plot(ev, out_dir):
     ax.legend()
     fig.tight_layout()
     save(fig, os.path.join(out_dir, "detector_confidence.png"))
+    plot_swaps(ev["swap_by_angle"], os.path.join(out_dir, "detector_swaps.png"),
+               "left/right swaps by viewing direction: %s, %d views" % (ev.get("clip_source") or ev["clip"], ev["views"]))
+
+
+def plot_swaps(table, path, title):
+    """Swap rate per |facing-to-camera angle| bin (tower cameras) and overhead, views per bar."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import save
+
+    bins = table["angle_bins"]
+    labels = ["%d-%d" % (b["from"], b["to"]) for b in bins] + ["overhead"]
+    n = [b["views"] for b in bins] + [table["overhead"]["views"]]
+    k = [b["swapped"] for b in bins] + [table["overhead"]["swapped"]]
+    rate = [kk / nn if nn else 0.0 for kk, nn in zip(k, n)]
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
+    x = np.arange(len(labels))
+    ax.bar(x, rate, 0.7, color=["C0"] * len(bins) + ["C1"])
+    for xi, r, kk, nn in zip(x, rate, k, n):
+        ax.text(xi, r + 0.01, "%d/%d" % (kk, nn), ha="center", fontsize=8)
+    ax.set_xticks(x)
+    ax.set_xticklabels(labels)
+    ax.set_xlabel("|angle| between the body's facing and the camera (degrees; 0 = seen from the front)")
+    ax.set_ylabel("share of views with left/right swapped")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(title)
+    fig.tight_layout()
+    save(fig, path)
 
 
 def _run(cmd, what):
@@ -362,13 +525,18 @@ def main(argv=None):
                     help="CAMS:FRAMES rendered (export_clip.py --render)")
     ap.add_argument("--workers", type=int, default=None, help="detector worker processes (default: cores)")
     ap.add_argument("--sbmpd", default=os.path.join(REPO, "build", "sbmpd"), help="the sbmpd binary (triangulation)")
+    ap.add_argument("--detected", help="with --clip: evaluate these existing detections (a keypoints folder) "
+                    "instead of running the detector")
     ap.add_argument("--write-profile", metavar="EVAL_JSON",
                     help="write rigs/noise_profiles.json's detector-fit profile from this detector_eval.json")
+    ap.add_argument("--swap-from", metavar="EVAL_JSON", nargs="+",
+                    help="with --write-profile: fit the swap model from the views of these evaluations "
+                    "(default: the --write-profile one)")
     ap.add_argument("--profiles", default=PROFILES_FILE, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     try:
         if args.write_profile:
-            return write_profile(args.write_profile, args.profiles)
+            return write_profile(args.write_profile, args.profiles, args.swap_from)
         if not args.out or not (args.bvh or args.clip):
             ap.error("--out and one of --bvh / --clip are required")
         out = os.path.abspath(args.out)
@@ -381,15 +549,22 @@ def main(argv=None):
             print("detector_eval: exporting %s with renders %s" % (args.bvh, args.render), file=sys.stderr)
             timing["render"] = export_with_renders(args.bvh, clip, args.frames, args.render)
             print("detector_eval: export %.1f s" % (time.time() - t), file=sys.stderr)
-        if not os.path.isdir(os.path.join(clip, "renders")):
+        if not args.detected and not os.path.isdir(os.path.join(clip, "renders")):
             raise DetectorError("%s: no renders/ folder (export with --render)" % clip)
-        detected = os.path.join(out, "detected")
-        stats = os.path.join(out, "detect_stats.json")
-        detect(os.path.join(clip, "renders"), detected, os.path.join(clip, "calibration.toml"), args.workers, stats)
-        with open(stats) as f:
-            st = json.load(f)
-        if st["images"]:
-            timing["detect"] = st
+        if args.detected:
+            if not args.clip:
+                ap.error("--detected needs --clip")
+            detected = args.detected
+            if not os.path.isdir(detected):
+                raise DetectorError("%s: no such keypoints folder" % detected)
+        else:
+            detected = os.path.join(out, "detected")
+            stats = os.path.join(out, "detect_stats.json")
+            detect(os.path.join(clip, "renders"), detected, os.path.join(clip, "calibration.toml"), args.workers, stats)
+            with open(stats) as f:
+                st = json.load(f)
+            if st["images"]:
+                timing["detect"] = st
         ev = evaluate(clip, detected)
         skel = os.path.join(out, "detected.csv")
         _run([args.sbmpd, "triangulate", "--calib", os.path.join(clip, "calibration.toml"), "--keypoints", detected,
@@ -418,17 +593,30 @@ def main(argv=None):
     return 0
 
 
-def write_profile(eval_json, profiles_file):
-    """Replaces (or adds) the `detector-fit` profile of `profiles_file`, other profiles untouched."""
-    with open(eval_json) as f:
+def read_eval(path):
+    with open(path) as f:
         ev = json.load(f)
     if ev.get("format") != "sbmpd-detector-eval/1":
-        raise DetectorError("%s: not a detector_eval.json" % eval_json)
+        raise DetectorError("%s: not a detector_eval.json" % path)
+    return ev
+
+
+def write_profile(eval_json, profiles_file, swap_from=None):
+    """Replaces (or adds) the `detector-fit` profile of `profiles_file`, other profiles untouched;
+    the swap model from the evaluations `swap_from` (default: eval_json)."""
+    ev = read_eval(eval_json)
+    swap_evals = [read_eval(p) for p in swap_from] if swap_from else None
+    for p, e in zip(swap_from or [], swap_evals or []):
+        if not e.get("view_swaps"):
+            raise DetectorError("%s: no view_swaps (evaluated before the swap model; run detector_eval again)" % p)
     with open(profiles_file) as f:
         data = json.load(f)
     source = "harness/detector_eval --write-profile: %d views (%d cameras x %d frames) of %s" % (
         ev["views"], len(ev["cameras"]), len(ev["frames"]), ev.get("clip_source") or ev["clip"])
-    data["profiles"]["detector-fit"] = fit_profile(ev, source)
+    if swap_evals:
+        source += "; swap model from %d views of %s" % (
+            sum(e["views"] for e in swap_evals), ", ".join(sorted({e.get("clip_source") or e["clip"] for e in swap_evals})))
+    data["profiles"]["detector-fit"] = fit_profile(ev, source, swap_evals)
     write_text_atomic(profiles_file, format_profiles(data))
     print("detector_eval: wrote profile detector-fit into %s" % profiles_file)
     return 0
