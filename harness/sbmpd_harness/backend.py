@@ -67,11 +67,14 @@ class Task:
 
     stdout: a file for the command's stdout (else it goes to the log with stderr); mkdirs: folders
     made before it starts; env: variables to set (str) or unset (None) over the driver's
-    environment; outputs: files it writes (the command cache checks them); data: the caller's."""
+    environment; outputs: files it writes (the command cache checks them); key_files: more files
+    the command reads without naming them (its code), part of the cache key; data: the caller's."""
 
-    def __init__(self, name, cmd, log, stdout=None, mkdirs=(), env=None, cwd=None, outputs=(), data=None):
+    def __init__(self, name, cmd, log, stdout=None, mkdirs=(), env=None, cwd=None, outputs=(), data=None,
+                 key_files=()):
         self.name, self.cmd, self.log, self.stdout = name, [str(c) for c in cmd], log, stdout
         self.mkdirs, self.env, self.cwd, self.outputs, self.data = list(mkdirs), env or {}, cwd, list(outputs), data
+        self.key_files = list(key_files)
         self.state = "pending"   # pending, running, done, failed, cancelled, cached
         self.rc = None
         self.message = ""
@@ -594,7 +597,10 @@ class CommandCache:
     def key(self, task):
         """The task's record path (named by the sha256 of its arguments and input files)."""
         inputs = input_fingerprint(task.cmd, task.outputs + ([task.stdout] if task.stdout else []))
-        blob = json.dumps({"cmd": task.cmd, "inputs": inputs}, sort_keys=True)
+        key = {"cmd": task.cmd, "inputs": inputs}
+        if task.key_files:  # only then: the keys of every other task stay what they were
+            key["key_files"] = {os.path.abspath(p): (file_hash(p) if os.path.isfile(p) else None) for p in task.key_files}
+        blob = json.dumps(key, sort_keys=True)
         return os.path.join(self.folder, hashlib.sha256(blob.encode()).hexdigest() + ".json")
 
     def outputs(self, task):
@@ -649,7 +655,8 @@ class Progress:
         self.stream.flush()
 
 
-def run_commands(backend, cmds, workdir, label, capture=False, names=None, outputs=None, cache=True, env=None):
+def run_commands(backend, cmds, workdir, label, capture=False, names=None, outputs=None, cache=True, env=None,
+                 key_files=None):
     """Runs argv lists on `backend` (stdout captured when `capture`; `env` set for each, as Task's),
     logs in WORKDIR/LABEL/; their
     stdouts in order (or Nones). A command whose record in WORKDIR/cache/ matches is skipped.
@@ -662,7 +669,7 @@ def run_commands(backend, cmds, workdir, label, capture=False, names=None, outpu
         tasks.append(Task(names[i], cmd, os.path.join(folder, "logs", "%d.log" % i),
                           stdout=os.path.join(folder, "stdout", "%d.txt" % i) if capture else None,
                           mkdirs=[os.path.join(folder, "stdout")] if capture else [],
-                          outputs=(outputs[i] if outputs else []), env=env))
+                          outputs=(outputs[i] if outputs else []), env=env, key_files=key_files or ()))
     store = CommandCache(os.path.join(workdir, "cache")) if cache else None
     todo = []
     for t in tasks:

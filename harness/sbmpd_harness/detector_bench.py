@@ -38,6 +38,15 @@ COLUMNS = (("openpose_like", "openpose", "projected + openpose-like"),
 FIT_PROFILE = "detector-fit"
 DETECT = os.path.join(REPO, "harness", "detect")
 MAP_FILE = os.path.join(REPO, "rigs", "detector_body25.json")
+DETECTOR_DIR = os.path.join(REPO, "harness", "detector")
+
+
+def detector_code_files():
+    """The files a detection depends on besides its arguments: the detector's scripts
+    (harness/detector/*.js), its package.json and package-lock.json (which pin the models), and the
+    BODY_25 map; part of the detection tasks' cache key."""
+    js = sorted(os.path.join(DETECTOR_DIR, f) for f in os.listdir(DETECTOR_DIR) if f.endswith(".js"))
+    return js + [os.path.join(DETECTOR_DIR, "package.json"), os.path.join(DETECTOR_DIR, "package-lock.json"), MAP_FILE]
 DEFAULT_CAMERAS = 12
 STATS = "detect_stats.json"  # the timing of the detect run that made a folder (not deterministic)
 
@@ -173,7 +182,7 @@ def detect_stage(args, exports, clips, run_dir):
         % (len(clips), len(PROTOCOLS), n, args.jobs))
     roots = [exports["%s_detector" % p]["dir"] for p in PROTOCOLS]
     with Progress("detect", n, lambda: sum(count_files(r, "_keypoints.json") for r in roots)):
-        run_all(args.jobs, cmds, names=names, outputs=outputs, label="detect")
+        run_all(args.jobs, cmds, names=names, outputs=outputs, label="detect", key_files=detector_code_files())
     return detect_rates(args, exports, clips, outputs)
 
 

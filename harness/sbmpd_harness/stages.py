@@ -68,11 +68,12 @@ def use_backend(args, run_dir):
         raise StageError(str(e)) from None
 
 
-def run_all(jobs, cmds, capture=False, names=None, outputs=None, label=None):
+def run_all(jobs, cmds, capture=False, names=None, outputs=None, label=None, key_files=None):
     """Runs the commands on the chosen backend (local: `jobs` at a time; use_backend()); their
     stdouts in order when `capture`. names: one per command for messages; outputs: the files each
     writes (checked, and the command cache's key); label: the batch's name in logs and progress
-    (default: the first command's subcommand). StageError naming the first failed command."""
+    (default: the first command's subcommand); key_files: files every command reads without naming
+    them (its code), part of the command cache's key. StageError naming the first failed command."""
     if not cmds:
         return []
     sub = label or (os.path.basename(cmds[0][1]) if len(cmds[0]) > 1 else "cmd")
@@ -82,7 +83,7 @@ def run_all(jobs, cmds, capture=False, names=None, outputs=None, label=None):
             with tempfile.TemporaryDirectory(prefix="sbmpd-bench-") as tmp:
                 return backend.run_commands(backend.LocalBackend(jobs), cmds, tmp, label, capture, names, outputs,
                                             cache=False)
-        return backend.run_commands(RUNNER[0], cmds, RUNNER[1], label, capture, names, outputs)
+        return backend.run_commands(RUNNER[0], cmds, RUNNER[1], label, capture, names, outputs, key_files=key_files)
     except backend.InterruptedRun:
         raise  # the driver ends with 128 + signal (benchmark.main)
     except backend.BackendError as e:

@@ -3,6 +3,8 @@
 #  detector_unit: the detector-fit noise model, the profile writer, the BODY_25 map (plain Python).
 #  detector_swaps: the left/right swap model by viewing direction: the facing angle, the noise
 #    path, its fit, --write-profile --swap-from, older profiles unchanged (plain Python, seconds).
+#  detector_cache_key: the detection tasks' cache key covers harness/detector/*.js, package.json,
+#    package-lock.json and the BODY_25 map; other tasks keep their keys (plain Python, < 1 s).
 #  detector_cli: harness/detect's errors (missing packages, bad arguments, a broken PNG), one line each.
 #  detector_smoke: Blender renders 4 cameras x 2 frames, harness/detect finds the person, sbmpd
 #    triangulate takes its JSON; 2D and 3D errors against the true landmarks under measured bounds,
@@ -14,7 +16,8 @@ set(_work ${CMAKE_CURRENT_BINARY_DIR}/work)
 add_test(NAME detector_unit COMMAND /usr/bin/python3 ${_here}/test_unit.py ${SBMPD_SOURCE_DIR} ${_work}/unit)
 add_test(NAME detector_cli COMMAND /usr/bin/python3 ${_here}/test_cli.py ${SBMPD_SOURCE_DIR} ${_work}/cli)
 add_test(NAME detector_swaps COMMAND /usr/bin/python3 ${_here}/test_swaps.py ${SBMPD_SOURCE_DIR} ${_work}/swaps)
-set_tests_properties(detector_unit detector_cli detector_swaps PROPERTIES TIMEOUT 120 ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
+add_test(NAME detector_cache_key COMMAND /usr/bin/python3 ${_here}/test_cache_key.py ${SBMPD_SOURCE_DIR} ${_work}/cache_key)
+set_tests_properties(detector_unit detector_cli detector_swaps detector_cache_key PROPERTIES TIMEOUT 120 ENVIRONMENT PYTHONPATH=${SBMPD_SOURCE_DIR}/harness)
 find_program(SBMPD_BLENDER blender)
 if(SBMPD_BLENDER)
   add_test(NAME detector_smoke

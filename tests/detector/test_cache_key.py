@@ -1,0 +1,64 @@
+#!/usr/bin/python3
+"""The detection tasks' cache key covers the detector's code (harness/detector/*.js, package.json,
+package-lock.json) and the BODY_25 map; every other task's key is what it was. Plain Python, no
+Node, well under a second.
+
+Usage: test_cache_key.py SOURCE_DIR WORK_DIR."""
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+
+SOURCE, WORK = sys.argv[1], os.path.abspath(sys.argv[2])
+sys.path.insert(0, os.path.join(SOURCE, "harness"))
+from sbmpd_harness import backend, detector_bench  # noqa: E402
+
+os.makedirs(WORK, exist_ok=True)
+work = tempfile.mkdtemp(prefix="run-", dir=WORK)
+
+
+def check(cond, msg):
+    if not cond:
+        print("FAIL: " + msg)
+        sys.exit(1)
+    print("ok: " + msg)
+
+
+files = detector_bench.detector_code_files()
+names = [os.path.relpath(p, SOURCE) for p in files]
+js = sorted(f for f in os.listdir(os.path.join(SOURCE, "harness", "detector")) if f.endswith(".js"))
+check(len(js) >= 2 and all(os.path.join("harness", "detector", f) in names for f in js), "every harness/detector/*.js: %s" % js)
+for need in ("harness/detector/package-lock.json", "harness/detector/package.json", "rigs/detector_body25.json"):
+    check(need in names, "%s is part of the detection key" % need)
+check(all(os.path.isfile(p) for p in files), "the files exist")
+
+# A task without key_files keys exactly as before (sha256 of its arguments and input files), so
+# the cached exports and renders stay valid.
+inp = os.path.join(work, "input.txt")
+open(inp, "w").write("x\n")
+cache = backend.CommandCache(os.path.join(work, "cache"))
+plain = backend.Task("t", ["tool", inp, "--flag"], os.path.join(work, "log"))
+blob = json.dumps({"cmd": plain.cmd, "inputs": backend.input_fingerprint(plain.cmd, [])}, sort_keys=True)
+check(os.path.basename(cache.key(plain)) == hashlib.sha256(blob.encode()).hexdigest() + ".json",
+      "a task without key_files keeps its old key")
+
+# Copies of the detector's files: changing any one changes the key; the same bytes give the same key.
+copies = []
+for i, p in enumerate(files):
+    q = os.path.join(work, "code%d_%s" % (i, os.path.basename(p)))
+    shutil.copyfile(p, q)
+    copies.append(q)
+task = lambda: backend.Task("detect", ["detect", inp], os.path.join(work, "log"), key_files=copies)  # noqa: E731
+k0 = cache.key(task())
+check(k0 != cache.key(plain) and cache.key(task()) == k0, "key_files enter the key, deterministically")
+for q in copies:
+    old = open(q, "rb").read()
+    open(q, "ab").write(b" ")
+    check(cache.key(task()) != k0, "changing %s changes the key" % os.path.basename(q).split("_", 1)[1])
+    open(q, "wb").write(old)
+    os.utime(q, None)
+check(cache.key(task()) == k0, "restored files give the first key again")
+print("test_cache_key: OK")
