@@ -23,6 +23,7 @@ with its command cache in RUN/.tasks/: a rerun skips what is done):
 import json
 import os
 import re
+import shutil
 import threading
 import time
 
@@ -30,6 +31,7 @@ import numpy as np
 
 from . import REPO
 from .atomic import write_text_atomic
+from .hashing import sha256_file
 from .stages import CAMERA_COUNTS, PROTOCOLS, StageError, log, run_all
 
 COLUMNS = (("openpose_like", "openpose", "projected + openpose-like"),
@@ -47,6 +49,25 @@ def detector_code_files():
     BODY_25 map; part of the detection tasks' cache key."""
     js = sorted(os.path.join(DETECTOR_DIR, f) for f in os.listdir(DETECTOR_DIR) if f.endswith(".js"))
     return js + [os.path.join(DETECTOR_DIR, "package.json"), os.path.join(DETECTOR_DIR, "package-lock.json"), MAP_FILE]
+
+
+CODE_STAMP = "detector_code.json"
+
+
+def prepare_detection_dir(d, kp):
+    """Before a detection into KP (in folder D): when D/detector_code.json is missing or names other
+    detector code (detector_code_files' sha256) than now, KP's files come from other code and are
+    removed, since harness/detect would keep them (it skips finished images); then records the
+    current code. A run interrupted with the same code resumes. True when KP was removed."""
+    code = {os.path.relpath(p, REPO): sha256_file(p) for p in detector_code_files()}
+    text = json.dumps({"detector_code_sha256": code}, indent=1, sort_keys=True) + "\n"
+    stamp = os.path.join(d, CODE_STAMP)
+    stale = os.path.isdir(kp) and (not os.path.isfile(stamp) or read_text(stamp) != text)
+    if stale:
+        shutil.rmtree(kp)
+    if not os.path.isfile(stamp) or read_text(stamp) != text:
+        write_text_atomic(stamp, text)
+    return stale
 DEFAULT_CAMERAS = 12
 STATS = "detect_stats.json"  # the timing of the detect run that made a folder (not deterministic)
 
@@ -168,6 +189,8 @@ def detect_stage(args, exports, clips, run_dir):
             if not os.path.isfile(calib) or read_text(calib) != text:  # unchanged: the cache key holds
                 write_text_atomic(calib, text)
             kp = os.path.join(d, "keypoints")
+            if prepare_detection_dir(d, kp):
+                log("detect %s/%s: the detector's code changed: its old detections removed" % (protocol, c["name"]))
             stats = os.path.join(d, STATS)
             cmds.append([DETECT, "--renders", os.path.join(src, "renders"), "--out", kp, "--calib", calib,
                          "--workers", "1", "--map", MAP_FILE, "--stats", stats])

@@ -61,4 +61,22 @@ for q in copies:
     open(q, "wb").write(old)
     os.utime(q, None)
 check(cache.key(task()) == k0, "restored files give the first key again")
+
+# Stale detections: harness/detect skips finished images, so a detection folder made by other
+# code is removed before the detection runs; one made by the same code is kept (resume).
+d = os.path.join(work, "det")
+kp = os.path.join(d, "keypoints")
+os.makedirs(os.path.join(kp, "cam_00"))
+open(os.path.join(kp, "cam_00", "a.json"), "w").write("{}")
+check(detector_bench.prepare_detection_dir(d, kp) and not os.path.exists(kp), "detections without a code stamp are removed")
+os.makedirs(os.path.join(kp, "cam_00"))
+open(os.path.join(kp, "cam_00", "a.json"), "w").write("{}")
+check(not detector_bench.prepare_detection_dir(d, kp) and os.path.isfile(os.path.join(kp, "cam_00", "a.json")),
+      "detections of the same code are kept (resume)")
+stamp = os.path.join(d, detector_bench.CODE_STAMP)
+rec = json.load(open(stamp))
+check(sorted(rec["detector_code_sha256"]) == sorted(names), "the stamp names every detector file")
+rec["detector_code_sha256"]["harness/detector/pipeline.js"] = "0" * 64
+open(stamp, "w").write(json.dumps(rec))
+check(detector_bench.prepare_detection_dir(d, kp) and not os.path.exists(kp), "detections of other code are removed")
 print("test_cache_key: OK")
