@@ -397,7 +397,8 @@ def export(args, tmp):
     kp_all = []
     swap_model = profile.get("swap_by_view")
     if swap_model is not None:  # swaps by viewing direction, correlated within a frame (docs/detector.md)
-        frame_normal = det.frame_swap_normals(det.make_frame_rng(args.seed), N, swap_model.get("time_correlation", 0.0))
+        frame_normal = det.frame_swap_normals(det.make_frame_rng(args.seed, bvh_path.stem), N,
+                                              swap_model.get("time_correlation", 0.0))
     for ci, c in enumerate(cams):
         px, z = det.project_points(landmarks, c.R, c.t, c.K, c.dist)
         in_front = z > 1e-9
@@ -407,7 +408,8 @@ def export(args, tmp):
         view = None
         if swap_model is not None:
             angle, elevation = det.facing_to_camera(landmarks, c.centre)
-            view = {"angle": angle, "elevation": elevation, "frame_normal": frame_normal}
+            view = {"angle": angle, "elevation": elevation, "frame_normal": frame_normal,
+                    "skeleton_family": family["name"]}
         kp = det.synthesize(px, in_front, inside, occ, profile, rng, args.noise_scale, view)
         stats["total"] += in_front.size
         stats["behind"] += int((~in_front).sum())

@@ -60,10 +60,14 @@ def make_rng(seed, camera_index):
     return np.random.default_rng([int(seed), int(camera_index)])
 
 
-def make_frame_rng(seed):
+def make_frame_rng(seed, clip_name):
     """The one generator per clip for draws shared by all its cameras (the swap model's frame
-    term): a stream no camera's generator uses (camera indices are small)."""
-    return np.random.default_rng([int(seed), FRAME_STREAM])
+    term), from the seed and the clip's name (so clips exported with one seed get their own frame
+    terms): a stream no camera's generator uses (camera indices are small)."""
+    import hashlib
+
+    clip = int.from_bytes(hashlib.sha256(str(clip_name).encode("utf-8")).digest()[:4], "little")
+    return np.random.default_rng([int(seed), FRAME_STREAM, clip])
 
 
 FRAME_STREAM = 1 << 30
@@ -91,21 +95,24 @@ def _normal():
     return _NORMAL
 
 
-def swap_probability(model, angle, elevation):
+def swap_probability(model, angle, elevation, family=None):
     """The swap model's probability per view (see rigs/noise_profiles.json "swap_by_view"):
     by the bin of |angle| (degrees, facing_to_camera) for cameras under the overhead elevation,
-    the overhead probability above it."""
+    the overhead probability above it; the skeleton family's own rates where the model has them
+    (by_skeleton_family), else the pooled ones."""
+    fam = model.get("by_skeleton_family", {}).get(family) if family is not None else None
     edges = np.asarray(model["angle_bins"], float)
-    prob = np.asarray(model["probability"], float)
+    prob = np.asarray((fam or model)["probability"], float)
+    over = (fam or model)["overhead_probability"]
     if len(prob) != len(edges) - 1:
         raise ValueError("swap_by_view: %d probabilities for %d angle bins" % (len(prob), len(edges) - 1))
     a = np.abs(np.asarray(angle, float))
     i = np.clip(np.searchsorted(edges, a, side="right") - 1, 0, len(prob) - 1)
     p = prob[i]
-    return np.where(np.asarray(elevation, float) >= model["overhead_elevation"], model["overhead_probability"], p)
+    return np.where(np.asarray(elevation, float) >= model["overhead_elevation"], over, p)
 
 
-def swap_views(model, swap_u, angle, elevation, frame_normal):
+def swap_views(model, swap_u, angle, elevation, frame_normal, family=None):
     """Which of one camera's F views swap left and right under the swap model: a Gaussian copula,
     swap when Phi(sqrt(rho) z_frame + sqrt(1 - rho) z_view) < p(angle, elevation) with z_view =
     the camera's own term, AR(1) over its frames with lag-1 correlation camera_time_correlation
@@ -122,7 +129,7 @@ def swap_views(model, swap_u, angle, elevation, frame_normal):
         z_view[f] = e[f] if f == 0 else b * z_view[f - 1] + np.sqrt(max(0.0, 1.0 - b * b)) * e[f]
     z = np.sqrt(rho) * np.asarray(frame_normal, float) + np.sqrt(1.0 - rho) * z_view
     joint_u = np.array([nd.cdf(x) for x in z])
-    return joint_u < swap_probability(model, angle, elevation)
+    return joint_u < swap_probability(model, angle, elevation, family)
 
 
 def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0, view=None):
@@ -135,7 +142,8 @@ def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0
     1 uniform (left/right swap), 25x2 normals (pixel noise), 25 uniforms (confidence),
     25 uniforms (miss). Returns (F, 25, 3) [x, y, confidence]; 0,0,0 = not detected.
     A profile with "swap_by_view" needs `view`: {"angle", "elevation", "frame_normal"}, (F,) each
-    (facing_to_camera, frame_swap_normals); it then decides the swaps (swap_views) instead of
+    (facing_to_camera, frame_swap_normals), and optionally "skeleton_family" (the clip's, for
+    by_skeleton_family); it then decides the swaps (swap_views) instead of
     swap_left_right_frame_fraction, from the same uniform."""
     F, J = pixels.shape[:2]
     swap_u = rng.random(F)
@@ -195,7 +203,8 @@ def synthesize(pixels, in_front, inside, occluded, profile, rng, noise_scale=1.0
     else:
         if view is None:
             raise ValueError("the profile's swap_by_view needs the viewing directions (view=)")
-        swap = swap_views(model, swap_u, view["angle"], view["elevation"], view["frame_normal"])
+        swap = swap_views(model, swap_u, view["angle"], view["elevation"], view["frame_normal"],
+                          view.get("skeleton_family"))
     out[swap] = out[swap][:, LR_SWAP]
     return out
 

@@ -192,6 +192,7 @@ def evaluate(clip_dir, detected_dir):
         "format": "sbmpd-detector-eval/1",
         "clip": os.path.relpath(os.path.abspath(clip_dir), REPO) if os.path.abspath(clip_dir).startswith(REPO) else os.path.basename(clip_dir),
         "clip_source": clip.get("source", {}).get("name"),
+        "skeleton_family": clip.get("skeleton_family"),
         "render_spec": clip.get("render", {}).get("spec"),
         "views": V,
         "cameras": sorted({v["cam"] for v in views}),
@@ -297,9 +298,9 @@ def fit_profile(ev, source, swap_evals=None):
         "swap_left_right_frame_fraction": round(ev["swap_rate_per_view"], 4),
         "per_joint": joints,
     }
-    sets = [e["view_swaps"] for e in (swap_evals or [ev]) if e.get("view_swaps")]
-    if sets:
-        prof["swap_by_view"] = fit_swap_model(sets)
+    evs = [e for e in (swap_evals or [ev]) if e.get("view_swaps")]
+    if evs:
+        prof["swap_by_view"] = fit_swap_model([e["view_swaps"] for e in evs], [e.get("skeleton_family") for e in evs])
     return prof
 
 
@@ -366,7 +367,18 @@ def _match_correlation(pairs, offset=0.0, scale=1.0):
     return 0.5 * (lo + hi)
 
 
-def fit_swap_model(view_swap_sets):
+def _bin_rates(table, fallback=None):
+    """(probability per bin, overhead probability) of a swap_table; empty bins take `fallback`'s
+    (the pooled rates), or the tower cameras' overall rate."""
+    tower_views = sum(b["views"] for b in table["angle_bins"])
+    tower_rate = sum(b["swapped"] for b in table["angle_bins"]) / tower_views if tower_views else 0.0
+    fb_p, fb_o = fallback or ([tower_rate] * len(table["angle_bins"]), tower_rate)
+    prob = [b["swapped"] / b["views"] if b["views"] else fb_p[i] for i, b in enumerate(table["angle_bins"])]
+    ov = table["overhead"]
+    return [round(p, 4) for p in prob], round(ov["swapped"] / ov["views"] if ov["views"] else fb_o, 4)
+
+
+def fit_swap_model(view_swap_sets, families=None):
     """The profile's "swap_by_view" from view_swaps lists (one per evaluation, so frames of
     different clips never pair): the swap rate per |angle| bin of the tower cameras and of the
     overhead ones, then three correlations of the latents of sbmpd_detections.swap_views, each
@@ -374,15 +386,23 @@ def fit_swap_model(view_swap_sets):
     of cameras in one frame, time_correlation (a, the frame term's lag-1 correlation) to pairs of
     different cameras in consecutive frames (latent correlation rho * a), camera_time_correlation
     (b) to one camera's consecutive frames (rho * a + (1 - rho) * b). Without consecutive frames
-    a and b are 0."""
+    a and b are 0. families: the skeleton family of each set (None: unknown); with two or more
+    known families the model also gets each family's own rates (by_skeleton_family; a bin without
+    views of that family takes the pooled rate), and the correlations are fitted on them."""
     table = swap_table([r for vs in view_swap_sets for r in vs])
-    tower_views = sum(b["views"] for b in table["angle_bins"])
-    tower_rate = sum(b["swapped"] for b in table["angle_bins"]) / tower_views if tower_views else 0.0
-    prob = [b["swapped"] / b["views"] if b["views"] else tower_rate for b in table["angle_bins"]]
     ov = table["overhead"]
-    model = {"angle_bins": SWAP_ANGLE_BINS, "probability": [round(p, 4) for p in prob],
-             "overhead_elevation": OVERHEAD_ELEVATION,
-             "overhead_probability": round(ov["swapped"] / ov["views"], 4) if ov["views"] else round(tower_rate, 4)}
+    prob, over = _bin_rates(table)
+    model = {"angle_bins": SWAP_ANGLE_BINS, "probability": prob,
+             "overhead_elevation": OVERHEAD_ELEVATION, "overhead_probability": over}
+    families = list(families) if families else [None] * len(view_swap_sets)
+    known = sorted({f for f in families if f is not None})
+    if len(known) >= 2:
+        model["by_skeleton_family"] = {}
+        for fam in known:
+            t = swap_table([r for vs, f in zip(view_swap_sets, families) if f == fam for r in vs])
+            p_f, o_f = _bin_rates(t, (prob, over))
+            model["by_skeleton_family"][fam] = {"probability": p_f, "overhead_probability": o_f,
+                                                "views": sum(b["views"] for b in t["angle_bins"]) + t["overhead"]["views"]}
     same, near, cam = {}, {}, {}
 
     def add(group, pa, pb, both):
@@ -391,11 +411,11 @@ def fit_swap_model(view_swap_sets):
         e[0] += 1
         e[1] += both
 
-    for vs in view_swap_sets:
+    for vs, fam in zip(view_swap_sets, families):
         rows = [r for r in vs if r[2] is not None]
         if not rows:
             continue
-        p = det.swap_probability(model, [r[3] for r in rows], [r[4] for r in rows])
+        p = det.swap_probability(model, [r[3] for r in rows], [r[4] for r in rows], fam)
         by_frame = {}
         for r, pr in zip(rows, p):
             by_frame.setdefault(r[1], []).append((r[0], r[2], float(pr)))

@@ -80,7 +80,7 @@ except ValueError as e:
 # Frame correlation: two cameras sharing the frame term swap together far more often than
 # independent ones would, with the same marginal rate.
 m2 = dict(model, probability=[0.3, 0.3, 0.3])
-z = det.frame_swap_normals(det.make_frame_rng(3), F, 0.0)
+z = det.frame_swap_normals(det.make_frame_rng(3, "clip"), F, 0.0)
 both = {}
 for rho in (0.0, 0.9):
     m2["frame_correlation"] = rho
@@ -91,7 +91,7 @@ for rho in (0.0, 0.9):
 check(abs(both[0.0] - 0.09) < 0.02 and both[0.9] > 0.2, "co-swaps: %.3f independent (0.09), %.3f at rho 0.9" % (both[0.0], both[0.9]))
 check(abs(both[0.9] - detector.both_swap([0.3], [0.3], 0.9)[0]) < 0.02,
       "co-swap rate at rho 0.9 %.3f matches both_swap %.3f" % (both[0.9], detector.both_swap([0.3], [0.3], 0.9)[0]))
-zt = det.frame_swap_normals(det.make_frame_rng(4), 20000, 0.7)
+zt = det.frame_swap_normals(det.make_frame_rng(4, "clip"), 20000, 0.7)
 check(abs(np.corrcoef(zt[1:], zt[:-1])[0, 1] - 0.7) < 0.03 and abs(zt.std() - 1) < 0.03, "frame term AR(1) 0.7")
 
 # A profile without swap_by_view draws what it drew before, with or without viewing directions.
@@ -106,7 +106,7 @@ truth = {"angle_bins": detector.SWAP_ANGLE_BINS, "probability": [0.6, 0.3, 0.1, 
          "frame_correlation": 0.6, "time_correlation": 0.0, "camera_time_correlation": 0.0}
 C, Fr = 24, 150
 gen = np.random.default_rng(11)
-z = det.frame_swap_normals(det.make_frame_rng(5), Fr, 0.0)
+z = det.frame_swap_normals(det.make_frame_rng(5, "clip"), Fr, 0.0)
 rows = []
 for c in range(C):
     ang = gen.uniform(-180, 180, Fr)
@@ -126,6 +126,33 @@ indep = [[r[0], r[1], r[2], r[3], r[4]] for r in rows]
 perm = np.random.default_rng(2).permutation(len(indep))
 shuffled = [[indep[i][0], indep[j][1]] + indep[i][2:] for i, j in zip(range(len(indep)), perm)]
 check(detector.fit_swap_model([shuffled])["frame_correlation"] < 0.2, "views shuffled over frames: no frame correlation")
+
+# Per skeleton family: two families with different rates come back with their own rates; a
+# family the model does not list gets the pooled ones. Clips get their own frame terms.
+famA = dict(truth, probability=[0.9, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0], frame_correlation=0.3)
+famB = dict(truth, probability=[0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], frame_correlation=0.3)
+sets = []
+for k, (fam, m) in enumerate((("famA", famA), ("famB", famB))):
+    zf = det.frame_swap_normals(det.make_frame_rng(9, fam), Fr, 0.0)
+    rs = []
+    for c in range(C):
+        ang = gen.uniform(-180, 180, Fr)
+        sw = det.swap_views(m, det.make_rng(9, c).random(Fr), ang, np.zeros(Fr), zf)
+        rs += [["cam_%02d" % c, f, int(sw[f]), float(ang[f]), 0.0] for f in range(Fr)]
+    sets.append(rs)
+fm = detector.fit_swap_model(sets, ["famA", "famB"])
+pa, pb = fm["by_skeleton_family"]["famA"]["probability"], fm["by_skeleton_family"]["famB"]["probability"]
+check(abs(pa[0] - 0.9) < 0.08 and abs(pa[1] - 0.5) < 0.1 and pb[0] < 0.12 and pb[1] < 0.03,
+      "per-family rates: famA %s, famB %s" % (pa[:2], pb[:2]))
+check(np.allclose(det.swap_probability(fm, [5.0], [0.0], "famA"), pa[0])
+      and np.allclose(det.swap_probability(fm, [5.0], [0.0], "other"), fm["probability"][0]),
+      "a listed family uses its rates, another the pooled ones")
+check(0.1 < fm["frame_correlation"] < 0.5, "frame correlation given the families %.3f (0.3)" % fm["frame_correlation"])
+check(fm["frame_correlation"] < detector.fit_swap_model(sets)["frame_correlation"],
+      "pooling the families leaves more correlation to explain")
+check(not np.array_equal(det.make_frame_rng(1, "05_01").random(4), det.make_frame_rng(1, "12_02").random(4))
+      and np.array_equal(det.make_frame_rng(1, "05_01").random(4), det.make_frame_rng(1, "05_01").random(4)),
+      "frame terms differ by clip, same clip same draws")
 
 # --write-profile --swap-from: the swap model comes from those evaluations; other profiles untouched.
 text = open(PROFILES).read()
