@@ -21,3 +21,11 @@ def unittest_main(work):
     if result.wasSuccessful():
         shutil.rmtree(work, ignore_errors=True)
     return 0 if result.wasSuccessful() else 1
+
+
+def check(cond, msg):
+    """A script test's assertion: prints ok or FAIL with `msg`, and exits 1 on FAIL."""
+    if not cond:
+        print("FAIL: " + msg)
+        sys.exit(1)
+    print("ok: " + msg)

@@ -15,16 +15,10 @@ import tempfile
 SOURCE, WORK = sys.argv[1], os.path.abspath(sys.argv[2])
 sys.path.insert(0, os.path.join(SOURCE, "harness"))
 from sbmpd_harness import backend, detector_bench  # noqa: E402
+from sbmpd_harness.testing import check  # noqa: E402
 
 os.makedirs(WORK, exist_ok=True)
 work = tempfile.mkdtemp(prefix="run-", dir=WORK)
-
-
-def check(cond, msg):
-    if not cond:
-        print("FAIL: " + msg)
-        sys.exit(1)
-    print("ok: " + msg)
 
 
 files = detector_bench.detector_code_files()

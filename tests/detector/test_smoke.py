@@ -17,6 +17,7 @@ import time
 SOURCE, WORK, SBMPD = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3]
 sys.path.insert(0, os.path.join(SOURCE, "harness"))
 from sbmpd_harness import detector  # noqa: E402
+from sbmpd_harness.testing import check  # noqa: E402
 
 CAMERAS = "cam_01,cam_14,cam_27,cam_38"
 FRAMES = "0,15"
@@ -27,13 +28,6 @@ MAX_P90_2D = 0.07
 MIN_DETECTED = 0.9       # visible joints (of those the map can give) with confidence >= 0.3
 MAX_MEDIAN_3D_M = 0.05
 MAX_SWAP_RATE = 0.25     # at most 2 of the 8 views
-
-
-def check(cond, msg):
-    if not cond:
-        print("FAIL: " + msg)
-        sys.exit(1)
-    print("ok: " + msg)
 
 
 t0 = time.time()
