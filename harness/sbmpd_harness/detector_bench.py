@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from . import REPO
+from . import REPO, batch
 from .atomic import write_text_atomic
 from .hashing import sha256_file
 from .stages import CAMERA_COUNTS, PROTOCOLS, StageError, log, run_all
@@ -157,9 +157,17 @@ def render_progress(args, clips, exports_root):
     total = len(clips) * args.frames * args.cameras * len(PROTOCOLS)
     roots = [os.path.join(exports_root, render_key(p, args)) for p in PROTOCOLS]
 
-    def count():  # a clip re-exported beside its old folder counts twice: capped at the total
-        return min(total, sum(1 for r in roots for _, _, files in os.walk(r)
-                              for f in files if f.endswith(".png") and not f.startswith("contact_sheet")))
+    def pngs(folder):
+        return sum(1 for _, _, files in os.walk(folder)
+                   for f in files if f.endswith(".png") and not f.startswith("contact_sheet"))
+
+    def count():  # a clip being exported counts its staging folder, not its old finished one
+        done = 0
+        for r in roots:
+            for c in clips:
+                staging = os.path.join(r, batch.STAGING, c["name"])
+                done += pngs(staging if os.path.isdir(staging) else os.path.join(r, c["name"]))
+        return min(total, done)
     return Progress("render", total, count)
 
 

@@ -73,4 +73,24 @@ check(sorted(rec["detector_code_sha256"]) == sorted(names), "the stamp names eve
 rec["detector_code_sha256"]["harness/detector/pipeline.js"] = "0" * 64
 open(stamp, "w").write(json.dumps(rec))
 check(detector_bench.prepare_detection_dir(d, kp) and not os.path.exists(kp), "detections of other code are removed")
+
+# The render progress of a re-export counts the clip's staging folder, not its old finished renders
+# (a rerun over an old cache showed 4320/4320 from the start).
+import argparse  # noqa: E402
+from sbmpd_harness import batch  # noqa: E402
+args = argparse.Namespace(frames=2, cameras=3)
+root = os.path.join(work, "exports")
+clips = [{"name": "a"}, {"name": "b"}]
+def pngs(folder, n):  # noqa: E302
+    os.makedirs(folder, exist_ok=True)
+    for k in range(n):
+        open(os.path.join(folder, "r%d.png" % k), "w").close()
+for p in detector_bench.PROTOCOLS:  # noqa: E305
+    pngs(os.path.join(root, detector_bench.render_key(p, args), "a", "renders"), 6)  # finished, old
+    pngs(os.path.join(root, detector_bench.render_key(p, args), "b", "renders"), 6)
+    pngs(os.path.join(root, detector_bench.render_key(p, args), batch.STAGING, "a"), 1)  # a is re-exported
+progress = detector_bench.render_progress(args, clips, root)
+check(progress.total == 2 * 2 * 3 * len(detector_bench.PROTOCOLS), "render total: clips x frames x cameras x protocols")
+check(progress.count() == (1 + 6) * len(detector_bench.PROTOCOLS),
+      "a clip being exported counts its staging renders, a finished one its own (%d)" % progress.count())
 print("test_cache_key: OK")
