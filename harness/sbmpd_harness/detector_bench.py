@@ -207,7 +207,7 @@ def detect_stage(args, exports, clips, run_dir):
         exports["%s_detector" % protocol] = {
             "dir": base, "protocol": protocol, "noise": "real detector (harness/detect)", "noise_scale": 1.0,
             "command": "harness/detect --workers 1 --map %s on %s/<clip>/renders" % (
-                os.path.relpath(MAP_FILE, REPO), e["dir"])}
+                os.path.relpath(MAP_FILE, REPO), os.path.relpath(e["dir"], REPO))}  # no machine path in results
     n = sum(len(o) - 1 for o in outputs)
     log("detect: %d clips x %d protocols, %d images (harness/detect, 1 worker per task, --jobs %d tasks at a time)"
         % (len(clips), len(PROTOCOLS), n, args.jobs))

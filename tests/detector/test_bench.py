@@ -87,6 +87,9 @@ d = s.get("detector")
 check(d is not None, "summary.json has a detector section")
 if d is None:
     sys.exit(1)
+commands = [e["command"] for e in s["metadata"]["exports"].values()]
+check(commands and not any(" /" in c or c.startswith("/") for c in commands),
+      "no machine path in the exports' commands (published results are committed)")
 columns = ("openpose_like", "detector_fit", "real_detector")
 check(sorted(d["columns"]) == sorted(columns), "three columns: %s" % sorted(d["columns"]))
 for c in columns:
