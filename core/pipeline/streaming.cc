@@ -64,6 +64,18 @@ struct Lone {
   double v;
 };
 
+// The cut a lone minimum of block (p, q) stands for; its cost against the normaliser `max` (0: unset).
+ClipCut CutOf(int p, int q, const Lone& l, double max) {
+  ClipCut c;
+  c.from_clip = p;
+  c.from_frame = l.i;
+  c.to_clip = q;
+  c.to_frame = l.j;
+  c.distance_m = l.v;
+  c.cost = max > 0 ? l.v / max : 0.0;
+  return c;
+}
+
 struct TileResult {
   std::vector<Candidate> rare;
   double dropped_min = kInf;  // smallest S' of a candidate dropped by the running maximum
@@ -701,14 +713,7 @@ class Streamer {
   void KeepPassingGate(const Block& blk, std::deque<Lone>& v, int threads) {
     std::vector<uint8_t> pass(v.size(), 0);
     ParallelFor(0, static_cast<int64_t>(v.size()), [&](int64_t n) {
-      const Lone& l = v[static_cast<size_t>(n)];
-      ClipCut c;
-      c.from_clip = blk.p;
-      c.from_frame = l.i;
-      c.to_clip = blk.q;
-      c.to_frame = l.j;
-      c.distance_m = l.v;
-      pass[static_cast<size_t>(n)] = gate_->Passes(c) ? 1 : 0;
+      pass[static_cast<size_t>(n)] = gate_->Passes(CutOf(blk.p, blk.q, v[static_cast<size_t>(n)], 0)) ? 1 : 0;
     }, 256, threads);
     size_t kept = 0;
     for (size_t n = 0; n < v.size(); ++n)
@@ -871,16 +876,8 @@ void StreamingResult::ForEachCut(const std::function<void(const ClipCut&)>& f) c
       if (row == std::numeric_limits<int32_t>::max()) break;
       for (size_t b = first; b < last; ++b) {
         Cursor& cur = at[b - first];
-        for (const Lone* l = cur.Get(); l && l->i == row; ++cur.k, l = cur.Get()) {
-          ClipCut c;
-          c.from_clip = blocks[b].p;
-          c.from_frame = l->i;
-          c.to_clip = blocks[b].q;
-          c.to_frame = l->j;
-          c.distance_m = l->v;
-          c.cost = mx > 0 ? l->v / mx : 0.0;
-          f(c);
-        }
+        for (const Lone* l = cur.Get(); l && l->i == row; ++cur.k, l = cur.Get())
+          f(CutOf(blocks[b].p, blocks[b].q, *l, mx));
       }
     }
     first = last;
