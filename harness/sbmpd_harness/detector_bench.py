@@ -62,10 +62,11 @@ def prepare_detection_dir(d, kp):
     code = {os.path.relpath(p, REPO): sha256_file(p) for p in detector_code_files()}
     text = json.dumps({"detector_code_sha256": code}, indent=1, sort_keys=True) + "\n"
     stamp = os.path.join(d, CODE_STAMP)
-    stale = os.path.isdir(kp) and (not os.path.isfile(stamp) or read_text(stamp) != text)
+    same = os.path.isfile(stamp) and read_text(stamp) == text
+    stale = os.path.isdir(kp) and not same
     if stale:
         shutil.rmtree(kp)
-    if not os.path.isfile(stamp) or read_text(stamp) != text:
+    if not same:
         write_text_atomic(stamp, text)
     return stale
 DEFAULT_CAMERAS = 12
