@@ -2,7 +2,11 @@
 // streaming comparison (core/pipeline/streaming.h): bounded memory, the dense path's cuts exactly.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -10,6 +14,7 @@
 #include "core/cli/config_args.h"
 #include "core/cli/streaming_args.h"
 #include "core/io/output_set.h"
+#include "core/io/parallel.h"
 #include "core/io/error.h"
 #include "core/io/json_file.h"
 #include "core/io/text.h"
@@ -33,6 +38,33 @@ struct Options {
 
 nlohmann::json FrameNumber(const SkeletonSequence& s, int64_t row) {
   return row < static_cast<int64_t>(s.frame_numbers.size()) ? nlohmann::json(s.frame_numbers[row]) : nlohmann::json();
+}
+
+// Writes every cut, in order, to stdout as `format` appends it to a string: groups of cuts
+// (StreamingResult::CutGroups) are formatted in parallel, a few per thread at a time, and written in
+// order (millions of cuts: formatting is most of the output's time). The first `skip_first`
+// characters of the first cut's text are left out. Returns whether there was a cut.
+bool WriteCutsInOrder(const StreamingResult& comparison, size_t skip_first,
+                      const std::function<void(std::string&, const ClipCut&)>& format) {
+  const int threads = DefaultThreadCount();
+  const int64_t groups = comparison.CutGroups(), window = 4 * static_cast<int64_t>(threads);
+  std::vector<std::string> text(static_cast<size_t>(std::min(groups, window)));
+  bool any = false;
+  for (int64_t g0 = 0; g0 < groups; g0 += window) {
+    const int64_t g1 = std::min(groups, g0 + window);
+    ParallelFor(g0, g1, [&](int64_t g) {
+      std::string& out = text[static_cast<size_t>(g - g0)];
+      out.clear();
+      comparison.ForEachCutIn(g, [&](const ClipCut& c) { format(out, c); });
+    }, 1, threads);
+    for (int64_t g = g0; g < g1; ++g) {
+      const std::string& out = text[static_cast<size_t>(g - g0)];
+      const size_t from = any || out.empty() ? 0 : std::min(skip_first, out.size());
+      any = any || !out.empty();
+      std::fwrite(out.data() + from, 1, out.size() - from, stdout);
+    }
+  }
+  return any;
 }
 
 int Run(const Options& o) {
@@ -116,21 +148,17 @@ int Run(const Options& o) {
     const std::string marker = "\"cuts\": []";
     const size_t at = text.find(marker);
     if (at == std::string::npos) throw Error("matchpoints", "internal: no cuts array in the JSON");
-    std::string buffer = text.substr(0, at) + "\"cuts\": [";
-    bool first = true;
-    comparison.ForEachCut([&](const ClipCut& c) {
-      buffer += first ? "\n    " : ",\n    ";
-      first = false;
-      buffer += DumpJson(cut_json(c), -1);
-      if (buffer.size() > (1 << 20)) {
-        std::fwrite(buffer.data(), 1, buffer.size(), stdout);
-        buffer.clear();
-      }
+    const std::string head = text.substr(0, at) + "\"cuts\": [";
+    std::fwrite(head.data(), 1, head.size(), stdout);
+    // Each cut as ",\n    {...}"; the first cut's comma is not written.
+    const bool any = WriteCutsInOrder(comparison, /*skip_first=*/1, [&](std::string& out, const ClipCut& c) {
+      out += ",\n    ";
+      out += DumpJson(cut_json(c), -1);
     });
-    buffer += first ? "]" : "\n  ]";
-    buffer += text.substr(at + marker.size());
-    buffer += "\n";
-    std::fwrite(buffer.data(), 1, buffer.size(), stdout);
+    std::string tail = any ? "\n  ]" : "]";
+    tail += text.substr(at + marker.size());
+    tail += "\n";
+    std::fwrite(tail.data(), 1, tail.size(), stdout);
     std::fflush(stdout);
   } else {
     std::printf("matchpoints: %zu cuts, %lld x %lld frames, window m = %d, threshold %.3g, max S' %.4f m%s\n",
@@ -138,23 +166,26 @@ int Run(const Options& o) {
                 static_cast<long long>(comparison.cols), window, threshold,
                 found.max_filtered_distance_m, same_clip ? " (same clip: |i - j| > 2m)" : "");
     // "  %6lld -> %6lld  cost %.4f\n" a cut, formatted without printf (millions of lines).
-    std::fflush(stdout);
-    std::string buffer;
-    comparison.ForEachCut([&](const ClipCut& c) {
+    WriteCutsInOrder(comparison, 0, [&](std::string& out, const ClipCut& c) {
       const auto [from, to] = row(c, offset[c.from_clip], same_clip ? offset[c.to_clip] : 0);
-      buffer += "  ";
-      AppendPadded(buffer, from, 6);
-      buffer += " -> ";
-      AppendPadded(buffer, to, 6);
-      buffer += "  cost ";
-      AppendFixed(buffer, c.cost, 4);
-      buffer += '\n';
-      if (buffer.size() > (1 << 20)) {
-        std::fwrite(buffer.data(), 1, buffer.size(), stdout);
-        buffer.clear();
+      // "  %6lld -> %6lld  cost %.4f\n", into a line buffer first (one append a cut).
+      char line[128];
+      char* p = line;
+      *p++ = ' ', *p++ = ' ';
+      p = WritePadded(p, from, 6);
+      std::memcpy(p, " -> ", 4);
+      p = WritePadded(p + 4, to, 6);
+      std::memcpy(p, "  cost ", 7);
+      if (char* e = WriteFixed(p + 7, line + sizeof line - 1, c.cost, 4)) {
+        *e++ = '\n';
+        out.append(line, e);
+      } else {  // a cost too long for the line (never in [0, 1))
+        out.append(line, p + 7);
+        AppendFixed(out, c.cost, 4);
+        out += '\n';
       }
     });
-    std::fwrite(buffer.data(), 1, buffer.size(), stdout);
+    std::fflush(stdout);
   }
   return 0;
 }

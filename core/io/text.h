@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -47,24 +48,39 @@ inline std::string_view TrimView(std::string_view s) {
   return b == std::string_view::npos ? std::string_view() : s.substr(b, e - b + 1);
 }
 
-// Appends `value` right-aligned in at least `width` characters: the text of printf's "%*lld".
-inline void AppendPadded(std::string& out, long long value, int width) {
+// Writes `value` right-aligned in at least `width` characters at `p` (room for max(width, 20)
+// characters): the text of printf's "%*lld". Returns the end.
+inline char* WritePadded(char* p, long long value, int width) {
   char buf[32];
   const auto r = std::to_chars(buf, buf + sizeof buf, value);
   const int len = static_cast<int>(r.ptr - buf);
-  if (len < width) out.append(static_cast<size_t>(width - len), ' ');
-  out.append(buf, r.ptr);
+  for (int k = len; k < width; ++k) *p++ = ' ';
+  std::memcpy(p, buf, static_cast<size_t>(len));
+  return p + len;
 }
 
-// Appends `value` with `decimals` digits after the point: the text of printf's "%.*f" (C++17
-// specifies std::to_chars' fixed form with a precision as printf's in the "C" locale, rounding
-// included, but without the format string's parsing: a listing of millions of numbers writes
-// several times faster). Falls back to snprintf for numbers longer than the buffer.
+// Appends `value` right-aligned in at least `width` characters: the text of printf's "%*lld".
+inline void AppendPadded(std::string& out, long long value, int width) {
+  char buf[64];
+  if (width > 40) out.append(static_cast<size_t>(width - 40), ' '), width = 40;
+  out.append(buf, WritePadded(buf, value, width));
+}
+
+// Writes `value` with `decimals` digits after the point into [p, end): the text of printf's
+// "%.*f" (C++17 specifies std::to_chars' fixed form with a precision as printf's in the "C"
+// locale, rounding included, but without the format string's parsing: a listing of millions of
+// numbers writes several times faster). Returns the end, or nullptr when it does not fit.
+inline char* WriteFixed(char* p, char* end, double value, int decimals) {
+  const auto r = std::to_chars(p, end, value, std::chars_format::fixed, decimals);
+  return r.ec == std::errc() ? r.ptr : nullptr;
+}
+
+// Appends `value` with `decimals` digits after the point: the text of printf's "%.*f" (WriteFixed;
+// snprintf for numbers longer than its buffer).
 inline void AppendFixed(std::string& out, double value, int decimals) {
   char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::fixed, decimals);
-  if (r.ec == std::errc()) {
-    out.append(buf, r.ptr);
+  if (char* e = WriteFixed(buf, buf + sizeof buf, value, decimals)) {
+    out.append(buf, e);
     return;
   }
   const int len = std::snprintf(nullptr, 0, "%.*f", decimals, value);

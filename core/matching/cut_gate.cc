@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <utility>
@@ -67,18 +68,30 @@ double FullFrameDistance(const Pose& a, const GateFrame& fa, const GateFrame& fb
 
 // The least weighted sum of squared residuals over the yaw and the floor translation of two
 // centred full frames, sum_j w_j |a_j - R b_j - t|^2 = q_a + q_b - 2 hypot(C, S) + sum_j w_j dz_j^2,
-// as a range [lo, hi] that holds it despite the rounding of the sums (their error is below
-// ~1e-14 of the terms' magnitude; the range is 1e-12 of it).
-void SquaredResidualRange(const GateFrame& fa, const GateFrame& fb, const JointWeights& weights, double* lo,
+// as a range [lo, hi] that holds it despite the rounding of the sums: their error is below ~1e-14
+// of the terms' magnitude in any order of summation, and the range is 1e-12 of it, so the sums run
+// in four interleaved partial sums over the zero-padded joints, as vectors (`w`: the weights,
+// zero-padded; GCC's vector extension, so each clone uses its widest registers).
+__attribute__((target_clones("avx2", "default")))
+void SquaredResidualRange(const GateFrame& fa, const GateFrame& fb, const double* __restrict w, double* lo,
                           double* hi) {
-  double C = 0, S = 0, Z = 0;
-  for (int j = 0; j < kNumJoints; ++j) {
-    const double w = weights.relative(j);
-    const double x = fa.x[j], y = fa.y[j], xp = fb.x[j], yp = fb.y[j], dz = fa.z[j] - fb.z[j];
-    C += w * (x * xp + y * yp);
-    S += w * (y * xp - x * yp);
-    Z += w * dz * dz;
+  typedef double V __attribute__((vector_size(32)));
+  V c = {}, s = {}, z = {};
+  for (int j = 0; j < GateFrame::kPadded; j += 4) {
+    V x, y, za, xp, yp, zb, wj;
+    std::memcpy(&x, &fa.x[j], sizeof x);
+    std::memcpy(&y, &fa.y[j], sizeof y);
+    std::memcpy(&za, &fa.z[j], sizeof za);
+    std::memcpy(&xp, &fb.x[j], sizeof xp);
+    std::memcpy(&yp, &fb.y[j], sizeof yp);
+    std::memcpy(&zb, &fb.z[j], sizeof zb);
+    std::memcpy(&wj, w + j, sizeof wj);
+    const V dz = za - zb;
+    c += wj * (x * xp + y * yp);
+    s += wj * (y * xp - x * yp);
+    z += wj * (dz * dz);
   }
+  const double C = (c[0] + c[1]) + (c[2] + c[3]), S = (s[0] + s[1]) + (s[2] + s[3]), Z = (z[0] + z[1]) + (z[2] + z[3]);
   const double R = std::sqrt(C * C + S * S);
   const double sse = fa.q + fb.q - 2 * R + Z, slack = 1e-12 * (fa.q + fb.q + 2 * R + Z);
   *lo = std::max(0.0, sse - slack);
@@ -122,7 +135,10 @@ CutGate::CutGate(std::vector<ClipPoses> row_clips, std::vector<ClipPoses> col_cl
   distance_.weights = options.gate_weights;
   weight_sum_ = WeightSum(distance_.weights);
   weight_min_ = 1;
-  for (int j = 0; j < kNumJoints; ++j) weight_min_ = std::min(weight_min_, distance_.weights.relative(j));
+  for (int j = 0; j < kNumJoints; ++j) {
+    relative_[static_cast<size_t>(j)] = distance_.weights.relative(j);
+    weight_min_ = std::min(weight_min_, distance_.weights.relative(j));
+  }
   Prepare();
 }
 
@@ -190,10 +206,16 @@ std::pair<const ClipPoses*, const ClipPoses*> CutGate::ClipsOf(const ClipCut& cu
   return {&r, &c};
 }
 
-const GateFrame* CutGate::PreparedFrame(bool row, int64_t clip, int64_t frame) const {
+const std::vector<GateFrame>* CutGate::PreparedClip(bool row, int64_t clip) const {
   const auto& set = row || same_sequence_ ? row_prepared_ : col_prepared_;
   if (static_cast<size_t>(clip) >= set.size() || set[static_cast<size_t>(clip)].empty()) return nullptr;
-  const GateFrame& f = set[static_cast<size_t>(clip)][static_cast<size_t>(frame)];
+  return &set[static_cast<size_t>(clip)];
+}
+
+const GateFrame* CutGate::PreparedFrame(bool row, int64_t clip, int64_t frame) const {
+  const std::vector<GateFrame>* set = PreparedClip(row, clip);
+  if (!set) return nullptr;
+  const GateFrame& f = (*set)[static_cast<size_t>(frame)];
   return f.full ? &f : nullptr;
 }
 
@@ -236,12 +258,15 @@ bool CutGate::Bounds(const ClipCut& cut, double* lo, double* hi) const {
   if (i + k0 < 0 || j + k0 < 0 || i + k1 - 1 >= r->frames || j + k1 - 1 >= c->frames) return false;
   const double scale = kNumJoints / weight_sum_;
   const double up = scale * std::sqrt(weight_sum_), down = scale * std::sqrt(weight_min_);
+  const std::vector<GateFrame>* ra = PreparedClip(true, cut.from_clip);
+  const std::vector<GateFrame>* rb = PreparedClip(false, cut.to_clip);
+  if (!ra || !rb) return false;
   double sum_lo = 0, sum_hi = 0, tap_sum = 0;
   for (int k = k0; k < k1; ++k) {
-    const GateFrame *fa = PreparedFrame(true, cut.from_clip, i + k), *fb = PreparedFrame(false, cut.to_clip, j + k);
-    if (!fa || !fb) return false;
+    const GateFrame &fa = (*ra)[static_cast<size_t>(i + k)], &fb = (*rb)[static_cast<size_t>(j + k)];
+    if (!fa.full || !fb.full) return false;
     double sse_lo = 0, sse_hi = 0;
-    SquaredResidualRange(*fa, *fb, distance_.weights, &sse_lo, &sse_hi);
+    SquaredResidualRange(fa, fb, relative_.data(), &sse_lo, &sse_hi);
     const double w = m == 0 ? 1.0 : taps_[static_cast<size_t>(k + m)];
     sum_lo += w * down * std::sqrt(sse_lo);
     sum_hi += w * up * std::sqrt(sse_hi);

@@ -41,7 +41,8 @@ bool GateReadsScore(const CutSearchOptions& options);
 // same bits), with q = sum_j w_j (x_j^2 + y_j^2) of the centred joints; `full` when all 25 joints
 // are present and finite (otherwise the gate uses AlignedDistance and no bound).
 struct GateFrame {
-  std::array<double, kNumJoints> x{}, y{}, z{};
+  static constexpr int kPadded = 28;  // the joints padded with zeros to a multiple of 4 (the bounds' vectors)
+  alignas(32) std::array<double, kPadded> x{}, y{}, z{};
   double cx = 0, cy = 0, q = 0;
   bool full = false;
 };
@@ -88,11 +89,13 @@ class CutGate {
   void Prepare();
   // The clips of a cut, checked (throws for a cut outside the comparison).
   std::pair<const ClipPoses*, const ClipPoses*> ClipsOf(const ClipCut& cut) const;
+  const std::vector<GateFrame>* PreparedClip(bool row, int64_t clip) const;  // null: not prepared
   const GateFrame* PreparedFrame(bool row, int64_t clip, int64_t frame) const;
 
   std::vector<ClipPoses> rows_, cols_;
   std::vector<std::vector<GateFrame>> row_prepared_, col_prepared_;  // per clip; col_: empty in a self-comparison
   double weight_sum_ = 0, weight_min_ = 0;
+  alignas(32) std::array<double, GateFrame::kPadded> relative_{};  // the gate's relative weights (zero-padded)
   bool same_sequence_ = false;
   bool reads_score_ = true;
   double max_mean_joint_m_ = 0;

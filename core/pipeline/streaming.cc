@@ -13,6 +13,8 @@
 #include <optional>
 #include <tuple>
 #include <unordered_set>
+#include <utility>
+#include <vector>
 
 #include "core/io/error.h"
 #include "core/io/parallel.h"
@@ -89,13 +91,57 @@ struct CompactCuts {
   struct BlockCuts {
     int p = 0, q = 0;
     // Per band of rows in row order, each sorted: chunked, grows without copying (millions of cuts).
+    // band_index[k] is bands[k]'s band (of T rows; empty bands are left out).
+    std::vector<int64_t> band_index;
     std::vector<std::deque<Lone>> bands;
   };
   std::vector<BlockCuts> blocks;
+  // The groups ForEachCutIn reads: the blocks [first, last) of one row clip, their band `band`.
+  struct Group {
+    size_t first = 0, last = 0;
+    int64_t band = 0;
+  };
+  std::vector<Group> groups;
   double max = 0;
 };
 
 namespace {
+
+// Sorts cuts by (i, j), as std::sort with that order would (no two share both): a least-significant-
+// digit radix sort of the key (i - min i, j - min j), a band's few bits of i above j's, through a
+// per-thread buffer (a band holds up to millions of cuts; its key has ~30 bits: 2 or 3 passes).
+void SortByRowAndColumn(std::deque<Lone>& v) {
+  const size_t n = v.size();
+  if (n < 2) return;
+  int32_t i0 = v[0].i, i1 = v[0].i, j0 = v[0].j, j1 = v[0].j;
+  for (const Lone& c : v) i0 = std::min(i0, c.i), i1 = std::max(i1, c.i), j0 = std::min(j0, c.j), j1 = std::max(j1, c.j);
+  auto bits = [](uint64_t span) { return span == 0 ? 0 : 64 - __builtin_clzll(span); };
+  const int jb = bits(static_cast<uint64_t>(j1 - j0)), total = jb + bits(static_cast<uint64_t>(i1 - i0));
+  auto key = [&](const Lone& c) {
+    return (static_cast<uint64_t>(c.i - i0) << jb) | static_cast<uint64_t>(c.j - j0);
+  };
+  if (n < 256 || total == 0) {
+    std::sort(v.begin(), v.end(), [&](const Lone& x, const Lone& y) { return key(x) < key(y); });
+    return;
+  }
+  const int passes = (total + 12) / 13, digit = (total + passes - 1) / passes;
+  thread_local std::vector<Lone> a, b;
+  thread_local std::vector<size_t> count;
+  a.assign(v.begin(), v.end());
+  b.resize(n);
+  count.resize(size_t{1} << digit);
+  for (int p = 0; p < passes; ++p) {
+    const int shift = p * digit;
+    const uint64_t mask = (uint64_t{1} << digit) - 1;
+    std::fill(count.begin(), count.end(), size_t{0});
+    for (const Lone& c : a) ++count[(key(c) >> shift) & mask];
+    size_t at = 0;
+    for (size_t& c : count) at += std::exchange(c, at);
+    for (const Lone& c : a) b[count[(key(c) >> shift) & mask]++] = c;
+    a.swap(b);
+  }
+  std::copy(a.begin(), a.end(), v.begin());
+}
 
 // The lone cuts of one block per band of T rows (T the tile side): a tile's own cuts lie in one
 // band and its mirror images in another, so Resolve thresholds, gates and sorts the bands apart,
@@ -112,13 +158,14 @@ class BandedCuts {
   std::deque<Lone>& ForRow(int64_t i) { return Band(i / tile_); }
   int64_t bands() const { return static_cast<int64_t>(bands_.size()); }
   bool Has(int64_t k) const { return bands_[static_cast<size_t>(k)] != nullptr; }
-  // The allocated bands, in row order (this object is left empty).
-  std::vector<std::deque<Lone>> Take() {
-    std::vector<std::deque<Lone>> out;
-    for (auto& b : bands_)
-      if (b && !b->empty()) out.push_back(std::move(*b));
+  // The bands holding cuts, in row order, with their indices (this object is left empty).
+  void Take(std::vector<int64_t>* index, std::vector<std::deque<Lone>>* out) {
+    for (size_t k = 0; k < bands_.size(); ++k) {
+      if (!bands_[k] || bands_[k]->empty()) continue;
+      index->push_back(static_cast<int64_t>(k));
+      out->push_back(std::move(*bands_[k]));
+    }
     bands_.clear();
-    return out;
   }
 
  private:
@@ -579,7 +626,12 @@ class Streamer {
         if (gate_reads_score_ && !PassesMeanJointDistance(v, max_joint)) continue;
         const bool dropped = running > 0 && !(v / running < keep_below);
         if (dropped) out.dropped_min = std::min(out.dropped_min, v);
-        if (dropped != first_pass) add(i, j, kind, v, wmin);
+        if (dropped == first_pass) continue;
+        // The computed gate does not depend on the maximum, so a lone cell is gated here, while its
+        // frames are in cache, and once for itself and its mirror image (the gate is symmetric in a
+        // self-comparison, as S' is).
+        if (kind == kLone && !GatePasses(job.block, i, j, v)) continue;
+        add(i, j, kind, v, wmin);
       }
     }
     const int64_t added = static_cast<int64_t>(own.size() + mirror.size() + out.rare.size());
@@ -655,7 +707,8 @@ class Streamer {
           continue;
         }
         ++result_.stats.ambiguous;
-        if (!(c.wmin < c.v - tol)) lone_[static_cast<size_t>(c.block)].ForRow(c.i).push_back({c.i, c.j, c.v});
+        if (!(c.wmin < c.v - tol) && GatePasses(c.block, c.i, c.j, c.v))
+          lone_[static_cast<size_t>(c.block)].ForRow(c.i).push_back({c.i, c.j, c.v});
       }
       r.rare = {};
     }
@@ -666,8 +719,8 @@ class Streamer {
       result_.stats.plateau_seeds += static_cast<int64_t>(s.size());
       ResolvePlateaus(static_cast<int>(k), s);
     }
-    // NormalizeCuts' test, in place: cost = S' / max < threshold, and the cut gate; then each band
-    // sorted. Bands in parallel when there are enough of them, else each band's gate in parallel.
+    // NormalizeCuts' test, in place: cost = S' / max < threshold (the computed cut gate was applied
+    // as the cuts were found); then each band sorted, the bands in parallel.
     auto compact = std::make_shared<CompactCuts>();
     const double mx = result_.max_filtered_m;
     compact->max = mx;
@@ -676,7 +729,6 @@ class Streamer {
     for (size_t k = 0; k < blocks_.size(); ++k)
       for (int64_t b = 0; b < lone_[k].bands(); ++b)
         if (lone_[k].Has(b)) bands.push_back({k, b});
-    const bool across = static_cast<int64_t>(bands.size()) >= 4 * static_cast<int64_t>(threads_);
     auto resolve = [&](int64_t n) {
       const auto [k, b] = bands[static_cast<size_t>(n)];
       std::deque<Lone>& v = lone_[k].Band(b);
@@ -688,16 +740,27 @@ class Streamer {
           v[kept++] = c;
       }
       v.resize(kept);
-      if (!gate_reads_score_) KeepPassingGate(blocks_[k], v, across ? 1 : threads_);
-      std::sort(v.begin(), v.end(), [](const Lone& x, const Lone& y) { return x.i != y.i ? x.i < y.i : x.j < y.j; });
+      SortByRowAndColumn(v);
     };
-    if (across) ParallelFor(0, static_cast<int64_t>(bands.size()), resolve, 1, threads_);
-    else
-      for (int64_t n = 0; n < static_cast<int64_t>(bands.size()); ++n) resolve(n);
+    ParallelFor(0, static_cast<int64_t>(bands.size()), resolve, 1, threads_);
     for (size_t k = 0; k < blocks_.size(); ++k) {
-      CompactCuts::BlockCuts cuts{blocks_[k].p, blocks_[k].q, lone_[k].Take()};
+      CompactCuts::BlockCuts cuts;
+      cuts.p = blocks_[k].p;
+      cuts.q = blocks_[k].q;
+      lone_[k].Take(&cuts.band_index, &cuts.bands);
       for (const std::deque<Lone>& band : cuts.bands) result_.cut_count += static_cast<int64_t>(band.size());
       compact->blocks.push_back(std::move(cuts));
+    }
+    // The groups: per row clip (its blocks are consecutive), each band any of its blocks holds.
+    for (size_t first = 0; first < compact->blocks.size();) {
+      size_t last = first;
+      std::vector<int64_t> present;
+      for (; last < compact->blocks.size() && compact->blocks[last].p == compact->blocks[first].p; ++last)
+        present.insert(present.end(), compact->blocks[last].band_index.begin(), compact->blocks[last].band_index.end());
+      std::sort(present.begin(), present.end());
+      present.erase(std::unique(present.begin(), present.end()), present.end());
+      for (int64_t b : present) compact->groups.push_back({first, last, b});
+      first = last;
     }
     lone_.clear();
     result_.compact = std::move(compact);
@@ -708,17 +771,12 @@ class Streamer {
     }
   }
 
-  // The cuts of block `blk` that pass the cut gate computed at each (core/matching/cut_gate.h), in
-  // parallel; the order is kept.
-  void KeepPassingGate(const Block& blk, std::deque<Lone>& v, int threads) {
-    std::vector<uint8_t> pass(v.size(), 0);
-    ParallelFor(0, static_cast<int64_t>(v.size()), [&](int64_t n) {
-      pass[static_cast<size_t>(n)] = gate_->Passes(CutOf(blk.p, blk.q, v[static_cast<size_t>(n)], 0)) ? 1 : 0;
-    }, 256, threads);
-    size_t kept = 0;
-    for (size_t n = 0; n < v.size(); ++n)
-      if (pass[n]) v[kept++] = v[n];
-    v.resize(kept);
+  // The computed cut gate at lone cut (i, j) of block `block` (true when the gate reads S': the
+  // threshold pass applies it).
+  bool GatePasses(int block, int32_t i, int32_t j, double v) const {
+    if (gate_reads_score_) return true;
+    const Block& blk = blocks_[static_cast<size_t>(block)];
+    return gate_->Passes(CutOf(blk.p, blk.q, Lone{i, j, v}, 0));
   }
 
   // LocalMinima's flat-basin search (match_points.cc) for the seeds of one block, on regions of
@@ -802,15 +860,15 @@ class Streamer {
         if (escaped) continue;  // grow the region
         for (int64_t c : basin) visited.insert(c);
         if (basin.size() == 1) {
-          raw.ForRow(si).push_back({si, sj, S(si, sj)});
+          if (GatePasses(block, si, sj, S(si, sj))) raw.ForRow(si).push_back({si, sj, S(si, sj)});
           break;
         }
         bool all_min = true;
         for (int64_t c : basin) all_min = all_min && window_min(c / cols, c % cols);
         if (!all_min) break;
         const int64_t best = BasinCentre(basin, cols);
-        raw.ForRow(best / cols).push_back(
-            {static_cast<int32_t>(best / cols), static_cast<int32_t>(best % cols), S(best / cols, best % cols)});
+        const int32_t bi = static_cast<int32_t>(best / cols), bj = static_cast<int32_t>(best % cols);
+        if (GatePasses(block, bi, bj, S(bi, bj))) raw.ForRow(bi).push_back({bi, bj, S(bi, bj)});
         break;
       }
     }
@@ -847,41 +905,51 @@ class Streamer {
 
 }  // namespace
 
-void StreamingResult::ForEachCut(const std::function<void(const ClipCut&)>& f) const {
+// The non-compact cuts are read in groups of this many.
+constexpr int64_t kCutsPerGroup = 1 << 16;
+
+int64_t StreamingResult::CutGroups() const {
+  if (!compact) return (static_cast<int64_t>(found.cuts.size()) + kCutsPerGroup - 1) / kCutsPerGroup;
+  return static_cast<int64_t>(compact->groups.size());
+}
+
+void StreamingResult::ForEachCutIn(int64_t group, const std::function<void(const ClipCut&)>& f) const {
+  if (group < 0 || group >= CutGroups()) throw Error("streaming: cut group " + std::to_string(group) + " out of range");
   if (!compact) {
-    for (const ClipCut& c : found.cuts) f(c);
+    const size_t end = std::min(found.cuts.size(), static_cast<size_t>((group + 1) * kCutsPerGroup));
+    for (size_t k = static_cast<size_t>(group * kCutsPerGroup); k < end; ++k) f(found.cuts[k]);
     return;
   }
-  // Blocks are in (p, q) order: for each row clip p, merge its blocks by (from_frame, to_clip, to_frame).
-  const auto& blocks = compact->blocks;
+  // The group's band of each block of its row clip, merged by (from_frame, to_clip, to_frame): the
+  // blocks are in to_clip order, each band sorted by (from_frame, to_frame).
+  const CompactCuts::Group& g = compact->groups[static_cast<size_t>(group)];
   const double mx = compact->max;
-  // A block's cuts in order, across its bands.
   struct Cursor {
-    const std::vector<std::deque<Lone>>* bands;
-    size_t band = 0, k = 0;
-    const Lone* Get() {
-      while (band < bands->size() && k >= (*bands)[band].size()) ++band, k = 0;
-      return band < bands->size() ? &(*bands)[band][k] : nullptr;
-    }
+    const CompactCuts::BlockCuts* block;
+    const std::deque<Lone>* band;
+    size_t k;
+    const Lone* Get() const { return band && k < band->size() ? &(*band)[k] : nullptr; }
   };
-  for (size_t first = 0; first < blocks.size();) {
-    size_t last = first;
-    while (last < blocks.size() && blocks[last].p == blocks[first].p) ++last;
-    std::vector<Cursor> at;
-    for (size_t b = first; b < last; ++b) at.push_back({&blocks[b].bands});
-    for (;;) {
-      int32_t row = std::numeric_limits<int32_t>::max();
-      for (Cursor& c : at)
-        if (const Lone* l = c.Get()) row = std::min(row, l->i);
-      if (row == std::numeric_limits<int32_t>::max()) break;
-      for (size_t b = first; b < last; ++b) {
-        Cursor& cur = at[b - first];
-        for (const Lone* l = cur.Get(); l && l->i == row; ++cur.k, l = cur.Get())
-          f(CutOf(blocks[b].p, blocks[b].q, *l, mx));
-      }
-    }
-    first = last;
+  std::vector<Cursor> at;
+  for (size_t b = g.first; b < g.last; ++b) {
+    const CompactCuts::BlockCuts& blk = compact->blocks[b];
+    const auto it = std::lower_bound(blk.band_index.begin(), blk.band_index.end(), g.band);
+    const bool has = it != blk.band_index.end() && *it == g.band;
+    at.push_back({&blk, has ? &blk.bands[static_cast<size_t>(it - blk.band_index.begin())] : nullptr, 0});
   }
+  for (;;) {
+    int32_t row = std::numeric_limits<int32_t>::max();
+    for (const Cursor& c : at)
+      if (const Lone* l = c.Get()) row = std::min(row, l->i);
+    if (row == std::numeric_limits<int32_t>::max()) break;
+    for (Cursor& cur : at)
+      for (const Lone* l = cur.Get(); l && l->i == row; ++cur.k, l = cur.Get())
+        f(CutOf(cur.block->p, cur.block->q, *l, mx));
+  }
+}
+
+void StreamingResult::ForEachCut(const std::function<void(const ClipCut&)>& f) const {
+  for (int64_t g = 0, n = CutGroups(); g < n; ++g) ForEachCutIn(g, f);
 }
 
 int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m) {

@@ -64,6 +64,11 @@ struct StreamingResult {
   // Every cut, in found.cuts' order (from_clip, from_frame, to_clip, to_frame), with or without
   // compact_cuts.
   void ForEachCut(const std::function<void(const ClipCut&)>& f) const;
+  // The same cuts in CutGroups() consecutive groups, read one group at a time: ForEachCutIn(0), ...,
+  // ForEachCutIn(CutGroups() - 1) is ForEachCut. Groups are independent, so a writer may format
+  // several in parallel (a group is one band of rows of one row clip, or 65,536 cuts).
+  int64_t CutGroups() const;
+  void ForEachCutIn(int64_t group, const std::function<void(const ClipCut&)>& f) const;
   std::shared_ptr<const CompactCuts> compact;
   std::vector<int64_t> row_clips, col_clips;
   bool same_sequence = false;
