@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -41,29 +42,43 @@ nlohmann::json FrameNumber(const SkeletonSequence& s, int64_t row) {
 }
 
 // Writes every cut, in order, to stdout as `format` appends it to a string: groups of cuts
-// (StreamingResult::CutGroups) are formatted in parallel, a few per thread at a time, and written in
-// order (millions of cuts: formatting is most of the output's time). The first `skip_first`
+// (StreamingResult::CutGroups) are formatted in parallel, a few per thread at a time, while a
+// writer thread writes the previous few in order (millions of cuts: formatting and the write's copy
+// into the page cache are most of the output's time, and they overlap). The first `skip_first`
 // characters of the first cut's text are left out. Returns whether there was a cut.
 bool WriteCutsInOrder(const StreamingResult& comparison, size_t skip_first,
                       const std::function<void(std::string&, const ClipCut&)>& format) {
   const int threads = DefaultThreadCount();
   const int64_t groups = comparison.CutGroups(), window = 4 * static_cast<int64_t>(threads);
-  std::vector<std::string> text(static_cast<size_t>(std::min(groups, window)));
+  const size_t slots = static_cast<size_t>(std::min(groups, window));
+  std::vector<std::string> filling(slots), writing(slots);
   bool any = false;
-  for (int64_t g0 = 0; g0 < groups; g0 += window) {
-    const int64_t g1 = std::min(groups, g0 + window);
-    ParallelFor(g0, g1, [&](int64_t g) {
-      std::string& out = text[static_cast<size_t>(g - g0)];
-      out.clear();
-      comparison.ForEachCutIn(g, [&](const ClipCut& c) { format(out, c); });
-    }, 1, threads);
-    for (int64_t g = g0; g < g1; ++g) {
-      const std::string& out = text[static_cast<size_t>(g - g0)];
+  std::thread writer;
+  auto write = [&](int64_t count) {
+    for (int64_t g = 0; g < count; ++g) {
+      const std::string& out = writing[static_cast<size_t>(g)];
       const size_t from = any || out.empty() ? 0 : std::min(skip_first, out.size());
       any = any || !out.empty();
       std::fwrite(out.data() + from, 1, out.size() - from, stdout);
     }
+  };
+  try {
+    for (int64_t g0 = 0; g0 < groups; g0 += window) {
+      const int64_t g1 = std::min(groups, g0 + window);
+      ParallelFor(g0, g1, [&](int64_t g) {
+        std::string& out = filling[static_cast<size_t>(g - g0)];
+        out.clear();
+        comparison.ForEachCutIn(g, [&](const ClipCut& c) { format(out, c); });
+      }, 1, threads);
+      if (writer.joinable()) writer.join();
+      filling.swap(writing);
+      writer = std::thread(write, g1 - g0);
+    }
+  } catch (...) {
+    if (writer.joinable()) writer.join();
+    throw;
   }
+  if (writer.joinable()) writer.join();
   return any;
 }
 

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "core/io/error.h"
+#include "core/io/parallel.h"
 #include "core/similarity/alignment.h"
 #include "core/similarity/temporal_filter.h"
 
@@ -150,8 +151,9 @@ void CutGate::Prepare() {
     for (size_t k = 0; k < clips.size(); ++k) {
       if (!clips[k].data) continue;
       (*out)[k].resize(static_cast<size_t>(clips[k].frames));
-      for (int64_t f = 0; f < clips[k].frames; ++f)
+      ParallelFor(0, clips[k].frames, [&](int64_t f) {
         (*out)[k][static_cast<size_t>(f)] = CentreFrame(clips[k].data[f], distance_.weights);
+      }, 4096, distance_.threads);
     }
   };
   prepare(rows_, &row_prepared_);

@@ -400,29 +400,45 @@ class Streamer {
   // (any subset's centroid lies within the frame's x-y radius r of its mean, so at most 2r + |z|),
   // and the raw distance at most the sum of the points' norms.
   double UpperBoundOfS() const {
-    auto extent = [](const std::vector<Pose>& frames) {
+    // The largest extent of the frames, over chunks in parallel (a maximum: the same whatever the
+    // split).
+    auto extent = [&](const std::vector<Pose>& frames) {
+      constexpr int64_t kChunk = 4096;
+      const int64_t n = static_cast<int64_t>(frames.size()), chunks = (n + kChunk - 1) / kChunk;
+      std::vector<double> part(static_cast<size_t>(chunks), 0.0);
+      ParallelFor(0, chunks, [&](int64_t c) {
+        part[static_cast<size_t>(c)] = FramesExtent(frames.data() + c * kChunk, std::min(kChunk, n - c * kChunk));
+      }, 1, threads_);
       double best = 0;
-      for (const Pose& p : frames) {
-        double ox = 0, oy = 0;
-        int n = 0;
-        for (int j = 0; j < kNumJoints; ++j)
-          if (p[j].allFinite()) ox += p[j].x(), oy += p[j].y(), ++n;
-        if (n == 0) continue;
-        ox /= n;
-        oy /= n;
-        double r = 0, z = 0, norm = 0;
-        for (int j = 0; j < kNumJoints; ++j) {
-          if (!p[j].allFinite()) continue;
-          r = std::max(r, std::hypot(p[j].x() - ox, p[j].y() - oy));
-          z = std::max(z, std::abs(p[j].z()));
-          norm = std::max(norm, p[j].norm());
-        }
-        best = std::max(best, std::max(2 * r + z, norm));
-      }
+      for (double v : part) best = std::max(best, v);
       return best;
     };
     const double ea = extent(a_), eb = self_ ? ea : extent(columns_);
     return 2.0 * kNumJoints * (ea + eb);  // x2: the float kernel's rounding
+  }
+
+  // max over the frames of max(2 r + |z|, the largest joint norm) (UpperBoundOfS).
+  static double FramesExtent(const Pose* frames, int64_t n) {
+    double best = 0;
+    for (int64_t f = 0; f < n; ++f) {
+      const Pose& p = frames[f];
+      double ox = 0, oy = 0;
+      int present = 0;
+      for (int j = 0; j < kNumJoints; ++j)
+        if (p[j].allFinite()) ox += p[j].x(), oy += p[j].y(), ++present;
+      if (present == 0) continue;
+      ox /= present;
+      oy /= present;
+      double r = 0, z = 0, norm = 0;
+      for (int j = 0; j < kNumJoints; ++j) {
+        if (!p[j].allFinite()) continue;
+        r = std::max(r, std::hypot(p[j].x() - ox, p[j].y() - oy));
+        z = std::max(z, std::abs(p[j].z()));
+        norm = std::max(norm, p[j].norm());
+      }
+      best = std::max(best, std::max(2 * r + z, norm));
+    }
+    return best;
   }
 
   void MakeBlocks() {
@@ -615,7 +631,7 @@ class Streamer {
         const int64_t b0 = std::max<int64_t>(0, j - M_), b1 = std::min(blk.cols - 1, j + M_);
         for (int64_t a = a0; a <= a1 && !near; ++a)
           for (int64_t b = b0; b <= b1 && !near; ++b)
-            near = !(a == i && b == j) && eligible(a, b, E(a, b)) && std::abs(E(a, b) - v) <= tau_;
+            near = std::abs(E(a, b) - v) <= tau_ && !(a == i && b == j) && eligible(a, b, E(a, b));  // rare first
         uint8_t kind = near ? kPlateau : (!(wmin < v) ? kLone : kAmbiguous);
         if (kind == kPlateau) {
           if (first_pass) add(i, j, kind, v, wmin);

@@ -112,6 +112,7 @@ struct DistanceKernel::Impl {
   std::vector<CentredFrame> ca, cb_storage;
   const std::vector<CentredFrame>* cb = nullptr;
   std::vector<ColumnBlock> packed;
+  std::vector<uint8_t> block_full;  // per column block: every lane a frame with all 25 joints
   bool fast_ok = false;
 };
 
@@ -123,13 +124,18 @@ DistanceKernel::DistanceKernel(const std::vector<Pose>& a, const std::vector<Pos
   k.options = options;
   const JointWeights& weights = k.options.weights;
   k.kernel_weights = MakeKernelWeights(weights);
-  k.ca.resize(a.size());
-  for (size_t i = 0; i < a.size(); ++i) k.ca[i] = Centre(a[i], weights);
+  // The frames are prepared in parallel (one hour of capture: ~0.1 s a side on one thread).
+  auto centre_all = [&](const std::vector<Pose>& poses, std::vector<CentredFrame>* out) {
+    out->resize(poses.size());
+    ParallelFor(0, static_cast<int64_t>(poses.size()), [&](int64_t i) {
+      (*out)[static_cast<size_t>(i)] = Centre(poses[static_cast<size_t>(i)], weights);
+    }, 4096, options.threads);
+  };
+  centre_all(a, &k.ca);
   if (&a == &b) {
     k.cb = &k.ca;
   } else {
-    k.cb_storage.resize(b.size());
-    for (size_t i = 0; i < b.size(); ++i) k.cb_storage[i] = Centre(b[i], weights);
+    centre_all(b, &k.cb_storage);
     k.cb = &k.cb_storage;
   }
   const std::vector<CentredFrame>& cb = *k.cb;
@@ -137,19 +143,23 @@ DistanceKernel::DistanceKernel(const std::vector<Pose>& a, const std::vector<Pos
   // Column blocks of b (unused lanes and incomplete frames are zero: their results are ignored).
   const int64_t blocks = (m + kLanes - 1) / kLanes;
   k.packed.resize(static_cast<size_t>(blocks));
-  for (int64_t blk = 0; blk < blocks; ++blk) {
+  k.block_full.assign(static_cast<size_t>(blocks), 1);
+  ParallelFor(0, blocks, [&](int64_t blk) {
     ColumnBlock& B = k.packed[static_cast<size_t>(blk)];
     std::memset(&B, 0, sizeof B);
     for (int l = 0; l < kLanes; ++l) {
       const int64_t col = blk * kLanes + l;
-      if (col >= m || !cb[static_cast<size_t>(col)].full) continue;
+      if (col >= m || !cb[static_cast<size_t>(col)].full) {
+        k.block_full[static_cast<size_t>(blk)] = 0;
+        continue;
+      }
       for (int j = 0; j < kNumJoints; ++j) {
         B.x[j][l] = cb[static_cast<size_t>(col)].x[j];
         B.y[j][l] = cb[static_cast<size_t>(col)].y[j];
         B.z[j][l] = cb[static_cast<size_t>(col)].z[j];
       }
     }
-  }
+  }, 64, options.threads);
   // Without alignment the raw coordinates are compared, so the centred fast path does not apply.
   k.fast_ok = k.options.align && k.options.min_common_joints <= kNumJoints;
 }
@@ -171,6 +181,12 @@ void DistanceKernel::Row(int64_t i, int64_t j0, int64_t j1, double* out) const {
   float lane_out[kLanes];
   for (int64_t blk = j0 / kLanes; blk * kLanes < j1; ++blk) {
     if (use_fast) RowAgainstBlock(k.ca[static_cast<size_t>(i)], k.packed[static_cast<size_t>(blk)], k.kernel_weights, lane_out);
+    // A block of full frames inside [j0, j1): its lanes as they are (the loop below gives the same).
+    if (use_fast && k.block_full[static_cast<size_t>(blk)] && blk * kLanes >= j0 && (blk + 1) * kLanes <= j1) {
+      double* o = out + (blk * kLanes - j0);
+      for (int l = 0; l < kLanes; ++l) o[l] = static_cast<double>(lane_out[l]);
+      continue;
+    }
     for (int l = 0; l < kLanes; ++l) {
       const int64_t j = blk * kLanes + l;
       if (j < j0) continue;

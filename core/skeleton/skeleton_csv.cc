@@ -1,13 +1,16 @@
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <string_view>
 #include <system_error>
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/io/limits.h"
+#include "core/io/parallel.h"
 #include "core/io/text.h"
 #include "core/skeleton/skeleton.h"
 
@@ -21,48 +24,21 @@ void AppendNumber(std::string& out, double v) {
   out += buf;
 }
 
-}  // namespace
-
-SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
-  return ParseSkeletonCsv(ReadFile(path), path.string());
-}
-
-SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p) {
-  // Lines as std::getline splits them ('\n'; a last line without one counts), as views.
+// The data rows of a skeleton CSV (`text`: whole lines, the first of them line `first_line` of
+// the file) appended to `seq`, whose extras are the header's.
+void ParseRows(std::string_view text, int64_t first_line, const std::vector<std::string>& header, const std::string& p,
+               SkeletonSequence& seq) {
+  const auto& names = Body25JointNames();
   size_t at = 0;
   auto next_line = [&](std::string_view& out) {
     if (at >= text.size()) return false;
     const size_t e = text.find('\n', at);
-    const size_t stop = e == std::string::npos ? text.size() : e;
-    out = std::string_view(text).substr(at, stop - at);
+    const size_t stop = e == std::string_view::npos ? text.size() : e;
+    out = text.substr(at, stop - at);
     at = stop + 1;
     return true;
   };
-  std::string_view first;
-  if (!next_line(first)) throw Error(p, "empty file (expected a skeleton CSV header)");
-  const std::string line(first);
-  if (CountCells(line, ',') > 1 + 3 * kNumJoints + kMaxExtraColumns)
-    throw Error(p, "line 1: " + std::to_string(CountCells(line, ',')) + " columns, more than the 75 joint columns and " +
-                       std::to_string(kMaxExtraColumns) + " extras allowed (docs/limits.md)");
-  std::vector<std::string> header = SplitLine(line, ',');
-  for (auto& h : header) h = Trim(h);
-  const auto& names = Body25JointNames();
-  if (header.size() < 1 + 3 * kNumJoints || header[0] != "frame") {
-    throw Error(p, "line 1: header must be 'frame' followed by the 75 BODY_25 columns Nose_x..RHeel_z");
-  }
-  static const char* axes[3] = {"_x", "_y", "_z"};
-  for (int j = 0; j < kNumJoints; ++j) {
-    for (int a = 0; a < 3; ++a) {
-      const std::string want = names[j] + axes[a];
-      if (header[1 + 3 * j + a] != want) {
-        throw Error(p, "line 1: column " + std::to_string(2 + 3 * j + a) + " is " +
-                           Quoted(header[1 + 3 * j + a]) + ", expected '" + want + "'");
-      }
-    }
-  }
-  SkeletonSequence seq;
-  for (size_t c = 1 + 3 * kNumJoints; c < header.size(); ++c) seq.extras.push_back({header[c], {}});
-  int64_t line_no = 1;
+  int64_t line_no = first_line - 1;
   std::string_view row;
   std::vector<std::string_view> cells;
   std::vector<std::string> cleaned;  // copies of the cells holding '\r' (SplitLine drops it anywhere)
@@ -137,6 +113,91 @@ SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p)
       const double v = s.empty() ? std::nan("") : std::strtod(s.c_str(), &end);
       seq.extras[e].values.push_back((s.empty() || (end && *end != '\0')) ? std::nan("") : v);
     }
+  }
+}
+
+}  // namespace
+
+SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
+  return ParseSkeletonCsv(ReadFile(path), path.string());
+}
+
+SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p) {
+  // Lines as std::getline splits them ('\n'; a last line without one counts), as views.
+  size_t at = 0;
+  auto next_line = [&](std::string_view& out) {
+    if (at >= text.size()) return false;
+    const size_t e = text.find('\n', at);
+    const size_t stop = e == std::string::npos ? text.size() : e;
+    out = std::string_view(text).substr(at, stop - at);
+    at = stop + 1;
+    return true;
+  };
+  std::string_view first;
+  if (!next_line(first)) throw Error(p, "empty file (expected a skeleton CSV header)");
+  const std::string line(first);
+  if (CountCells(line, ',') > 1 + 3 * kNumJoints + kMaxExtraColumns)
+    throw Error(p, "line 1: " + std::to_string(CountCells(line, ',')) + " columns, more than the 75 joint columns and " +
+                       std::to_string(kMaxExtraColumns) + " extras allowed (docs/limits.md)");
+  std::vector<std::string> header = SplitLine(line, ',');
+  for (auto& h : header) h = Trim(h);
+  const auto& names = Body25JointNames();
+  if (header.size() < 1 + 3 * kNumJoints || header[0] != "frame") {
+    throw Error(p, "line 1: header must be 'frame' followed by the 75 BODY_25 columns Nose_x..RHeel_z");
+  }
+  static const char* axes[3] = {"_x", "_y", "_z"};
+  for (int j = 0; j < kNumJoints; ++j) {
+    for (int a = 0; a < 3; ++a) {
+      const std::string want = names[j] + axes[a];
+      if (header[1 + 3 * j + a] != want) {
+        throw Error(p, "line 1: column " + std::to_string(2 + 3 * j + a) + " is " +
+                           Quoted(header[1 + 3 * j + a]) + ", expected '" + want + "'");
+      }
+    }
+  }
+  SkeletonSequence seq;
+  for (size_t c = 1 + 3 * kNumJoints; c < header.size(); ++c) seq.extras.push_back({header[c], {}});
+  // The rows in chunks of whole lines, parsed in parallel (an hour of capture is ~100 MB of text),
+  // each into a sequence of its own, then joined in order; a chunk's line numbers start after the
+  // lines before it, and the first chunk's error in file order is the one reported, so errors read
+  // as a one-pass parse's.
+  const std::string_view rest = std::string_view(text).substr(std::min(at, text.size()));
+  constexpr size_t kChunkBytes = size_t{1} << 22;
+  std::vector<size_t> cut{0};
+  while (rest.size() - cut.back() > kChunkBytes) {
+    const size_t nl = rest.find('\n', cut.back() + kChunkBytes);
+    if (nl == std::string_view::npos) break;
+    cut.push_back(nl + 1);
+  }
+  cut.push_back(rest.size());
+  const size_t chunks = cut.size() - 1;
+  std::vector<int64_t> first_line(chunks + 1, 2);  // line 1 is the header
+  for (size_t c = 0; c < chunks; ++c)
+    first_line[c + 1] = first_line[c] + std::count(rest.begin() + cut[c], rest.begin() + cut[c + 1], '\n');
+  std::vector<SkeletonSequence> parts(chunks);
+  std::vector<std::exception_ptr> errors(chunks);
+  ParallelFor(0, static_cast<int64_t>(chunks), [&](int64_t c) {
+    try {
+      SkeletonSequence& part = parts[static_cast<size_t>(c)];
+      part.extras = seq.extras;
+      ParseRows(rest.substr(cut[static_cast<size_t>(c)], cut[static_cast<size_t>(c) + 1] - cut[static_cast<size_t>(c)]),
+                first_line[static_cast<size_t>(c)], header, p, part);
+    } catch (...) {
+      errors[static_cast<size_t>(c)] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+  size_t frames = 0;
+  for (const SkeletonSequence& part : parts) frames += part.poses.size();
+  seq.frame_numbers.reserve(frames);
+  seq.poses.reserve(frames);
+  for (SkeletonSequence& part : parts) {
+    seq.frame_numbers.insert(seq.frame_numbers.end(), part.frame_numbers.begin(), part.frame_numbers.end());
+    seq.poses.insert(seq.poses.end(), part.poses.begin(), part.poses.end());
+    for (size_t e = 0; e < seq.extras.size(); ++e)
+      seq.extras[e].values.insert(seq.extras[e].values.end(), part.extras[e].values.begin(), part.extras[e].values.end());
+    part = SkeletonSequence();
   }
   if (seq.poses.empty()) throw Error(p, "no frames (header only)");
   return seq;

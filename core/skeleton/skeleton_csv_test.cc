@@ -75,6 +75,50 @@ TEST(SkeletonCsv, MalformedInputsNameTheFileAndLine) {
   expect_error("partial.csv", Header() + "\n" + partial + "\n", "only some of x, y, z");
 }
 
+// A file of many megabytes is parsed in chunks in parallel: the frames come out in file order,
+// blank lines count in the line numbers, and of two bad lines the first is the one reported.
+TEST(SkeletonCsv, ALargeFileParsesInOrderAndNamesItsFirstBadLine) {
+  const auto d = TestDir("csv");
+  std::string text = Header() + "\n";
+  const int rows = 30000;  // ~20 MB: several chunks
+  std::vector<int> blank_after{7, 12345, 20000};
+  for (int f = 0; f < rows; ++f) {
+    text += std::to_string(f * 3);
+    for (int c = 0; c < 75; ++c) text += "," + std::to_string(f) + "." + std::to_string(c % 10) + "25";
+    text += "\n";
+    for (int b : blank_after)
+      if (f == b) text += "\n";
+  }
+  WriteFileAtomic(d / "large.csv", text);
+  const SkeletonSequence s = ReadSkeletonCsv(d / "large.csv");
+  ASSERT_EQ(s.size(), static_cast<size_t>(rows));
+  for (int f = 0; f < rows; f += 997) {
+    EXPECT_EQ(s.frame_numbers[static_cast<size_t>(f)], 3LL * f);
+    EXPECT_EQ(s.poses[static_cast<size_t>(f)][24].z(), std::stod(std::to_string(f) + ".425"));
+  }
+  EXPECT_EQ(s.frame_numbers.back(), 3LL * (rows - 1));
+  // Rows 25000 and 29000 (0-based) broken: lines 25000 + 2 + 3 blank lines, and later.
+  auto line_of = [&](int row) {
+    size_t at = 0;
+    for (int k = 0; k < row + 1; ++k) at = text.find('\n', at) + 1;  // past the header and `row` rows
+    for (int b : blank_after)
+      if (b < row) at = text.find('\n', at) + 1;
+    return at;
+  };
+  std::string bad = text;
+  for (int row : {29000, 25000}) {
+    const size_t at = line_of(row);
+    bad.replace(at, bad.find(',', at) - at, "x");
+  }
+  WriteFileAtomic(d / "large_bad.csv", bad);
+  try {
+    ReadSkeletonCsv(d / "large_bad.csv");
+    ADD_FAILURE() << "large_bad.csv parsed";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("line 25005, column"), std::string::npos) << e.what();
+  }
+}
+
 // The reader's numbers are strtod's, whatever the spelling: the fast path (std::from_chars) and
 // the strtod fallback agree on every cell, and a cell either reads or fails as strtod decides.
 TEST(SkeletonCsv, NumbersAreStrtodsInEverySpelling) {
