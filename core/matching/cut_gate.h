@@ -4,7 +4,8 @@
 // weights (matching.gate_joint_weights, uniform by default): every joint counts the same, so the
 // gate says what "the skeletons agree within 5 cm" says whatever weights rank the cuts
 // (similarity.joint_weights). When the two sets are the same, the gate reads S' itself; otherwise
-// CutGate computes the gate's S' at each cut that passes the threshold: 2m aligned distances
+// CutGate computes the gate's S' at each cut that passes the threshold (the streaming path: at each
+// lone minimum as its tile finds it, once for the cut and its mirror image): 2m aligned distances
 // (AlignedDistance with the gate's weights, GateFrameDistance) filtered with the same taps and edge
 // rule as S' (TemporalFilterRegion), so its value is the entry the gate's own S' matrix would hold
 // (to rounding: that matrix's kernel runs in float).
