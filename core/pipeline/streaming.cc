@@ -144,7 +144,7 @@ void SortByRowAndColumn(std::deque<Lone>& v) {
 }
 
 // The lone cuts of one block per band of T rows (T the tile side): a tile's own cuts lie in one
-// band and its mirror images in another, so Resolve thresholds, gates and sorts the bands apart,
+// band and its mirror images in another, so Resolve thresholds and sorts the bands apart,
 // in parallel, and their concatenation is the block's cuts in (from_frame, to_frame) order. A band
 // is allocated when its first cut comes.
 class BandedCuts {
