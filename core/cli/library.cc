@@ -3,6 +3,7 @@
 // whether the script can now be composed), `list` / `cuts` / `graph` / `compose` read it.
 #include <cstdio>
 #include <memory>
+#include <optional>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -231,6 +232,9 @@ int RunAdd(const AddOptions& o) {
                 t.name.c_str(), static_cast<long long>(t.frames), t.frames / t.fps,
                 report.replaced ? "replaced in" : "added to", o.library.c_str(), report.index + 1, report.takes,
                 static_cast<long long>(report.blocks_computed), static_cast<long long>(report.raw_minima));
+  // The check's snapshot and cut lists outlive its block: the JSON fills its cut arrays from them.
+  std::optional<LibrarySnapshot> checked;
+  TakeCuts tc;
   if (script.given()) {
     // The on-set check: the library as it now stands, read back (another add may have landed).
     const TakeLibrary library(o.library, /*writable=*/false);
@@ -245,25 +249,23 @@ int RunAdd(const AddOptions& o) {
     const TakeLibrary::BlockFilter keep = [&](const LibraryTake& from, const LibraryTake& to) {
       return from.name == t.name || to.name == t.name || (in_script(from) && in_script(to));
     };
-    const LibrarySnapshot snap = library.Read(options, /*verify_checksums=*/true, keep);
+    checked = library.Read(options, /*verify_checksums=*/true, keep);
+    const LibrarySnapshot& snap = *checked;
     const CutSearchResult found = LibraryCuts(snap, options);
     int index = -1;
     for (size_t k = 0; k < snap.takes.size(); ++k)
       if (snap.takes[k].name == t.name) index = static_cast<int>(k);
     if (index < 0) throw Error(o.library, "take '" + t.name + "' vanished after it was added");
-    const TakeCuts tc = CutsOfTake(found.cuts, index);
+    tc = CutsOfTake(found.cuts, index);
     const ClipSet set = LibraryClipSet(snap);
     ComposeOptions copt;
     copt.blend_margin_frames = config.matching.blend_margin;
     nlohmann::json check = {{"script", script.text}, {"threshold", config.matching.threshold},
                             {"max_mean_joint_distance_m", MaxJoint(config)},
                             {"max_filtered_distance_m", found.max_filtered_distance_m}};
-    for (const auto& [key, list] : {std::pair<const char*, const std::vector<ClipCut>*>{"cuts_into", &tc.into},
-                                    {"cuts_out_of", &tc.out_of}, {"cuts_within", &tc.within}}) {
-      nlohmann::json a = nlohmann::json::array();
-      for (const ClipCut& c : *list) a.push_back(CutJson(c, snap.takes));
-      check[key] = a;
-    }
+    // The cut lists (hundreds of thousands of cuts on a large library) are filled in as the JSON
+    // is printed, and not made at all for the text.
+    for (const char* key : {"cuts_into", "cuts_out_of", "cuts_within"}) check[key] = nlohmann::json::array();
     std::string failure;
     Playlist playlist;
     try {
@@ -293,7 +295,13 @@ int RunAdd(const AddOptions& o) {
   }
   if (o.json) {
     j["config"] = StudyConfigJson(config);
-    PrintJson(j);
+    std::vector<JsonArrayFill> fills;
+    if (checked) {
+      for (const auto& [key, list] : {std::pair<const char*, const std::vector<ClipCut>*>{"cuts_into", &tc.into},
+                                      {"cuts_out_of", &tc.out_of}, {"cuts_within", &tc.within}})
+        fills.push_back({key, list->size(), [&, list = list](size_t k) { return CutJson((*list)[k], checked->takes); }});
+    }
+    PrintJson(DumpJsonFilled(j, fills));
   }
   return 0;
 }
@@ -361,9 +369,8 @@ struct CutsOptions {
 int RunCuts(const CutsOptions& o) {
   const Loaded l = Load(o.library, o.config);
   if (!o.output.empty() || o.json) {  // a large library holds millions of cuts: JSON only when asked
-    nlohmann::json takes = nlohmann::json::array(), cuts = nlohmann::json::array();
+    nlohmann::json takes = nlohmann::json::array(), cuts = nlohmann::json::array();  // cuts: filled when dumped
     for (const LibraryTake& t : l.snapshot.takes) takes.push_back(TakeJson(t));
-    for (const ClipCut& c : l.found.cuts) cuts.push_back(CutJson(c, l.snapshot.takes));
     const nlohmann::json j = {{"format", "sbmpd-library-cuts"}, {"version", 1}, {"library", o.library},
                               {"takes", takes}, {"window_m", l.config.similarity.window_m},
                               {"threshold", l.config.matching.threshold},
@@ -371,7 +378,9 @@ int RunCuts(const CutsOptions& o) {
                               {"max_filtered_distance_m", l.found.max_filtered_distance_m},
                               {"stored_minima", l.snapshot.stored_minima}, {"cuts", cuts},
                               {"config", StudyConfigJson(l.config)}};
-    const std::string text = DumpJson(j);
+    const std::string text = DumpJsonFilled(j, {{"cuts", l.found.cuts.size(), [&](size_t k) {
+                                                   return CutJson(l.found.cuts[k], l.snapshot.takes);
+                                                 }}});
     if (!o.output.empty()) {
       OutputSet out;
       AddLibraryInputs(out, o.library, l);

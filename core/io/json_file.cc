@@ -1,11 +1,13 @@
 #include "core/io/json_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include "core/io/checked_math.h"
 #include "core/io/error.h"
 #include "core/io/input_file.h"
+#include "core/io/parallel.h"
 
 namespace sbmpd {
 namespace {
@@ -62,6 +64,51 @@ double JsonNumber(const nlohmann::json& j, const char* key, double lo, double hi
 
 std::string DumpJson(const nlohmann::json& j, int indent) {
   return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::string DumpJsonFilled(const nlohmann::json& doc, const std::vector<JsonArrayFill>& fills) {
+  std::string text = DumpJson(doc);
+  // The fills' places, in text order, each with the array's text.
+  std::vector<std::pair<size_t, size_t>> at;  // (position of "[]", fill)
+  for (size_t f = 0; f < fills.size(); ++f) {
+    const std::string marker = "\"" + fills[f].key + "\": []";
+    const size_t pos = text.find(marker);
+    if (pos == std::string::npos || text.find(marker, pos + 1) != std::string::npos)
+      throw Error("json", "internal: the array \"" + fills[f].key + "\" is not once in the document");
+    at.push_back({pos + marker.size() - 2, f});
+  }
+  std::sort(at.begin(), at.end());
+  std::string out;
+  size_t copied = 0;
+  for (const auto& [pos, f] : at) {
+    const JsonArrayFill& fill = fills[f];
+    out.append(text, copied, pos - copied);
+    copied = pos + 2;  // past "[]"
+    if (fill.count == 0) {
+      out += "[]";
+      continue;
+    }
+    const size_t line = text.rfind('\n', pos) + 1;  // npos + 1 == 0 on the first line
+    const size_t indent = text.find_first_not_of(' ', line) - line;
+    const std::string lead = "\n" + std::string(indent + 2, ' ');
+    constexpr size_t kChunk = 4096;
+    const size_t chunks = (fill.count + kChunk - 1) / kChunk;
+    std::vector<std::string> part(chunks);
+    ParallelFor(0, static_cast<int64_t>(chunks), [&](int64_t c) {
+      std::string& s = part[static_cast<size_t>(c)];
+      const size_t end = std::min(fill.count, (static_cast<size_t>(c) + 1) * kChunk);
+      for (size_t k = static_cast<size_t>(c) * kChunk; k < end; ++k) {
+        s += k == 0 ? "" : ",";
+        s += lead;
+        s += DumpJson(fill.element(k), -1);
+      }
+    });
+    out += '[';
+    for (const std::string& s : part) out += s;
+    out += "\n" + std::string(indent, ' ') + "]";
+  }
+  out.append(text, copied, std::string::npos);
+  return out;
 }
 
 }  // namespace sbmpd

@@ -4,7 +4,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -31,5 +33,17 @@ double JsonNumber(const nlohmann::json& j, const char* key, double lo, double hi
 // j.dump(indent) where strings that are not valid UTF-8 (a file name, a script read from a
 // non-UTF-8 file) have their bad bytes replaced by U+FFFD instead of throwing type_error.316.
 std::string DumpJson(const nlohmann::json& j, int indent = 2);
+
+// An array to fill into a dumped document: `count` elements, element(k) the k-th.
+struct JsonArrayFill {
+  std::string key;
+  size_t count = 0;
+  std::function<nlohmann::json(size_t)> element;  // called in parallel
+};
+// DumpJson(doc) with each array of `fills` filled in: the array must be in `doc` as an empty array
+// under its key, and `"key": []` must occur once in the dump. Its elements are dumped compactly,
+// one a line, in parallel (hundreds of thousands of cuts: as one document they would take seconds
+// to build and dump); parsed, the text is the document with those arrays filled.
+std::string DumpJsonFilled(const nlohmann::json& doc, const std::vector<JsonArrayFill>& fills);
 
 }  // namespace sbmpd
