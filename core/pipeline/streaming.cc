@@ -178,6 +178,7 @@ struct Scratch {
   std::vector<Lone> own, mirror;
   std::vector<uint8_t> mask;
   std::vector<int32_t> cand;
+  std::vector<const double*> hrows;
 };
 
 // h[j] = min over d = -M..M of x[j + d], taken in d order from +inf as h = y < h ? y : h (NaN never
@@ -249,29 +250,52 @@ void FiniteMaxAndNans(const double* __restrict v, int64_t n, double* max, int64_
   *nans += nan;
 }
 
-// mask[j] = 1 where v[j] is finite and not below by more than tau its own row's window minimum
-// h[j], nor the cells above and below it (`up`, `down`: S' of the rows next to it, or v itself at
-// the block's edge): only such a cell can be a window minimum (the neighbourhood's minimum is at
-// most each of them; NaN never compares smaller, as there), so the others need no look at the
-// rows around. Branch-free, so it vectorises.
-__attribute__((target_clones("avx512f", "avx2", "default")))
-void RowMask(uint8_t* __restrict mask, const double* __restrict v, const double* __restrict h,
-             const double* __restrict up, const double* __restrict down, double tau, int64_t n) {
+// mask[j] = 1 where v[j] is finite and not below by more than tau the minimum over the rows' h of
+// its neighbourhood (`h[0..rows)`: the column minima of the rows a0..a1 around it, in row order):
+// LocalMinima's window test relaxed by tau, so only a cell that may be a window minimum at some
+// plateau tolerance up to tau passes (the minimum is taken as the scalar test takes it; h is never
+// NaN). Branch-free, so it vectorises; the few cells it lets through are tested one by one.
+template <int kRows>
+__attribute__((always_inline)) inline void WindowMaskFixed(uint8_t* __restrict mask, const double* __restrict v,
+                                                          const double* const* h, double tau, int64_t n) {
+  const double* __restrict r[kRows];
+  for (int k = 0; k < kRows; ++k) r[k] = h[k];
   for (int64_t j = 0; j < n; ++j) {
-    const double floor = v[j] - tau;
-    mask[j] = static_cast<uint8_t>(!(h[j] < floor) & !(up[j] < floor) & !(down[j] < floor) &
-                                   (std::abs(v[j]) <= std::numeric_limits<double>::max()));
+    double w = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < kRows; ++k) {
+      const double x = r[k][j];
+      w = x < w ? x : w;
+    }
+    mask[j] = static_cast<uint8_t>(!(w < v[j] - tau) & (std::abs(v[j]) <= std::numeric_limits<double>::max()));
   }
 }
 
-// The columns (0-based in the row) that RowMask lets through, ascending, into `cand`; returns
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void WindowMask(uint8_t* __restrict mask, const double* __restrict v, const double* const* h, int rows, double tau,
+                int64_t n) {
+  switch (rows) {
+    case 1: return WindowMaskFixed<1>(mask, v, h, tau, n);
+    case 2: return WindowMaskFixed<2>(mask, v, h, tau, n);
+    case 3: return WindowMaskFixed<3>(mask, v, h, tau, n);
+    case 4: return WindowMaskFixed<4>(mask, v, h, tau, n);
+    case 5: return WindowMaskFixed<5>(mask, v, h, tau, n);
+    default:
+      for (int64_t j = 0; j < n; ++j) {
+        double w = std::numeric_limits<double>::infinity();
+        for (int k = 0; k < rows; ++k) w = h[k][j] < w ? h[k][j] : w;
+        mask[j] = static_cast<uint8_t>(!(w < v[j] - tau) & (std::abs(v[j]) <= std::numeric_limits<double>::max()));
+      }
+  }
+}
+
+// The columns (0-based in the row) that WindowMask lets through, ascending, into `cand`; returns
 // their number. The mask is read eight bytes at a time: most words are zero (minima are rare).
-int64_t RowCandidates(const double* v, const double* h, const double* up, const double* down, double tau, int64_t n,
+int64_t RowCandidates(const double* v, const double* const* h, int rows, double tau, int64_t n,
                       std::vector<uint8_t>& mask, std::vector<int32_t>& cand) {
   const int64_t padded = (n + 7) / 8 * 8;
   if (static_cast<int64_t>(mask.size()) < padded) mask.resize(static_cast<size_t>(padded));
   if (static_cast<int64_t>(cand.size()) < n) cand.resize(static_cast<size_t>(n));
-  RowMask(mask.data(), v, h, up, down, tau, n);
+  WindowMask(mask.data(), v, h, rows, tau, n);
   std::fill(mask.begin() + n, mask.begin() + padded, uint8_t{0});
   int64_t found = 0;
   for (int64_t w = 0; w < padded; w += 8) {
@@ -613,10 +637,10 @@ class Streamer {
       const int64_t a0 = std::max<int64_t>(0, i - M_), a1 = std::min(blk.rows - 1, i + M_);
       const double* vrow = e + (i - er0) * ew - ec0;
       fill_h(a1);
-      const double* up = i > 0 ? vrow - ew : vrow;
-      const double* down = i + 1 < blk.rows ? vrow + ew : vrow;
-      const int64_t found =
-          RowCandidates(vrow + job.c0, h_row(i), up + job.c0, down + job.c0, tau_, iw, sc.mask, sc.cand);
+      sc.hrows.clear();
+      for (int64_t a = a0; a <= a1; ++a) sc.hrows.push_back(h_row(a));
+      const int64_t found = RowCandidates(vrow + job.c0, sc.hrows.data(), static_cast<int>(sc.hrows.size()), tau_, iw,
+                                          sc.mask, sc.cand);
       for (int64_t k = 0; k < found; ++k) {
         const int64_t j = job.c0 + sc.cand[static_cast<size_t>(k)];
         const double v = vrow[j];
