@@ -28,6 +28,8 @@
 #include "core/matching/playlist.h"
 #include "core/pipeline/compare.h"
 #include "core/pipeline/options.h"
+#include "core/pipeline/stream_clips.h"
+#include "core/pipeline/streaming.h"
 #include "core/skeleton/gaps.h"
 #include "core/skeleton/skeleton.h"
 #include "core/triangulation/sequence.h"
@@ -38,6 +40,13 @@ namespace sbmpd {
 namespace {
 
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// The streaming path's options for a call: the `memory` budget ("2G", "512M", ...), no progress.
+StreamingOptions Streaming(const std::string& memory) {
+  StreamingOptions so;
+  so.memory_bytes = ParseMemorySize(memory, "memory");
+  return so;
+}
 
 // The config a call asks for: defaults, or `path` laid over them, then `overrides`.
 StudyConfig Resolve(const std::string& path, const py::dict& overrides) {
@@ -187,21 +196,22 @@ PYBIND11_MODULE(sbmpd, m) {
       "clips concatenated in `a` (the filter runs per block).");
 
   m.def("match_points", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
-                           const std::string& config, const py::dict& overrides) {
+                           const std::string& config, const py::dict& overrides, const std::string& memory) {
         const StudyConfig c = Resolve(config, overrides);
+        const StreamingOptions so = Streaming(memory);
         const std::vector<Pose> pa = Poses(a, "a");
         std::vector<Pose> pb;
         if (b) pb = Poses(*b, "b");
-        CutSearchResult found;
+        StreamingResult found;
         {
           py::gil_scoped_release release;
-          const std::vector<Pose>* columns = b ? &pb : nullptr;
-          found = FindCuts(CompareSkeletons(pa, columns, clips, c), c, pa, columns);
+          found = StreamCompare(pa, b ? &pb : nullptr, clips, c, so);
         }
-        return CutsList(found);
+        return CutsList(found.found);
       }, py::arg("a"), py::arg("b") = py::none(), py::arg("clips") = std::vector<int64_t>{},
-      py::arg("config") = "", py::arg("overrides") = py::dict(),
-      "The cuts of `sbmpd matchpoints`: dicts with from_clip, from, to_clip, to, cost, distance_m.");
+      py::arg("config") = "", py::arg("overrides") = py::dict(), py::arg("memory") = "2G",
+      "The cuts of `sbmpd matchpoints`: dicts with from_clip, from, to_clip, to, cost, distance_m. On the "
+      "streaming path, as the command: no matrix is held, `memory` bounds the run (docs/streaming.md).");
 
   m.def("tgt", [](const std::vector<std::filesystem::path>& vertices_npy, const std::string& config,
                   const py::dict& overrides) {
@@ -248,18 +258,30 @@ PYBIND11_MODULE(sbmpd, m) {
       "Exact AUCs of `sbmpd roc` (poster protocol, or strict: truth in metres).");
 
   m.def("graph", [](const std::vector<std::string>& csvs, const std::string& clip_set, const std::string& config,
-                    const py::dict& overrides) {
+                    const py::dict& overrides, const std::string& memory) {
         const StudyConfig c = Resolve(config, overrides);
+        const StreamingOptions so = Streaming(memory);
         const ClipSet set = LoadClips(csvs, clip_set, c.triangulation.fps);
-        return Json(MotionGraphJson(BuildMotionGraph(set, ToCutSearchOptions(c))));
+        std::string text;
+        {
+          py::gil_scoped_release release;
+          text = MotionGraphJson(BuildMotionGraph(set, StreamCutsInClipSet(set, c, so), ToCutSearchOptions(c)));
+        }
+        return Json(text);
       }, py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "", py::arg("config") = "",
-      py::arg("overrides") = py::dict(), "The motion graph of `sbmpd graph` as a dict.");
+      py::arg("overrides") = py::dict(), py::arg("memory") = "2G",
+      "The motion graph of `sbmpd graph` as a dict (the streaming clip-set search, as the command).");
 
   m.def("compose", [](const std::string& script, const std::vector<std::string>& csvs, const std::string& clip_set,
-                      const std::string& config, const py::dict& overrides) {
+                      const std::string& config, const py::dict& overrides, const std::string& memory) {
         const StudyConfig c = Resolve(config, overrides);
+        const StreamingOptions so = Streaming(memory);
         const ClipSet set = LoadClips(csvs, clip_set, c.triangulation.fps);
-        const CutSearchResult found = FindCutsInClipSet(set, ToCutSearchOptions(c));
+        CutSearchResult found;
+        {
+          py::gil_scoped_release release;
+          found = StreamCutsInClipSet(set, c, so);
+        }
         ComposeOptions opt;
         opt.blend_margin_frames = c.matching.blend_margin;
         const Playlist p = Compose(set, found.cuts, ParseScript(script), opt, script);
@@ -268,6 +290,6 @@ PYBIND11_MODULE(sbmpd, m) {
         d["meshing_cost"] = Json(MeshingCostJson(ComputeMeshingCost(p, c.matching.cost_per_frame)));
         return d;
       }, py::arg("script"), py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "",
-      py::arg("config") = "", py::arg("overrides") = py::dict(),
-      "The cheapest playlist of `sbmpd compose` and its meshing cost.");
+      py::arg("config") = "", py::arg("overrides") = py::dict(), py::arg("memory") = "2G",
+      "The cheapest playlist of `sbmpd compose` and its meshing cost (the streaming clip-set search).");
 }

@@ -72,6 +72,23 @@ class Bindings(unittest.TestCase):
         self.assertGreater(len(ref), 0)
         self.assertEqual([(c["from"], c["to"], c["cost"]) for c in got], [(c["from"], c["to"], c["cost"]) for c in ref])
 
+    def test_match_points_streams_beyond_the_dense_limit(self):
+        # 33,000 frames: a dense matrix would be over kMaxMatrixCells (2^30 cells); the binding runs
+        # on the streaming path as the command does, within its `memory`, and gives the command's cuts.
+        a = sbmpd.read_skeleton(w("a.csv"))
+        rng = np.random.default_rng(3)
+        reps = 33000 // len(a) + 1
+        long = np.concatenate([a + rng.normal(0, 0.002, a.shape) for _ in range(reps)])[:33000]
+        sbmpd.write_skeleton(w("long.csv"), long)
+        strict = {"matching": {"threshold": 0.02}}
+        got = sbmpd.match_points(sbmpd.read_skeleton(w("long.csv")), overrides=strict, memory="1G")
+        ref = json.loads(cli("matchpoints", w("long.csv"), "-t", "0.02", "--json"))["cuts"]
+        self.assertGreater(len(ref), 0)
+        self.assertEqual([(c["from"], c["to"], c["cost"]) for c in got], [(c["from"], c["to"], c["cost"]) for c in ref])
+        with self.assertRaises(sbmpd.Error) as e:
+            sbmpd.match_points(long, overrides=strict, memory="1M")
+        self.assertIn("memory budget", str(e.exception))
+
     def test_auc_equals_the_command(self):
         a = sbmpd.read_skeleton(w("a.csv"))
         S, mx = sbmpd.similarity(a)
