@@ -109,7 +109,7 @@ Loaded Load(const std::string& library_path, const ConfigArgs& args) {
   const CutSearchOptions options = ToCutSearchOptions(l.config);
   l.snapshot = library.Read(options, /*verify_checksums=*/true);
   if (l.snapshot.takes.empty()) throw Error(library_path, "holds no takes (add some with `sbmpd library add`)");
-  l.found = LibraryCuts(l.snapshot, options);
+  l.found = TakeLibraryCuts(l.snapshot, options);
   l.set = LibraryClipSet(l.snapshot);
   return l;
 }
@@ -250,8 +250,8 @@ int RunAdd(const AddOptions& o) {
       return from.name == t.name || to.name == t.name || (in_script(from) && in_script(to));
     };
     checked = library.Read(options, /*verify_checksums=*/true, keep);
-    const LibrarySnapshot& snap = *checked;
-    const CutSearchResult found = LibraryCuts(snap, options);
+    LibrarySnapshot& snap = *checked;
+    const CutSearchResult found = TakeLibraryCuts(snap, options);
     int index = -1;
     for (size_t k = 0; k < snap.takes.size(); ++k)
       if (snap.takes[k].name == t.name) index = static_cast<int>(k);

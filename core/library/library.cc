@@ -610,8 +610,11 @@ StudyConfig WithSimilarity(const StudyConfig& config, const SimilarityConfig& si
   return c;
 }
 
-CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOptions& options) {
-  if (GateReadsScore(options)) return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options);
+namespace {
+
+// NormalizeCuts of `raw` (the snapshot's raw minima, copied or moved) with the snapshot's gate.
+CutSearchResult SnapshotCuts(const LibrarySnapshot& snapshot, std::vector<ClipCut> raw, const CutSearchOptions& options) {
+  if (GateReadsScore(options)) return NormalizeCuts(std::move(raw), snapshot.max_filtered_distance_m, options);
   if (snapshot.poses.size() != snapshot.takes.size())
     throw Error("library cuts: the snapshot was read without the takes' poses the cut gate needs");
   // The gate of FindCutsBetweenClips over the takes in library order (a take no decoded block
@@ -623,7 +626,19 @@ CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOpti
     frames.push_back(snapshot.takes[k].frames);
   }
   const CutGate gate = CutGate::ForClipSet(clips, options, frames);
-  return NormalizeCuts(snapshot.raw, snapshot.max_filtered_distance_m, options, &gate);
+  return NormalizeCuts(std::move(raw), snapshot.max_filtered_distance_m, options, &gate);
+}
+
+}  // namespace
+
+CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOptions& options) {
+  return SnapshotCuts(snapshot, snapshot.raw, options);
+}
+
+CutSearchResult TakeLibraryCuts(LibrarySnapshot& snapshot, const CutSearchOptions& options) {
+  std::vector<ClipCut> raw = std::move(snapshot.raw);
+  snapshot.raw = {};
+  return SnapshotCuts(snapshot, std::move(raw), options);
 }
 
 ClipSet LibraryClipSet(const LibrarySnapshot& snapshot) {

@@ -156,6 +156,9 @@ StudyConfig WithSimilarity(const StudyConfig& config, const SimilarityConfig& si
 // The library's cuts under `options`' threshold and mean joint criterion: NormalizeCuts over the
 // snapshot (the same cuts FindCutsBetweenClips gives on the takes in library order).
 CutSearchResult LibraryCuts(const LibrarySnapshot& snapshot, const CutSearchOptions& options);
+// The same, the snapshot's raw minima moved out (its `raw` is left empty; takes and poses stay)
+// instead of copied: an hour's library holds tens of millions (1.5 GB of ClipCuts).
+CutSearchResult TakeLibraryCuts(LibrarySnapshot& snapshot, const CutSearchOptions& options);
 
 // The takes as a clip set (names, frames, fps, labels; skeletons not loaded), for graph / compose.
 ClipSet LibraryClipSet(const LibrarySnapshot& snapshot);
