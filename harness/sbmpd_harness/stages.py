@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from . import REPO, backend, skeleton_io
-from .provenance import git_revision  # noqa: F401 (report and shapes read it from here)
+from .provenance import git_revision, repo_relative_command  # noqa: F401 (report and shapes read git_revision here)
 from .rig import camera_subset
 
 NOISE_SCALES = [0.0, 0.5, 1.0, 2.0, 4.0]
@@ -137,7 +137,7 @@ def export_all(args, clips, exports_root, configs=None):
         log("  %s (%.1f s)" % (summary[-1].replace("export_batch: ", "") if summary else "done",
                                time.monotonic() - t))
         done[name] = {"dir": out, "protocol": protocol, "noise": noise, "noise_scale": scale,
-                      "command": " ".join(os.path.relpath(c, REPO) if os.path.isabs(c) else c for c in cmd)}
+                      "command": repo_relative_command(cmd)}
     return done
 
 

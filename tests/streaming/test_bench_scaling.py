@@ -35,6 +35,10 @@ class BenchScaling(unittest.TestCase):
             self.assertGreater(r["cuts"], 0)
             self.assertGreater(r["peak_rss_bytes"], 0)
         self.assertEqual(doc["git_revision"], git_revision())
+        # The recorded command names no path of this machine (--out, --sbmpd were given absolute).
+        self.assertFalse([w for w in doc["command"].split() if os.path.isabs(w.split("=")[-1])], doc["command"])
+        self.assertIn("--out " + os.path.relpath(out, os.path.join(os.path.dirname(__file__), "..", "..")),
+                      doc["command"])
         self.assertEqual(doc["machine"]["cpus"], os.cpu_count())
         with open(os.path.join(out, "scaling.png"), "rb") as f:
             self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
