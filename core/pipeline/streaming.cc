@@ -310,6 +310,12 @@ int64_t RowCandidates(const double* v, const double* const* h, int rows, double 
   return found;
 }
 
+// A tile's distances start M + m columns left of its first column (the neighbourhood's and the
+// filter's halo; M = max(1, m)), and tiles start at multiples of 32 (StreamingTileSide): the
+// kernel's column blocks shifted by this phase start there too, so no tile row computes a block
+// for the halo's few columns alone (T = 512, m = 2: 17 blocks a row instead of 18).
+int HaloPhase(int window_m) { return (std::max(1, window_m) + std::max(0, window_m)) % 32; }
+
 // Grows a scratch buffer (never shrinks it, so tiles of changing size do not refill it).
 void Grow(std::vector<double>& v, int64_t n) {
   if (static_cast<int64_t>(v.size()) < n) v.resize(static_cast<size_t>(n));
@@ -320,7 +326,8 @@ class Streamer {
   Streamer(const std::vector<Pose>& a, const std::vector<Pose>* b, const std::vector<int64_t>& a_clips,
            const StudyConfig& config, const StreamingOptions& options)
       : a_(a), columns_(b ? *b : a), self_(b == nullptr), config_(config), options_(options),
-        cut_options_(ToCutSearchOptions(config)), kernel_(a, columns_, cut_options_.distance),
+        cut_options_(ToCutSearchOptions(config)),
+        kernel_(a, columns_, cut_options_.distance, HaloPhase(config.similarity.window_m)),
         m_(config.similarity.window_m), M_(std::max(1, m_)), w_(TemporalFilterWeights(m_)) {
     if (!a_clips.empty() && b) throw Error("a clip layout describes the rows' clips only: compare A with itself");
     result_.same_sequence = self_;

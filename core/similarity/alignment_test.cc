@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <utility>
+#include <vector>
 
+#include "core/io/error.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/synthetic/synthetic.h"
 
@@ -301,6 +304,31 @@ TEST(DistanceMatrix, WeightedFastKernelMatchesWeightedReference) {
   u.weights = BuiltInJointWeights("uniform");
   const MatrixRM by_name = DistanceMatrix(poses, other, u), by_default = DistanceMatrix(poses, other);
   for (int64_t k = 0; k < by_name.size(); ++k) EXPECT_EQ(by_name.data()[k], by_default.data()[k]);
+}
+
+// The kernel's column phase moves which lanes of which 32-column block hold a column; every lane
+// computes alike, so Row gives DistanceMatrix's values bit for bit at every phase, over any range
+// (blocks cut at either end, one column, incomplete frames on the slow path) and refuses a phase
+// outside [0, 32).
+TEST(DistanceMatrix, KernelRowsAreTheSameAtEveryColumnPhase) {
+  auto poses = MakeWalkingSkeleton(100, 5, 0.7);
+  poses[37][3] = Eigen::Vector3d::Constant(std::nan(""));
+  const auto other = MakeWalkingSkeleton(77, 0, 2.0);
+  DistanceOptions o;
+  o.weights = BuiltInJointWeights("body-surface");
+  const MatrixRM dense = DistanceMatrix(poses, other, o);
+  std::vector<double> row(other.size());
+  for (int phase : {0, 1, 4, 7, 31}) {
+    const DistanceKernel kernel(poses, other, o, phase);
+    for (int i : {0, 36, 37, 99}) {
+      for (auto [j0, j1] : {std::pair{0, 77}, std::pair{3, 60}, std::pair{28, 29}, std::pair{25, 77}, std::pair{31, 64}}) {
+        kernel.Row(i, j0, j1, row.data());
+        for (int j = j0; j < j1; ++j) ASSERT_EQ(row[static_cast<size_t>(j - j0)], dense(i, j)) << phase << " " << i << " " << j;
+      }
+    }
+  }
+  EXPECT_THROW(DistanceKernel(poses, other, o, 32), Error);
+  EXPECT_THROW(DistanceKernel(poses, other, o, -1), Error);
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <string>
 
+#include "core/io/error.h"
 #include "core/io/parallel.h"
 #include "core/similarity/alignment.h"
 
@@ -113,12 +115,18 @@ struct DistanceKernel::Impl {
   const std::vector<CentredFrame>* cb = nullptr;
   std::vector<ColumnBlock> packed;
   std::vector<uint8_t> block_full;  // per column block: every lane a frame with all 25 joints
+  int64_t phase = 0;                 // column j is lane (j + phase) % kLanes of block (j + phase) / kLanes
   bool fast_ok = false;
 };
 
-DistanceKernel::DistanceKernel(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options)
+DistanceKernel::DistanceKernel(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options,
+                               int column_phase)
     : impl_(std::make_unique<Impl>()) {
   Impl& k = *impl_;
+  if (column_phase < 0 || column_phase >= kLanes)
+    throw Error("distance kernel: column phase " + std::to_string(column_phase) + " is outside [0, " +
+                std::to_string(kLanes) + ")");
+  k.phase = column_phase;
   k.a = &a;
   k.b = &b;
   k.options = options;
@@ -140,16 +148,17 @@ DistanceKernel::DistanceKernel(const std::vector<Pose>& a, const std::vector<Pos
   }
   const std::vector<CentredFrame>& cb = *k.cb;
   const int64_t m = static_cast<int64_t>(b.size());
-  // Column blocks of b (unused lanes and incomplete frames are zero: their results are ignored).
-  const int64_t blocks = (m + kLanes - 1) / kLanes;
+  // Column blocks of b (unused lanes and incomplete frames are zero: their results are ignored),
+  // shifted by the phase: block blk holds the columns blk * kLanes - phase + [0, kLanes).
+  const int64_t blocks = (m + k.phase + kLanes - 1) / kLanes;
   k.packed.resize(static_cast<size_t>(blocks));
   k.block_full.assign(static_cast<size_t>(blocks), 1);
   ParallelFor(0, blocks, [&](int64_t blk) {
     ColumnBlock& B = k.packed[static_cast<size_t>(blk)];
     std::memset(&B, 0, sizeof B);
     for (int l = 0; l < kLanes; ++l) {
-      const int64_t col = blk * kLanes + l;
-      if (col >= m || !cb[static_cast<size_t>(col)].full) {
+      const int64_t col = blk * kLanes + l - k.phase;
+      if (col < 0 || col >= m || !cb[static_cast<size_t>(col)].full) {
         k.block_full[static_cast<size_t>(blk)] = 0;
         continue;
       }
@@ -179,16 +188,17 @@ void DistanceKernel::Row(int64_t i, int64_t j0, int64_t j1, double* out) const {
   const std::vector<CentredFrame>& cb = *k.cb;
   const bool use_fast = k.fast_ok && k.ca[static_cast<size_t>(i)].full;
   float lane_out[kLanes];
-  for (int64_t blk = j0 / kLanes; blk * kLanes < j1; ++blk) {
+  for (int64_t blk = (j0 + k.phase) / kLanes; blk * kLanes - k.phase < j1; ++blk) {
+    const int64_t first = blk * kLanes - k.phase;  // the block's lane 0
     if (use_fast) RowAgainstBlock(k.ca[static_cast<size_t>(i)], k.packed[static_cast<size_t>(blk)], k.kernel_weights, lane_out);
     // A block of full frames inside [j0, j1): its lanes as they are (the loop below gives the same).
-    if (use_fast && k.block_full[static_cast<size_t>(blk)] && blk * kLanes >= j0 && (blk + 1) * kLanes <= j1) {
-      double* o = out + (blk * kLanes - j0);
+    if (use_fast && k.block_full[static_cast<size_t>(blk)] && first >= j0 && first + kLanes <= j1) {
+      double* o = out + (first - j0);
       for (int l = 0; l < kLanes; ++l) o[l] = static_cast<double>(lane_out[l]);
       continue;
     }
     for (int l = 0; l < kLanes; ++l) {
-      const int64_t j = blk * kLanes + l;
+      const int64_t j = first + l;
       if (j < j0) continue;
       if (j >= j1) break;
       out[j - j0] = (use_fast && cb[static_cast<size_t>(j)].full)

@@ -34,9 +34,17 @@ MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b,
 // DistanceMatrix fills only j >= i with Row and mirrors the rest, so a caller wanting identical
 // values below the diagonal takes Row(j, i, i + 1) for (i, j), j < i. `a`, `b` and the options'
 // weights must outlive the kernel.
+//
+// The kernel computes 32 columns at a time (a block); a Row over [j0, j1) computes every block
+// that [j0, j1) touches in full. `column_phase` (0..31) shifts the blocks: block k holds the
+// columns 32 k - column_phase + [0, 32), so a caller whose rows start at columns
+// j0 = 32 t - column_phase computes no lane it does not use at the left end (the streaming
+// path's tiles start their halo there). The values do not depend on it (every lane's arithmetic
+// is the same).
 class DistanceKernel {
  public:
-  DistanceKernel(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options = {});
+  DistanceKernel(const std::vector<Pose>& a, const std::vector<Pose>& b, const DistanceOptions& options = {},
+                 int column_phase = 0);
   ~DistanceKernel();
   DistanceKernel(const DistanceKernel&) = delete;
   DistanceKernel& operator=(const DistanceKernel&) = delete;
