@@ -31,6 +31,14 @@ void BM_DistanceMatrix_Library(benchmark::State& state) {
   state.counters["pairs/s"] = benchmark::Counter(double(a.size()) * b.size() * state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// A self-comparison (the Python binding's `similarity`): the upper triangle computed, the lower
+// mirrored from it.
+void BM_DistanceMatrix_LibrarySelf(benchmark::State& state) {
+  const auto a = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 10, 0.0);
+  for (auto _ : state) benchmark::DoNotOptimize(DistanceMatrix(a, a));
+  state.counters["pairs/s"] = benchmark::Counter(double(a.size()) * a.size() * state.iterations(), benchmark::Counter::kIsRate);
+}
+
 void BM_DistanceMatrix_LibraryWeighted(benchmark::State& state) {
   const auto a = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 10, 0.0);
   const auto b = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 0, 1.0);
@@ -78,6 +86,7 @@ BENCHMARK(BM_DistanceKernel_Tiles)->Arg(3000)->Arg(6000)->Unit(benchmark::kMilli
 BENCHMARK(BM_StreamCompare_Self)->Arg(3000)->Arg(6000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DistanceMatrix_Naive1T)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DistanceMatrix_Library)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DistanceMatrix_LibrarySelf)->Arg(3000)->Arg(8000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DistanceMatrix_LibraryWeighted)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "core/similarity/distance_matrix.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -219,8 +220,17 @@ MatrixRM DistanceMatrix(const std::vector<Pose>& a, const std::vector<Pose>& b, 
     kernel.Row(i, j0, m, out.data() + i * m + j0);
   }, 4, options.threads);
   if (self) {
-    for (int64_t i = 0; i < n; ++i)
-      for (int64_t j = 0; j < i; ++j) out(i, j) = out(j, i);
+    // The lower triangle from the upper, in 64 x 64 blocks (a row of blocks per task), so both the
+    // rows read and the rows written stay in cache; the values are copies, so the same.
+    constexpr int64_t kB = 64;
+    ParallelFor(0, (n + kB - 1) / kB, [&](int64_t bi) {
+      const int64_t i0 = bi * kB, i1 = std::min(n, i0 + kB);
+      for (int64_t j0 = 0; j0 < i1; j0 += kB) {
+        const int64_t j1 = std::min(j0 + kB, i1);
+        for (int64_t i = i0; i < i1; ++i)
+          for (int64_t j = j0; j < std::min(j1, i); ++j) out(i, j) = out(j, i);
+      }
+    }, 1, options.threads);
   }
   return out;
 }
