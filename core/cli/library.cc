@@ -395,11 +395,14 @@ int RunCuts(const CutsOptions& o) {
   std::printf("library cuts: %zu takes, %zu cuts of %lld stored minima (threshold %g on S'/max, max S' %.4f m)\n",
               l.snapshot.takes.size(), l.found.cuts.size(), static_cast<long long>(l.snapshot.stored_minima),
               l.config.matching.threshold, l.found.max_filtered_distance_m);
-  std::map<std::pair<int, int>, int> per_pair;
-  for (const ClipCut& c : l.found.cuts) ++per_pair[{c.from_clip, c.to_clip}];
-  for (const auto& [pair, count] : per_pair)
-    std::printf("  %-24s -> %-24s %6d cuts\n", l.snapshot.takes[pair.first].name.c_str(),
-                l.snapshot.takes[pair.second].name.c_str(), count);
+  // Counted per (from, to) take pair, printed in that order for the pairs with cuts.
+  const size_t n = l.snapshot.takes.size();
+  std::vector<int64_t> per_pair(n * n, 0);
+  for (const ClipCut& c : l.found.cuts) ++per_pair[static_cast<size_t>(c.from_clip) * n + static_cast<size_t>(c.to_clip)];
+  for (size_t k = 0; k < per_pair.size(); ++k)
+    if (per_pair[k] > 0)
+      std::printf("  %-24s -> %-24s %6lld cuts\n", l.snapshot.takes[k / n].name.c_str(), l.snapshot.takes[k % n].name.c_str(),
+                  static_cast<long long>(per_pair[k]));
   return 0;
 }
 

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/io/error.h"
+#include "core/io/huge_pages.h"
 #include "core/io/input_file.h"
 #include "core/io/parallel.h"
 #include "core/library/sha256.h"
@@ -565,11 +566,12 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
       int64_t total = 0;
       while (count.Step())
         if (kept(count.Int(0), count.Int(1))) total += count.Int(2);
-      snap.raw.reserve(static_cast<size_t>(total));
+      ReserveHuge(snap.raw, static_cast<size_t>(total));
     }
     std::vector<bool> involved(snap.takes.size(), false);
     Statement s(db_, where,
-                "SELECT from_take, to_take, minima_count, minima FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
+                "SELECT from_take, to_take, minima_count, minima FROM blocks WHERE min_m IS NOT NULL AND min_m <= ? "
+                "ORDER BY from_take, to_take");  // so SortCuts finds the cuts grouped by from take
     s.Bind(1, sql_bound);
     while (s.Step()) {
       if (!kept(s.Int(0), s.Int(1))) continue;

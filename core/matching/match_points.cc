@@ -5,8 +5,11 @@
 #include <cstdlib>
 #include <limits>
 #include <numeric>
+#include <tuple>
+#include <vector>
 
 #include "core/io/error.h"
+#include "core/io/parallel.h"
 #include "core/matching/cut_gate.h"
 #include "core/similarity/temporal_filter.h"
 
@@ -22,7 +25,60 @@ double FiniteMax(const MatrixRM& m) {
   return best;
 }
 
+bool CutOrder(const ClipCut& a, const ClipCut& b) {
+  return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
+         std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);
+}
+
+bool TargetOrder(const ClipCut& a, const ClipCut& b) {
+  return std::tie(a.to_clip, a.from_frame, a.to_frame) < std::tie(b.to_clip, b.from_frame, b.to_frame);
+}
+
+// Sorts one from_clip's cuts into CutOrder. Cuts read block by block (the take library: its blocks
+// in to_clip order, each block's minima in frame order) are in TargetOrder, and a counting sort by
+// from_frame keeps that order among equal from_frames, which is then CutOrder: O(n), with one
+// buffer of the run's size. Any other order is sorted as it is.
+void SortOneSourceClip(ClipCut* first, ClipCut* last) {
+  const size_t n = static_cast<size_t>(last - first);
+  if (n < 2 || std::is_sorted(first, last, CutOrder)) return;
+  int64_t lo = first->from_frame, hi = first->from_frame;
+  bool by_target = true;
+  for (size_t k = 1; k < n && by_target; ++k) {
+    by_target = TargetOrder(first[k - 1], first[k]);
+    lo = std::min(lo, first[k].from_frame);
+    hi = std::max(hi, first[k].from_frame);
+  }
+  if (!by_target || hi - lo > static_cast<int64_t>(4 * n) + 4096) {
+    std::sort(first, last, CutOrder);
+    return;
+  }
+  std::vector<size_t> start(static_cast<size_t>(hi - lo) + 2, 0);
+  for (size_t k = 0; k < n; ++k) ++start[static_cast<size_t>(first[k].from_frame - lo) + 1];
+  for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
+  std::vector<ClipCut> out(n);
+  for (size_t k = 0; k < n; ++k) out[start[static_cast<size_t>(first[k].from_frame - lo)]++] = first[k];
+  std::copy(out.begin(), out.end(), first);
+}
+
 }  // namespace
+
+void SortCuts(std::vector<ClipCut>& cuts) {
+  // Runs of one from_clip, in increasing from_clip (the library reads its blocks so), are
+  // independent: each sorted on its own, in parallel. Otherwise one sort of the whole.
+  std::vector<size_t> runs{0};
+  for (size_t k = 1; k < cuts.size(); ++k) {
+    if (cuts[k].from_clip == cuts[k - 1].from_clip) continue;
+    if (cuts[k].from_clip < cuts[k - 1].from_clip) {
+      std::sort(cuts.begin(), cuts.end(), CutOrder);
+      return;
+    }
+    runs.push_back(k);
+  }
+  runs.push_back(cuts.size());
+  ParallelFor(0, static_cast<int64_t>(runs.size()) - 1, [&](int64_t r) {
+    SortOneSourceClip(cuts.data() + runs[static_cast<size_t>(r)], cuts.data() + runs[static_cast<size_t>(r) + 1]);
+  });
+}
 
 int64_t BasinCentre(std::vector<int64_t>& basin, int64_t cols) {
   std::sort(basin.begin(), basin.end());
@@ -184,10 +240,7 @@ CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const 
   }
   raw.resize(kept);
   result.cuts = std::move(raw);
-  std::sort(result.cuts.begin(), result.cuts.end(), [](const ClipCut& a, const ClipCut& b) {
-    return std::tie(a.from_clip, a.from_frame, a.to_clip, a.to_frame) <
-           std::tie(b.from_clip, b.from_frame, b.to_clip, b.to_frame);
-  });
+  SortCuts(result.cuts);
   return result;
 }
 

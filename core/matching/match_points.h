@@ -122,6 +122,12 @@ struct ClipPairMinima {
 ClipPairMinima FindClipPairMinima(const std::vector<Pose>& a, const std::vector<Pose>* b, int a_clip, int b_clip,
                                   const CutSearchOptions& options);
 
+// Sorts cuts by (from_clip, from_frame, to_clip, to_frame), FindCuts' order (a cut is one cell,
+// so no two share all four). Cuts grouped by from_clip in increasing order, each group in
+// (to_clip, from_frame, to_frame) order (as the take library reads its blocks), are sorted in
+// O(n), the groups in parallel; anything else by std::sort, to the same result.
+void SortCuts(std::vector<ClipCut>& cuts);
+
 // The cut search's last step: each raw cut's cost = distance_m / max_filtered_distance_m (0 when
 // the maximum is 0), kept when cost < threshold and it passes the cut gate (the mean joint
 // distance criterion); sorted by (from_clip, from_frame, to_clip, to_frame). `gate` holds the

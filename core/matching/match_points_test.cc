@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <tuple>
 #include <unordered_map>
 
 #include "core/io/error.h"
@@ -408,6 +409,58 @@ TEST(MatchPoints, PairMinimaNormalisedGiveTheClipSetSearch) {
   const ClipPairMinima e = FindClipPairMinima(a, &none, 0, 1, o);
   EXPECT_TRUE(e.a_to_b.cuts.empty() && e.b_to_a.cuts.empty());
   EXPECT_EQ(e.a_to_b.max_filtered_distance_m, 0.0);
+}
+
+// SortCuts gives std::sort's order (no two cuts share a cell) from every input order: grouped
+// by from clip with each group in (to_clip, from_frame, to_frame) order (the take library's, the
+// counting sort), grouped but shuffled within, groups out of order, already sorted, one group,
+// sparse frame numbers (the fallback to a comparison sort).
+TEST(MatchPoints, SortCutsGivesTheSortedOrderFromAnyInputOrder) {
+  std::mt19937 rng(7);
+  std::vector<ClipCut> cells;
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 3; ++b)
+      for (int f = 0; f < 60; ++f)
+        for (int t = 0; t < 50; ++t)
+          if (rng() % 7 == 0) {
+            ClipCut c;
+            c.from_clip = a, c.to_clip = b, c.from_frame = f * (a == 3 ? 100000 : 1), c.to_frame = t;
+            c.distance_m = static_cast<double>(rng() % 1000);
+            cells.push_back(c);
+          }
+  auto key = [](const ClipCut& c) { return std::make_tuple(c.from_clip, c.from_frame, c.to_clip, c.to_frame); };
+  std::vector<ClipCut> sorted = cells;
+  std::sort(sorted.begin(), sorted.end(), [&](const ClipCut& x, const ClipCut& y) { return key(x) < key(y); });
+  auto by_target = cells;
+  std::sort(by_target.begin(), by_target.end(), [](const ClipCut& x, const ClipCut& y) {
+    return std::tie(x.from_clip, x.to_clip, x.from_frame, x.to_frame) < std::tie(y.from_clip, y.to_clip, y.from_frame, y.to_frame);
+  });
+  auto shuffled_within = by_target;
+  for (size_t k = 0; k + 1 < shuffled_within.size(); k += 2)
+    if (shuffled_within[k].from_clip == shuffled_within[k + 1].from_clip) std::swap(shuffled_within[k], shuffled_within[k + 1]);
+  auto random = cells;
+  std::shuffle(random.begin(), random.end(), rng);
+  std::vector<ClipCut> one_group;
+  for (const ClipCut& c : by_target)
+    if (c.from_clip == 1) one_group.push_back(c);
+  std::vector<ClipCut> one_group_sorted = one_group;
+  std::sort(one_group_sorted.begin(), one_group_sorted.end(), [&](const ClipCut& x, const ClipCut& y) { return key(x) < key(y); });
+  auto expect_equal = [&](std::vector<ClipCut> v, const std::vector<ClipCut>& want, const char* what) {
+    SortCuts(v);
+    ASSERT_EQ(v.size(), want.size()) << what;
+    for (size_t k = 0; k < v.size(); ++k) {
+      ASSERT_EQ(key(v[k]), key(want[k])) << what << " at " << k;
+      ASSERT_EQ(v[k].distance_m, want[k].distance_m) << what << " at " << k;
+    }
+  };
+  expect_equal(by_target, sorted, "grouped, target order");
+  expect_equal(shuffled_within, sorted, "grouped, shuffled within");
+  expect_equal(random, sorted, "random");
+  expect_equal(sorted, sorted, "sorted");
+  std::reverse(by_target.begin(), by_target.end());
+  expect_equal(by_target, sorted, "groups descending");
+  expect_equal(one_group, one_group_sorted, "one group");
+  expect_equal({}, {}, "empty");
 }
 
 }  // namespace
