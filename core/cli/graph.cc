@@ -1,5 +1,6 @@
 // sbmpd graph: the motion graph of a clip set, pruned to its largest strongly connected component.
 #include <cstdio>
+#include <iostream>
 #include <memory>
 
 #include <nlohmann/json.hpp>
@@ -28,15 +29,15 @@ int Run(const Options& o) {
   const ClipSet set = o.cut.Load(config);
   const MotionGraph g = BuildMotionGraph(set, o.cut.FindCuts(set, config, "graph", !o.json), ToCutSearchOptions(config));
   // Everything is computed before anything is written; each file atomically.
-  const std::string json = MotionGraphJson(g);
   OutputSet out(std::vector<std::filesystem::path>(o.cut.csvs.begin(), o.cut.csvs.end()));
   out.AddInput(o.cut.clips);
-  if (!o.output.empty()) out.Write(o.output, json);
+  if (!o.output.empty()) WriteMotionGraphJsonFile(out.Stage(o.output), o.output, g);  // streamed: gigabytes on a shoot day
   if (!o.dot.empty()) out.Write(o.dot, MotionGraphDot(g));
   if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
   out.Commit();
   if (o.json) {
-    PrintJson(json);
+    WriteMotionGraphJson(g, [](std::string_view piece) { std::cout.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
+    std::cout << std::endl;  // as PrintJson ends its text
     return 0;
   }
   std::printf("graph: %zu clips, %lld candidate cuts; largest strongly connected component: %lld of %lld frames, %zu cuts\n",

@@ -2,6 +2,8 @@
 // `add` compares a new take with every earlier one and itself (and with --script says at once
 // whether the script can now be composed), `list` / `cuts` / `graph` / `compose` read it.
 #include <cstdio>
+#include <iostream>
+#include <utility>
 #include <memory>
 #include <optional>
 #if defined(__GLIBC__)
@@ -416,28 +418,28 @@ struct GraphOptions {
 };
 
 int RunGraph(const GraphOptions& o) {
-  const Loaded l = Load(o.library, o.config);
+  Loaded l = Load(o.library, o.config);
   std::vector<std::string> names;
   std::vector<int64_t> frames;
   for (const Clip& c : l.set.clips) {
     names.push_back(c.name);
     frames.push_back(c.frames);
   }
-  MotionGraph g = BuildMotionGraph(names, frames, l.found.cuts);
+  MotionGraph g = BuildMotionGraph(names, frames, std::move(l.found.cuts));  // the graph keeps what it uses
   for (size_t c = 0; c < l.set.clips.size(); ++c) g.clip_fps[c] = l.set.clips[c].fps;
   g.window_m = l.config.similarity.window_m;
   g.threshold = l.config.matching.threshold;
   g.max_mean_joint_distance_m = l.config.matching.max_mean_joint_m;
   g.max_filtered_distance_m = l.found.max_filtered_distance_m;
-  const std::string json = MotionGraphJson(g);
   OutputSet out;  // all or nothing
   AddLibraryInputs(out, o.library, l);
-  if (!o.output.empty()) out.Write(o.output, json);
+  if (!o.output.empty()) WriteMotionGraphJsonFile(out.Stage(o.output), o.output, g);  // streamed: gigabytes on a shoot day
   if (!o.dot.empty()) out.Write(o.dot, MotionGraphDot(g));
   if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
   out.Commit();
   if (o.json) {
-    PrintJson(json);
+    WriteMotionGraphJson(g, [](std::string_view piece) { std::cout.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
+    std::cout << std::endl;  // as PrintJson ends its text
     return 0;
   }
   std::printf("library graph: %zu takes, %lld candidate cuts; largest strongly connected component: %lld of %lld "

@@ -1,8 +1,10 @@
 #include "core/io/json_file.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "core/io/checked_math.h"
 #include "core/io/error.h"
@@ -66,8 +68,8 @@ std::string DumpJson(const nlohmann::json& j, int indent) {
   return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
-std::string DumpJsonFilled(const nlohmann::json& doc, const std::vector<JsonArrayFill>& fills) {
-  std::string text = DumpJson(doc);
+void WriteJsonFilled(const nlohmann::json& doc, const std::vector<JsonArrayFill>& fills, const TextSink& write) {
+  const std::string text = DumpJson(doc);
   // The fills' places, in text order, each with the array's text.
   std::vector<std::pair<size_t, size_t>> at;  // (position of "[]", fill)
   for (size_t f = 0; f < fills.size(); ++f) {
@@ -78,37 +80,64 @@ std::string DumpJsonFilled(const nlohmann::json& doc, const std::vector<JsonArra
     at.push_back({pos + marker.size() - 2, f});
   }
   std::sort(at.begin(), at.end());
-  std::string out;
   size_t copied = 0;
   for (const auto& [pos, f] : at) {
     const JsonArrayFill& fill = fills[f];
-    out.append(text, copied, pos - copied);
+    write(std::string_view(text).substr(copied, pos - copied));
     copied = pos + 2;  // past "[]"
     if (fill.count == 0) {
-      out += "[]";
+      write("[]");
       continue;
     }
     const size_t line = text.rfind('\n', pos) + 1;  // npos + 1 == 0 on the first line
     const size_t indent = text.find_first_not_of(' ', line) - line;
     const std::string lead = "\n" + std::string(indent + 2, ' ');
-    constexpr size_t kChunk = 4096;
+    // Chunks of elements made in parallel, a batch of chunks at a time, written in order.
+    constexpr size_t kChunk = 4096, kBatch = 32;
     const size_t chunks = (fill.count + kChunk - 1) / kChunk;
-    std::vector<std::string> part(chunks);
-    ParallelFor(0, static_cast<int64_t>(chunks), [&](int64_t c) {
-      std::string& s = part[static_cast<size_t>(c)];
-      const size_t end = std::min(fill.count, (static_cast<size_t>(c) + 1) * kChunk);
-      for (size_t k = static_cast<size_t>(c) * kChunk; k < end; ++k) {
-        s += k == 0 ? "" : ",";
-        s += lead;
-        s += DumpJson(fill.element(k), -1);
-      }
-    });
-    out += '[';
-    for (const std::string& s : part) out += s;
-    out += "\n" + std::string(indent, ' ') + "]";
+    std::vector<std::string> part(std::min(chunks, kBatch));
+    write("[");
+    for (size_t c0 = 0; c0 < chunks; c0 += kBatch) {
+      const size_t c1 = std::min(chunks, c0 + kBatch);
+      ParallelFor(static_cast<int64_t>(c0), static_cast<int64_t>(c1), [&](int64_t c) {
+        std::string& s = part[static_cast<size_t>(c) - c0];
+        s.clear();
+        const size_t end = std::min(fill.count, (static_cast<size_t>(c) + 1) * kChunk);
+        for (size_t k = static_cast<size_t>(c) * kChunk; k < end; ++k) {
+          s += k == 0 ? "" : ",";
+          s += lead;
+          s += DumpJson(fill.element(k), -1);
+        }
+      });
+      for (size_t c = c0; c < c1; ++c) write(part[c - c0]);
+    }
+    write("\n" + std::string(indent, ' ') + "]");
   }
-  out.append(text, copied, std::string::npos);
+  write(std::string_view(text).substr(copied));
+}
+
+std::string DumpJsonFilled(const nlohmann::json& doc, const std::vector<JsonArrayFill>& fills) {
+  std::string out;
+  WriteJsonFilled(doc, fills, [&](std::string_view piece) { out.append(piece); });
   return out;
+}
+
+void WriteTextFile(const std::filesystem::path& path, const std::string& name,
+                   const std::function<void(const TextSink&)>& produce) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw Error(name, std::string("cannot write: ") + std::strerror(errno));
+  bool ok = true;
+  try {
+    produce([&](std::string_view piece) {
+      if (ok && !piece.empty() && std::fwrite(piece.data(), 1, piece.size(), f) != piece.size()) ok = false;
+    });
+  } catch (...) {
+    std::fclose(f);
+    throw;
+  }
+  ok = std::fflush(f) == 0 && ok;
+  ok = std::fclose(f) == 0 && ok;
+  if (!ok) throw Error(name, "write failed (disk full?)");
 }
 
 }  // namespace sbmpd

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -45,5 +46,18 @@ struct JsonArrayFill {
 // one a line, in parallel (hundreds of thousands of cuts: as one document they would take seconds
 // to build and dump); parsed, the text is the document with those arrays filled.
 std::string DumpJsonFilled(const nlohmann::json& doc, const std::vector<JsonArrayFill>& fills);
+
+// Receives a document's text piece by piece, in order.
+using TextSink = std::function<void(std::string_view)>;
+// DumpJsonFilled's text handed to `write` piece by piece instead of returned: the arrays' elements
+// are made in parallel a bounded batch at a time, so a document of millions of elements is
+// written in a few MB of memory (a motion graph of a shoot day: gigabytes of JSON).
+void WriteJsonFilled(const nlohmann::json& doc, const std::vector<JsonArrayFill>& fills, const TextSink& write);
+
+// Writes the text `produce` hands its sink to the file `path` (a staged output's temporary path,
+// core/io/output_set.h); throws sbmpd::Error naming `name` (the final path) when the file cannot
+// be created or a write fails (disk full).
+void WriteTextFile(const std::filesystem::path& path, const std::string& name,
+                   const std::function<void(const TextSink&)>& produce);
 
 }  // namespace sbmpd

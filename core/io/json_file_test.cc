@@ -1,8 +1,13 @@
 #include "core/io/json_file.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/io/error.h"
@@ -34,6 +39,30 @@ TEST(JsonFile, DumpJsonFilledRefusesAnArrayThatIsNotThereOnce) {
   const nlohmann::json doc = {{"a", nlohmann::json::array()}, {"b", {{"a", nlohmann::json::array()}}}};
   EXPECT_THROW(DumpJsonFilled(doc, {{"a", 1, Element}}), Error);        // twice
   EXPECT_THROW(DumpJsonFilled(doc, {{"missing", 1, Element}}), Error);  // absent
+}
+
+// Written piece by piece, a batch of element chunks at a time (300,000 elements: 74 chunks of
+// 4096, three batches), the text is DumpJsonFilled's; WriteTextFile writes it to a file, and a
+// file that cannot be created is an error naming the output.
+TEST(JsonFile, WriteJsonFilledInPiecesIsDumpJsonFilled) {
+  const nlohmann::json doc = {{"format", "x"}, {"cuts", nlohmann::json::array()}, {"after", 1}};
+  const std::vector<JsonArrayFill> fills = {{"cuts", 300000, Element}};
+  std::string pieces;
+  size_t writes = 0;
+  WriteJsonFilled(doc, fills, [&](std::string_view p) {
+    pieces.append(p);
+    ++writes;
+  });
+  EXPECT_EQ(pieces, DumpJsonFilled(doc, fills));
+  EXPECT_GT(writes, 70u);  // one a chunk, never the whole array at once
+  const auto dir = std::filesystem::temp_directory_path() / ("sbmpd_json_pieces_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  WriteTextFile(dir / "doc.json", "doc.json", [&](const TextSink& write) { WriteJsonFilled(doc, fills, write); });
+  std::ifstream in(dir / "doc.json", std::ios::binary);
+  const std::string back((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(back, pieces);
+  EXPECT_THROW(WriteTextFile(dir / "no_such_folder" / "doc.json", "doc.json", [&](const TextSink& write) { write("x"); }), Error);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <map>
 #include <sstream>
+#include <unordered_map>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -64,7 +66,7 @@ std::vector<int64_t> StronglyConnectedComponents(const std::vector<int64_t>& off
 }
 
 MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const std::vector<int64_t>& clip_frames,
-                             const std::vector<ClipCut>& cuts) {
+                             std::vector<ClipCut> cuts) {
   MotionGraph g;
   g.clip_names = clip_names;
   g.clip_frames = clip_frames;
@@ -77,7 +79,6 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
   g.nodes_total = n;
   // Edges as (source, target) pairs, then CSR.
   std::vector<std::pair<int64_t, int64_t>> edges;
-  std::vector<ClipCut> usable;
   for (size_t c = 0; c < num_clips; ++c)
     for (int64_t f = 0; f + 1 < clip_frames[c]; ++f) edges.emplace_back(first_node[c] + f, first_node[c] + f + 1);
   for (const ClipCut& cut : cuts) {
@@ -87,7 +88,6 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
       throw Error("motion graph: a cut names a frame outside its clip");
     if (cut.to_frame + 1 >= clip_frames[cut.to_clip]) continue;  // nothing plays after the cut
     edges.emplace_back(first_node[cut.from_clip] + cut.from_frame, first_node[cut.to_clip] + cut.to_frame + 1);
-    usable.push_back(cut);
   }
   std::sort(edges.begin(), edges.end());
   std::vector<int64_t> offsets(n + 1, 0), targets;
@@ -125,10 +125,16 @@ MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const s
       else runs.push_back({f, f});
     }
   }
-  for (const ClipCut& cut : usable) {
+  // The usable cuts (checked above) with both ends kept, in the given order, compacted in place
+  // (millions on a shoot day: no copy of them).
+  size_t kept_cuts = 0;
+  for (const ClipCut& cut : cuts) {
+    if (cut.to_frame + 1 >= clip_frames[cut.to_clip]) continue;
     if (kept(first_node[cut.from_clip] + cut.from_frame) && kept(first_node[cut.to_clip] + cut.to_frame + 1))
-      g.cuts.push_back(cut);
+      cuts[kept_cuts++] = cut;
   }
+  cuts.resize(kept_cuts);
+  g.cuts = std::move(cuts);
   return g;
 }
 
@@ -136,11 +142,11 @@ MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchOptions& optio
   return BuildMotionGraph(clips, FindCutsInClipSet(clips, options), options);
 }
 
-MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchResult& r, const CutSearchOptions& options) {
+MotionGraph BuildMotionGraph(const ClipSet& clips, CutSearchResult r, const CutSearchOptions& options) {
   std::vector<std::string> names;
   for (const Clip& c : clips.clips) names.push_back(c.name);
   const std::vector<int64_t> frames = ClipFrameCounts(clips);
-  MotionGraph g = BuildMotionGraph(names, frames, r.cuts);
+  MotionGraph g = BuildMotionGraph(names, frames, std::move(r.cuts));
   for (size_t c = 0; c < clips.clips.size(); ++c) g.clip_fps[c] = clips.clips[c].fps;
   g.window_m = options.window_m;
   g.threshold = options.threshold;
@@ -157,12 +163,16 @@ struct ClipEdge {
 };
 
 std::map<std::pair<int, int>, ClipEdge> ClipEdges(const MotionGraph& g) {
-  std::map<std::pair<int, int>, ClipEdge> edges;
+  // Hashed while counting (millions of cuts, few clip pairs), ordered once at the end.
+  std::unordered_map<int64_t, ClipEdge> hashed;
+  const int64_t n = static_cast<int64_t>(g.clip_names.size());
   for (const ClipCut& c : g.cuts) {
-    auto& e = edges[{c.from_clip, c.to_clip}];
+    ClipEdge& e = hashed[static_cast<int64_t>(c.from_clip) * n + c.to_clip];
     ++e.count;
     e.min_cost = std::min(e.min_cost, c.cost);
   }
+  std::map<std::pair<int, int>, ClipEdge> edges;
+  for (const auto& [key, e] : hashed) edges[{static_cast<int>(key / n), static_cast<int>(key % n)}] = e;
   return edges;
 }
 
@@ -184,6 +194,16 @@ std::string DotQuote(const std::string& s) {
 }  // namespace
 
 std::string MotionGraphJson(const MotionGraph& g) {
+  std::string out;
+  WriteMotionGraphJson(g, [&](std::string_view piece) { out.append(piece); });
+  return out;
+}
+
+void WriteMotionGraphJsonFile(const std::filesystem::path& path, const std::string& name, const MotionGraph& g) {
+  WriteTextFile(path, name, [&](const TextSink& write) { WriteMotionGraphJson(g, write); });
+}
+
+void WriteMotionGraphJson(const MotionGraph& g, const TextSink& write) {
   nlohmann::json clips = nlohmann::json::array(), removed = nlohmann::json::array();
   for (size_t c = 0; c < g.clip_names.size(); ++c) {
     nlohmann::json runs = nlohmann::json::array();
@@ -192,11 +212,7 @@ std::string MotionGraphJson(const MotionGraph& g) {
                      {"kept", runs}, {"kept_frames", KeptFrames(g, c)}});
     if (g.kept[c].empty()) removed.push_back(g.clip_names[c]);
   }
-  nlohmann::json cuts = nlohmann::json::array();
-  for (const ClipCut& c : g.cuts)
-    cuts.push_back({{"from_clip", g.clip_names[c.from_clip]}, {"from_frame", c.from_frame},
-                    {"to_clip", g.clip_names[c.to_clip]}, {"to_frame", c.to_frame}, {"cost", c.cost},
-                    {"distance_m", c.distance_m}});
+  const nlohmann::json cuts = nlohmann::json::array();  // filled as it is dumped (millions of cuts)
   const nlohmann::json j = {{"format", "sbmpd-motion-graph"}, {"version", 1}, {"window_m", g.window_m},
                             {"threshold", g.threshold},
                             {"max_mean_joint_distance_m", g.max_mean_joint_distance_m > 0
@@ -208,7 +224,16 @@ std::string MotionGraphJson(const MotionGraph& g) {
                             {"clips", clips}, {"removed_clips", removed}, {"cuts", cuts},
                             {"edges", "natural successors (clip, f) -> (clip, f + 1) inside each kept run, "
                                       "plus each cut (from_clip, from_frame) -> (to_clip, to_frame + 1)"}};
-  return DumpJson(j) + "\n";
+  WriteJsonFilled(j, {{"cuts", g.cuts.size(), [&](size_t k) {
+                               const ClipCut& c = g.cuts[k];
+                               return nlohmann::json{{"from_clip", g.clip_names[c.from_clip]},
+                                                     {"from_frame", c.from_frame},
+                                                     {"to_clip", g.clip_names[c.to_clip]},
+                                                     {"to_frame", c.to_frame},
+                                                     {"cost", c.cost},
+                                                     {"distance_m", c.distance_m}};
+                             }}}, write);
+  write("\n");
 }
 
 std::string MotionGraphDot(const MotionGraph& g) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/io/json_file.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/match_points.h"
 
@@ -41,20 +42,26 @@ struct MotionGraph {
 // strongly connected component (ties: the one holding the lowest frame; a single frame without a
 // self-loop is not a component worth keeping, so a graph without any cycle comes back empty).
 // Cuts whose target frame j is a clip's last frame lead nowhere and are dropped.
+// `cuts` is taken by value: move a large list in, and the kept cuts reuse its storage.
 MotionGraph BuildMotionGraph(const std::vector<std::string>& clip_names, const std::vector<int64_t>& clip_frames,
-                             const std::vector<ClipCut>& cuts);
+                             std::vector<ClipCut> cuts);
 
 // Cuts for the whole clip set (FindCutsBetweenClips) and the pruned graph over them.
 MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchOptions& options);
 // The pruned graph over the clip set's cuts `found` (FindCutsInClipSet's, or the streaming
 // path's StreamCutsInClipSet, core/pipeline/stream_clips.h), searched with `options`.
-MotionGraph BuildMotionGraph(const ClipSet& clips, const CutSearchResult& found, const CutSearchOptions& options);
+MotionGraph BuildMotionGraph(const ClipSet& clips, CutSearchResult found, const CutSearchOptions& options);
 
 // Exports (each written atomically): the graph as JSON (docs/formats.md "Motion graph"), the
 // clip-level graph as Graphviz DOT (one node per clip, one edge per ordered clip pair holding kept
 // cuts, labelled with their number and lowest cost; pruned clips dashed), and the same clip-level
 // graph drawn as a small PNG (OpenCV; no Graphviz needed).
 std::string MotionGraphJson(const MotionGraph& graph);
+// The same text handed to `write` piece by piece (core/io/json_file.h), in bounded memory: a
+// shoot day's graph holds tens of millions of cuts, gigabytes of JSON.
+void WriteMotionGraphJson(const MotionGraph& graph, const TextSink& write);
+// WriteMotionGraphJson into the staged output file `path` (errors name `name`, the final path).
+void WriteMotionGraphJsonFile(const std::filesystem::path& path, const std::string& name, const MotionGraph& graph);
 std::string MotionGraphDot(const MotionGraph& graph);
 void WriteMotionGraphPng(const std::filesystem::path& path, const MotionGraph& graph);
 
