@@ -3,9 +3,10 @@
 // whether the script can now be composed), `list` / `cuts` / `graph` / `compose` read it.
 #include <cstdio>
 #include <iostream>
-#include <utility>
 #include <memory>
 #include <optional>
+#include <string_view>
+#include <utility>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
