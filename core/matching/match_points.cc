@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <exception>
 #include <limits>
 #include <numeric>
 #include <tuple>
@@ -230,14 +232,32 @@ CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const 
     throw Error("cut search: the cut gate's weights differ from the ranking's, but no clips were given to compute it");
   CutSearchResult result;
   result.max_filtered_distance_m = max_value;
-  // In place: the raw list may hold millions (the streaming path moves its list in).
+  // In place: the raw list may hold millions (the streaming path moves its list in). The costs and
+  // the gate (which computes 2m frame distances a cut when its weights are not the ranking's) in
+  // parallel chunks, each cut's verdict in a byte; then the kept cuts compacted in order. An error
+  // is the first chunk's in list order, as a serial pass would give it.
+  const size_t n = raw.size();
+  constexpr size_t kChunk = 1 << 14;
+  const size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<uint8_t> keep(n, 0);
+  std::vector<std::exception_ptr> errors(chunks);
+  ParallelFor(0, static_cast<int64_t>(chunks), [&](int64_t c) {
+    try {
+      for (size_t k = static_cast<size_t>(c) * kChunk, end = std::min(n, k + kChunk); k < end; ++k) {
+        ClipCut& cut = raw[k];
+        cut.cost = max_value > 0 ? cut.distance_m / max_value : 0.0;
+        keep[k] = cut.cost < options.threshold &&
+                  (gate ? gate->Passes(cut) : PassesMeanJointDistance(cut.distance_m, options.max_mean_joint_distance_m));
+      }
+    } catch (...) {
+      errors[static_cast<size_t>(c)] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
   size_t kept = 0;
-  for (ClipCut c : raw) {
-    c.cost = max_value > 0 ? c.distance_m / max_value : 0.0;
-    if (!(c.cost < options.threshold)) continue;
-    if (gate ? gate->Passes(c) : PassesMeanJointDistance(c.distance_m, options.max_mean_joint_distance_m))
-      raw[kept++] = c;
-  }
+  for (size_t k = 0; k < n; ++k)
+    if (keep[k]) raw[kept++] = raw[k];
   raw.resize(kept);
   result.cuts = std::move(raw);
   SortCuts(result.cuts);
