@@ -9,6 +9,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "core/io/json_file.h"
+
 namespace sbmpd::cli {
 
 using Runner = std::function<int()>;
@@ -33,5 +35,8 @@ void PrintJson(const std::string& json_text);
 // The same for a JSON value, dumped with DumpJson (core/io/json_file.h: names and paths that are
 // not valid UTF-8 are written with replacement characters instead of failing).
 void PrintJson(const nlohmann::json& json);
+// The same for a text `produce` hands its sink piece by piece (core/io/json_file.h: a document
+// too large to hold, such as a shoot day's motion graph), written as it comes.
+void PrintJson(const std::function<void(const TextSink&)>& produce);
 
 }  // namespace sbmpd::cli

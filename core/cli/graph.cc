@@ -1,8 +1,6 @@
 // sbmpd graph: the motion graph of a clip set, pruned to its largest strongly connected component.
 #include <cstdio>
-#include <iostream>
 #include <memory>
-#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -37,8 +35,7 @@ int Run(const Options& o) {
   if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
   out.Commit();
   if (o.json) {
-    WriteMotionGraphJson(g, [](std::string_view piece) { std::cout.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
-    std::cout << std::endl;  // as PrintJson ends its text
+    PrintJson([&](const TextSink& write) { WriteMotionGraphJson(g, write); });  // streamed, as the file
     return 0;
   }
   std::printf("graph: %zu clips, %lld candidate cuts; largest strongly connected component: %lld of %lld frames, %zu cuts\n",

@@ -2,10 +2,8 @@
 // `add` compares a new take with every earlier one and itself (and with --script says at once
 // whether the script can now be composed), `list` / `cuts` / `graph` / `compose` read it.
 #include <cstdio>
-#include <iostream>
 #include <memory>
 #include <optional>
-#include <string_view>
 #include <utility>
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -439,8 +437,7 @@ int RunGraph(const GraphOptions& o) {
   if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
   out.Commit();
   if (o.json) {
-    WriteMotionGraphJson(g, [](std::string_view piece) { std::cout.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
-    std::cout << std::endl;  // as PrintJson ends its text
+    PrintJson([&](const TextSink& write) { WriteMotionGraphJson(g, write); });  // streamed, as the file
     return 0;
   }
   std::printf("library graph: %zu takes, %lld candidate cuts; largest strongly connected component: %lld of %lld "

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -22,6 +23,10 @@ std::vector<CommandInfo>& Commands() {
 
 void PrintJson(const std::string& json_text) { std::cout << json_text << std::endl; }
 void PrintJson(const nlohmann::json& json) { PrintJson(DumpJson(json)); }
+void PrintJson(const std::function<void(const TextSink&)>& produce) {
+  produce([](std::string_view piece) { std::cout.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
+  std::cout << std::endl;
+}
 
 namespace {
 

@@ -53,4 +53,22 @@ void ParallelFor(int64_t begin, int64_t end, Body&& body, int64_t grain = 1, int
   if (error) std::rethrow_exception(error);
 }
 
+// ParallelFor where every index runs (none is cut short by another's exception) and the
+// exception rethrown is that of the lowest index that threw: the error a serial loop would have
+// met first, whatever the timing (a bad line of a file, a bad cut: the same message every run).
+template <typename Body>
+void ParallelForFirstErrorInOrder(int64_t begin, int64_t end, Body&& body, int64_t grain = 1, int threads = 0) {
+  if (end <= begin) return;
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(end - begin));
+  ParallelFor(begin, end, [&](int64_t i) {
+    try {
+      body(i);
+    } catch (...) {
+      errors[static_cast<size_t>(i - begin)] = std::current_exception();
+    }
+  }, grain, threads);
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
 }  // namespace sbmpd

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <exception>
 #include <limits>
 #include <numeric>
 #include <tuple>
@@ -240,21 +239,14 @@ CutSearchResult NormalizeCuts(std::vector<ClipCut> raw, double max_value, const 
   constexpr size_t kChunk = 1 << 14;
   const size_t chunks = (n + kChunk - 1) / kChunk;
   std::vector<uint8_t> keep(n, 0);
-  std::vector<std::exception_ptr> errors(chunks);
-  ParallelFor(0, static_cast<int64_t>(chunks), [&](int64_t c) {
-    try {
-      for (size_t k = static_cast<size_t>(c) * kChunk, end = std::min(n, k + kChunk); k < end; ++k) {
-        ClipCut& cut = raw[k];
-        cut.cost = max_value > 0 ? cut.distance_m / max_value : 0.0;
-        keep[k] = cut.cost < options.threshold &&
-                  (gate ? gate->Passes(cut) : PassesMeanJointDistance(cut.distance_m, options.max_mean_joint_distance_m));
-      }
-    } catch (...) {
-      errors[static_cast<size_t>(c)] = std::current_exception();
+  ParallelForFirstErrorInOrder(0, static_cast<int64_t>(chunks), [&](int64_t c) {
+    for (size_t k = static_cast<size_t>(c) * kChunk, end = std::min(n, k + kChunk); k < end; ++k) {
+      ClipCut& cut = raw[k];
+      cut.cost = max_value > 0 ? cut.distance_m / max_value : 0.0;
+      keep[k] = cut.cost < options.threshold &&
+                (gate ? gate->Passes(cut) : PassesMeanJointDistance(cut.distance_m, options.max_mean_joint_distance_m));
     }
   });
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
   size_t kept = 0;
   for (size_t k = 0; k < n; ++k)
     if (keep[k]) raw[kept++] = raw[k];

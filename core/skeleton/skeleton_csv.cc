@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <string_view>
 #include <system_error>
 
@@ -175,19 +174,12 @@ SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p)
   for (size_t c = 0; c < chunks; ++c)
     first_line[c + 1] = first_line[c] + std::count(rest.begin() + cut[c], rest.begin() + cut[c + 1], '\n');
   std::vector<SkeletonSequence> parts(chunks);
-  std::vector<std::exception_ptr> errors(chunks);
-  ParallelFor(0, static_cast<int64_t>(chunks), [&](int64_t c) {
-    try {
-      SkeletonSequence& part = parts[static_cast<size_t>(c)];
-      part.extras = seq.extras;
-      ParseRows(rest.substr(cut[static_cast<size_t>(c)], cut[static_cast<size_t>(c) + 1] - cut[static_cast<size_t>(c)]),
-                first_line[static_cast<size_t>(c)], header, p, part);
-    } catch (...) {
-      errors[static_cast<size_t>(c)] = std::current_exception();
-    }
+  ParallelForFirstErrorInOrder(0, static_cast<int64_t>(chunks), [&](int64_t c) {
+    SkeletonSequence& part = parts[static_cast<size_t>(c)];
+    part.extras = seq.extras;
+    ParseRows(rest.substr(cut[static_cast<size_t>(c)], cut[static_cast<size_t>(c) + 1] - cut[static_cast<size_t>(c)]),
+              first_line[static_cast<size_t>(c)], header, p, part);
   });
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
   size_t frames = 0;
   for (const SkeletonSequence& part : parts) frames += part.poses.size();
   seq.frame_numbers.reserve(frames);
