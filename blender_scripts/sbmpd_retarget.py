@@ -10,7 +10,17 @@ bone direction onto the source's rest direction of its segment:
 where Q_twist is the twist joint's world rotation (relative to the source's rest pose) and
 R_align the smallest rotation that makes the bone point exactly along the source segment at that
 frame (needed where a segment spans several source joints). So every avatar bone points where
-its source segment points, and the twist follows the source.
+its source segment points, and the twist follows the source. That is the mapping's default rule,
+`"follow": "direction"`. A bone whose source segment does not run along the avatar bone takes
+`"follow": "rotation"` instead:
+
+    O_b(f) = Q_twist(f) @ B_b
+
+the twist joint's world rotation relative to the source's rest, applied to the avatar's own rest
+frame, with no direction matched. The head of skeleton family B needs it: its segment runs from
+the head joint to the eyes, about 45 degrees forward of vertical at rest, so matching the upright
+avatar head to it bowed the head 45-80 degrees on every clip and frontal views saw only the hair
+(docs/avatars.md "Retargeting").
 
 Root: the avatar's pelvis head follows the source root horizontally, scaled by
 avatar leg length / source leg length (less foot sliding; the shape's own thigh + shin length), after centring the take's root path
@@ -200,6 +210,14 @@ def retarget(bvh, family, av, n_frames=None, yaw_deg=0.0, offset_xy=(0.0, 0.0)):
         if bname not in family["bones"]:
             raise RetargetError(f"{family['path']}: no mapping for avatar bone '{bname}'")
         m = family["bones"][bname]
+        rule = m.get("follow", "direction")
+        if rule == "rotation":  # the twist joint's rotation relative to its rest, nothing matched
+            rots[:, b] = rot_w[:, idx[m["twist"]]] @ av.rest[b]
+            src_dirs[:, b] = rots[:, b, :, 1]  # the rule's own target: the report measures Blender vs plan
+            continue
+        if rule != "direction":
+            raise RetargetError(f"{family['path']}: bone '{bname}': unknown follow rule '{rule}' "
+                                f"(known: direction, rotation)")
         a_rest = av.rest[b][:, 1]
         d_rest = _segment_end(rest, idx, m["to"]) - rest[idx[m["from"]]]
         d_rest /= np.linalg.norm(d_rest)

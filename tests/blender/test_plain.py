@@ -505,5 +505,81 @@ class RetargetMath(unittest.TestCase):
         self.assertIn("unknown skeleton family", str(cm.exception))
 
 
+SHARED_MOCAP = os.path.join(SOURCE, "..", "shared", "mocap")
+
+
+def head_pitch_deg(lm):
+    """The avatar head's pitch per frame of landmarks (F,25,3): the elevation of nose - mid-ear
+    (degrees, + = up)."""
+    n, le, re_ = (det.BODY25_NAMES.index(j) for j in ("Nose", "LEar", "REar"))
+    v = lm[:, n] - 0.5 * (lm[:, le] + lm[:, re_])
+    return np.degrees(np.arctan2(v[:, 2], np.linalg.norm(v[:, :2], axis=1)))
+
+
+def family_bvhs(fams):
+    """One BVH per skeleton family: family A from harness/make_motions' hierarchy, the others from
+    ../shared/mocap when it is there. Returns {family name: (Bvh, family)}."""
+    sys.path.insert(0, os.path.join(SOURCE, "harness"))
+    from sbmpd_harness import motions
+    text = "\n".join(motions.hierarchy_text()) + "\nMOTION\nFrames: 1\nFrame Time: 0.0083333\n"
+    nch = sum(int(line.split()[1]) for line in text.splitlines() if line.strip().startswith("CHANNELS"))
+    found = {}
+    b = sbmpd_bvh.parse_bvh(text + " ".join(["0"] * nch) + "\n", "make_motions")
+    found[sbmpd_retarget.detect_family(b, fams)["name"]] = b
+    if os.path.isdir(SHARED_MOCAP):
+        for f in sorted(os.listdir(SHARED_MOCAP)):
+            if f.endswith(".bvh"):
+                b = sbmpd_bvh.read_bvh(os.path.join(SHARED_MOCAP, f))
+                found.setdefault(sbmpd_retarget.detect_family(b, fams)["name"], b)
+    return found
+
+
+class HeadRetarget(unittest.TestCase):
+    """Issue 22: the avatar's head is level in every family's rest pose and follows the source's
+    head pitch over real clips (the DAZ family's head -> eyes segment used to bow it 45-80 deg)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.av = sbmpd_avatar.load_avatar(os.path.join(RIGS, "avatar.json"))
+        cls.fams = sbmpd_retarget.load_families(RIGS)
+        cls.by_name = {f["name"]: f for f in cls.fams}
+
+    def test_rest_pose_head_is_level(self):
+        found = family_bvhs(self.fams)
+        if len(found) < len(self.fams):
+            print(f"note: only {sorted(found)} of {len(self.fams)} families have a BVH here (../shared/mocap missing)")
+        self.assertIn("cmu_hahne_3dsmax", found)
+        for name, b in found.items():
+            fam = self.by_name[name]
+            rows = int(fam.get("drop_leading_frames", 0)) + 2
+            rest = sbmpd_bvh.Bvh(b.path, b.joints, np.zeros((rows, b.motion.shape[1])), 1 / 120)
+            rt = sbmpd_retarget.retarget(rest, fam, self.av)
+            pitch = head_pitch_deg(sbmpd_avatar.pose_landmarks(self.av, rt["heads"], rt["rots"]))
+            self.assertLess(np.abs(pitch).max(), 10.0, f"{name}: rest-pose head pitch {pitch.max():.1f} deg")
+
+    def test_head_pitch_follows_the_source(self):
+        """The source's head pitch: the elevation of the figure's rest facing ("rest_facing", in the
+        BVH's axes) turned by the head joint's world rotation. The avatar's: its nose - mid-ear
+        elevation minus that at rest (the avatar's face points 9.5 deg down at rest)."""
+        if not os.path.isdir(SHARED_MOCAP):
+            self.skipTest("../shared/mocap missing")
+        rest_pitch = head_pitch_deg(self.av.landmark_rest[None])[0]
+        for f in sorted(os.listdir(SHARED_MOCAP)):
+            if not f.endswith(".bvh"):
+                continue
+            b = sbmpd_bvh.read_bvh(os.path.join(SHARED_MOCAP, f))
+            fam = sbmpd_retarget.detect_family(b, self.fams)
+            rt = sbmpd_retarget.retarget(b, fam, self.av)
+            _, rot, _ = sbmpd_retarget.sample_source(b, fam)
+            C = sbmpd_bvh.y_up_to_z_up(fam["up_axis"])
+            fwd = rot[: len(rt["rots"]), b.index[fam["bones"]["head"]["twist"]]] @ (C @ np.array(fam["rest_facing"], float))
+            src = np.degrees(np.arctan2(fwd[:, 2], np.linalg.norm(fwd[:, :2], axis=1)))
+            avp = head_pitch_deg(sbmpd_avatar.pose_landmarks(self.av, rt["heads"], rt["rots"])) - rest_pitch
+            err = np.abs(avp - src)
+            print(f"      {f} ({fam['name']}): head pitch error median {np.median(err):.1f} deg, p99 {np.percentile(err, 99):.1f} deg")
+            self.assertLess(np.percentile(err, 99), 15.0, f"{f} ({fam['name']}): avatar head pitch - source's: "
+                            f"p99 {np.percentile(err, 99):.1f} deg, median {np.median(err):.1f} deg")
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=1)
