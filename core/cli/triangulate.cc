@@ -65,13 +65,22 @@ nlohmann::json SummaryJson(const Options& o, const StudyConfig& config, const Ke
   j["median_reprojection_px"] = NumberOrNull(s.median_reprojection_px);
   j["cameras_without_folder"] = s.cameras_without_folder;
   j["suspect_cameras"] = s.suspect_cameras;
+  nlohmann::json flips = nlohmann::json::array();
+  for (const auto& [frame, cams] : s.flipped_views) {
+    nlohmann::json names = nlohmann::json::array();
+    for (int c : cams) names.push_back(cameras[static_cast<size_t>(c)].name);
+    flips.push_back({{"frame", frame}, {"cameras", names}});
+  }
+  j["view_labelling"] = {{"enabled", config.triangulation.view_labelling},
+                         {"frames_with_flipped_views", s.frames_with_flipped_views},
+                         {"views_flipped", s.views_flipped}, {"flipped", flips}};
   j["frames_multi_person"] = s.frames_multi_person;
   j["frames_performer_lost"] = s.frames_performer_lost;
   j["gaps"] = {{"joints_filled", gaps.joints_filled}, {"gaps_filled", gaps.gaps_filled}, {"gaps_left", gaps.gaps_left}};
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : s.cameras) {
     cams.push_back({{"name", c.name}, {"frames_with_people", c.frames_with_people}, {"frames_detected", c.frames_detected},
-                    {"offered", c.offered}, {"used", c.used}, {"rejected", c.rejected},
+                    {"offered", c.offered}, {"used", c.used}, {"rejected", c.rejected}, {"flipped", c.flipped},
                     {"rejected_share", c.rejected_share}, {"contributed_share", c.contributed_share},
                     {"median_reprojection_px", NumberOrNull(c.median_reprojection_px)}, {"suspect", c.suspect}});
   }
@@ -87,6 +96,14 @@ void PrintHuman(const TriangulationSummary& s, const GapReport& gaps) {
   if (s.frames_multi_person > 0) {
     std::printf("several people in some view: %lld frames associated, performer not found in %lld\n",
                 s.frames_multi_person, s.frames_performer_lost);
+  }
+  if (s.views_flipped > 0) {
+    std::vector<const CameraDiagnostics*> by_flips;
+    for (const auto& c : s.cameras) if (c.flipped > 0) by_flips.push_back(&c);
+    std::stable_sort(by_flips.begin(), by_flips.end(), [](const auto* a, const auto* b) { return a->flipped > b->flipped; });
+    std::printf("mirrored views undone: %lld in %lld frames; most:", s.views_flipped, s.frames_with_flipped_views);
+    for (size_t i = 0; i < by_flips.size() && i < 5; ++i) std::printf(" %s (%lld)", by_flips[i]->name.c_str(), by_flips[i]->flipped);
+    std::printf("\n");
   }
   std::printf("gaps: %lld filled (%lld joint-frames), %lld left missing\n", gaps.gaps_filled, gaps.joints_filled,
               gaps.gaps_left);
@@ -200,6 +217,8 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
     o->config.Bind("--max-reprojection-px", "triangulation.max_reprojection_px");
     o->config.BindFlag("--weight-by-confidence", "triangulation.weight_by_confidence", true,
                        "Weight each ray by its confidence");
+    o->config.BindFlag("--no-view-labelling", "triangulation.view_labelling", false,
+                       "Triangulate every view's left/right labels as detected (no mirrored-view labelling)");
     o->config.Bind("--association-px", "triangulation.association_px");
     o->config.Bind("--acquisition-radius-m", "triangulation.acquisition_radius_m");
     sub->add_option("--performer-at", o->performer_at,

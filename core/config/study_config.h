@@ -23,6 +23,7 @@ struct TriangulationConfig {  // method.md section 3
   int min_views;
   double max_reprojection_px;
   bool weight_by_confidence;
+  bool view_labelling;
   int max_gap;
   double association_px;
   double acquisition_radius_m;

@@ -59,6 +59,48 @@ std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, 
         model.sources[j].push_back(it->second);
       }
     }
+    for (int j = 0; j < kNumJoints; ++j) model.body25_mirror[static_cast<size_t>(j)] = j;
+    if (m.contains("mirror")) {
+      const auto& pairs = m["mirror"];
+      if (!pairs.is_array()) throw Error(source, where + "\"mirror\" must be a list of [left, right] keypoint pairs");
+      std::vector<int> swap(static_cast<size_t>(model.num_keypoints()));
+      for (int k = 0; k < model.num_keypoints(); ++k) swap[static_cast<size_t>(k)] = k;
+      std::vector<bool> seen(swap.size(), false);
+      for (const auto& pr : pairs) {
+        if (!pr.is_array() || pr.size() != 2) throw Error(source, where + "mirror: " + pr.dump() + " is not a [left, right] pair");
+        int ab[2];
+        for (int i = 0; i < 2; ++i) {
+          const auto it = pr[static_cast<size_t>(i)].is_string() ? index.find(pr[static_cast<size_t>(i)].get<std::string>()) : index.end();
+          if (it == index.end()) throw Error(source, where + "mirror: " + pr[static_cast<size_t>(i)].dump() + " is not one of the model's keypoints");
+          if (seen[static_cast<size_t>(it->second)]) throw Error(source, where + "mirror: " + pr[static_cast<size_t>(i)].dump() + " is paired twice");
+          seen[static_cast<size_t>(it->second)] = true;
+          ab[i] = it->second;
+        }
+        if (ab[0] == ab[1]) throw Error(source, where + "mirror: " + pr.dump() + " pairs a keypoint with itself");
+        swap[static_cast<size_t>(ab[0])] = ab[1];
+        swap[static_cast<size_t>(ab[1])] = ab[0];
+      }
+      // BODY_25 joint j mirrors to the joint made of the mirrored sources of j (as a set).
+      for (int j = 0; j < kNumJoints; ++j) {
+        const auto& srcs = model.sources[static_cast<size_t>(j)];
+        if (srcs.empty()) continue;
+        std::vector<int> want;
+        for (int s : srcs) want.push_back(swap[static_cast<size_t>(s)]);
+        std::sort(want.begin(), want.end());
+        int found = -1;
+        for (int k = 0; k < kNumJoints && found < 0; ++k) {
+          std::vector<int> have = model.sources[static_cast<size_t>(k)];
+          std::sort(have.begin(), have.end());
+          if (have == want) found = k;
+        }
+        if (found < 0) {
+          throw Error(source, where + "mirror: the mirror image of BODY_25 '" + body25[static_cast<size_t>(j)] +
+                                  "' is made of keypoints no BODY_25 joint is mapped from");
+        }
+        model.body25_mirror[static_cast<size_t>(j)] = found;
+      }
+      model.has_mirror = !pairs.empty();
+    }
     model.identity = model.num_keypoints() == kNumJoints;
     for (int j = 0; j < kNumJoints && model.identity; ++j) {
       model.identity = model.keypoints[j] == body25[j] && model.sources[j] == std::vector<int>{j};
@@ -87,6 +129,12 @@ KeypointModel LoadKeypointModel(const std::string& name, const std::filesystem::
     throw Error(source, "no keypoint model '" + name + "' (known: " + known + ")");
   }
   return it->second;
+}
+
+const std::array<int, kNumJoints>& BuiltinBody25Mirror() {
+  static const std::array<int, kNumJoints> mirror =
+      ParseKeypointModels(EmbeddedKeypointModelsJson(), "<built-in keypoint models>").at("body25").body25_mirror;
+  return mirror;
 }
 
 PersonKeypoints MapToBody25(const KeypointModel& model, const PersonKeypoints& person) {

@@ -24,13 +24,19 @@ struct KeypointModel {
   std::array<std::vector<int>, kNumJoints> sources;
   // True when the file order is BODY_25's and every joint maps to itself: mapping is a no-op.
   bool identity = false;
+  // For each BODY_25 joint, the joint it becomes in a mirrored view (its own index when it has no
+  // left/right counterpart, e.g. Nose or MidHip), derived from the model's "mirror" pairs. All
+  // joints map to themselves when the model lists no pairs (has_mirror false).
+  std::array<int, kNumJoints> body25_mirror{};
+  bool has_mirror = false;
 
   int num_keypoints() const { return static_cast<int>(keypoints.size()); }
 };
 
 // Parses a keypoint-models document. Throws sbmpd::Error("<source>: <problem>") for invalid JSON,
-// a model without keypoints, a BODY_25 joint name that does not exist, or a source keypoint that is
-// not in the model's list.
+// a model without keypoints, a BODY_25 joint name that does not exist, a source keypoint that is
+// not in the model's list, or "mirror" pairs that name unknown keypoints, repeat one, or map a
+// BODY_25 joint onto keypoints no BODY_25 joint is made of.
 std::map<std::string, KeypointModel> ParseKeypointModels(std::string_view json, const std::string& source);
 
 // core/keypoints/models/keypoint_models.json as compiled into the library (core/io/embedded_files.h).
@@ -40,6 +46,10 @@ std::string_view EmbeddedKeypointModelsJson();
 // built-in models file. Throws sbmpd::Error naming the file and listing the known models when
 // `name` is not one of them.
 KeypointModel LoadKeypointModel(const std::string& name, const std::filesystem::path& models_file = {});
+
+// The BODY_25 mirror map of the built-in body25 model (parsed once): the default of
+// TriangulationOptions::mirror.
+const std::array<int, kNumJoints>& BuiltinBody25Mirror();
 
 // Maps one detected person of `model` to BODY_25 (25 keypoints). A joint made of several sources
 // is their mean pixel, with the smallest of their confidences; it is absent (0,0,0) when any

@@ -13,6 +13,7 @@ TriangulationOptions ToTriangulationOptions(const TriangulationConfig& c) {
   o.min_views = c.min_views;
   o.max_reprojection_px = c.max_reprojection_px;
   o.weight_by_confidence = c.weight_by_confidence;
+  o.view_labelling = c.view_labelling;
   return o;
 }
 

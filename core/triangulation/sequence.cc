@@ -66,6 +66,12 @@ SequenceTriangulation Assemble(const std::vector<Camera>& cameras, const std::ve
       s.cameras[c].frames_detected += detected[f * nc + c];
     }
     out.skeleton.poses[f] = frames[f].pose;
+    if (!frames[f].flipped_cameras.empty()) {
+      ++s.frames_with_flipped_views;
+      s.views_flipped += static_cast<long long>(frames[f].flipped_cameras.size());
+      for (int c : frames[f].flipped_cameras) ++s.cameras[static_cast<size_t>(c)].flipped;
+      s.flipped_views.emplace_back(frame_numbers[f], frames[f].flipped_cameras);
+    }
     for (int j = 0; j < kNumJoints; ++j) {
       const JointTriangulation& jt = frames[f].joints[j];
       views[j].values[f] = jt.views_used;
@@ -213,8 +219,10 @@ SequenceTriangulation TriangulateKeypointFolder(const std::vector<Camera>& camer
                                                 const TriangulationOptions& options, Progress* progress,
                                                 const KeypointModel* model, const AssociationOptions& association) {
   auto load = [&](size_t pos) { return LoadFramePeople(folder, cameras.size(), pos, model); };
+  TriangulationOptions with_model = options;  // the model's own left/right pairs
+  if (model) with_model.mirror = model->body25_mirror;
   SequenceTriangulation out =
-      TriangulatePeopleSequence(cameras, folder.frame_numbers, load, options, association, progress);
+      TriangulatePeopleSequence(cameras, folder.frame_numbers, load, with_model, association, progress);
   out.summary.cameras_without_folder = folder.cameras_without_folder;
   return out;
 }

@@ -14,6 +14,7 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/camera/camera.h"
@@ -32,6 +33,7 @@ struct CameraDiagnostics {
   long long offered = 0;    // observations at or above min_confidence
   long long used = 0;       // kept in the final solve
   long long rejected = 0;   // dropped by the robust step
+  long long flipped = 0;    // frames whose view the labelling mirrored back (left/right swapped)
   double median_reprojection_px = std::nan("");  // over the observations used
   double contributed_share = 0;  // used / joints_triangulated: share of the 3D joints it helped make
   double rejected_share = 0;     // rejected / offered
@@ -48,6 +50,11 @@ struct TriangulationSummary {
   std::vector<CameraDiagnostics> cameras;  // calibration order
   std::vector<std::string> cameras_without_folder;
   std::vector<std::string> suspect_cameras;  // names, calibration order
+  // Whole-view left/right labelling: frames with a mirrored view, and per such frame the frame
+  // number and the cameras mirrored back (calibration indices, ascending).
+  long long frames_with_flipped_views = 0;
+  long long views_flipped = 0;
+  std::vector<std::pair<long long, std::vector<int>>> flipped_views;
   long long frames_multi_person = 0;     // frames where some view held several people (associated)
   long long frames_performer_lost = 0;   // of those, frames where the performer was not found
 };
@@ -82,7 +89,7 @@ SequenceTriangulation TriangulatePeopleSequence(const std::vector<Camera>& camer
                                                 const AssociationOptions& association, Progress* progress = nullptr);
 
 // Convenience: load a scanned keypoint folder (keypoints of `model`, nullptr = BODY_25) and
-// triangulate it with TriangulatePeopleSequence.
+// triangulate it with TriangulatePeopleSequence; the view labelling uses the model's mirror pairs.
 SequenceTriangulation TriangulateKeypointFolder(const std::vector<Camera>& cameras, const KeypointFolder& folder,
                                                 const TriangulationOptions& options, Progress* progress = nullptr,
                                                 const KeypointModel* model = nullptr,

@@ -5,6 +5,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "core/triangulation/view_labelling.h"
+
 namespace sbmpd {
 
 bool IntersectRays(const std::vector<RayObservation>& rays, const std::vector<double>& weights,
@@ -127,16 +129,31 @@ FrameTriangulation TriangulateFrame(const std::vector<Camera>& cameras,
                                     const std::vector<PersonKeypoints>& detections,
                                     const TriangulationOptions& options) {
   FrameTriangulation out;
-  std::vector<RayObservation> rays;
-  rays.reserve(detections.size());
-  for (int j = 0; j < kNumJoints; ++j) {
-    rays.clear();
-    for (size_t c = 0; c < detections.size() && c < cameras.size(); ++c) {
-      const PersonKeypoints& person = detections[c];
-      if (person.size() <= static_cast<size_t>(j)) continue;
+  // Every usable observation's ray, once (camera-major); the labelling reads the same table.
+  const size_t nc = std::min(detections.size(), cameras.size());
+  std::vector<RayObservation> table(nc * kNumJoints);
+  std::vector<uint8_t> present(nc * kNumJoints, 0);
+  for (size_t c = 0; c < nc; ++c) {
+    const PersonKeypoints& person = detections[c];
+    for (int j = 0; j < kNumJoints && static_cast<size_t>(j) < person.size(); ++j) {
       const Keypoint2D& kp = person[static_cast<size_t>(j)];
       if (kp.confidence <= 0.0 || kp.confidence < options.min_confidence) continue;
-      rays.push_back(MakeRay(cameras, static_cast<int>(c), kp));
+      table[c * kNumJoints + static_cast<size_t>(j)] = MakeRay(cameras, static_cast<int>(c), kp);
+      present[c * kNumJoints + static_cast<size_t>(j)] = 1;
+    }
+  }
+  std::vector<uint8_t> flip(nc, 0);
+  if (options.view_labelling) {
+    out.flipped_cameras = FindMirroredViews(cameras, table, present, options);
+    for (int c : out.flipped_cameras) flip[static_cast<size_t>(c)] = 1;
+  }
+  std::vector<RayObservation> rays;
+  rays.reserve(nc);
+  for (int j = 0; j < kNumJoints; ++j) {
+    rays.clear();
+    for (size_t c = 0; c < nc; ++c) {
+      const size_t jj = static_cast<size_t>(flip[c] ? options.mirror[static_cast<size_t>(j)] : j);
+      if (present[c * kNumJoints + jj]) rays.push_back(table[c * kNumJoints + jj]);
     }
     out.joints[j] = TriangulateJoint(cameras, rays, options);
     if (out.joints[j].status == JointStatus::kOk) out.pose[j] = out.joints[j].point_in_world;

@@ -5,12 +5,14 @@
 // with optional greedy rejection of the worst view while its reprojection error exceeds a bound.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "core/config/study_config.h"
 #include "core/camera/camera.h"
+#include "core/keypoints/keypoint_model.h"
 #include "core/keypoints/openpose_json.h"
 #include "core/skeleton/skeleton.h"
 
@@ -26,6 +28,11 @@ struct TriangulationOptions {
   // swap (the shoulder/hip width, >= 60 px there) or of an occluded guess (sigma 3% = ~27 px).
   double max_reprojection_px = DefaultStudyConfig().triangulation.max_reprojection_px;
   bool weight_by_confidence = DefaultStudyConfig().triangulation.weight_by_confidence;  // w_c = c_c instead of 1
+  // Whole-view left/right labelling (view_labelling.h, docs/triangulation.md): the views a
+  // detector saw mirrored get their left and right joints swapped back before the joints are
+  // solved. `mirror`: each BODY_25 joint's mirror image (the keypoint model's "mirror" pairs).
+  bool view_labelling = DefaultStudyConfig().triangulation.view_labelling;
+  std::array<int, kNumJoints> mirror = BuiltinBody25Mirror();
   // Degenerate when lambda_min / lambda_max of the 3x3 normal matrix is below this: two rays
   // closer than ~0.16 degrees, or all rays (nearly) parallel.
   double min_eigen_ratio = 1e-6;
@@ -75,10 +82,12 @@ RayObservation MakeRay(const std::vector<Camera>& cameras, int camera, const Key
 struct FrameTriangulation {
   Pose pose = MissingPose();
   std::array<JointTriangulation, kNumJoints> joints;
+  std::vector<int> flipped_cameras;  // views triangulated with left and right swapped (ascending)
 };
 
 // Triangulates all 25 joints of one frame from per-camera detections (indexed like `cameras`;
-// an empty PersonKeypoints = no detection in that view; keypoints with confidence 0 are absent).
+// an empty PersonKeypoints = no detection in that view; keypoints with confidence 0 are absent),
+// after the whole-view left/right labelling when options.view_labelling.
 FrameTriangulation TriangulateFrame(const std::vector<Camera>& cameras,
                                     const std::vector<PersonKeypoints>& detections,
                                     const TriangulationOptions& options);

@@ -5,14 +5,18 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <random>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 
 #include "core/io/parallel.h"
+#include "core/keypoints/keypoint_model.h"
 #include "core/keypoints/keypoint_folder.h"
 #include "core/synthetic/synthetic.h"
 #include "core/triangulation/sequence.h"
@@ -139,6 +143,47 @@ void BM_TriangulateJsonOnDisk_Library(benchmark::State& state) {
   state.counters["frames/s"] = benchmark::Counter(static_cast<double>(kFrames) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// One frame at a time on one thread, 53 cameras, the view labelling off and on, on the same
+// detections: clean (state.range(0) = 0) or with that percentage of each frame's views mirrored.
+// The labelling's cost per frame is the ratio of the two (docs/triangulation.md).
+const std::vector<std::vector<PersonKeypoints>>& MirroredDetections(int percent) {
+  static std::map<int, std::vector<std::vector<PersonKeypoints>>> cache;
+  auto& out = cache[percent];
+  if (!out.empty()) return out;
+  const auto& fx = Get();
+  const auto& m = BuiltinBody25Mirror();
+  std::mt19937 rng(static_cast<unsigned>(percent) + 1);
+  for (const auto& frame : fx.detections) {
+    auto views = frame;
+    std::vector<size_t> order(views.size());
+    for (size_t c = 0; c < order.size(); ++c) order[c] = c;
+    std::shuffle(order.begin(), order.end(), rng);
+    for (size_t i = 0; i < order.size() * static_cast<size_t>(percent) / 100; ++i) {
+      PersonKeypoints& p = views[order[i]];
+      const PersonKeypoints q = p;
+      for (size_t j = 0; j < p.size(); ++j) p[j] = q[static_cast<size_t>(m[j])];
+    }
+    out.push_back(std::move(views));
+  }
+  return out;
+}
+
+void TriangulateFrames1T(benchmark::State& state, bool labelling) {
+  auto& fx = Get();
+  const auto& det = MirroredDetections(static_cast<int>(state.range(0)));
+  TriangulationOptions opt;
+  opt.view_labelling = labelling;
+  for (auto _ : state) {
+    for (const auto& views : det) benchmark::DoNotOptimize(TriangulateFrame(fx.cams, views, opt));
+  }
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(det.size()) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
+void BM_TriangulateFrame1T_Plain(benchmark::State& state) { TriangulateFrames1T(state, false); }
+void BM_TriangulateFrame1T_ViewLabelling(benchmark::State& state) { TriangulateFrames1T(state, true); }
+
+BENCHMARK(BM_TriangulateFrame1T_Plain)->Arg(0)->Arg(25)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TriangulateFrame1T_ViewLabelling)->Arg(0)->Arg(25)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TriangulateObservations_Naive1T)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TriangulateObservations_Library)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TriangulateJsonOnDisk_Naive1T)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -220,6 +220,8 @@ def triangulate_command(args, sbmpd, calib, keypoints, out, robust):
            "--model", args.triangulation["model"]]
     if args.triangulation["weight_by_confidence"]:
         cmd.append("--weight-by-confidence")
+    if not args.triangulation["view_labelling"]:
+        cmd.append("--no-view-labelling")
     return cmd
 
 

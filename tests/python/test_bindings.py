@@ -55,6 +55,51 @@ class Bindings(unittest.TestCase):
         sbmpd.write_skeleton(w("copy.csv"), from_csv)
         np.testing.assert_array_equal(sbmpd.read_skeleton(w("copy.csv")), from_csv)
 
+    def test_mirrored_views_are_labelled_back(self):
+        """Five of cap_a's 12 views mirrored in every frame (left and right keypoints swapped, as a
+        detector that reads the person from behind writes them): the module and the command give
+        the clean skeleton back, name the views, and without the labelling they do not."""
+        import glob
+        import shutil
+        with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "core", "keypoints", "models",
+                               "keypoint_models.json")) as f:
+            models = json.load(f)["models"]["body25"]
+        names = models["keypoints"]
+        swap = list(range(len(names)))
+        for l, r in models["mirror"]:
+            swap[names.index(l)], swap[names.index(r)] = names.index(r), names.index(l)
+        src, dst = w("cap_a", "keypoints"), w("cap_mirrored", "keypoints")
+        shutil.rmtree(w("cap_mirrored"), ignore_errors=True)
+        shutil.copytree(src, dst)
+        cams = sorted(os.listdir(dst))
+        mirrored = [cams[1], cams[3], cams[5], cams[8], cams[10]]
+        for cam in mirrored:
+            for path in glob.glob(os.path.join(dst, cam, "*.json")):
+                with open(path) as f:
+                    doc = json.load(f)
+                for person in doc["people"]:
+                    k = person["pose_keypoints_2d"]
+                    person["pose_keypoints_2d"] = [k[3 * swap[j] + i] for j in range(len(names)) for i in range(3)]
+                with open(path, "w") as f:
+                    json.dump(doc, f)
+        calib = w("cap_a", "calibration.toml")
+        clean = sbmpd.triangulate(calib, src)
+        np.testing.assert_array_equal(sbmpd.triangulate(calib, dst), clean)
+        off = sbmpd.triangulate(calib, dst, overrides={"triangulation": {"view_labelling": False}})
+        self.assertGreater(np.nanmax(np.linalg.norm(off - clean, axis=2)), 0.05)
+        summary = json.loads(cli("triangulate", "--calib", calib, "--keypoints", dst, "-o", w("mirrored.csv"), "--json"))
+        vl = summary["view_labelling"]
+        self.assertEqual((vl["enabled"], vl["frames_with_flipped_views"], vl["views_flipped"]), (True, 90, 450))
+        self.assertTrue(all(sorted(f["cameras"]) == sorted(mirrored) for f in vl["flipped"]), vl["flipped"][:2])
+        self.assertEqual({c["name"]: c["flipped"] for c in summary["cameras"] if c["flipped"]},
+                         {c: 90 for c in mirrored})
+        np.testing.assert_array_equal(sbmpd.read_skeleton(w("mirrored.csv")), sbmpd.read_skeleton(w("a.csv")))
+        plain = json.loads(cli("triangulate", "--calib", calib, "--keypoints", dst, "-o", w("mirrored_off.csv"),
+                               "--json", "--no-view-labelling"))
+        self.assertEqual((plain["view_labelling"]["enabled"], plain["view_labelling"]["views_flipped"]), (False, 0))
+        human = cli("triangulate", "--calib", calib, "--keypoints", dst, "-o", w("mirrored2.csv"))
+        self.assertIn("mirrored views undone: 450 in 90 frames", human)
+
     def test_similarity_equals_the_command(self):
         a, b = sbmpd.read_skeleton(w("a.csv")), sbmpd.read_skeleton(w("b.csv"))
         for extra, kwargs in ((["-m", "3"], {"overrides": {"similarity": {"window_m": 3}}}),
