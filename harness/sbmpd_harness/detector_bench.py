@@ -263,7 +263,8 @@ def variant_name(column, cameras, args):
 
 def evaluate(ev, args):
     """The three columns under both protocols at every camera count (Evaluation.evaluate: skeletons,
-    similarity, roc); then each column's 3D joint error at N cameras."""
+    similarity, roc); then each column's 3D joint error at N cameras, the real detector's
+    left/right swaps by viewing direction and what the view labelling made of them."""
     for n in camera_counts(args):
         for column, key, _ in COLUMNS:
             for protocol in PROTOCOLS:
@@ -277,37 +278,121 @@ def evaluate(ev, args):
             csvs = ev.cache[(e["dir"], "triangulated", True, args.cameras)]
             truth_dir = ev.exports[render_key(protocol, args)]["dir"]
             errors[column][protocol] = joint_error(ev.clips, csvs, truth_dir)
-    return errors
+    return errors, swaps(ev, args)
+
+
+FAR_M = 0.10  # a frame whose mean joint error is above this is counted (issue 22: "above 10 cm")
+
+
+def body25_mirror():
+    """BODY_25 index -> its mirror image, from the body25 model's "mirror" pairs (the file the
+    core's view labelling reads; no joint list here)."""
+    with open(os.path.join(REPO, "core", "keypoints", "models", "keypoint_models.json")) as f:
+        m = json.load(f)["models"]["body25"]
+    names = m["keypoints"]
+    out = list(range(len(names)))
+    for left, right in m.get("mirror", []):
+        out[names.index(left)], out[names.index(right)] = names.index(right), names.index(left)
+    return out
+
+
+def error_stats(d, d_mirrored):
+    """Joint errors d (frames x 25, metres; NaN = missing) and the same against the left/right
+    mirrored truth: joint median / p90 / p95; per frame the mean joint error, its p95, the frames
+    above FAR_M and the mirrored frames (mean error against the mirrored truth below that against
+    the truth)."""
+    ok = np.isfinite(d)
+    rows = ok.any(axis=1)
+    with np.errstate(invalid="ignore"):
+        frame = np.nanmean(np.where(ok, d, np.nan)[rows], axis=1)
+        frame_m = np.nanmean(np.where(ok, d_mirrored, np.nan)[rows], axis=1)
+    q = (lambda v, p: float(np.percentile(v, p)) if v.size else None)
+    return {"joints": int(ok.sum()), "median_m": q(d[ok], 50), "p90_m": q(d[ok], 90), "p95_m": q(d[ok], 95),
+            "frames": int(rows.sum()), "frame_mean_p95_m": q(frame, 95),
+            "frames_above_10cm": int((frame > FAR_M).sum()),
+            "share_frames_above_10cm": float((frame > FAR_M).mean()) if frame.size else None,
+            "mirrored_frames": int((frame_m < frame).sum())}
 
 
 def joint_error(clips, csvs, truth_dir):
-    """Median, p90 and per-joint median 3D distance (metres) of triangulated skeletons from the
-    clips' landmarks.csv, over every frame and joint the skeletons have."""
+    """error_stats of triangulated skeletons against the clips' landmarks.csv, pooled and per clip
+    ("per_clip"), over every frame and joint the skeletons have."""
     from .skeleton_io import read_skeleton
 
-    d = []
+    mirror = body25_mirror()
+    d, dm, per_clip = [], [], {}
     for c, path in zip(clips, csvs):
         lm = np.loadtxt(os.path.join(truth_dir, c["name"], "landmarks.csv"), delimiter=",", skiprows=1, ndmin=2)
         lm = lm[:, 1:].reshape(len(lm), 25, 3)
         sk = read_skeleton(path)
-        d.append(np.linalg.norm(sk.joints - lm[sk.frame.astype(int)], axis=2))
-    d = np.concatenate(d)
-    ok = np.isfinite(d)
-    return {"joints": int(ok.sum()), "median_m": float(np.median(d[ok])) if ok.any() else None,
-            "p90_m": float(np.percentile(d[ok], 90)) if ok.any() else None}
+        truth = lm[sk.frame.astype(int)]
+        d.append(np.linalg.norm(sk.joints - truth, axis=2))
+        dm.append(np.linalg.norm(sk.joints - truth[:, mirror], axis=2))
+        per_clip[c["name"]] = error_stats(d[-1], dm[-1])
+    out = error_stats(np.concatenate(d), np.concatenate(dm))
+    out["per_clip"] = per_clip
+    return out
 
 
-def summary(args, ev, rates, errors):
-    """summary.json's "detector" section: per column and protocol the AUCs at N cameras, the
-    camera sweep, the 3D joint errors, the detector-fit minus real-detector differences and the
-    render / detection rates."""
+def swaps(ev, args):
+    """The real detector's left/right swapped views (detector.evaluate against the render export's
+    projected landmarks) by viewing direction, and the view labelling's flipped views
+    (`sbmpd triangulate --json` with the benchmark's settings) against them: flagged views that are
+    swapped, flagged views that are not, swapped views not flagged (views the swap test cannot
+    judge, under 4 side joints comparable, are left out of the last two)."""
+    from . import detector as detmod
+    from .stages import run, triangulate_command
+
+    rows, judged = [], {}
+    flagged_total = hits = false_flags = missed = swapped_total = 0
+    per_clip = {}
+    for protocol in PROTOCOLS:
+        renders = ev.exports[render_key(protocol, args)]["dir"]
+        detected = ev.exports["%s_detector" % protocol]["dir"]
+        for c in ev.clips:
+            kp = os.path.join(detected, c["name"], "keypoints")
+            r = detmod.evaluate(os.path.join(renders, c["name"]), kp)
+            rows += r["view_swaps"]
+            truth = {(cam, f): s for cam, f, s, _, _ in r["view_swaps"] if s is not None}
+            out_csv = os.path.join(ev.run_dir, "labelling", protocol, c["name"] + ".csv")
+            os.makedirs(os.path.dirname(out_csv), exist_ok=True)
+            cmd = triangulate_command(args, ev.sbmpd, os.path.join(detected, c["name"], "calibration.toml"), kp,
+                                      out_csv, True)
+            summary = json.loads(run([a for a in cmd if a != "-q"] + ["--json"], capture=True))
+            flagged = {(cam, fr["frame"]) for fr in summary["view_labelling"]["flipped"] for cam in fr["cameras"]}
+            sw = {k for k, s in truth.items() if s}
+            h, ff, mi = len(flagged & sw), len({k for k in flagged if truth.get(k) == 0}), len(sw - flagged)
+            pc = per_clip.setdefault(c["name"], {"swapped": 0, "flagged": 0, "flagged_swapped": 0, "false_flags": 0,
+                                                 "missed": 0, "judged": 0})
+            for k, v in (("swapped", len(sw)), ("flagged", len(flagged)), ("flagged_swapped", h),
+                         ("false_flags", ff), ("missed", mi), ("judged", len(truth))):
+                pc[k] += v
+            flagged_total += len(flagged)
+            hits, false_flags, missed, swapped_total = hits + h, false_flags + ff, missed + mi, swapped_total + len(sw)
+            judged[protocol] = judged.get(protocol, 0) + len(truth)
+    return {"by_angle": detmod.swap_table(rows), "views_judged": sum(judged.values()),
+            "views_swapped": swapped_total, "labelling": {
+                "flagged": flagged_total, "flagged_swapped": hits, "false_flags": false_flags, "missed": missed},
+            "per_clip": per_clip}
+
+
+def summary(args, ev, rates, evaluated):
+    """summary.json's "detector" section: per column and protocol the AUCs at N cameras (and per
+    clip, with the strict protocol's positive pairs), the camera sweep, the 3D joint errors, the
+    swaps and the view labelling, the detector-fit minus real-detector differences and the render /
+    detection rates."""
+    errors, swap_report = evaluated
     out = {"cameras": args.cameras, "frames_per_clip": args.frames, "clips": [c["name"] for c in ev.clips],
-           "columns": {}, "cameras_sweep": {}, "joint_error_3d": errors, "rates": rates,
-           "labels": {c: label for c, _, label in COLUMNS}}
+           "columns": {}, "cameras_sweep": {}, "joint_error_3d": errors, "swaps": swap_report, "rates": rates,
+           "labels": {c: label for c, _, label in COLUMNS}, "per_clip": {}, "strict_positives": {}}
     keys = ("self_similarity", "self_similarity_off_band", "all_pairs")
     for column, _, _ in COLUMNS:
         r = ev.results[variant_name(column, args.cameras, args)]
         out["columns"][column] = {p: {k: r[p]["auc"][k] for k in keys} for p in PROTOCOLS}
+        out["per_clip"][column] = {p: {name: v.get("auc_off_band") for name, v in r[p]["auc"].get("per_clip", {}).items()}
+                                   for p in PROTOCOLS}
+        out["strict_positives"][column] = {k: r["strict"]["counts"][k]["positives"]
+                                           for k in ("all_pairs", "self_similarity_off_band")}
         out["cameras_sweep"][column] = {str(n): {p: ev.results[variant_name(column, n, args)][p]["auc"]["all_pairs"]
                                                  for p in PROTOCOLS} for n in camera_counts(args)}
     fit, real = out["columns"]["detector_fit"], out["columns"]["real_detector"]
@@ -336,9 +421,53 @@ def markdown(s, fmt):
         diff = d["detector_fit_minus_real"][p][k]
         lines.append("| %s | %s | %s |" % (label, " | ".join(fmt(d["columns"][c][p][k]) for c in cols),
                                            "—" if diff is None else "%+.4f" % diff))
-    lines.append("| 3D joint error, median (strict) | %s | |" % " | ".join(
-        "%.1f cm" % (100 * d["joint_error_3d"][c]["strict"]["median_m"]) if d["joint_error_3d"][c]["strict"]["median_m"]
-        is not None else "—" for c in cols))
+    def cm(v):
+        return "—" if v is None else "%.1f cm" % (100 * v)
+
+    je = d["joint_error_3d"]
+    for p in PROTOCOLS:
+        lines.append("| 3D joint error, median / p95 (%s) | %s | |" % (p, " | ".join(
+            "%s / %s" % (cm(je[c][p]["median_m"]), cm(je[c][p].get("p95_m"))) for c in cols)))
+    if "frames_above_10cm" in je[cols[0]]["strict"]:
+        for p in PROTOCOLS:
+            lines.append("| frames with a mean joint error > 10 cm / mirrored frames (%s) | %s | |" % (p, " | ".join(
+                "%d / %d of %d" % (je[c][p]["frames_above_10cm"], je[c][p]["mirrored_frames"], je[c][p]["frames"])
+                for c in cols)))
+    if d.get("per_clip"):
+        lines += ["", "Per clip (strict self-similarity off band; the 3D error of the real detector under both protocols, "
+                  "frames above 10 cm / mirrored):", "",
+                  "| clip | " + " | ".join(d["labels"][c] for c in cols) + " | real: median / p95, strict | real: > 10 cm / mirrored (poster + strict) |",
+                  "|---|---|---|---|---|---|"]
+        for name in d["clips"]:
+            pr = [je["real_detector"][p]["per_clip"][name] for p in PROTOCOLS]
+            lines.append("| %s | %s | %s / %s | %d / %d of %d |" % (
+                name, " | ".join(fmt(d["per_clip"][c]["strict"].get(name)) for c in cols),
+                cm(je["real_detector"]["strict"]["per_clip"][name]["median_m"]),
+                cm(je["real_detector"]["strict"]["per_clip"][name]["p95_m"]),
+                sum(x["frames_above_10cm"] for x in pr), sum(x["mirrored_frames"] for x in pr), sum(x["frames"] for x in pr)))
+        vals = [v for v in (d["per_clip"]["real_detector"]["strict"].get(n) for n in d["clips"]) if v is not None]
+        pos = d["strict_positives"]["real_detector"]
+        if vals:
+            lines += ["", "Real detector, strict self-similarity off band over the clips: %s to %s (spread %.4f); "
+                      "the strict protocol's positive pairs: %d (all pairs), %d (self-similarity off band)."
+                      % (fmt(min(vals)), fmt(max(vals)), max(vals) - min(vals), pos["all_pairs"],
+                         pos["self_similarity_off_band"])]
+    sw = d.get("swaps")
+    if sw:
+        lines += ["", "The real detector's left/right swapped views (detections closer to the mirrored projection of "
+                  "the landmarks), by the angle between the performer's facing and the camera (tower cameras; 0 = "
+                  "frontal), both protocols:", "", "| angle | views | swapped | rate |", "|---|---|---|---|"]
+        for b in sw["by_angle"]["angle_bins"]:
+            lines.append("| %d-%d deg | %d | %d | %s |" % (b["from"], b["to"], b["views"], b["swapped"],
+                                                           "%.1f%%" % (100.0 * b["swapped"] / b["views"]) if b["views"] else "—"))
+        ov = sw["by_angle"]["overhead"]
+        lines.append("| overhead | %d | %d | %s |" % (ov["views"], ov["swapped"],
+                                                        "%.1f%%" % (100.0 * ov["swapped"] / ov["views"]) if ov["views"] else "—"))
+        lb = sw["labelling"]
+        lines += ["", "The view labelling of `sbmpd triangulate` (docs/triangulation.md) on these detections: %d views "
+                  "mirrored back, %d of them swapped, %d not (false flags); %d of the %d swapped views not flagged "
+                  "(%d views judged)." % (lb["flagged"], lb["flagged_swapped"], lb["false_flags"], lb["missed"],
+                                          sw["views_swapped"], sw["views_judged"])]
     lines += ["", "All-pairs AUC against the number of cameras (strict protocol):", "",
               "| cameras | " + " | ".join(d["labels"][c] for c in cols) + " |", "|---|---|---|---|"]
     for n in sorted(d["cameras_sweep"][cols[0]], key=int, reverse=True):

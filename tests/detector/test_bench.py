@@ -103,11 +103,30 @@ real, proj = e["real_detector"]["strict"]["median_m"], e["openpose_like"]["stric
 # Measured: the real detector on renders 3-4 cm (docs/detector.md), openpose-like with 3 views a few mm.
 check(real is not None and 0.01 < real < 0.08, "real detector 3D median %.4f m in (0.01, 0.08)" % (real or -1))
 check(proj is not None and proj < real, "projected openpose-like 3D median %.4f m below the real detector's" % (proj or -1))
+for c in columns:
+    for p in ("poster", "strict"):
+        x = e[c][p]
+        check(sorted(x["per_clip"]) == ["builtin_jump", "builtin_walk"]
+              and sum(v["frames"] for v in x["per_clip"].values()) == x["frames"] == 2 * FRAMES
+              and 0 <= x["mirrored_frames"] <= x["frames"] and 0 <= x["frames_above_10cm"] <= x["frames"]
+              and x["p95_m"] >= x["median_m"],
+              "%s %s: 3D error per clip and pooled (%d frames, %d above 10 cm, %d mirrored)"
+              % (c, p, x["frames"], x["frames_above_10cm"], x["mirrored_frames"]))
+sw = d["swaps"]
+binned = sum(b["views"] for b in sw["by_angle"]["angle_bins"]) + sw["by_angle"]["overhead"]["views"]
+lb = sw["labelling"]
+check(binned == sw["views_judged"] <= 2 * 2 * FRAMES * CAMERAS and sw["views_swapped"] <= sw["views_judged"],
+      "swaps by viewing angle cover the %d judged views (%d swapped)" % (sw["views_judged"], sw["views_swapped"]))
+check(lb["flagged_swapped"] + lb["false_flags"] <= lb["flagged"] and lb["missed"] <= sw["views_swapped"]
+      and lb["flagged_swapped"] + lb["missed"] == sw["views_swapped"],
+      "view labelling counts: %s" % lb)
 r = d["rates"]
 check(r["images"] == 2 * 2 * FRAMES * CAMERAS and r["detections"] == r["images"],
       "%d images detected (2 clips x 2 protocols x %d frames x %d cameras)" % (r["detections"], FRAMES, CAMERAS))
 md = open(os.path.join(run1, "summary.md")).read()
 check("## Real detector on renders" in md and "real detector on renders" in md, "summary.md has the detector table")
+check("The view labelling of `sbmpd triangulate`" in md and "| angle | views | swapped | rate |" in md
+      and "frames with a mean joint error > 10 cm" in md, "summary.md has the swaps, the labelling and the 3D error rows")
 check(os.path.isfile(os.path.join(run1, "plots", "auc_vs_cameras_detector.png")), "AUC vs cameras plot")
 
 # Rerun in the same folder: the exports (export_batch's cache) and the detections (the command
@@ -117,7 +136,8 @@ stamps = {p: os.stat(p).st_mtime_ns for p in watched(run1)}
 bench(run1)
 s2 = json.load(open(os.path.join(run1, "summary.json")))
 check(s2["detector"]["columns"] == d["columns"] and s2["detector"]["cameras_sweep"] == d["cameras_sweep"]
-      and s2["detector"]["joint_error_3d"] == d["joint_error_3d"], "rerun: identical detector numbers")
+      and s2["detector"]["joint_error_3d"] == d["joint_error_3d"] and s2["detector"]["swaps"] == d["swaps"],
+      "rerun: identical detector numbers")
 check(detections_digest(run1) == digest1, "rerun: identical detections")
 check(stamps == {p: os.stat(p).st_mtime_ns for p in watched(run1)},
       "rerun: no render export or detection made again (%d files unchanged)" % len(stamps))
