@@ -71,9 +71,15 @@ nlohmann::json SummaryJson(const Options& o, const StudyConfig& config, const Ke
     for (int c : cams) names.push_back(cameras[static_cast<size_t>(c)].name);
     flips.push_back({{"frame", frame}, {"cameras", names}});
   }
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const auto& [frame, c, joint] : s.flipped_pairs) {
+    pairs.push_back({{"frame", frame}, {"camera", cameras[static_cast<size_t>(c)].name},
+                     {"joint", Body25JointNames()[static_cast<size_t>(joint)]}});
+  }
   j["view_labelling"] = {{"enabled", config.triangulation.view_labelling},
                          {"frames_with_flipped_views", s.frames_with_flipped_views},
-                         {"views_flipped", s.views_flipped}, {"flipped", flips}};
+                         {"views_flipped", s.views_flipped}, {"flipped", flips},
+                         {"pairs_flipped", s.pairs_flipped}, {"flipped_pairs", pairs}};
   j["frames_multi_person"] = s.frames_multi_person;
   j["frames_performer_lost"] = s.frames_performer_lost;
   j["gaps"] = {{"joints_filled", gaps.joints_filled}, {"gaps_filled", gaps.gaps_filled}, {"gaps_left", gaps.gaps_left}};
@@ -81,6 +87,7 @@ nlohmann::json SummaryJson(const Options& o, const StudyConfig& config, const Ke
   for (const auto& c : s.cameras) {
     cams.push_back({{"name", c.name}, {"frames_with_people", c.frames_with_people}, {"frames_detected", c.frames_detected},
                     {"offered", c.offered}, {"used", c.used}, {"rejected", c.rejected}, {"flipped", c.flipped},
+                    {"pairs_flipped", c.pairs_flipped},
                     {"rejected_share", c.rejected_share}, {"contributed_share", c.contributed_share},
                     {"median_reprojection_px", NumberOrNull(c.median_reprojection_px)}, {"suspect", c.suspect}});
   }
@@ -105,6 +112,7 @@ void PrintHuman(const TriangulationSummary& s, const GapReport& gaps) {
     for (size_t i = 0; i < by_flips.size() && i < 5; ++i) std::printf(" %s (%lld)", by_flips[i]->name.c_str(), by_flips[i]->flipped);
     std::printf("\n");
   }
+  if (s.pairs_flipped > 0) std::printf("single left/right pairs undone: %lld\n", s.pairs_flipped);
   std::printf("gaps: %lld filled (%lld joint-frames), %lld left missing\n", gaps.gaps_filled, gaps.joints_filled,
               gaps.gaps_left);
   std::printf("%-16s %8s %8s %10s %10s %10s %9s %9s %10s\n", "camera", "people", "seen", "offered", "used",
@@ -219,6 +227,8 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
                        "Weight each ray by its confidence");
     o->config.BindFlag("--no-view-labelling", "triangulation.view_labelling", false,
                        "Triangulate every view's left/right labels as detected (no mirrored-view labelling)");
+    o->config.BindFlag("--no-consensus", "triangulation.consensus", false,
+                       "Robust step: drop the worst view from the least squares of all views (no consensus start)");
     o->config.Bind("--association-px", "triangulation.association_px");
     o->config.Bind("--acquisition-radius-m", "triangulation.acquisition_radius_m");
     sub->add_option("--performer-at", o->performer_at,

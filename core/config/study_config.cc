@@ -97,6 +97,7 @@ std::vector<ConfigField> ConfigFields(StudyConfig& c) {
       F("triangulation", "max_reprojection_px", &t.max_reprojection_px, 0, 1e6),
       F("triangulation", "weight_by_confidence", &t.weight_by_confidence),
       F("triangulation", "view_labelling", &t.view_labelling),
+      F("triangulation", "consensus", &t.consensus),
       F("triangulation", "max_gap", &t.max_gap, 0, 1000000),
       F("triangulation", "association_px", &t.association_px, 1e-6, 1e6),
       F("triangulation", "acquisition_radius_m", &t.acquisition_radius_m, 0, 1e6),

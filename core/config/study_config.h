@@ -24,6 +24,7 @@ struct TriangulationConfig {  // method.md section 3
   double max_reprojection_px;
   bool weight_by_confidence;
   bool view_labelling;
+  bool consensus;
   int max_gap;
   double association_px;
   double acquisition_radius_m;

@@ -14,6 +14,7 @@ TriangulationOptions ToTriangulationOptions(const TriangulationConfig& c) {
   o.max_reprojection_px = c.max_reprojection_px;
   o.weight_by_confidence = c.weight_by_confidence;
   o.view_labelling = c.view_labelling;
+  o.consensus = c.consensus;
   return o;
 }
 

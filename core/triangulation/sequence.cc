@@ -72,6 +72,11 @@ SequenceTriangulation Assemble(const std::vector<Camera>& cameras, const std::ve
       for (int c : frames[f].flipped_cameras) ++s.cameras[static_cast<size_t>(c)].flipped;
       s.flipped_views.emplace_back(frame_numbers[f], frames[f].flipped_cameras);
     }
+    for (const auto& [c, joint] : frames[f].flipped_pairs) {
+      ++s.pairs_flipped;
+      ++s.cameras[static_cast<size_t>(c)].pairs_flipped;
+      s.flipped_pairs.push_back({frame_numbers[f], c, joint});
+    }
     for (int j = 0; j < kNumJoints; ++j) {
       const JointTriangulation& jt = frames[f].joints[j];
       views[j].values[f] = jt.views_used;

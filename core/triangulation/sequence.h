@@ -12,6 +12,7 @@
 // A camera 1 degree off at 3 m misses by ~30 px at f ~ 1700 px: far beyond both.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <string>
 #include <utility>
@@ -34,6 +35,7 @@ struct CameraDiagnostics {
   long long used = 0;       // kept in the final solve
   long long rejected = 0;   // dropped by the robust step
   long long flipped = 0;    // frames whose view the labelling mirrored back (left/right swapped)
+  long long pairs_flipped = 0;  // single left/right pairs mirrored back after that (pair pass)
   double median_reprojection_px = std::nan("");  // over the observations used
   double contributed_share = 0;  // used / joints_triangulated: share of the 3D joints it helped make
   double rejected_share = 0;     // rejected / offered
@@ -55,6 +57,9 @@ struct TriangulationSummary {
   long long frames_with_flipped_views = 0;
   long long views_flipped = 0;
   std::vector<std::pair<long long, std::vector<int>>> flipped_views;
+  // The pair pass: (frame number, camera, the pair's first BODY_25 joint) of each single pair mirrored back.
+  long long pairs_flipped = 0;
+  std::vector<std::array<long long, 3>> flipped_pairs;
   long long frames_multi_person = 0;     // frames where some view held several people (associated)
   long long frames_performer_lost = 0;   // of those, frames where the performer was not found
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Eigenvalues>
 
@@ -59,6 +60,65 @@ double ReprojectionError(const Camera& cam, const Eigen::Vector3d& X, const Eige
 
 }  // namespace
 
+bool ClosestApproach(const RayObservation& a, const RayObservation& b, Eigen::Vector3d* midpoint, double* ta,
+                     double* tb) {
+  const Eigen::Vector3d w = a.origin - b.origin;
+  const double c = a.direction.dot(b.direction), denom = 1.0 - c * c;
+  if (!(denom > 1e-10)) return false;
+  const double da = a.direction.dot(w), db = b.direction.dot(w);
+  *ta = (c * db - da) / denom;
+  *tb = (db - c * da) / denom;
+  if (!(*ta > 1e-9) || !(*tb > 1e-9)) return false;
+  *midpoint = 0.5 * ((a.origin + *ta * a.direction) + (b.origin + *tb * b.direction));
+  return true;
+}
+
+double RayGapPx(double f, const RayObservation& r, const Eigen::Vector3d& X) {
+  const Eigen::Vector3d v = X - r.origin;
+  const double depth = v.dot(r.direction);
+  if (!(depth > 1e-9)) return std::numeric_limits<double>::infinity();
+  return f * (v - depth * r.direction).norm() / depth;
+}
+
+std::vector<RayObservation> ConsensusRays(const std::vector<Camera>& cameras, const std::vector<RayObservation>& rays,
+                                          double px) {
+  constexpr size_t kSeeds = 12;
+  std::vector<size_t> seeds(rays.size());
+  for (size_t i = 0; i < rays.size(); ++i) seeds[i] = i;
+  std::stable_sort(seeds.begin(), seeds.end(), [&](size_t a, size_t b) { return rays[a].confidence > rays[b].confidence; });
+  if (seeds.size() > kSeeds) seeds.resize(kSeeds);
+  size_t best_count = 1;
+  double best_sum = 0;
+  Eigen::Vector3d best_x = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    for (size_t k = i + 1; k < seeds.size(); ++k) {
+      Eigen::Vector3d X;
+      double ta, tb;
+      if (!ClosestApproach(rays[seeds[i]], rays[seeds[k]], &X, &ta, &tb)) continue;
+      size_t count = 0;
+      double sum = 0;
+      for (const RayObservation& r : rays) {
+        const double e = RayGapPx(cameras[static_cast<size_t>(r.camera)].K(0, 0), r, X);
+        if (e <= px) {
+          ++count;
+          sum += e;
+        }
+      }
+      if (count > best_count || (count == best_count && count >= 2 && sum < best_sum)) {
+        best_count = count;
+        best_sum = sum;
+        best_x = X;
+      }
+    }
+  }
+  std::vector<RayObservation> out;
+  if (best_count < 2) return out;
+  for (const RayObservation& r : rays) {
+    if (RayGapPx(cameras[static_cast<size_t>(r.camera)].K(0, 0), r, best_x) <= px) out.push_back(r);
+  }
+  return out;
+}
+
 JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vector<RayObservation> rays,
                                     const TriangulationOptions& options) {
   JointTriangulation out;
@@ -78,6 +138,7 @@ JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vec
   };
   std::vector<double> errors(rays.size());
   Eigen::Vector3d X;
+  bool consensus_tried = false;
   for (;;) {
     fill_weights();
     if (!IntersectRays(rays, weights, options.min_eigen_ratio, &X)) {
@@ -92,6 +153,19 @@ JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vec
       if (errors[i] > errors[worst]) worst = i;
     }
     const bool robust = options.max_reprojection_px > 0;
+    if (robust && options.consensus && !consensus_tried && errors[worst] > options.max_reprojection_px &&
+        static_cast<int>(rays.size()) > min_views) {
+      consensus_tried = true;
+      std::vector<RayObservation> agree = ConsensusRays(cameras, rays, options.max_reprojection_px);
+      if (static_cast<int>(agree.size()) >= min_views && agree.size() < rays.size()) {
+        for (const RayObservation& r : rays) {
+          const bool kept = std::any_of(agree.begin(), agree.end(), [&](const RayObservation& a) { return a.camera == r.camera; });
+          if (!kept) out.rejected_cameras.push_back(r.camera);
+        }
+        rays = std::move(agree);
+        continue;
+      }
+    }
     if (robust && errors[worst] > options.max_reprojection_px && static_cast<int>(rays.size()) > min_views) {
       out.rejected_cameras.push_back(rays[worst].camera);
       rays.erase(rays.begin() + static_cast<std::ptrdiff_t>(worst));
@@ -142,17 +216,19 @@ FrameTriangulation TriangulateFrame(const std::vector<Camera>& cameras,
       present[c * kNumJoints + static_cast<size_t>(j)] = 1;
     }
   }
-  std::vector<uint8_t> flip(nc, 0);
+  ViewLabels labels;
   if (options.view_labelling) {
-    out.flipped_cameras = FindMirroredViews(cameras, table, present, options);
-    for (int c : out.flipped_cameras) flip[static_cast<size_t>(c)] = 1;
+    labels = LabelViews(cameras, table, present, options);
+    out.flipped_cameras = std::move(labels.flipped_views);
+    out.flipped_pairs = std::move(labels.flipped_pairs);
   }
   std::vector<RayObservation> rays;
   rays.reserve(nc);
   for (int j = 0; j < kNumJoints; ++j) {
     rays.clear();
     for (size_t c = 0; c < nc; ++c) {
-      const size_t jj = static_cast<size_t>(flip[c] ? options.mirror[static_cast<size_t>(j)] : j);
+      const bool swapped = !labels.swap.empty() && labels.swap[c * kNumJoints + static_cast<size_t>(j)];
+      const size_t jj = static_cast<size_t>(swapped ? options.mirror[static_cast<size_t>(j)] : j);
       if (present[c * kNumJoints + jj]) rays.push_back(table[c * kNumJoints + jj]);
     }
     out.joints[j] = TriangulateJoint(cameras, rays, options);

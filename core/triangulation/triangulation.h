@@ -32,6 +32,8 @@ struct TriangulationOptions {
   // detector saw mirrored get their left and right joints swapped back before the joints are
   // solved. `mirror`: each BODY_25 joint's mirror image (the keypoint model's "mirror" pairs).
   bool view_labelling = DefaultStudyConfig().triangulation.view_labelling;
+  bool pair_labelling = true;  // then each left/right pair on its own (view_labelling.h step 5)
+  bool consensus = DefaultStudyConfig().triangulation.consensus;  // robust: start from the rays' consensus (ConsensusRays)
   std::array<int, kNumJoints> mirror = BuiltinBody25Mirror();
   // Degenerate when lambda_min / lambda_max of the 3x3 normal matrix is below this: two rays
   // closer than ~0.16 degrees, or all rays (nearly) parallel.
@@ -71,8 +73,27 @@ struct JointTriangulation {
 bool IntersectRays(const std::vector<RayObservation>& rays, const std::vector<double>& weights,
                    double min_eigen_ratio, Eigen::Vector3d* point_in_world);
 
+// The midpoint of two rays' closest approach, with the distances along each ray (ta, tb) to it.
+// False for (near) parallel rays or an approach behind either camera.
+bool ClosestApproach(const RayObservation& a, const RayObservation& b, Eigen::Vector3d* midpoint, double* ta,
+                     double* tb);
+
+// f x (distance of X from the ray) / (depth of X along it): the reprojection error in pixels
+// without the lens model, for a camera of focal length f (px); infinity behind the camera.
+double RayGapPx(double f, const RayObservation& r, const Eigen::Vector3d& X);
+
+// The largest set of rays that agree on one point: for each pair among the (up to) 12 most
+// confident rays, the midpoint of their closest approach, and the rays that pass within `px`
+// pixels of it (f x distance / depth); the pair with the most such rays, then the smallest sum of
+// their gaps, wins. Returns the inliers in their input order (empty when no pair gives 2).
+std::vector<RayObservation> ConsensusRays(const std::vector<Camera>& cameras, const std::vector<RayObservation>& rays,
+                                          double px);
+
 // Triangulates one joint from its observations (those below min_confidence are ignored). The
 // status is kDegenerate, with behind_cameras set, when the solution lies behind every view used.
+// Robust (max_reprojection_px > 0): when the least-squares point of all rays leaves a view above
+// the bound, the rays are first cut to their consensus (ConsensusRays), then the worst view is
+// dropped while one is above the bound.
 JointTriangulation TriangulateJoint(const std::vector<Camera>& cameras, std::vector<RayObservation> rays,
                                     const TriangulationOptions& options);
 
@@ -83,6 +104,7 @@ struct FrameTriangulation {
   Pose pose = MissingPose();
   std::array<JointTriangulation, kNumJoints> joints;
   std::vector<int> flipped_cameras;  // views triangulated with left and right swapped (ascending)
+  std::vector<std::pair<int, int>> flipped_pairs;  // (camera, the pair's first BODY_25 joint): one pair swapped after that
 };
 
 // Triangulates all 25 joints of one frame from per-camera detections (indexed like `cameras`;

@@ -25,13 +25,22 @@
 //     itself the mirror image of the truth, the views that fit better *as detected* are the
 //     mirrored ones: of the two readings, the one that mirrors fewer views is taken.
 //
-// Cost per frame at V views: K(K-1)/2 anchor pairs x P pairs x 4 two-ray gaps, 2^K x K for the
-// search, 2P robust triangulations from K rays, V x 2P point-to-ray gaps; no projection through
-// the distortion model except in the 2P triangulations. The ray table is the one TriangulateFrame
-// builds anyway. Measured against plain triangulation: core/triangulation/triangulation_bench.cc.
+//  5. With options.pair_labelling, each left/right pair on its own after that: steps 2 and 4 over
+//     that pair only, from the whole-view labels, with a local search (the single anchor flip that
+//     lowers E most, while one does; C per pair flipped away from the view's label) in place of
+//     step 3's exhaustive one. For views a detector mislabelled in part (its legs, say), which a
+//     whole-view decision leaves as they are.
+//
+// Cost per frame at V views, twice over (whole views, then the P pairs one by one): K(K-1)/2 anchor
+// pairs x P pairs x 4 two-ray gaps, 2P robust triangulations from K rays, V x 2P point-to-ray gaps;
+// plus 2^K x K for the whole-view search when some d_ab < 0, and K^2 per step of the pairs' local
+// search. No projection through the lens model: gaps are f x distance / depth on the ray table
+// TriangulateFrame builds anyway. Measured against plain triangulation (1.8x on clean views at 53
+// cameras, docs/triangulation.md): core/triangulation/triangulation_bench.cc.
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/triangulation/triangulation.h"
@@ -40,11 +49,18 @@ namespace sbmpd {
 
 constexpr int kMaxAnchors = 12;
 
-// The cameras (indices, ascending) whose views are mirrored. `rays` and `present` hold
-// cameras.size() x kNumJoints entries (camera-major): the ray of each observation that passed
-// min_confidence. options.mirror gives the pairs; options.max_reprojection_px sets C = 2x it
-// (40 px when it is 0).
-std::vector<int> FindMirroredViews(const std::vector<Camera>& cameras, const std::vector<RayObservation>& rays,
-                                   const std::vector<uint8_t>& present, const TriangulationOptions& options);
+struct ViewLabels {
+  std::vector<int> flipped_views;                 // cameras whose whole view is mirrored (ascending)
+  std::vector<std::pair<int, int>> flipped_pairs;  // (camera, the pair's first joint in BODY_25 order) of single pairs mirrored after
+  // cameras x kNumJoints (camera-major), or empty when nothing is mirrored: 1 where the joint
+  // takes its mirror image's observation.
+  std::vector<uint8_t> swap;
+};
+
+// The labelling of one frame. `rays` and `present` hold cameras.size() x kNumJoints entries
+// (camera-major): the ray of each observation that passed min_confidence. options.mirror gives
+// the pairs; options.max_reprojection_px sets C = 2x it (40 px when it is 0).
+ViewLabels LabelViews(const std::vector<Camera>& cameras, const std::vector<RayObservation>& rays,
+                      const std::vector<uint8_t>& present, const TriangulationOptions& options);
 
 }  // namespace sbmpd

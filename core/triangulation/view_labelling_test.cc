@@ -75,6 +75,7 @@ TEST(ViewLabelling, RepairsMirroredViewsExactlyAt12And53Cameras) {
         mirrored += static_cast<int>(truth.size());
         const FrameTriangulation fixed = TriangulateFrame(cams, views, TriangulationOptions{});
         ASSERT_EQ(fixed.flipped_cameras, truth) << ncam << " cameras, " << share << " mirrored, frame " << f;
+        EXPECT_TRUE(fixed.flipped_pairs.empty());
         // The repaired rays are the clean ones: the same skeleton, bit for bit.
         const FrameTriangulation reference = TriangulateFrame(cams, clean, TriangulationOptions{});
         EXPECT_TRUE(reference.flipped_cameras.empty());
@@ -86,13 +87,15 @@ TEST(ViewLabelling, RepairsMirroredViewsExactlyAt12And53Cameras) {
 }
 
 TEST(ViewLabelling, WithoutItMirroredViewsBendTheSkeleton) {
-  // The same capture with the labelling off: 40% mirrored views pull joints by decimetres (the
-  // robust step alone cannot sort out which views are wrong), which is what the labelling fixes.
+  // The same capture with the labelling off and the greedy robust step alone (no consensus): 40%
+  // mirrored views pull joints by decimetres, since the least squares of all rays is dragged
+  // before the first view is dropped. The labelling repairs them.
   const auto cams = MakeStudioRig(true, 12);
   const auto poses = MakeWalkingSkeleton(30, 0);
   std::mt19937 rng(3);
   TriangulationOptions off;
   off.view_labelling = false;
+  off.consensus = false;
   double worst = 0;
   for (size_t f = 0; f < poses.size(); f += 3) {
     auto views = ProjectPose(cams, poses[f], 2.0, 5, static_cast<int64_t>(f));
@@ -105,14 +108,67 @@ TEST(ViewLabelling, WithoutItMirroredViewsBendTheSkeleton) {
   EXPECT_GT(worst, 0.1);
 }
 
+TEST(ViewLabelling, LegsSwappedInSomeViewsAreRepairedPairByPair) {
+  // A detector that swaps only the legs of three views (knees, ankles, feet; the hips, arms and
+  // face as they are). Whichever way the whole-view pass reads such a view (the five leg pairs,
+  // far apart, may outweigh the rest), the pair pass leaves every leg pair it can judge with its true labels,
+  // and the skeleton is the clean one within 1 cm. (A pair that a view sees closer than C = 40 px,
+  // such as the hips or the knees from the side, can keep the whole view's label: too little
+  // evidence to move it.) Without the pair pass some leg pair keeps a wrong label.
+  const auto& names = Body25JointNames();
+  const auto& m = BuiltinBody25Mirror();
+  std::vector<int> legs;
+  for (const char* n : {"LKnee", "LAnkle", "LBigToe", "LSmallToe", "LHeel"}) {
+    legs.push_back(static_cast<int>(std::find(names.begin(), names.end(), n) - names.begin()));
+  }
+  bool some_wrong_without = false;
+  for (int ncam : {12, 53}) {
+    const auto cams = MakeStudioRig(true, ncam);
+    const auto poses = MakeWalkingSkeleton(30, 0);
+    for (size_t f = 0; f < poses.size(); f += 5) {
+      const auto clean = ProjectPose(cams, poses[f], 2.0, 5, static_cast<int64_t>(f));
+      auto views = clean;
+      const std::vector<int> swapped = {1, 4, 7};
+      for (int c : swapped) {
+        for (int l : legs) std::swap(views[static_cast<size_t>(c)][static_cast<size_t>(l)], views[static_cast<size_t>(c)][static_cast<size_t>(m[static_cast<size_t>(l)])]);
+      }
+      const FrameTriangulation fixed = TriangulateFrame(cams, views, TriangulationOptions{});
+      // The labels used in the end, per (view, leg pair): the whole view's flip, then the pair's.
+      const auto labels_right = [&](const FrameTriangulation& t) {
+        bool all = true;
+        for (size_t c = 0; c < cams.size(); ++c) {
+          const bool view = std::count(t.flipped_cameras.begin(), t.flipped_cameras.end(), static_cast<int>(c)) > 0;
+          const bool truth = std::count(swapped.begin(), swapped.end(), static_cast<int>(c)) > 0;
+          for (int l : legs) {
+            const std::pair<int, int> key(static_cast<int>(c), std::min(l, m[static_cast<size_t>(l)]));
+            const bool pair = std::count(t.flipped_pairs.begin(), t.flipped_pairs.end(), key) > 0;
+            // A pair the view sees closer than C (40 px) cannot outweigh the prior: not judged.
+            const auto& a = clean[c][static_cast<size_t>(l)];
+            const auto& b = clean[c][static_cast<size_t>(m[static_cast<size_t>(l)])];
+            if (a.confidence <= 0 || b.confidence <= 0 || (a.pixel - b.pixel).norm() < 40.0) continue;
+            all = all && (view != pair) == truth;
+          }
+        }
+        return all;
+      };
+      EXPECT_TRUE(labels_right(fixed)) << ncam << " cameras, frame " << f;
+      EXPECT_LT(MaxJointError(fixed.pose, TriangulateFrame(cams, clean, TriangulationOptions{}).pose), 0.01) << f;
+      TriangulationOptions views_only;
+      views_only.pair_labelling = false;
+      some_wrong_without = some_wrong_without || !labels_right(TriangulateFrame(cams, views, views_only));
+    }
+  }
+  EXPECT_TRUE(some_wrong_without);
+}
+
 TEST(ViewLabelling, CleanViewsAreNeverFlipped) {
   for (int ncam : {4, 12, 53}) {
     const auto cams = MakeStudioRig(true, ncam);
     const auto poses = MakeWalkingSkeleton(240, 20);
     for (size_t f = 0; f < poses.size(); ++f) {
       const auto views = ProjectPose(cams, poses[f], 4.5, 9, static_cast<int64_t>(f));
-      ASSERT_TRUE(TriangulateFrame(cams, views, TriangulationOptions{}).flipped_cameras.empty())
-          << ncam << " cameras, frame " << f;
+      const FrameTriangulation t = TriangulateFrame(cams, views, TriangulationOptions{});
+      ASSERT_TRUE(t.flipped_cameras.empty() && t.flipped_pairs.empty()) << ncam << " cameras, frame " << f;
     }
   }
 }

@@ -105,6 +105,9 @@ def export_configs(args):
     return cfg
 
 
+PERFECT_SEED = 1
+
+
 def export_all(args, clips, exports_root, configs=None):
     """harness/export_batch per export configuration (cached: unchanged clips are skipped); the
     configurations of export_configs(args), or `configs` (name -> (protocol, noise, scale[, extra
@@ -114,8 +117,11 @@ def export_all(args, clips, exports_root, configs=None):
         protocol, noise, scale = spec[:3]
         extra = (["--noise-scale", "%g" % scale] if scale != 1.0 else []) + list(spec[3] if len(spec) > 3 else [])
         out = os.path.join(exports_root, name)
+        # A perfect export draws no noise: one export (and its renders and detections) serves every
+        # --seed, so it is always made with seed 1.
+        seed = PERFECT_SEED if noise == "perfect" else args.seed
         cmd = [os.path.join(REPO, "harness", "export_batch"), "--clips"] + [c["bvh"] for c in clips] + [
-            "--out", out, "--noise", noise, "--seed", str(args.seed), "--jobs", str(args.jobs),
+            "--out", out, "--noise", noise, "--seed", str(seed), "--jobs", str(args.jobs),
             "--avatar", args.avatar]
         if args.frames:
             cmd += ["--frames", str(args.frames)]
@@ -222,6 +228,8 @@ def triangulate_command(args, sbmpd, calib, keypoints, out, robust):
         cmd.append("--weight-by-confidence")
     if not args.triangulation["view_labelling"]:
         cmd.append("--no-view-labelling")
+    if not args.triangulation["consensus"]:
+        cmd.append("--no-consensus")
     return cmd
 
 
