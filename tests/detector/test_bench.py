@@ -141,6 +141,30 @@ check(s2["detector"]["columns"] == d["columns"] and s2["detector"]["cameras_swee
 check(detections_digest(run1) == digest1, "rerun: identical detections")
 check(stamps == {p: os.stat(p).st_mtime_ns for p in watched(run1)},
       "rerun: no render export or detection made again (%d files unchanged)" % len(stamps))
+
+# Over seeds (harness/detector_seeds) in the same folder: the renders and detections are made once
+# (perfect exports always take seed 1), the real detector's AUCs are the same for every seed, and
+# the seeds summary is written and published.
+cmd = [sys.executable, os.path.join(SOURCE, "harness", "detector_seeds"), "--seeds", "1", "2", "--publish",
+       os.path.join(WORK, "pub"), "--", "--mocap", motions, "--out", run1, "--sbmpd", SBMPD, "--exports",
+       os.path.join(WORK, "exports"), "--frames", str(FRAMES), "--detector", "--cameras", str(CAMERAS),
+       "--no-ablations", "--gate", "0", "--jobs", "2"]
+p = subprocess.run(cmd, capture_output=True, text=True)
+check(p.returncode == 0, "detector_seeds --seeds 1 2: exit %d %s" % (p.returncode, p.stderr.strip().splitlines()[-1:]))
+if p.returncode == 0:
+    a = json.load(open(os.path.join(WORK, "pub", "seeds.json")))
+    real = a["columns"]["real_detector"]["strict"]["all_pairs"]
+    check(a["seeds"] == [1, 2] and real["min"] == real["max"] and len(real["per_seed"]) == 2,
+          "seeds summary: real detector the same for both seeds (%s)" % real["per_seed"])
+    fit = a["detector_fit_minus_real"]["poster"]["all_pairs"]
+    check(abs(fit["mean"] - sum(fit["per_seed"]) / 2) < 1e-12, "detector-fit - real averaged over the seeds")
+    check(os.path.isfile(os.path.join(run1, "seeds", "seed_2.json")) and "| strict all pairs |" in
+          open(os.path.join(WORK, "pub", "seeds.md")).read(), "per-seed summaries and seeds.md")
+    check(detections_digest(run1) == digest1 and stamps == {q: os.stat(q).st_mtime_ns for q in watched(run1)},
+          "seeds: no render export or detection made again")
+bad = subprocess.run([sys.executable, os.path.join(SOURCE, "harness", "detector_seeds"), "--seeds", "1", "--",
+                      "--mocap", motions, "--out", run1, "--detector", "--seed", "3"], capture_output=True, text=True)
+check(bad.returncode == 2 and "no --seed" in bad.stderr, "detector_seeds refuses --seed among the benchmark's arguments")
 print("%d failure(s)" % len(failures))
 if not failures:
     shutil.rmtree(WORK, ignore_errors=True)
