@@ -106,6 +106,35 @@ TEST(Triangulation, ConfidentOutliersAreRejectedByDefault) {
   EXPECT_GT((ls.point_in_world - X).norm(), 0.01);  // the outliers pull plain least squares
 }
 
+TEST(Triangulation, ConsensusSurvivesViewsThatAgreeOnTheWrongPoint) {
+  // 5 views: 3 see the joint, 2 see its mirror image 35 cm away (a detector that put both knees
+  // on one leg). The greedy step from the least squares of all 5 starts between the two and can
+  // drop good views first; the consensus finds the 3 that agree, which the other 2 cannot outvote.
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int greedy_wrong = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto cams = RandomRig(5, rng);
+    const Eigen::Vector3d X(0.1 * u(rng), 0.1 * u(rng), 0.6), mirror = X + Eigen::Vector3d(0.35, 0, 0);
+    std::vector<RayObservation> rays;
+    for (int c = 0; c < 5; ++c) {
+      Eigen::Vector2d px;
+      const Eigen::Vector3d& at = c < 3 ? X : mirror;
+      ASSERT_TRUE(ProjectToPixel(cams[static_cast<size_t>(c)], at, &px));
+      rays.push_back(MakeRay(cams, c, {px, 0.9}));
+    }
+    const auto robust = TriangulateJoint(cams, rays, TriangulationOptions{});
+    ASSERT_EQ(robust.status, JointStatus::kOk);
+    EXPECT_LT((robust.point_in_world - X).norm(), 1e-6) << trial;
+    EXPECT_EQ(robust.views_used, 3) << trial;
+    TriangulationOptions greedy;
+    greedy.consensus = false;
+    greedy_wrong += (TriangulateJoint(cams, rays, greedy).point_in_world - X).norm() > 0.05;
+  }
+  std::printf("greedy step alone: %d of 20 rigs more than 5 cm off\n", greedy_wrong);
+  EXPECT_GE(greedy_wrong, 3);  // measured: 4 of these 20 rigs (seeded)
+}
+
 TEST(Triangulation, SingleViewAndParallelRaysAreDegenerate) {
   std::mt19937 rng(3);
   const auto cams = RandomRig(4, rng);
