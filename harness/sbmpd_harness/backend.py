@@ -568,8 +568,9 @@ def file_hash(path):
 
 
 def input_fingerprint(cmd, outputs):
-    """sha256 of every argument that names an existing file (folders: every file below), leaving
-    out the task's own outputs; with the arguments themselves, the task's cache key."""
+    """sha256 of every argument that names an existing file (folders: every file below, through
+    linked folders too: the benchmark's camera subsets are folders of links to an export's camera
+    folders), leaving out the task's own outputs; with the arguments themselves, the task's cache key."""
     skip = {os.path.abspath(p) for p in outputs}
     files = {}
     for a in cmd:
@@ -579,7 +580,7 @@ def input_fingerprint(cmd, outputs):
         if os.path.isfile(p):
             files[p] = file_hash(p)
         elif os.path.isdir(p):
-            for root, dirs, names in os.walk(p):
+            for root, dirs, names in os.walk(p, followlinks=True):
                 dirs.sort()
                 for n in sorted(names):
                     q = os.path.join(root, n)

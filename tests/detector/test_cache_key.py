@@ -39,6 +39,19 @@ blob = json.dumps({"cmd": plain.cmd, "inputs": backend.input_fingerprint(plain.c
 check(os.path.basename(cache.key(plain)) == hashlib.sha256(blob.encode()).hexdigest() + ".json",
       "a task without key_files keeps its old key")
 
+# A folder of links to folders (the benchmark's camera subsets, rig.camera_subset): changing a file
+# behind a link changes the key (it did not, so a re-export with another --seed reused stale skeletons).
+real = os.path.join(work, "export", "cam_00")
+os.makedirs(real)
+open(os.path.join(real, "kp.json"), "w").write("1\n")
+subset = os.path.join(work, "subset")
+os.makedirs(subset)
+os.symlink(real, os.path.join(subset, "cam_00"))
+linked = backend.Task("triangulate", ["sbmpd", subset], os.path.join(work, "log"))
+k_link = cache.key(linked)
+open(os.path.join(real, "kp.json"), "w").write("2\n")
+check(cache.key(linked) != k_link, "a changed file behind a linked camera folder changes the key")
+
 # Copies of the detector's files: changing any one changes the key; the same bytes give the same key.
 copies = []
 for i, p in enumerate(files):
