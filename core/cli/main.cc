@@ -1,5 +1,6 @@
 // sbmpd: the command-line front end. Each subcommand lives in its own file (see command.h).
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -38,6 +39,20 @@ std::string CommandList(const std::vector<CommandInfo>& commands) {
 }
 
 }  // namespace
+
+// Flushes and closes standard output; a write that failed on the way (a full disk, /dev/full, a
+// closed pipe) is an error of the command: one line, exit 1. Without it such a run exits 0 with
+// its output cut short.
+int FinishStdout(const std::string& command) {
+  std::cout.flush();
+  const bool failed = !std::cout || std::ferror(stdout) != 0 || std::fflush(stdout) != 0;
+  const int err = errno;
+  const bool close_failed = std::fclose(stdout) != 0;
+  if (!failed && !close_failed) return 0;
+  std::fprintf(stderr, "sbmpd %s: error: %s\n", command.c_str(),
+               sbmpd::Error("standard output", std::string("write failed: ") + std::strerror(failed ? err : errno)).what());
+  return 1;
+}
 
 }  // namespace sbmpd::cli
 
@@ -84,7 +99,8 @@ int main(int argc, char** argv) {
     try {
       const int rc = entry.second();
       sbmpd::EndByPendingInterrupt();  // a Ctrl-C that came after the last check still ends the run by it
-      return rc;
+      const int out = FinishStdout(entry.first);
+      return rc != 0 ? rc : out;
     } catch (const sbmpd::Error& e) {
       std::fprintf(stderr, "sbmpd %s: error: %s\n", entry.first.c_str(), e.what());
       sbmpd::EndByPendingInterrupt();  // stopped by Ctrl-C: end by that signal (exit status 130 in a shell)

@@ -283,6 +283,21 @@ class Cli(unittest.TestCase):
                 with open(out) as f:
                     self.assertEqual(f.read(), "earlier output\n")
 
+    def test_failed_writes_to_stdout_are_errors(self):
+        """Output to a full device (/dev/full) is an error: one line naming standard output, exit 1,
+        for a JSON summary and a table alike (issue 25: exit 0 with the output cut)."""
+        if not os.path.exists("/dev/full"):
+            self.skipTest("no /dev/full")
+        for args in (["config", "--json"], ["config"]):
+            with self.subTest(args=args):
+                with open("/dev/full", "w") as full:
+                    p = subprocess.run([SBMPD, *args], stdout=full, stderr=subprocess.PIPE, text=True, timeout=60)
+                err = p.stderr.strip()
+                self.assertEqual(p.returncode, 1, err)
+                self.assertEqual(len(err.splitlines()), 1, err)
+                self.assertIn("standard output: write failed", err)
+        self.assertEqual(run("config", "--json").returncode, 0)  # a working stdout still exits 0
+
     def test_parse_errors_are_one_line_naming_the_command(self):
         """A bad flag value, an unknown flag or a missing argument: a non-zero exit and one line that
         names the command and its --help (CLI11's default message is two lines)."""
