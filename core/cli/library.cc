@@ -310,11 +310,14 @@ int RunAdd(const AddOptions& o) {
 // ---- list -------------------------------------------------------------------------------------
 
 struct ListOptions {
+  explicit ListOptions(CLI::App* sub) : config(sub) {}
+  ConfigArgs config;  // checked like every subcommand's (a list uses the library's own similarity)
   std::string library;
   bool json = false;
 };
 
 int RunList(const ListOptions& o) {
+  (void)o.config.Resolve();
   const TakeLibrary library(o.library, /*writable=*/false);
   const SimilarityConfig s = library.Similarity();
   const std::vector<LibraryTake> takes = library.Takes();
@@ -517,7 +520,7 @@ const CommandRegistrar reg("library", "A take library: every cut between and wit
     add->add_flag("--json", ao->json, "Print the add (and the check) as JSON");
 
     CLI::App* list = sub->add_subcommand("list", "List the takes (checksums checked against the CSVs on disk)");
-    auto lo = std::make_shared<ListOptions>();
+    auto lo = std::make_shared<ListOptions>(list);
     list->add_option("LIBRARY", lo->library, lib_help)->required();
     list->add_flag("--json", lo->json, "Print the list as JSON");
 

@@ -174,6 +174,17 @@ def case_errors(sbmpd, work):
     one_line_error(run([sbmpd, "library", "list", bogus], expect_rc=1), "not a library", bogus,
                    "not an sbmpd take library")
     one_line_error(run([sbmpd, "library", "compose", lib], expect_rc=1), "no script", "--script")
+    # `list` takes --config like every subcommand (docs/library.md), and checks it.
+    good = os.path.join(work, "study.toml")
+    with open(good, "w") as f:
+        f.write("[matching]\nthreshold = 0.2\n")
+    check(len(json.loads(run([sbmpd, "library", "list", lib, "--config", good, "--json"]).stdout)["takes"]) == 2,
+          "list --config")
+    bad = os.path.join(work, "bad.toml")
+    with open(bad, "w") as f:
+        f.write("[similarity]\nwindow_m = 1000\n")
+    one_line_error(run([sbmpd, "library", "list", lib, "--config", bad], expect_rc=1), "list --config bad",
+                   bad, "window_m")
 
 
 def case_onset(sbmpd, work):
