@@ -31,6 +31,10 @@ constexpr int64_t kMaxMatrixCells = int64_t{1} << 30;
 constexpr int64_t kMaxVertexFloats = int64_t{1} << 32;
 // The temporal filter's half-width m (method.md section 5): 0 .. 1000.
 constexpr int kMaxTemporalWindowM = 1000;
+// A skeleton coordinate (world metres: skeleton CSV, TRC, arrays given to the Python module): at
+// most 1e4 in size. A capture volume is metres across; beyond this a value is a unit or file
+// error, and its squares and sums would lose all precision (1e300 made every distance inf).
+constexpr double kMaxCoordinateM = 1e4;
 // Steps in one composition script: at most 10 000; a step's text at most 4 096 characters.
 constexpr int64_t kMaxScriptSteps = 10000;
 constexpr int64_t kMaxScriptStepChars = 4096;

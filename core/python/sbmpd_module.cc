@@ -20,6 +20,7 @@
 #include "core/groundtruth/tgt.h"
 #include "core/groundtruth/vertices.h"
 #include "core/io/error.h"
+#include "core/io/limits.h"
 #include "core/keypoints/keypoint_folder.h"
 #include "core/keypoints/keypoint_model.h"
 #include "core/matching/clip_set.h"
@@ -95,8 +96,23 @@ std::vector<Pose> Poses(const Array& a, const char* what) {
     throw Error(what, "expected an array of shape (frames, 25, 3)");
   auto m = a.unchecked<3>();
   std::vector<Pose> poses(static_cast<size_t>(a.shape(0)));
-  for (py::ssize_t f = 0; f < a.shape(0); ++f)
-    for (int j = 0; j < kNumJoints; ++j) poses[f][j] = Eigen::Vector3d(m(f, j, 0), m(f, j, 1), m(f, j, 2));
+  for (py::ssize_t f = 0; f < a.shape(0); ++f) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      const Eigen::Vector3d v(m(f, j, 0), m(f, j, 1), m(f, j, 2));
+      // As the skeleton CSV reader: NaN (all three) is a missing joint; an infinity, a joint with
+      // only some of x, y, z, or a coordinate beyond 1e4 m is refused.
+      const int nan = std::isnan(v.x()) + std::isnan(v.y()) + std::isnan(v.z());
+      const std::string at = "frame " + std::to_string(f) + ", joint " + Body25JointNames()[static_cast<size_t>(j)];
+      if (nan == 3) {
+        poses[f][j] = Eigen::Vector3d::Constant(std::nan(""));
+        continue;
+      }
+      if (nan != 0) throw Error(what, at + " has only some of x, y, z");
+      if (!v.allFinite()) throw Error(what, at + ": not a finite number");
+      if (!(v.cwiseAbs().maxCoeff() <= kMaxCoordinateM)) throw Error(what, at + ": a coordinate beyond 1e4 m (docs/limits.md)");
+      poses[f][j] = v;
+    }
+  }
   return poses;
 }
 

@@ -103,6 +103,12 @@ void ParseRows(std::string_view text, int64_t first_line, const std::vector<std:
         throw Error(p, "line " + std::to_string(line_no) + ": joint " + names[j] +
                            " has only some of x, y, z");
       }
+      for (int a = 0; a < 3 && present; ++a) {
+        if (!(std::abs(xyz[a]) <= kMaxCoordinateM)) {
+          throw Error(p, "line " + std::to_string(line_no) + ": joint " + names[j] + ": coordinate " +
+                             Quoted(std::string(cells[1 + 3 * j + a])) + " is beyond 1e4 m (a unit or file error? docs/limits.md)");
+        }
+      }
       pose[j] = present ? Eigen::Vector3d(xyz[0], xyz[1], xyz[2]) : Eigen::Vector3d::Constant(std::nan(""));
     }
     seq.poses.push_back(pose);

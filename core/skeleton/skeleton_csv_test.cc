@@ -73,6 +73,16 @@ TEST(SkeletonCsv, MalformedInputsNameTheFileAndLine) {
   std::string partial = "0,,1.5,1.5";
   for (int i = 3; i < 75; ++i) partial += ",1.5";
   expect_error("partial.csv", Header() + "\n" + partial + "\n", "only some of x, y, z");
+  // Issue 25: a coordinate of 1e300 passed and made every distance of the take undefined.
+  for (const char* huge : {"1e300", "-1.0001e4"}) {
+    std::string far = row;
+    far.replace(far.find("1.5"), 3, huge);
+    expect_error("far.csv", Header() + "\n" + far + "\n", "beyond 1e4 m");
+  }
+  std::string edge = row;
+  edge.replace(edge.find("1.5"), 3, "-1e4");
+  WriteFileAtomic(d / "edge.csv", Header() + "\n" + edge + "\n");
+  EXPECT_EQ(ReadSkeletonCsv(d / "edge.csv").poses[0][0].x(), -1e4);
 }
 
 // A file of many megabytes is parsed in chunks in parallel: the frames come out in file order,
@@ -84,7 +94,8 @@ TEST(SkeletonCsv, ALargeFileParsesInOrderAndNamesItsFirstBadLine) {
   std::vector<int> blank_after{7, 12345, 20000};
   for (int f = 0; f < rows; ++f) {
     text += std::to_string(f * 3);
-    for (int c = 0; c < 75; ++c) text += "," + std::to_string(f) + "." + std::to_string(c % 10) + "25";
+    // Coordinates within the physical bound (1e4 m): the row number modulo 5000.
+    for (int c = 0; c < 75; ++c) text += "," + std::to_string(f % 5000) + "." + std::to_string(c % 10) + "25";
     text += "\n";
     for (int b : blank_after)
       if (f == b) text += "\n";
@@ -94,7 +105,7 @@ TEST(SkeletonCsv, ALargeFileParsesInOrderAndNamesItsFirstBadLine) {
   ASSERT_EQ(s.size(), static_cast<size_t>(rows));
   for (int f = 0; f < rows; f += 997) {
     EXPECT_EQ(s.frame_numbers[static_cast<size_t>(f)], 3LL * f);
-    EXPECT_EQ(s.poses[static_cast<size_t>(f)][24].z(), std::stod(std::to_string(f) + ".425"));
+    EXPECT_EQ(s.poses[static_cast<size_t>(f)][24].z(), std::stod(std::to_string(f % 5000) + ".425"));
   }
   EXPECT_EQ(s.frame_numbers.back(), 3LL * (rows - 1));
   // Rows 25000 and 29000 (0-based) broken: lines 25000 + 2 + 3 blank lines, and later.

@@ -115,6 +115,9 @@ TrcData ParseTrc(const std::string& text, const std::string& p) {
         }
       }
       row[k] = t.allFinite() ? Eigen::Vector3d(WorldFromTrc(t) * scale) : Eigen::Vector3d::Constant(std::nan(""));
+      if (t.allFinite() && !(row[k].cwiseAbs().maxCoeff() <= kMaxCoordinateM)) {
+        fail("marker " + Quoted(out.markers[k]) + ": a coordinate beyond 1e4 m (a unit or file error? docs/limits.md)");
+      }
     }
     out.frames.push_back(static_cast<long long>(std::llround(frame)));
     out.times.push_back(time);

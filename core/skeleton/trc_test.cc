@@ -109,6 +109,8 @@ TEST(Trc, MalformedFilesAreErrors) {
   expect_error(head + "Frame#\tTime\tA\t\t\n\t\tX1\tY1\tZ1\n1\t0\t1\tabc\t3\n", "'abc' is not a number");
   expect_error(head + "Frame#\tTime\tA\t\t\n\t\tX1\tY1\tZ1\n", "0 frame rows, NumFrames says 1");
   expect_error("PathFileType\t4\nDataRate\tNumMarkers\tUnits\n60\t1\tinch\n", "unknown Units 'inch'");
+  // Issue 25: huge finite coordinates (1e300 made every distance inf downstream).
+  expect_error(head + "Frame#\tTime\tA\t\t\n\t\tX1\tY1\tZ1\n1\t0\t1\t1e300\t3\n", "beyond 1e4 m");
 }
 
 // Regression (issue 12): NumFrames / NumMarkers / Frame# of 1e300 were cast to integers unchecked.

@@ -172,6 +172,22 @@ class Bindings(unittest.TestCase):
             sbmpd.similarity(np.zeros((4, 24, 3)))
         with self.assertRaises(ValueError):  # sbmpd.Error is a ValueError
             sbmpd.config(overrides={"matching": {"threshold": float("nan")}})
+        # Issue 25: what the CLI's reader refuses, the module refuses (an inf was taken as missing,
+        # 1e154 gave all NaN with a maximum of 0).
+        a = sbmpd.read_skeleton(w("a.csv"))
+        for bad, says in ((a * 1e154, "beyond 1e4 m"), (np.where(np.arange(a.size).reshape(a.shape) == 7, np.inf, a),
+                                                          "not a finite number")):
+            with self.assertRaises(sbmpd.Error) as e:
+                sbmpd.similarity(bad)
+            self.assertIn(says, str(e.exception))
+        partial = a.copy()
+        partial[0, 0, 1] = np.nan
+        with self.assertRaises(sbmpd.Error) as e:
+            sbmpd.match_points(partial)
+        self.assertIn("only some of x, y, z", str(e.exception))
+        missing = a.copy()
+        missing[0, 0, :] = np.nan  # a missing joint is still fine
+        self.assertEqual(sbmpd.similarity(missing)[0].shape, (90, 90))
 
 
 if __name__ == "__main__":
