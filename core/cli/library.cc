@@ -514,7 +514,7 @@ const CommandRegistrar reg("library", "A take library: every cut between and wit
     add->add_option("--name", ao->name, "Take name (default: the CSV's file stem)");
     add->add_option("--label", ao->labels, "Label frames NAME=FIRST:LAST (0-based, inclusive; repeatable)")
         ->allow_extra_args(false);
-    add->add_flag("--replace", ao->replace, "Replace the take of that name (it keeps its place)");
+    add->add_flag("--replace", ao->replace, "Replace the take of that name (it keeps its place, and its labels unless --label is given)");
     add->add_option("-s,--script", ao->script, "On-set check: can this script be composed now?");
     add->add_option("--script-file", ao->script_file, "On-set check with the script in a file");
     add->add_flag("--json", ao->json, "Print the add (and the check) as JSON");

@@ -434,6 +434,16 @@ AddReport TakeLibrary::AddImpl(const NewTake& take, const StudyConfig& config, c
       throw Error(where, "take '" + row.name + "' exists (from " + t.skeleton_path.string() +
                              "); give --replace to replace it");
     replaced_id = t.id;
+    // Replaced without labels of its own: the take keeps its labels, if they fit its new frames.
+    if (take.labels.empty()) {
+      for (const auto& [label, ranges] : t.labels)
+        for (const FrameRange& r : ranges)
+          if (r.first < 0 || r.last < r.first || r.last >= row.frames)
+            throw Error(where, "take '" + row.name + "': its label '" + label + "' [" + std::to_string(r.first) +
+                                   ", " + std::to_string(r.last) + "] does not fit the new take's " +
+                                   std::to_string(row.frames) + " frames; give --label to label it again");
+      row.labels = t.labels;
+    }
   }
   std::vector<LibraryTake> others;
   for (const LibraryTake& t : takes)

@@ -41,7 +41,9 @@ struct NewTake {
   std::string name;
   double fps = 30.0;
   std::map<std::string, std::vector<FrameRange>> labels;
-  bool replace = false;  // a take of that name is replaced (keeping its place) instead of an error
+  // A take of that name is replaced (keeping its place, and its labels when `labels` is empty)
+  // instead of an error.
+  bool replace = false;
 };
 
 // One stored block of an add: the raw minima of take `from_take` against `to_take` (row ids).

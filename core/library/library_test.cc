@@ -116,6 +116,43 @@ TEST(Library, CutsEqualTheClipSetSearchAfterEveryAdd) {
 // Ranked by one set of weights and gated by another (the default: body-surface ranking, a plain
 // mean joint distance gate): the snapshot carries the takes' poses and the cuts are still exactly
 // the clip-set search's.
+// Issue 25: `--replace` dropped the take's labels, so a script that worked failed afterwards. A
+// replace without labels keeps them (when they fit the new frames); with labels, the new ones win.
+TEST(Library, ReplaceKeepsTheLabelsUnlessNewOnesAreGiven) {
+  const auto dir = FreshTestDir("library_replace_labels");
+  const auto lib = dir / "takes.sbmpdlib";
+  const StudyConfig config = DefaultStudyConfig();
+  TakeLibrary::Create(lib, config);
+  const auto a = WriteTake(dir, "a", 90, 10, 0.0);
+  std::filesystem::create_directories(dir / "v2");
+  std::filesystem::create_directories(dir / "v3");
+  const auto a2 = WriteTake(dir / "v2", "a", 80, 10, 0.5), a3 = WriteTake(dir / "v3", "a", 40, 10, 0.5);
+  auto labels_of = [&] { return TakeLibrary(lib, false).Takes().at(0).labels; };
+  {
+    TakeLibrary library(lib, true);
+    NewTake t = Take(a);
+    t.labels["walk"] = {{10, 60}};
+    library.Add(t, config);
+    NewTake r = Take(a2);
+    r.replace = true;
+    library.Add(r, config);
+  }
+  ASSERT_EQ(labels_of().count("walk"), 1u);
+  EXPECT_EQ(labels_of().at("walk").at(0).first, 10);
+  EXPECT_EQ(labels_of().at("walk").at(0).last, 60);
+  {
+    TakeLibrary library(lib, true);
+    NewTake shorter = Take(a3);  // 40 frames: walk = 10..60 no longer fits
+    shorter.replace = true;
+    const std::string e = ErrorOf([&] { library.Add(shorter, config); });
+    EXPECT_NE(e.find("label 'walk' [10, 60] does not fit the new take's 40 frames"), std::string::npos) << e;
+    shorter.labels["stop"] = {{0, 30}};
+    library.Add(shorter, config);
+  }
+  EXPECT_EQ(labels_of().count("walk"), 0u);
+  EXPECT_EQ(labels_of().at("stop").at(0).last, 30);
+}
+
 TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
   const auto dir = FreshTestDir("library_gate");
   const auto lib = dir / "takes.sbmpdlib";
