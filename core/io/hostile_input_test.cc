@@ -5,6 +5,8 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cstdio>
+#include <thread>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -49,6 +51,25 @@ TEST(HostileIo, EndlessStreamsEndInAnErrorNotAHang) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 20.0);
   // A small cap is honoured for streams too.
   EXPECT_NE(ErrorOf([] { ReadFile("/dev/zero", 1000); }).find("limit"), std::string::npos);
+}
+
+// Issue 25: a config on a FIFO whose writer came a moment later read as empty (the defaults).
+TEST(HostileIo, AFifoIsReadFromItsWriterThatComesLater) {
+  const auto d = FreshTestDir("hostile_fifo");
+  const auto fifo = d / "c.toml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string text = "[similarity]\nwindow_m = 3\n";
+  std::thread writer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    FILE* f = std::fopen(fifo.c_str(), "w");  // blocks until the reader has it open
+    if (f) {
+      std::fputs(text.c_str(), f);
+      std::fclose(f);
+    }
+  });
+  const std::string got = ReadFile(fifo);
+  writer.join();
+  EXPECT_EQ(got, text);
 }
 
 TEST(HostileIo, RegularFilesAreCheckedBeforeReading) {

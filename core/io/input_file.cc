@@ -1,6 +1,7 @@
 #include "core/io/input_file.h"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "core/io/error.h"
+#include "core/io/limits.h"
 
 namespace sbmpd {
 
@@ -41,6 +43,7 @@ InputFile::InputFile(const std::filesystem::path& path) : name_(path.string()) {
   if (flags >= 0) ::fcntl(fd_, F_SETFL, flags & ~O_NONBLOCK);
   regular_ = S_ISREG(st.st_mode);
   size_ = regular_ ? static_cast<int64_t>(st.st_size) : -1;
+  fifo_waiting_ = S_ISFIFO(st.st_mode);
 }
 
 InputFile::~InputFile() {
@@ -48,6 +51,18 @@ InputFile::~InputFile() {
 }
 
 size_t InputFile::Read(char* dst, size_t n) {
+  if (fifo_waiting_) {
+    // Opened without a writer (O_NONBLOCK, so the open itself cannot hang), a FIFO reads as empty
+    // at once: wait, bounded, for a writer's first bytes (or its close) before the first read.
+    fifo_waiting_ = false;
+    pollfd p{fd_, POLLIN, 0};
+    int r;
+    do r = ::poll(&p, 1, kFifoWriterWaitSeconds * 1000); while (r < 0 && errno == EINTR);
+    if (r == 0) {
+      throw Error(name_, "a FIFO that no writer opened within " + std::to_string(kFifoWriterWaitSeconds) +
+                             " s (docs/limits.md)");
+    }
+  }
   size_t got = 0;
   while (got < n) {
     const ssize_t r = ::read(fd_, dst + got, n - got);

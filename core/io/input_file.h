@@ -35,6 +35,7 @@ class InputFile {
   std::string name_;
   int fd_ = -1;
   bool regular_ = false;
+  bool fifo_waiting_ = false;  // a FIFO not read from yet: the first read waits for a writer
   int64_t size_ = -1, position_ = 0;
 };
 

@@ -17,6 +17,9 @@ constexpr int64_t kMaxBinaryFileBytes = int64_t{16} << 30;
 // Anything that is not a regular file (a pipe, /dev/zero, a terminal) is read up to this many
 // bytes at most, whatever the reader's own limit (an endless stream must end in an error).
 constexpr int64_t kMaxStreamBytes = int64_t{64} << 20;
+// A FIFO given as an input is waited on for at most this long for a writer (then an error): a
+// config read from `mkfifo c.toml` before its writer opened it read as empty, i.e. the defaults.
+constexpr int kFifoWriterWaitSeconds = 60;
 // A .npy header (the Python dict after the magic): at most 1 MiB (numpy writes < 1 KiB).
 constexpr int64_t kMaxNpyHeaderBytes = int64_t{1} << 20;
 // Dimensions of a .npy array: at most 32.
