@@ -196,6 +196,14 @@ std::string MinimaBlob(const std::vector<ClipCut>& cuts) {
   return blob;
 }
 
+// A take name: not empty, no control characters (a newline or ESC would print raw in every table).
+std::string NameProblem(const std::string& name) {
+  if (name.empty()) return "an empty name";
+  for (unsigned char c : name)
+    if (c < 0x20 || c == 0x7f) return "a control character in its name " + Quoted(name, 80);
+  return "";
+}
+
 std::vector<LibraryTake> ReadTakes(sqlite3* db, const std::string& where) {
   Statement s(db, where, "SELECT id, name, skeleton, sha256, frames, fps, labels FROM takes ORDER BY id");
   std::vector<LibraryTake> takes;
@@ -208,6 +216,8 @@ std::vector<LibraryTake> ReadTakes(sqlite3* db, const std::string& where) {
     t.frames = s.Int(4);
     t.fps = s.Real(5);
     t.labels = ParseLabels(s.Text(6));
+    if (const std::string why = NameProblem(t.name); !why.empty())
+      throw Error(where, "take " + std::to_string(t.id) + " has " + why + " (the library was edited by hand?)");
     takes.push_back(std::move(t));
   }
   return takes;
@@ -329,7 +339,7 @@ PreparedTake PrepareTake(const NewTake& take) {
   row.skeleton_path = csv;
   row.fps = take.fps;
   row.labels = take.labels;
-  if (row.name.empty()) throw Error(csv.string(), "empty take name");
+  if (const std::string why = NameProblem(row.name); !why.empty()) throw Error(csv.string(), "the take has " + why);
   if (!(take.fps > 0)) throw Error(csv.string(), "fps must be positive");
   // Read once: the checksum is of the very bytes parsed (capped, so a stream cannot hang it).
   const std::string text = ReadFile(csv);

@@ -1,6 +1,7 @@
 #include "core/library/library.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -151,6 +152,35 @@ TEST(Library, ReplaceKeepsTheLabelsUnlessNewOnesAreGiven) {
   }
   EXPECT_EQ(labels_of().count("walk"), 0u);
   EXPECT_EQ(labels_of().at("stop").at(0).last, 30);
+}
+
+// Issue 25: names with a newline or ESC printed raw. Refused at add, and when read back from a
+// library edited by hand.
+TEST(Library, TakeNamesWithControlCharactersAreRefused) {
+  const auto dir = FreshTestDir("library_names");
+  const auto lib = dir / "takes.sbmpdlib";
+  const StudyConfig config = DefaultStudyConfig();
+  TakeLibrary::Create(lib, config);
+  const auto a = WriteTake(dir, "a", 60, 10, 0.0);
+  {
+    TakeLibrary library(lib, true);
+    for (const char* bad : {"two\nlines", "esc\x1b[31m"}) {
+      NewTake t = Take(a);
+      t.name = bad;
+      const std::string e = ErrorOf([&] { library.Add(t, config); });
+      EXPECT_NE(e.find("control character"), std::string::npos) << e;
+      EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+      EXPECT_EQ(e.find('\x1b'), std::string::npos) << e;
+    }
+    library.Add(Take(a), config);
+  }
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(lib.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "UPDATE takes SET name = 'a' || char(10) || 'b'", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  const std::string e = ErrorOf([&] { TakeLibrary(lib, false).Takes(); });
+  EXPECT_NE(e.find("take 1 has a control character in its name"), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 }
 
 TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
