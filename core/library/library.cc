@@ -150,11 +150,31 @@ nlohmann::json LabelsJson(const std::map<std::string, std::vector<FrameRange>>& 
   return j;
 }
 
-std::map<std::string, std::vector<FrameRange>> ParseLabels(const std::string& text) {
+// A take's stored labels, checked as strictly as labels given on the command line: an object of
+// name -> list of [first, last] integer frame pairs with 0 <= first <= last < frames. Anything else
+// (edited by hand, damaged) is an Error naming `what` (the library and the take).
+std::map<std::string, std::vector<FrameRange>> ParseLabels(const std::string& text, int64_t frames,
+                                                           const std::string& what) {
   std::map<std::string, std::vector<FrameRange>> labels;
-  const nlohmann::json j = nlohmann::json::parse(text);
-  for (const auto& [name, ranges] : j.items())
-    for (const auto& r : ranges) labels[name].push_back({r[0].get<int64_t>(), r[1].get<int64_t>()});
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception&) {
+    throw Error(what, "labels are not valid JSON: " + Quoted(text));
+  }
+  if (!j.is_object()) throw Error(what, "labels are not an object of name -> [[first, last], ...]");
+  for (const auto& [name, ranges] : j.items()) {
+    if (!ranges.is_array()) throw Error(what, "label " + Quoted(name) + " is not a list of [first, last] pairs");
+    for (const auto& r : ranges) {
+      if (!r.is_array() || r.size() != 2 || !r[0].is_number_integer() || !r[1].is_number_integer())
+        throw Error(what, "label " + Quoted(name) + ": " + Quoted(r.dump()) + " is not a [first, last] pair of frames");
+      const int64_t first = r[0].get<int64_t>(), last = r[1].get<int64_t>();
+      if (first < 0 || last < first || last >= frames)
+        throw Error(what, "label " + Quoted(name) + ": range [" + std::to_string(first) + ", " + std::to_string(last) +
+                              "] is outside the take's " + std::to_string(frames) + " frames");
+      labels[name].push_back({first, last});
+    }
+  }
   return labels;
 }
 
@@ -215,9 +235,14 @@ std::vector<LibraryTake> ReadTakes(sqlite3* db, const std::string& where) {
     t.sha256 = s.Text(3);
     t.frames = s.Int(4);
     t.fps = s.Real(5);
-    t.labels = ParseLabels(s.Text(6));
     if (const std::string why = NameProblem(t.name); !why.empty())
       throw Error(where, "take " + std::to_string(t.id) + " has " + why + " (the library was edited by hand?)");
+    const std::string what = where + ": take '" + t.name + "'";
+    if (t.frames <= 0 || t.frames > std::numeric_limits<int32_t>::max())
+      throw Error(what, "frame count " + std::to_string(t.frames) + " is out of range (the library was edited by hand?)");
+    if (!(t.fps > 0) || !(t.fps <= 1e4))
+      throw Error(what, "fps " + std::to_string(t.fps) + " is out of range (the library was edited by hand?)");
+    t.labels = ParseLabels(s.Text(6), t.frames, what);
     takes.push_back(std::move(t));
   }
   return takes;

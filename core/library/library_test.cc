@@ -183,6 +183,47 @@ TEST(Library, TakeNamesWithControlCharactersAreRefused) {
   EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 }
 
+// Issue 25: stored labels, frames and fps were used unchecked ([[60, 10]] crashed compose, [[1]]
+// overflowed a buffer, frames -5 listed as ok). Each is now an error naming the library and take.
+TEST(Library, DamagedTakeRowsAreErrorsNamingTheTake) {
+  const auto dir = FreshTestDir("library_damaged_rows");
+  const auto lib = dir / "takes.sbmpdlib";
+  const StudyConfig config = DefaultStudyConfig();
+  TakeLibrary::Create(lib, config);
+  {
+    TakeLibrary library(lib, true);
+    NewTake t = Take(WriteTake(dir, "a", 120, 10, 0.0));
+    t.labels["walk"] = {{10, 60}};
+    library.Add(t, config);
+  }
+  auto edit = [&](const std::string& sql) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(lib.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sql;
+    sqlite3_close(db);
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"labels = '{\"walk\": [[60, 10]]}'", "range [60, 10] is outside the take's 120 frames"},
+      {"labels = '{\"walk\": [[-5, 100000]]}'", "range [-5, 100000]"},
+      {"labels = '{\"walk\": [[-5, 3]]}'", "range [-5, 3]"},
+      {"labels = '{\"walk\": [[1]]}'", "is not a [first, last] pair"},
+      {"labels = '{\"walk\": [[1.5, 3]]}'", "is not a [first, last] pair"},
+      {"labels = '{\"walk\": 7}'", "is not a list"},
+      {"labels = '{oops'", "labels are not valid JSON"},
+      {"frames = -5", "frame count -5"},
+      {"fps = 0", "fps 0"},
+  };
+  for (const auto& [set, says] : cases) {
+    edit("UPDATE takes SET labels = '{\"walk\": [[10, 60]]}', frames = 120, fps = 30");
+    ASSERT_NO_THROW(TakeLibrary(lib, false).Takes());
+    edit("UPDATE takes SET " + set);
+    const std::string e = ErrorOf([&] { TakeLibrary(lib, false).Takes(); });
+    EXPECT_NE(e.find(says), std::string::npos) << set << ": " << e;
+    EXPECT_NE(e.find("take 'a'"), std::string::npos) << e;
+    EXPECT_NE(e.find(lib.string()), std::string::npos) << e;
+  }
+}
+
 TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
   const auto dir = FreshTestDir("library_gate");
   const auto lib = dir / "takes.sbmpdlib";
