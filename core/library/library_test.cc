@@ -38,6 +38,14 @@ CutSearchResult Reference(const std::vector<std::filesystem::path>& csvs, const 
   return FindCutsBetweenClips(clips, o);
 }
 
+// A fresh, empty library (the default config) in its own test folder `*dir`.
+std::filesystem::path FreshLibrary(const std::string& name, std::filesystem::path* dir) {
+  *dir = FreshTestDir(name);
+  const auto lib = *dir / "takes.sbmpdlib";
+  TakeLibrary::Create(lib, DefaultStudyConfig());
+  return lib;
+}
+
 NewTake Take(const std::filesystem::path& csv) {
   NewTake t;
   t.skeleton_path = csv;
@@ -114,16 +122,12 @@ TEST(Library, CutsEqualTheClipSetSearchAfterEveryAdd) {
   EXPECT_EQ(set.clips[1].frames, 80);
 }
 
-// Ranked by one set of weights and gated by another (the default: body-surface ranking, a plain
-// mean joint distance gate): the snapshot carries the takes' poses and the cuts are still exactly
-// the clip-set search's.
 // Issue 25: `--replace` dropped the take's labels, so a script that worked failed afterwards. A
 // replace without labels keeps them (when they fit the new frames); with labels, the new ones win.
 TEST(Library, ReplaceKeepsTheLabelsUnlessNewOnesAreGiven) {
-  const auto dir = FreshTestDir("library_replace_labels");
-  const auto lib = dir / "takes.sbmpdlib";
+  std::filesystem::path dir;
+  const auto lib = FreshLibrary("library_replace_labels", &dir);
   const StudyConfig config = DefaultStudyConfig();
-  TakeLibrary::Create(lib, config);
   const auto a = WriteTake(dir, "a", 90, 10, 0.0);
   std::filesystem::create_directories(dir / "v2");
   std::filesystem::create_directories(dir / "v3");
@@ -157,10 +161,9 @@ TEST(Library, ReplaceKeepsTheLabelsUnlessNewOnesAreGiven) {
 // Issue 25: names with a newline or ESC printed raw. Refused at add, and when read back from a
 // library edited by hand.
 TEST(Library, TakeNamesWithControlCharactersAreRefused) {
-  const auto dir = FreshTestDir("library_names");
-  const auto lib = dir / "takes.sbmpdlib";
+  std::filesystem::path dir;
+  const auto lib = FreshLibrary("library_names", &dir);
   const StudyConfig config = DefaultStudyConfig();
-  TakeLibrary::Create(lib, config);
   const auto a = WriteTake(dir, "a", 60, 10, 0.0);
   {
     TakeLibrary library(lib, true);
@@ -186,10 +189,9 @@ TEST(Library, TakeNamesWithControlCharactersAreRefused) {
 // Issue 25: stored labels, frames and fps were used unchecked ([[60, 10]] crashed compose, [[1]]
 // overflowed a buffer, frames -5 listed as ok). Each is now an error naming the library and take.
 TEST(Library, DamagedTakeRowsAreErrorsNamingTheTake) {
-  const auto dir = FreshTestDir("library_damaged_rows");
-  const auto lib = dir / "takes.sbmpdlib";
+  std::filesystem::path dir;
+  const auto lib = FreshLibrary("library_damaged_rows", &dir);
   const StudyConfig config = DefaultStudyConfig();
-  TakeLibrary::Create(lib, config);
   {
     TakeLibrary library(lib, true);
     NewTake t = Take(WriteTake(dir, "a", 120, 10, 0.0));
@@ -224,6 +226,9 @@ TEST(Library, DamagedTakeRowsAreErrorsNamingTheTake) {
   }
 }
 
+// Ranked by one set of weights and gated by another (the default: body-surface ranking, a plain
+// mean joint distance gate): the snapshot carries the takes' poses and the cuts are still exactly
+// the clip-set search's.
 TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
   const auto dir = FreshTestDir("library_gate");
   const auto lib = dir / "takes.sbmpdlib";
