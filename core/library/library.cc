@@ -216,6 +216,17 @@ std::string MinimaBlob(const std::vector<ClipCut>& cuts) {
   return blob;
 }
 
+// The largest S' (metres) a block can hold: 25 joints, each at most the diagonal of the
+// coordinate bound's cube apart (docs/limits.md), generously rounded up.
+constexpr double kMaxBlockDistanceM = 1e6;
+
+// A number as a message shows it.
+std::string Number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 // A take name: not empty, no control characters (a newline or ESC would print raw in every table).
 std::string NameProblem(const std::string& name) {
   if (name.empty()) return "an empty name";
@@ -588,6 +599,18 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
       snap.max_filtered_distance_m = s.Real(1);
       snap.stored_minima = s.Int(2);
     }
+    {
+      // Every block's maximum S' within physical reach (25 joints x the 1e4 m coordinate bound's
+      // diagonal): one edited to 1e300 or -1 turned every cost of the library into 0 or null.
+      Statement bad(db_, where,
+                    "SELECT from_take, to_take, max_filtered_m FROM blocks WHERE NOT (max_filtered_m >= 0 AND "
+                    "max_filtered_m <= ?) OR (minima_count > 0 AND NOT (max_filtered_m > 0)) LIMIT 1");
+      bad.Bind(1, kMaxBlockDistanceM);
+      if (bad.Step()) {
+        throw Error(where, "the block of take " + std::to_string(bad.Int(0)) + " against take " + std::to_string(bad.Int(1)) +
+                               " has a maximum S' of " + Number(bad.Real(2)) + " m, out of range: damaged library");
+      }
+    }
     const int64_t n = static_cast<int64_t>(snap.takes.size());
     if (blocks != n * n)
       throw Error(where, "holds " + std::to_string(blocks) + " take-pair blocks for " + std::to_string(n) +
@@ -615,7 +638,7 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
     }
     std::vector<bool> involved(snap.takes.size(), false);
     Statement s(db_, where,
-                "SELECT from_take, to_take, minima_count, minima FROM blocks WHERE min_m IS NOT NULL AND min_m <= ? "
+                "SELECT from_take, to_take, minima_count, minima, max_filtered_m FROM blocks WHERE min_m IS NOT NULL AND min_m <= ? "
                 "ORDER BY from_take, to_take");  // so SortCuts finds the cuts grouped by from take
     s.Bind(1, sql_bound);
     while (s.Step()) {
@@ -624,12 +647,21 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
       involved[static_cast<size_t>(from)] = involved[static_cast<size_t>(to)] = true;
       const auto [data, bytes] = s.Blob(3);
       if (bytes != static_cast<size_t>(s.Int(2)) * kMinimumBytes) throw Error(where, "a block's minima are truncated: damaged library");
+      const double block_max = s.Real(4);
+      const LibraryTake &ta = snap.takes[static_cast<size_t>(from)], &tb = snap.takes[static_cast<size_t>(to)];
       for (size_t off = 0; off < bytes; off += kMinimumBytes) {
         int32_t f, t;
         double d;
         std::memcpy(&f, data + off, 4);
         std::memcpy(&t, data + off + 4, 4);
         std::memcpy(&d, data + off + 8, 8);
+        // A stored minimum inside both takes, its S' in [0, the block's maximum].
+        if (f < 0 || f >= ta.frames || t < 0 || t >= tb.frames || !(d >= 0 && d <= block_max * (1 + 1e-12))) {
+          throw Error(where, "the block of take '" + ta.name + "' against '" + tb.name + "' stores a minimum at frames " +
+                                 std::to_string(f) + " -> " + std::to_string(t) + " with S' " + Number(d) +
+                                 " m, outside the takes' " + std::to_string(ta.frames) + " x " +
+                                 std::to_string(tb.frames) + " frames or [0, " + Number(block_max) + "]: damaged library");
+        }
         if (!(d <= bound)) continue;
         ClipCut c;
         c.from_clip = from;

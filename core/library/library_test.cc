@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+
+#include <cstring>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -224,6 +226,60 @@ TEST(Library, DamagedTakeRowsAreErrorsNamingTheTake) {
     EXPECT_NE(e.find("take 'a'"), std::string::npos) << e;
     EXPECT_NE(e.find(lib.string()), std::string::npos) << e;
   }
+}
+
+// Issue 25: a stored minimum edited to -10 m or to frame 1e9 was listed as a cut, and one block's
+// maximum S' of 1e300, -1 or 0 turned every cost into 0 or null. Each is now a damaged library.
+TEST(Library, DamagedBlocksAreErrorsNotAnswers) {
+  std::filesystem::path dir;
+  const auto lib = FreshLibrary("library_damaged_blocks", &dir);
+  const StudyConfig config = DefaultStudyConfig();
+  {
+    TakeLibrary library(lib, true);
+    library.Add(Take(WriteTake(dir, "a", 120, 10, 0.0)), config);
+    library.Add(Take(WriteTake(dir, "b", 90, 0, 1.0)), config);
+  }
+  const CutSearchOptions o = ToCutSearchOptions(config);
+  const auto cuts = [&] { return LibraryCuts(TakeLibrary(lib, false).Read(o, true), o).cuts; };
+  const auto good = cuts();
+  ASSERT_FALSE(good.empty());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(lib.c_str(), &db), SQLITE_OK);
+  auto exec = [&](const std::string& sql) { ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sql; };
+  exec("CREATE TABLE saved AS SELECT * FROM blocks");
+  auto restore = [&] { exec("DELETE FROM blocks; INSERT INTO blocks SELECT * FROM saved"); };
+  for (const char* max : {"1e300", "-1", "0"}) {
+    exec(std::string("UPDATE blocks SET max_filtered_m = ") + max + " WHERE rowid = (SELECT MIN(rowid) FROM blocks WHERE minima_count > 0)");
+    const std::string e = ErrorOf(cuts);
+    EXPECT_NE(e.find("maximum S'"), std::string::npos) << max << ": " << e;
+    EXPECT_NE(e.find("damaged library"), std::string::npos) << e;
+    restore();
+  }
+  EXPECT_EQ(cuts(), good);
+  // One stored minimum (frame, frame, S' as int32, int32, double) edited in place.
+  auto edit_first_minimum = [&](int32_t f, double d) {
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT rowid, minima FROM blocks WHERE minima_count > 0 ORDER BY rowid LIMIT 1", -1, &st, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+    const int64_t rowid = sqlite3_column_int64(st, 0);
+    std::string blob(static_cast<const char*>(sqlite3_column_blob(st, 1)), static_cast<size_t>(sqlite3_column_bytes(st, 1)));
+    sqlite3_finalize(st);
+    std::memcpy(blob.data(), &f, 4);
+    std::memcpy(blob.data() + 8, &d, 8);
+    ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE blocks SET minima = ?, min_m = 0 WHERE rowid = ?", -1, &st, nullptr), SQLITE_OK);
+    sqlite3_bind_blob(st, 1, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, rowid);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+  };
+  edit_first_minimum(1000000000, 0.01);
+  EXPECT_NE(ErrorOf(cuts).find("stores a minimum at frames 1000000000"), std::string::npos) << ErrorOf(cuts);
+  restore();
+  edit_first_minimum(0, -10.0);
+  EXPECT_NE(ErrorOf(cuts).find("with S' -10 m"), std::string::npos) << ErrorOf(cuts);
+  restore();
+  EXPECT_EQ(cuts(), good);
+  sqlite3_close(db);
 }
 
 // Ranked by one set of weights and gated by another (the default: body-surface ranking, a plain
