@@ -15,6 +15,7 @@
 #include "core/evaluation/protocols.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/text.h"
 #include "core/io/npy.h"
 #include "core/io/output_set.h"
 #include "core/pipeline/options.h"
@@ -32,12 +33,6 @@ struct Options {
   int64_t exclude_band = -1;  // -1: 2m of the config's similarity window
   int max_points = 0;
 };
-
-std::string Compact(double v) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%g", v);
-  return b;
-}
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
@@ -137,8 +132,8 @@ int Run(const Options& o) {
     PrintJson(j);
   } else {
     std::printf("roc: %lld frames, %zu clip(s), positive when %s\n", static_cast<long long>(score.rows()), blocks.size(),
-                o.truth_is_metres ? ("TGT < " + Compact(strict_m) + " m").c_str()
-                                  : ("normalised TGT < " + Compact(threshold)).c_str());
+                o.truth_is_metres ? ("TGT < " + CompactNumber(strict_m) + " m").c_str()
+                                  : ("normalised TGT < " + CompactNumber(threshold)).c_str());
     for (const auto& [name, p] : curves) {
       if (name.rfind("clip", 0) == 0) continue;
       std::printf("  %-26s AUC %.6f  (%lld similar, %lld dissimilar, %lld undefined, %lld excluded)\n", name.c_str(),

@@ -36,6 +36,13 @@ inline size_t CountCells(std::string_view line, char sep) {
   return n;
 }
 
+// A number as a message or a label shows it: printf's %g (6 significant digits).
+inline std::string CompactNumber(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 // Removes leading and trailing spaces, tabs and carriage returns.
 inline std::string Trim(const std::string& s) {
   const size_t b = s.find_first_not_of(" \t\r"), e = s.find_last_not_of(" \t\r");

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/io/error.h"
+#include "core/io/text.h"
 #include "core/io/huge_pages.h"
 #include "core/io/input_file.h"
 #include "core/io/parallel.h"
@@ -150,6 +152,17 @@ nlohmann::json LabelsJson(const std::map<std::string, std::vector<FrameRange>>& 
   return j;
 }
 
+// The first range of `labels` outside a take of `frames` frames (0 <= first <= last < frames): its
+// label and "[first, last]"; nullopt when they all fit.
+std::optional<std::pair<std::string, std::string>> RangeOutside(
+    const std::map<std::string, std::vector<FrameRange>>& labels, int64_t frames) {
+  for (const auto& [label, ranges] : labels)
+    for (const FrameRange& r : ranges)
+      if (r.first < 0 || r.last < r.first || r.last >= frames)
+        return std::make_pair(label, "[" + std::to_string(r.first) + ", " + std::to_string(r.last) + "]");
+  return std::nullopt;
+}
+
 // A take's stored labels, checked as strictly as labels given on the command line: an object of
 // name -> list of [first, last] integer frame pairs with 0 <= first <= last < frames. Anything else
 // (edited by hand, damaged) is an Error naming `what` (the library and the take).
@@ -168,13 +181,12 @@ std::map<std::string, std::vector<FrameRange>> ParseLabels(const std::string& te
     for (const auto& r : ranges) {
       if (!r.is_array() || r.size() != 2 || !r[0].is_number_integer() || !r[1].is_number_integer())
         throw Error(what, "label " + Quoted(name) + ": " + Quoted(r.dump()) + " is not a [first, last] pair of frames");
-      const int64_t first = r[0].get<int64_t>(), last = r[1].get<int64_t>();
-      if (first < 0 || last < first || last >= frames)
-        throw Error(what, "label " + Quoted(name) + ": range [" + std::to_string(first) + ", " + std::to_string(last) +
-                              "] is outside the take's " + std::to_string(frames) + " frames");
-      labels[name].push_back({first, last});
+      labels[name].push_back({r[0].get<int64_t>(), r[1].get<int64_t>()});
     }
   }
+  if (const auto bad = RangeOutside(labels, frames))
+    throw Error(what, "label " + Quoted(bad->first) + ": range " + bad->second + " is outside the take's " +
+                          std::to_string(frames) + " frames");
   return labels;
 }
 
@@ -219,13 +231,6 @@ std::string MinimaBlob(const std::vector<ClipCut>& cuts) {
 // The largest S' (metres) a block can hold: 25 joints, each at most the diagonal of the
 // coordinate bound's cube apart (docs/limits.md), generously rounded up.
 constexpr double kMaxBlockDistanceM = 1e6;
-
-// A number as a message shows it.
-std::string Number(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
 
 // A take name: not empty, no control characters (a newline or ESC would print raw in every table).
 std::string NameProblem(const std::string& name) {
@@ -384,12 +389,9 @@ PreparedTake PrepareTake(const NewTake& take) {
   row.frames = static_cast<int64_t>(p.poses.size());
   if (row.frames == 0) throw Error(csv.string(), "no frames");
   if (row.frames > std::numeric_limits<int32_t>::max()) throw Error(csv.string(), "too many frames for a take");
-  for (const auto& [label, ranges] : row.labels)
-    for (const FrameRange& r : ranges)
-      if (r.first < 0 || r.last < r.first || r.last >= row.frames)
-        throw Error(csv.string(), "label '" + label + "': range [" + std::to_string(r.first) + ", " +
-                                      std::to_string(r.last) + "] is outside the take's " +
-                                      std::to_string(row.frames) + " frames");
+  if (const auto bad = RangeOutside(row.labels, row.frames))
+    throw Error(csv.string(), "label '" + bad->first + "': range " + bad->second + " is outside the take's " +
+                                  std::to_string(row.frames) + " frames");
   return p;
 }
 
@@ -482,12 +484,10 @@ AddReport TakeLibrary::AddImpl(const NewTake& take, const StudyConfig& config, c
     replaced_id = t.id;
     // Replaced without labels of its own: the take keeps its labels, if they fit its new frames.
     if (take.labels.empty()) {
-      for (const auto& [label, ranges] : t.labels)
-        for (const FrameRange& r : ranges)
-          if (r.first < 0 || r.last < r.first || r.last >= row.frames)
-            throw Error(where, "take '" + row.name + "': its label '" + label + "' [" + std::to_string(r.first) +
-                                   ", " + std::to_string(r.last) + "] does not fit the new take's " +
-                                   std::to_string(row.frames) + " frames; give --label to label it again");
+      if (const auto bad = RangeOutside(t.labels, row.frames))
+        throw Error(where, "take '" + row.name + "': its label '" + bad->first + "' " + bad->second +
+                               " does not fit the new take's " + std::to_string(row.frames) +
+                               " frames; give --label to label it again");
       row.labels = t.labels;
     }
   }
@@ -608,7 +608,7 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
       bad.Bind(1, kMaxBlockDistanceM);
       if (bad.Step()) {
         throw Error(where, "the block of take " + std::to_string(bad.Int(0)) + " against take " + std::to_string(bad.Int(1)) +
-                               " has a maximum S' of " + Number(bad.Real(2)) + " m, out of range: damaged library");
+                               " has a maximum S' of " + CompactNumber(bad.Real(2)) + " m, out of range: damaged library");
       }
     }
     const int64_t n = static_cast<int64_t>(snap.takes.size());
@@ -658,9 +658,9 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
         // A stored minimum inside both takes, its S' in [0, the block's maximum].
         if (f < 0 || f >= ta.frames || t < 0 || t >= tb.frames || !(d >= 0 && d <= block_max * (1 + 1e-12))) {
           throw Error(where, "the block of take '" + ta.name + "' against '" + tb.name + "' stores a minimum at frames " +
-                                 std::to_string(f) + " -> " + std::to_string(t) + " with S' " + Number(d) +
+                                 std::to_string(f) + " -> " + std::to_string(t) + " with S' " + CompactNumber(d) +
                                  " m, outside the takes' " + std::to_string(ta.frames) + " x " +
-                                 std::to_string(tb.frames) + " frames or [0, " + Number(block_max) + "]: damaged library");
+                                 std::to_string(tb.frames) + " frames or [0, " + CompactNumber(block_max) + "]: damaged library");
         }
         if (!(d <= bound)) continue;
         ClipCut c;

@@ -284,18 +284,6 @@ def evaluate(ev, args):
 FAR_M = 0.10  # a frame whose mean joint error is above this is counted (issue 22: "above 10 cm")
 
 
-def body25_mirror():
-    """BODY_25 index -> its mirror image, from the body25 model's "mirror" pairs (the file the
-    core's view labelling reads; no joint list here)."""
-    with open(os.path.join(REPO, "core", "keypoints", "models", "keypoint_models.json")) as f:
-        m = json.load(f)["models"]["body25"]
-    names = m["keypoints"]
-    out = list(range(len(names)))
-    for left, right in m.get("mirror", []):
-        out[names.index(left)], out[names.index(right)] = names.index(right), names.index(left)
-    return out
-
-
 def error_stats(d, d_mirrored):
     """Joint errors d (frames x 25, metres; NaN = missing) and the same against the left/right
     mirrored truth: joint median / p90 / p95; per frame the mean joint error, its p95, the frames
@@ -317,9 +305,10 @@ def error_stats(d, d_mirrored):
 def joint_error(clips, csvs, truth_dir):
     """error_stats of triangulated skeletons against the clips' landmarks.csv, pooled and per clip
     ("per_clip"), over every frame and joint the skeletons have."""
+    import sbmpd_detections  # blender_scripts/, on the path through the package
     from .skeleton_io import read_skeleton
 
-    mirror = body25_mirror()
+    mirror = sbmpd_detections.LR_SWAP  # BODY_25 index -> its mirror image
     d, dm, per_clip = [], [], {}
     for c, path in zip(clips, csvs):
         lm = np.loadtxt(os.path.join(truth_dir, c["name"], "landmarks.csv"), delimiter=",", skiprows=1, ndmin=2)
