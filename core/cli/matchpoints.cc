@@ -121,8 +121,9 @@ int Run(const Options& o) {
   auto row = [&](const ClipCut& c, int64_t clip_offset_from, int64_t clip_offset_to) {
     return std::make_pair(clip_offset_from + c.from_frame, clip_offset_to + c.to_frame);
   };
-  const int window = config.similarity.window_m;
-  const double threshold = config.matching.threshold, max_joint = config.matching.max_mean_joint_m;
+  const CutSearchOptions& used = comparison.resolved;  // what the search ran with
+  const int window = used.window_m;
+  const double threshold = used.threshold, max_joint = used.max_mean_joint_distance_m;
   if (!o.heatmap.empty()) {
     HeatmapMarks marks;
     const int64_t f = comparison.pool_factor;
@@ -140,8 +141,8 @@ int Run(const Options& o) {
                         {"rows", comparison.rows}, {"cols", comparison.cols},
                         {"window_m", window}, {"threshold", threshold},
                         {"max_mean_joint_distance_m", max_joint > 0 ? nlohmann::json(max_joint) : nlohmann::json()},
-                        {"align", config.similarity.align}, {"same_clip", same_clip},
-                        {"band", same_clip ? nlohmann::json(2 * window) : nlohmann::json()},
+                        {"align", used.distance.align}, {"same_clip", same_clip},
+                        {"band", same_clip ? nlohmann::json(TrivialBand(window)) : nlohmann::json()},
                         {"normalization", o.clips.empty() ? "max of S' over the A-B matrix"
                                                           : "max of S' over all clip blocks"},
                         {"max_filtered_distance_m", found.max_filtered_distance_m}, {"cuts", nlohmann::json::array()},
@@ -151,7 +152,7 @@ int Run(const Options& o) {
                                        {"plateau_seeds", comparison.stats.plateau_seeds},
                                        {"ambiguous", comparison.stats.ambiguous}}},
                         {"config", StudyConfigJson(config)},
-                        {"joint_weights", JointWeightsRecord(ToDistanceOptions(config.similarity).weights)}};
+                        {"joint_weights", JointWeightsRecord(used.distance.weights)}};
     if (!o.clips.empty()) {
       nlohmann::json jl = nlohmann::json::array();
       for (size_t c = 0; c < layout.clips.size(); ++c)

@@ -67,11 +67,14 @@ int Run(const Options& o) {
   so.heatmap_side = o.heatmap.empty() ? 0 : kHeatmapCells;
   // The normalised matrix needs max(S') before its first tile: a first pass finds it.
   double max_known = 0;
+  StreamingResult first_pass;
   if (!o.normalized.empty()) {
     StreamingOptions first = so;
     first.heatmap_side = 0;
     first.progress_label = "similarity (pass 1 of 2: the maximum)";
-    max_known = StreamCompare(a.poses, columns, layout, config, first).max_filtered_m;
+    first_pass = StreamCompare(a.poses, columns, layout, config, first);
+    max_known = first_pass.max_filtered_m;
+    so.resolved = &first_pass.resolved;  // the second pass uses the weights the first read
     so.progress_label = "similarity (pass 2 of 2)";
   }
   const int64_t rows = static_cast<int64_t>(a.size()), cols = columns ? static_cast<int64_t>(b.size()) : rows;
@@ -100,7 +103,7 @@ int Run(const Options& o) {
                       {"streaming", {{"memory_bytes", so.memory_bytes}, {"tile", c.stats.tile_side},
                                      {"tiles", c.stats.tiles}, {"recomputed_tiles", c.stats.recomputed_tiles}}},
                       {"config", StudyConfigJson(config)},
-                      {"joint_weights", JointWeightsRecord(ToDistanceOptions(config.similarity).weights)}};
+                      {"joint_weights", JointWeightsRecord(c.resolved.distance.weights)}};
   if (o.json) PrintJson(j);
   else std::printf("similarity: %lld x %lld frames, window m = %d, max filtered distance %.4f m, %lld undefined\n",
                    static_cast<long long>(c.rows), static_cast<long long>(c.cols),

@@ -1,4 +1,4 @@
-// The study config: every method parameter of sbmpd in one value (../shared/docs/method.md).
+// The study config: every method parameter of sbmpd in one value (docs/method.md).
 //
 // The defaults live in exactly one place, the repository's sbmpd.toml, which the library compiles
 // in (core/io/embedded_files.h) and the Python harness reads with tomllib. DefaultStudyConfig()

@@ -25,7 +25,6 @@
 #include <string>
 #include <vector>
 
-#include "core/config/study_config.h"
 #include "core/evaluation/roc.h"
 #include "core/io/npy.h"
 
@@ -45,10 +44,10 @@ std::vector<ClipBlock> ReadClipBlocks(const std::filesystem::path& path);
 std::vector<ClipBlock> SingleBlock(int64_t n);
 
 struct ProtocolOptions {
-  double threshold = DefaultStudyConfig().evaluation.tgt_threshold;  // positive when normalised truth < threshold
+  double threshold = 0.3;  // evaluation.tgt_threshold: positive when normalised truth < threshold
   bool truth_is_metres = false;
-  double strict_m = DefaultStudyConfig().evaluation.strict_m;  // positive when truth (metres) < strict_m
-  int64_t exclude_band = 2 * DefaultStudyConfig().similarity.window_m;  // |i - j| <= exclude_band left out of the off-band protocols
+  double strict_m = 0.05;  // evaluation.strict_m: positive when truth (metres) < strict_m
+  int64_t exclude_band = 4;  // TrivialBand(similarity.window_m): |i - j| <= exclude_band left out of the off-band protocols
 };
 
 struct ProtocolRoc {

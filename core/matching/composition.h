@@ -7,7 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "core/config/study_config.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/match_points.h"
 #include "core/matching/playlist.h"
@@ -37,7 +36,7 @@ struct ScriptStep {
 std::vector<ScriptStep> ParseScript(const std::string& text, const std::string& source_name = "script");
 
 struct ComposeOptions {
-  int64_t blend_margin_frames = DefaultStudyConfig().matching.blend_margin;  // crossfade half-width at each cut (see PlaylistEntry)
+  int64_t blend_margin_frames = 4;  // matching.blend_margin: crossfade half-width at each cut (see PlaylistEntry)
   int64_t max_states = 60000000;    // guard on the search's size (frames x duration counter)
 };
 

@@ -27,6 +27,7 @@ void BM_Gate_AlignedDistance(benchmark::State& state) {
 void BM_Gate_GateFrameDistance(benchmark::State& state) {
   const auto a = MakeWalkingSkeleton(256, 10, 0.0), b = MakeWalkingSkeleton(256, 0, 1.0);
   DistanceOptions o;
+  o.weights = UniformJointWeights();  // as BM_Gate_AlignedDistance
   size_t k = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(GateFrameDistance(a[k & 255], b[(k * 7) & 255], o));

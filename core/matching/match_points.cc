@@ -186,7 +186,7 @@ std::vector<Cut> FindMatchPoints(const MatrixRM& normalized, const MatchPointOpt
   LocalMinimaOptions lo;
   lo.window_m = options.window_m;
   lo.below = options.threshold;
-  lo.band = options.same_clip ? 2 * static_cast<int64_t>(options.window_m) : -1;
+  lo.band = options.same_clip ? TrivialBand(options.window_m) : -1;
   lo.plateau_tolerance = 1e-9;
   return LocalMinima(normalized, lo);
 }
@@ -197,7 +197,7 @@ BlockMinima FindBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip
   LocalMinimaOptions lo;
   lo.window_m = window_m;
   lo.below = std::numeric_limits<double>::infinity();
-  lo.band = same_clip ? 2 * window_m : -1;
+  lo.band = same_clip ? TrivialBand(window_m) : -1;
   lo.plateau_tolerance = 1e-9 * out.max_filtered_distance_m;
   for (const Cut& c : LocalMinima(filtered, lo)) {
     ClipCut cc;

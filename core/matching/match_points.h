@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/config/study_config.h"
 #include "core/io/npy.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/skeleton/skeleton.h"
@@ -22,8 +21,8 @@ struct Cut {
 };
 
 struct LocalMinimaOptions {
-  int window_m = DefaultStudyConfig().similarity.window_m;  // neighbourhood (2m+1) x (2m+1), as the temporal filter's m
-  double below = DefaultStudyConfig().matching.threshold;  // only values strictly below this are candidates
+  int window_m = 2;  // similarity.window_m: neighbourhood (2m+1) x (2m+1), as the temporal filter's m
+  double below = 0.3;  // matching.threshold: only values strictly below this are candidates
   int64_t band = -1;               // >= 0: cells with |i - j| <= band are never candidates
   double plateau_tolerance = 0.0;  // values within this count as equal (a flat basin)
 };
@@ -43,9 +42,14 @@ std::vector<Cut> LocalMinima(const MatrixRM& scores, const LocalMinimaOptions& o
 // search (core/pipeline/streaming.cc) both pick a plateau's cut with it.
 int64_t BasinCentre(std::vector<int64_t>& basin, int64_t cols);
 
+// The trivial band of a clip against itself: cells with |i - j| <= 2m are never cuts (a
+// stutter, not a loop) and are left out of the off-band ROC protocols. The one place the rule
+// is written.
+inline int64_t TrivialBand(int window_m) { return 2 * static_cast<int64_t>(window_m); }
+
 struct MatchPointOptions {
-  int window_m = DefaultStudyConfig().similarity.window_m;  // temporal window m (method.md section 5); also the neighbourhood
-  double threshold = DefaultStudyConfig().matching.threshold;  // on the normalised score S' / max(S')
+  int window_m = 2;  // similarity.window_m: temporal window m (method.md section 5); also the neighbourhood
+  double threshold = 0.3;  // matching.threshold: on the normalised score S' / max(S')
   bool same_clip = false;  // A against itself: no cut with |i - j| <= 2m (a stutter, not a loop)
 };
 
@@ -69,17 +73,17 @@ struct ClipCut {
 };
 
 struct CutSearchOptions {
-  int window_m = DefaultStudyConfig().similarity.window_m;
-  double threshold = DefaultStudyConfig().matching.threshold;  // on S' / max(S'), the poster's criterion
+  int window_m = 2;        // similarity.window_m
+  double threshold = 0.3;  // matching.threshold: on S' / max(S'), the poster's criterion
   // > 0: also require the mean joint distance S' / 25 (metres; S' is scaled to 25 joints) to be
   // below this. An absolute criterion a cut must survive whatever else is in the clip set (the
   // normalised threshold loosens when the set holds a crouch or a jump; method.md section 6b).
-  double max_mean_joint_distance_m = 0;
+  double max_mean_joint_distance_m = 0.05;  // matching.max_mean_joint_m (0 = off)
   DistanceOptions distance;
   // The weights of that mean joint distance (matching.gate_joint_weights, uniform by default):
   // when they are not distance.weights, the gate computes its own filtered distance at each cut
   // (core/matching/cut_gate.h, docs/joint-weights.md "The cut gate").
-  JointWeights gate_weights;
+  JointWeights gate_weights = UniformJointWeights();
 };
 
 class CutGate;

@@ -333,6 +333,7 @@ TEST(MatchPoints, ConcatenationLayoutKeepsBlocksApart) {
   D(5, n0 + 20) = D(n0 + 20, 5) = 0.0;  // one excellent cross-clip pair
   CutSearchOptions o;
   o.window_m = 0;
+  o.distance.weights = UniformJointWeights();  // = the gate's: no clips needed to gate the cuts
   const auto r = FindCutsInBlocks(TemporalFilterBlocks(D, {n0, n1}, {n0, n1}, o.window_m), {n0, n1}, {n0, n1},
                                   /*same_sequence=*/true, o);
   ASSERT_EQ(r.cuts.size(), 2u);
@@ -385,6 +386,7 @@ TEST(MatchPoints, PairMinimaNormalisedGiveTheClipSetSearch) {
   const std::vector<const std::vector<Pose>*> clips{&a, &b, &c};
   CutSearchOptions o;
   o.max_mean_joint_distance_m = 0.08;
+  o.distance.weights = UniformJointWeights();  // = the gate's: NormalizeCuts gates from the stored S'
   std::vector<ClipCut> raw;
   double max_m = 0;
   for (int p = 0; p < 3; ++p) {

@@ -34,7 +34,8 @@ Comparison CompareSkeletons(const std::vector<Pose>& a, const std::vector<Pose>*
   c.row_clips = a_clips.empty() ? std::vector<int64_t>{static_cast<int64_t>(a.size())} : a_clips;
   c.col_clips = b ? std::vector<int64_t>{static_cast<int64_t>(b->size())} : c.row_clips;
   CheckDenseSize(static_cast<int64_t>(a.size()), static_cast<int64_t>(columns.size()));
-  const MatrixRM S = DistanceMatrix(a, columns, ToDistanceOptions(config.similarity));
+  c.distance = ToDistanceOptions(config.similarity);
+  const MatrixRM S = DistanceMatrix(a, columns, c.distance);
   c.filtered = TemporalFilterBlocks(S, c.row_clips, c.col_clips, config.similarity.window_m);
   c.max_filtered_m = 0;
   for (int64_t k = 0; k < c.filtered.size(); ++k) {
@@ -61,7 +62,7 @@ std::vector<int64_t> ClipFrames(const ClipSet& layout) {
 
 CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config, const std::vector<Pose>& a,
                          const std::vector<Pose>* b) {
-  const CutSearchOptions options = ToCutSearchOptions(config);
+  const CutSearchOptions options = ToCutSearchOptions(config, comparison.distance);
   const CutGate gate = CutGate::ForComparison(a, b, b ? std::vector<int64_t>{} : comparison.row_clips, options);
   return FindCutsInBlocks(comparison.filtered, comparison.row_clips, comparison.col_clips, comparison.same_sequence,
                           options, &gate);

@@ -23,6 +23,7 @@ struct Comparison {
   bool same_sequence = false;        // rows and columns are the same frames (a self-comparison)
   double max_filtered_m = 0;         // the normaliser: max of S' over the whole matrix
   int64_t undefined = 0;             // entries of S' that are NaN
+  DistanceOptions distance;          // what S was computed with (the resolved joint weights)
 
   // S' / max(S'), in [0, 1] (the poster's normalised score); NaN stays NaN.
   MatrixRM Normalized() const;
@@ -51,7 +52,8 @@ std::vector<int64_t> ClipFrames(const ClipSet& layout);
 // The match points of a comparison of `a` with `b` (null: itself; as given to CompareSkeletons)
 // (method.md section 7): the local minima of each block of S', normalised by max(S'), below
 // matching.threshold and passing the cut gate (matching.max_mean_joint_m with
-// matching.gate_joint_weights, core/matching/cut_gate.h).
+// matching.gate_joint_weights, core/matching/cut_gate.h). The distance options are the
+// comparison's own (not resolved from `config` again).
 CutSearchResult FindCuts(const Comparison& comparison, const StudyConfig& config, const std::vector<Pose>& a,
                          const std::vector<Pose>* b);
 

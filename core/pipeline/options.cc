@@ -33,12 +33,14 @@ DistanceOptions ToDistanceOptions(const SimilarityConfig& c) {
   return o;
 }
 
-CutSearchOptions ToCutSearchOptions(const StudyConfig& c) {
+CutSearchOptions ToCutSearchOptions(const StudyConfig& c) { return ToCutSearchOptions(c, ToDistanceOptions(c.similarity)); }
+
+CutSearchOptions ToCutSearchOptions(const StudyConfig& c, const DistanceOptions& distance) {
   CutSearchOptions o;
   o.window_m = c.similarity.window_m;
   o.threshold = c.matching.threshold;
   o.max_mean_joint_distance_m = c.matching.max_mean_joint_m;
-  o.distance = ToDistanceOptions(c.similarity);
+  o.distance = distance;
   o.gate_weights = ResolveJointWeights(c.matching.gate_joint_weights);
   return o;
 }
@@ -48,7 +50,7 @@ ProtocolOptions ToProtocolOptions(const StudyConfig& c, bool strict, int64_t exc
   o.threshold = c.evaluation.tgt_threshold;
   o.truth_is_metres = strict;
   o.strict_m = c.evaluation.strict_m;
-  o.exclude_band = exclude_band >= 0 ? exclude_band : 2 * static_cast<int64_t>(c.similarity.window_m);
+  o.exclude_band = exclude_band >= 0 ? exclude_band : TrivialBand(c.similarity.window_m);
   return o;
 }
 

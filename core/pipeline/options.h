@@ -23,6 +23,9 @@ DistanceOptions ToDistanceOptions(const SimilarityConfig& c);
 // The cut search of method.md section 7: the similarity's window and distance, the matching's
 // thresholds.
 CutSearchOptions ToCutSearchOptions(const StudyConfig& c);
+// The same with the distance options already resolved (a comparison's, so a weights file is read
+// once per run).
+CutSearchOptions ToCutSearchOptions(const StudyConfig& c, const DistanceOptions& distance);
 // The ROC protocols of method.md sections 6 and 6b: the poster's (normalised truth below
 // evaluation.tgt_threshold) or, with `strict`, the truth in metres below evaluation.strict_m; the
 // off-band protocols leave out |i - j| <= `exclude_band`, by default (< 0) 2m of the detector.

@@ -326,7 +326,7 @@ class Streamer {
   Streamer(const std::vector<Pose>& a, const std::vector<Pose>* b, const std::vector<int64_t>& a_clips,
            const StudyConfig& config, const StreamingOptions& options)
       : a_(a), columns_(b ? *b : a), self_(b == nullptr), config_(config), options_(options),
-        cut_options_(ToCutSearchOptions(config)),
+        cut_options_(options.resolved ? *options.resolved : ToCutSearchOptions(config)),
         kernel_(a, columns_, cut_options_.distance, HaloPhase(config.similarity.window_m)),
         m_(config.similarity.window_m), M_(std::max(1, m_)), w_(TemporalFilterWeights(m_)) {
     if (!a_clips.empty() && b) throw Error("a clip layout describes the rows' clips only: compare A with itself");
@@ -356,6 +356,7 @@ class Streamer {
   }
 
   StreamingResult Run() {
+    result_.resolved = cut_options_;
     result_.stats.tile_side = tile_;
     if (options_.heatmap_side > 0 && result_.rows > 0 && result_.cols > 0) {
       const int64_t longest = std::max(result_.rows, result_.cols);
@@ -619,7 +620,7 @@ class Streamer {
       for (; h_done <= last; ++h_done)
         RowWindowMin(h_row(h_done), e + (h_done - er0) * ew - ec0, job.c0, job.c1, blk.cols, M_);
     };
-    const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
+    const int64_t band = blk.same_clip ? TrivialBand(m_) : -1;
     auto eligible = [&](int64_t i, int64_t j, double v) {
       return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
     };
@@ -833,7 +834,7 @@ class Streamer {
     BandedCuts& raw = lone_[static_cast<size_t>(block)];
     const Block& blk = blocks_[static_cast<size_t>(block)];
     const double tol = kPlateauRelative * block_max_[static_cast<size_t>(block)];
-    const int64_t band = blk.same_clip ? 2 * static_cast<int64_t>(m_) : -1;
+    const int64_t band = blk.same_clip ? TrivialBand(m_) : -1;
     const int64_t cols = blk.cols, pad = std::max<int64_t>(32, 4 * M_);
     std::sort(seeds.begin(), seeds.end(), [&](const auto& x, const auto& y) {
       return std::make_tuple(x.first / tile_, x.second / tile_, x.first, x.second) <

@@ -44,6 +44,9 @@ struct StreamingOptions {
   // true: the cuts stay in a compact form (16 bytes a cut instead of a ClipCut's 48), read with
   // StreamingResult::ForEachCut; found.cuts is left empty. For comparisons with millions of cuts.
   bool compact_cuts = false;
+  // The options an earlier pass over the same config resolved (StreamingResult::resolved), so a
+  // second pass reads no weights file again; null: resolved from the config.
+  const CutSearchOptions* resolved = nullptr;
 };
 
 struct CompactCuts;  // the cuts per clip block, 16 bytes each (streaming.cc)
@@ -80,6 +83,9 @@ struct StreamingResult {
   MatrixRM pooled;
   int64_t pool_factor = 1;
   StreamingStats stats;
+  // What the run resolved from the config and used: the window, the thresholds, the joint weights
+  // of the distance and of the gate (record these, do not resolve the config again).
+  CutSearchOptions resolved;
 };
 
 // CompareSkeletons(a, b, a_clips, config) followed by FindCuts, streamed (same arguments, same

@@ -14,7 +14,6 @@
 
 #include <Eigen/Core>
 
-#include "core/config/study_config.h"
 #include "core/similarity/joint_weights.h"
 #include "core/skeleton/skeleton.h"
 
@@ -29,8 +28,8 @@ struct YawAlignment {
   Eigen::Vector3d Apply(const Eigen::Vector3d& p_b) const;
 };
 
-// The study config's similarity.min_common_joints (sbmpd.toml), the default of the functions below.
-inline const int kMinCommonJoints = DefaultStudyConfig().similarity.min_common_joints;
+// similarity.min_common_joints, the default of the functions below.
+inline constexpr int kMinCommonJoints = 10;
 
 // Closed-form weighted yaw alignment of b onto a over the joints J present in both; invalid when
 // |J| < min_common or the weights of J sum to 0.

@@ -296,14 +296,22 @@ TEST(DistanceMatrix, WeightedFastKernelMatchesWeightedReference) {
       }
       for (int j = 0; j < 40; ++j) EXPECT_NEAR(ab(i, j), ab_ref(i, j), 1e-5 * (1 + ab_ref(i, j))) << w.name();
     }
-    EXPECT_GT((ab - DistanceMatrix(poses, other)).cwiseAbs().maxCoeff(), 1e-3) << w.name();
+    DistanceOptions uniform;
+    uniform.weights = UniformJointWeights();
+    EXPECT_GT((ab - DistanceMatrix(poses, other, uniform)).cwiseAbs().maxCoeff(), 1e-3) << w.name();
     o.align = false;
     EXPECT_LT((DistanceMatrix(poses, other, o) - DistanceMatrixReference(poses, other, o)).cwiseAbs().maxCoeff(), 1e-12);
   }
-  DistanceOptions u;
+  // The built-in uniform set gives the bits of the default-constructed one, and the options'
+  // default set is the config's (body-surface).
+  DistanceOptions u, unweighted, body;
   u.weights = BuiltInJointWeights("uniform");
-  const MatrixRM by_name = DistanceMatrix(poses, other, u), by_default = DistanceMatrix(poses, other);
-  for (int64_t k = 0; k < by_name.size(); ++k) EXPECT_EQ(by_name.data()[k], by_default.data()[k]);
+  unweighted.weights = UniformJointWeights();
+  body.weights = BuiltInJointWeights("body-surface");
+  const MatrixRM by_name = DistanceMatrix(poses, other, u), by_ctor = DistanceMatrix(poses, other, unweighted);
+  for (int64_t k = 0; k < by_name.size(); ++k) EXPECT_EQ(by_name.data()[k], by_ctor.data()[k]);
+  const MatrixRM by_default = DistanceMatrix(poses, other), body_by_name = DistanceMatrix(poses, other, body);
+  for (int64_t k = 0; k < by_default.size(); ++k) EXPECT_EQ(by_default.data()[k], body_by_name.data()[k]);
 }
 
 // The kernel's column phase moves which lanes of which 32-column block hold a column; every lane

@@ -1,33 +1,39 @@
 // Aligned frame distance speed: the library's DistanceMatrix (float SoA kernel, multithreaded)
-// with uniform and with body-surface joint weights, the same kernel driven tile by tile as the
-// streaming path drives it, and the streaming comparison end to end, beside the naive
-// single-threaded reference (AlignedDistance per pair, double, atan2) in the same run.
+// with uniform and with body-surface joint weights, and the same kernel driven tile by tile as
+// the streaming path drives it, beside the naive single-threaded reference (AlignedDistance per
+// pair, double, atan2) in the same run. The streaming comparison end to end is
+// core/pipeline/streaming_bench.cc.
 // Run: build/sbmpd_bench --benchmark_filter=Distance
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <vector>
 
-#include "core/config/study_config.h"
 #include "core/io/parallel.h"
-#include "core/pipeline/streaming.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/synthetic/synthetic.h"
 
 namespace sbmpd {
 namespace {
 
+// The unweighted poster distance (the options' default is the config's body-surface set).
+DistanceOptions Uniform() {
+  DistanceOptions o;
+  o.weights = UniformJointWeights();
+  return o;
+}
+
 void BM_DistanceMatrix_Naive1T(benchmark::State& state) {
   const auto a = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 10, 0.0);
   const auto b = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 0, 1.0);
-  for (auto _ : state) benchmark::DoNotOptimize(DistanceMatrixReference(a, b));
+  for (auto _ : state) benchmark::DoNotOptimize(DistanceMatrixReference(a, b, Uniform()));
   state.counters["pairs/s"] = benchmark::Counter(double(a.size()) * b.size() * state.iterations(), benchmark::Counter::kIsRate);
 }
 
 void BM_DistanceMatrix_Library(benchmark::State& state) {
   const auto a = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 10, 0.0);
   const auto b = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 0, 1.0);
-  for (auto _ : state) benchmark::DoNotOptimize(DistanceMatrix(a, b));
+  for (auto _ : state) benchmark::DoNotOptimize(DistanceMatrix(a, b, Uniform()));
   state.counters["pairs/s"] = benchmark::Counter(double(a.size()) * b.size() * state.iterations(), benchmark::Counter::kIsRate);
 }
 
@@ -35,7 +41,7 @@ void BM_DistanceMatrix_Library(benchmark::State& state) {
 // mirrored from it.
 void BM_DistanceMatrix_LibrarySelf(benchmark::State& state) {
   const auto a = MakeWalkingSkeleton(static_cast<int>(state.range(0)), 10, 0.0);
-  for (auto _ : state) benchmark::DoNotOptimize(DistanceMatrix(a, a));
+  for (auto _ : state) benchmark::DoNotOptimize(DistanceMatrix(a, a, Uniform()));
   state.counters["pairs/s"] = benchmark::Counter(double(a.size()) * a.size() * state.iterations(), benchmark::Counter::kIsRate);
 }
 
@@ -54,7 +60,8 @@ void BM_DistanceKernel_Tiles(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const auto a = MakeWalkingSkeleton(n, 10, 0.0);
   const auto b = MakeWalkingSkeleton(n, 0, 1.0);
-  const DistanceKernel kernel(a, b);
+  const DistanceOptions uniform = Uniform();
+  const DistanceKernel kernel(a, b, uniform);
   constexpr int64_t kTile = 512;
   const int64_t tiles = (n + kTile - 1) / kTile;
   for (auto _ : state) {
@@ -69,21 +76,7 @@ void BM_DistanceKernel_Tiles(benchmark::State& state) {
   state.counters["pairs/s"] = benchmark::Counter(double(n) * n * state.iterations(), benchmark::Counter::kIsRate);
 }
 
-// End to end in memory: poses in -> cuts out (StreamCompare, self, the default study config); the
-// rate counts the n (n + 1) / 2 distinct pairs a self-comparison needs.
-void BM_StreamCompare_Self(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  const auto a = MakeWalkingSkeleton(n, 10, 0.0);
-  const StudyConfig config = DefaultStudyConfig();
-  size_t cuts = 0;
-  for (auto _ : state) cuts = StreamCompare(a, nullptr, {}, config).found.cuts.size();
-  state.counters["pairs/s"] =
-      benchmark::Counter(double(n) * (n + 1) / 2 * state.iterations(), benchmark::Counter::kIsRate);
-  state.counters["cuts"] = static_cast<double>(cuts);
-}
-
 BENCHMARK(BM_DistanceKernel_Tiles)->Arg(3000)->Arg(6000)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_StreamCompare_Self)->Arg(3000)->Arg(6000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DistanceMatrix_Naive1T)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DistanceMatrix_Library)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DistanceMatrix_LibrarySelf)->Arg(3000)->Arg(8000)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -7,18 +7,18 @@
 #include <memory>
 #include <vector>
 
-#include "core/config/study_config.h"
 #include "core/io/npy.h"
+#include "core/similarity/alignment.h"
 #include "core/similarity/joint_weights.h"
 #include "core/skeleton/skeleton.h"
 
 namespace sbmpd {
 
 struct DistanceOptions {
-  bool align = true;  // false: the "no alignment" ablation (raw world distances)
-  int min_common_joints = DefaultStudyConfig().similarity.min_common_joints;
+  bool align = true;  // similarity.align; false: the "no alignment" ablation (raw world distances)
+  int min_common_joints = kMinCommonJoints;  // similarity.min_common_joints
   int threads = 0;    // 0 = DefaultThreadCount()
-  JointWeights weights;  // per-joint weights of the alignment and the distance (default uniform)
+  JointWeights weights = DefaultJointWeights();  // similarity.joint_weights: per-joint weights of the alignment and the distance
 };
 
 // Rows = frames of a, columns = frames of b; NaN where undefined (< min_common_joints common).

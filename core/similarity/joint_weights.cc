@@ -78,6 +78,11 @@ const JointWeights& UniformJointWeights() {
   return uniform;
 }
 
+const JointWeights& DefaultJointWeights() {
+  static const JointWeights weights = BuiltInJointWeights("body-surface");
+  return weights;
+}
+
 std::vector<JointWeights> ParseJointWeights(std::string_view json, const std::string& origin) {
   nlohmann::ordered_json doc;  // keeps the file's order of the sets
   try {

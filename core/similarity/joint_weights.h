@@ -44,6 +44,10 @@ class JointWeights {
 // The uniform set, one shared instance (the default argument of the distance functions).
 const JointWeights& UniformJointWeights();
 
+// The study config's default set (similarity.joint_weights = "body-surface"), one shared
+// instance: the default of DistanceOptions::weights.
+const JointWeights& DefaultJointWeights();
+
 // The built-in set `name` ("uniform", "body-surface", "segment-mass") from rigs/joint_weights.json
 // as compiled into the library. Throws sbmpd::Error listing the known sets for another name.
 JointWeights BuiltInJointWeights(const std::string& name);

@@ -36,7 +36,6 @@
 
 #include <Eigen/Core>
 
-#include "core/config/study_config.h"
 #include "core/camera/camera.h"
 #include "core/keypoints/openpose_json.h"
 #include "core/triangulation/triangulation.h"
@@ -47,7 +46,7 @@ struct AssociationOptions {
   // A view's candidate is the performer when its anchors reproject within this of the performer's
   // 3D anchors. Default 40 px: twice the robust triangulation bound (20 px), so noisy but genuine
   // detections pass, while a bystander (>= ~0.5 m away: >= 200 px at 3 m with f ~ 1700 px) fails.
-  double gate_px = DefaultStudyConfig().triangulation.association_px;
+  double gate_px = 40.0;  // triangulation.association_px
   // A track not seen for more frames than this is dropped (the next frame acquires anew).
   int max_track_gap = 30;
   // While a track lives, acquisition only accepts a hypothesis within this distance (metres, mean
@@ -57,7 +56,7 @@ struct AssociationOptions {
   // First acquisition: a hypothesis is near the volume's centre (or the hint) when its anchors'
   // mean lies within this horizontal distance of it. 1.4 m: the radius of the studio's capture
   // volume (2.8 m across, rigs/studio53.json); a person further out stands outside the volume.
-  double acquisition_radius_m = DefaultStudyConfig().triangulation.acquisition_radius_m;
+  double acquisition_radius_m = 1.4;  // triangulation.acquisition_radius_m
   // The user naming the performer: where they stand at first acquisition (world x, y, metres);
   // replaces the volume's centre in the rule above (also when a dropped track is acquired anew,
   // so it names where the performer is when they appear). Unset: the volume's centre.

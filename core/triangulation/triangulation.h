@@ -10,7 +10,6 @@
 
 #include <Eigen/Core>
 
-#include "core/config/study_config.h"
 #include "core/camera/camera.h"
 #include "core/keypoints/keypoint_model.h"
 #include "core/keypoints/openpose_json.h"
@@ -19,21 +18,21 @@
 namespace sbmpd {
 
 struct TriangulationOptions {
-  double min_confidence = DefaultStudyConfig().triangulation.min_confidence;  // observations below are dropped
-  int min_views = DefaultStudyConfig().triangulation.min_views;            // fewer usable rays -> joint missing
+  double min_confidence = 0.3;  // triangulation.min_confidence: observations below are dropped
+  int min_views = 2;            // triangulation.min_views: fewer usable rays -> joint missing
   // Robust rejection: while the worst view's reprojection error (px) exceeds this and more than
   // min_views remain, drop that view and solve again. 0 = plain least squares (the poster's).
   // Default 20 px: ~4x the visible-joint noise of the openpose-like profile on the 53-camera rig
   // (sigma = 0.5% of a ~900 px tall person = ~4.5 px), well below the error of a left/right label
   // swap (the shoulder/hip width, >= 60 px there) or of an occluded guess (sigma 3% = ~27 px).
-  double max_reprojection_px = DefaultStudyConfig().triangulation.max_reprojection_px;
-  bool weight_by_confidence = DefaultStudyConfig().triangulation.weight_by_confidence;  // w_c = c_c instead of 1
+  double max_reprojection_px = 20.0;  // triangulation.max_reprojection_px
+  bool weight_by_confidence = false;  // triangulation.weight_by_confidence: w_c = c_c instead of 1
   // Whole-view left/right labelling (view_labelling.h, docs/triangulation.md): the views a
   // detector saw mirrored get their left and right joints swapped back before the joints are
   // solved. `mirror`: each BODY_25 joint's mirror image (the keypoint model's "mirror" pairs).
-  bool view_labelling = DefaultStudyConfig().triangulation.view_labelling;
+  bool view_labelling = true;  // triangulation.view_labelling
   bool pair_labelling = true;  // then each left/right pair on its own (view_labelling.h step 5)
-  bool consensus = DefaultStudyConfig().triangulation.consensus;  // robust: start from the rays' consensus (ConsensusRays)
+  bool consensus = true;  // triangulation.consensus: robust, start from the rays' consensus (ConsensusRays)
   std::array<int, kNumJoints> mirror = BuiltinBody25Mirror();
   // Degenerate when lambda_min / lambda_max of the 3x3 normal matrix is below this: two rays
   // closer than ~0.16 degrees, or all rays (nearly) parallel.
