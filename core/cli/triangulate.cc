@@ -5,20 +5,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/camera/calibration.h"
 #include "core/cli/command.h"
 #include "core/cli/validators.h"
 #include "core/io/output_set.h"
 #include "core/cli/config_args.h"
 #include "core/io/error.h"
 #include "core/io/progress.h"
-#include "core/keypoints/keypoint_folder.h"
-#include "core/keypoints/keypoint_model.h"
-#include "core/pipeline/options.h"
+#include "core/pipeline/triangulate.h"
 #include "core/skeleton/gaps.h"
 #include "core/skeleton/skeleton.h"
 #include "core/skeleton/trc.h"
-#include "core/triangulation/sequence.h"
 
 namespace sbmpd::cli {
 namespace {
@@ -163,11 +159,11 @@ std::string NothingTriangulatedReason(const TriangulationSummary& s, const Trian
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
   const TriangulationConfig& t = config.triangulation;
-  const std::vector<Camera> cameras = ReadCalibrationToml(o.calib);
-  for (const std::string& w : RigGeometryWarnings(cameras))
+  const KeypointSession session = OpenKeypointSession(o.calib, o.keypoints, t, o.models_file);
+  const std::vector<Camera>& cameras = session.cameras;
+  const KeypointFolder& folder = session.folder;
+  for (const std::string& w : session.rig_warnings)
     std::fprintf(stderr, "sbmpd triangulate: warning: %s: %s\n", o.calib.c_str(), w.c_str());
-  const KeypointModel model = LoadKeypointModel(t.model, o.models_file);
-  const KeypointFolder folder = ScanKeypointFolder(o.keypoints, cameras);
   if (folder.matched_by_order && !o.quiet) {
     std::fprintf(stderr, "sbmpd triangulate: folder names differ from the camera names: matched by order\n");
     for (const auto& v : folder.views) {
@@ -180,11 +176,11 @@ int Run(const Options& o) {
                  name.c_str(), o.keypoints.c_str());
   }
   Progress progress("triangulate", static_cast<int64_t>(folder.frame_numbers.size()), "frames", !o.quiet && !o.json);
-  AssociationOptions association = ToAssociationOptions(t);
-  if (!o.performer_at.empty()) association.performer_floor_hint = Eigen::Vector2d(o.performer_at[0], o.performer_at[1]);
-  SequenceTriangulation result = TriangulateKeypointFolder(cameras, folder, ToTriangulationOptions(t), &progress,
-                                                              &model, association);
-  const GapReport gaps = FillGaps(&result.skeleton, t.max_gap);
+  std::optional<Eigen::Vector2d> performer_at;
+  if (!o.performer_at.empty()) performer_at = Eigen::Vector2d(o.performer_at[0], o.performer_at[1]);
+  const TriangulatedTake take = TriangulateSession(session, t, performer_at, &progress);
+  const SequenceTriangulation& result = take.result;
+  const GapReport& gaps = take.gaps;
   OutputSet out({o.calib, o.models_file});
   if (IsTrcPath(o.output)) {
     WriteTrc(out.Stage(o.output), result.skeleton, t.fps, std::filesystem::path(o.output).filename().string());

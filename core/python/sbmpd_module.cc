@@ -31,6 +31,7 @@
 #include "core/pipeline/options.h"
 #include "core/pipeline/stream_clips.h"
 #include "core/pipeline/streaming.h"
+#include "core/pipeline/triangulate.h"
 #include "core/skeleton/gaps.h"
 #include "core/skeleton/skeleton.h"
 #include "core/triangulation/sequence.h"
@@ -188,17 +189,13 @@ PYBIND11_MODULE(sbmpd, m) {
   m.def("triangulate", [](const std::filesystem::path& calibration, const std::filesystem::path& keypoints,
                           const std::string& config, const py::dict& overrides) {
         const StudyConfig c = Resolve(config, overrides);
-        const auto cameras = ReadCalibrationToml(calibration);
-        const KeypointModel model = LoadKeypointModel(c.triangulation.model);
-        const KeypointFolder folder = ScanKeypointFolder(keypoints, cameras);
-        SequenceTriangulation r;
+        const KeypointSession session = OpenKeypointSession(calibration, keypoints, c.triangulation);
+        TriangulatedTake take;
         {
           py::gil_scoped_release release;
-          r = TriangulateKeypointFolder(cameras, folder, ToTriangulationOptions(c.triangulation), nullptr, &model,
-                                        ToAssociationOptions(c.triangulation));
-          FillGaps(&r.skeleton, c.triangulation.max_gap);
+          take = TriangulateSession(session, c.triangulation);
         }
-        return PosesArray(r.skeleton.poses);
+        return PosesArray(take.result.skeleton.poses);
       }, py::arg("calibration"), py::arg("keypoints"), py::arg("config") = "", py::arg("overrides") = py::dict(),
       "OpenPose JSON folders + calibration -> (frames, 25, 3), as `sbmpd triangulate` (gaps filled).");
 
