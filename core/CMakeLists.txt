@@ -1,8 +1,31 @@
-# The library: every core/<concern>/*.cc except tests (*_test.cc), benchmarks (*_bench.cc)
-# and the CLI. Each concern folder holds foo.h / foo.cc / foo_test.cc side by side.
-file(GLOB SBMPD_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
-list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "(_test|_bench)\\.cc$")
-list(FILTER SBMPD_CORE_SOURCES EXCLUDE REGEX "/(cli|python)/")
+# One static library per concern folder, core/<folder>/*.cc except tests (*_test.cc) and
+# benchmarks (*_bench.cc), declared below with the folders it may use (DEPS: what it includes and
+# links) and the fixtures its tests and benchmarks may use besides (TEST_DEPS). The build checks
+# every #include "core/..." against these declarations (tests/structure/check_layering.py): an
+# include that reaches up, or a test in the wrong folder, fails `cmake --build`. The folders form
+# no cycle (tests/structure/check_include_cycles.py).
+set(SBMPD_LAYERS "")
+set(SBMPD_FOLDER_LIBRARIES "")
+function(sbmpd_folder name)
+  cmake_parse_arguments(F "" "" "DEPS;TEST_DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cc)
+  list(FILTER sources EXCLUDE REGEX "(_test|_bench)\\.cc$")
+  string(REPLACE ";" " " deps "${F_DEPS}")
+  string(REPLACE ";" " " test_deps "${F_TEST_DEPS}")
+  set(SBMPD_LAYERS "${SBMPD_LAYERS}${name}|${deps}|${test_deps}\n" PARENT_SCOPE)
+  if(name STREQUAL "cli" OR name STREQUAL "python")
+    return()  # the executable and the module, below
+  endif()
+  add_library(sbmpd_${name} STATIC ${sources} ${F_UNPARSED_ARGUMENTS})
+  set_target_properties(sbmpd_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
+  target_compile_options(sbmpd_${name} PRIVATE -Wall -Wextra)
+  foreach(dep IN LISTS F_DEPS)
+    target_link_libraries(sbmpd_${name} PUBLIC sbmpd_${dep})
+  endforeach()
+  add_dependencies(sbmpd_${name} sbmpd_layering)
+  set(SBMPD_FOLDER_LIBRARIES ${SBMPD_FOLDER_LIBRARIES} sbmpd_${name} PARENT_SCOPE)
+endfunction()
+
 # Project data compiled into the library (core/io/embedded_files.h): the one copy is the file in
 # the source tree; the generated source is rebuilt whenever one of them changes.
 set(SBMPD_EMBEDDED_FILES
@@ -23,10 +46,47 @@ add_custom_command(
   DEPENDS ${SBMPD_EMBEDDED_PATHS} ${CMAKE_CURRENT_SOURCE_DIR}/io/embed_files.cmake
   COMMENT "Embedding project data files"
   VERBATIM)
-add_library(sbmpd_core STATIC ${SBMPD_CORE_SOURCES} ${SBMPD_EMBEDDED_SOURCE})
-set_target_properties(sbmpd_core PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
+
+# The third-party libraries, for every folder (through sbmpd_io).
 # The take library (core/library/) is an SQLite database: Debian's libsqlite3-dev.
 find_package(SQLite3 REQUIRED)
+add_library(sbmpd_third_party INTERFACE)
+target_include_directories(sbmpd_third_party INTERFACE ${CMAKE_SOURCE_DIR})
+target_compile_definitions(sbmpd_third_party INTERFACE SBMPD_VERSION="${PROJECT_VERSION}")
+target_link_libraries(sbmpd_third_party INTERFACE Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  tomlplusplus::tomlplusplus simdjson::simdjson TinyGLTF::TinyGLTF Threads::Threads SQLite::SQLite3)
+
+sbmpd_folder(io ${SBMPD_EMBEDDED_SOURCE})
+target_link_libraries(sbmpd_io PUBLIC sbmpd_third_party)
+sbmpd_folder(config DEPS io)
+sbmpd_folder(skeleton DEPS io)
+sbmpd_folder(camera DEPS io TEST_DEPS synthetic)
+sbmpd_folder(keypoints DEPS camera io skeleton TEST_DEPS synthetic)
+sbmpd_folder(synthetic DEPS camera io keypoints skeleton)
+sbmpd_folder(triangulation DEPS camera io keypoints skeleton TEST_DEPS synthetic)
+sbmpd_folder(similarity DEPS io skeleton TEST_DEPS synthetic)
+sbmpd_folder(matching DEPS io similarity skeleton TEST_DEPS synthetic)
+sbmpd_folder(groundtruth DEPS io similarity)
+sbmpd_folder(evaluation DEPS io)
+sbmpd_folder(pipeline DEPS camera config evaluation io keypoints matching similarity skeleton synthetic triangulation)
+sbmpd_folder(library DEPS config io matching pipeline skeleton TEST_DEPS synthetic)
+sbmpd_folder(cli DEPS config evaluation groundtruth io library matching pipeline similarity skeleton synthetic)
+sbmpd_folder(python DEPS camera config evaluation groundtruth io keypoints matching pipeline skeleton triangulation)
+
+# The layering check: runs on every build whose core/ sources changed, before any folder compiles.
+file(WRITE ${CMAKE_BINARY_DIR}/layers.txt "${SBMPD_LAYERS}")
+file(GLOB_RECURSE SBMPD_ALL_CORE_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+find_program(SBMPD_LAYERING_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/layering.ok
+  COMMAND ${SBMPD_LAYERING_PYTHON} ${CMAKE_SOURCE_DIR}/tests/structure/check_layering.py ${CMAKE_SOURCE_DIR}
+          ${CMAKE_BINARY_DIR}/layers.txt ${CMAKE_BINARY_DIR}/layering.ok
+  DEPENDS ${SBMPD_ALL_CORE_FILES} ${CMAKE_BINARY_DIR}/layers.txt ${CMAKE_SOURCE_DIR}/tests/structure/check_layering.py
+  COMMENT "Checking core/'s layers (core/CMakeLists.txt sbmpd_folder)"
+  VERBATIM)
+add_custom_target(sbmpd_layering DEPENDS ${CMAKE_BINARY_DIR}/layering.ok)
+
+# Per-file flags (source properties are per directory: the folders' libraries are made here).
 # Hot float kernels: let sqrt vectorise (no errno) and unroll.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matrix.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
@@ -39,14 +99,14 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline/streaming.cc
 # contraction anywhere, so its exact distance keeps the bits of the scalar build.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/matching/cut_gate.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
-target_include_directories(sbmpd_core PUBLIC ${CMAKE_SOURCE_DIR})
-target_compile_options(sbmpd_core PRIVATE -Wall -Wextra)
-target_compile_definitions(sbmpd_core PUBLIC SBMPD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(sbmpd_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  tomlplusplus::tomlplusplus simdjson::simdjson TinyGLTF::TinyGLTF Threads::Threads SQLite::SQLite3)
+
+# Everything at once, for the executable, the module, the tests and the fuzzers.
+add_library(sbmpd_core INTERFACE)
+target_link_libraries(sbmpd_core INTERFACE ${SBMPD_FOLDER_LIBRARIES})
 
 # The executable: a thin CLI, one file per subcommand (self-registering, see cli/command.h).
 file(GLOB SBMPD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
+list(FILTER SBMPD_CLI_SOURCES EXCLUDE REGEX "_test\\.cc$")
 add_executable(sbmpd ${SBMPD_CLI_SOURCES})
 target_link_libraries(sbmpd PRIVATE sbmpd_core CLI11::CLI11)
 set_target_properties(sbmpd PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
@@ -54,7 +114,7 @@ set_target_properties(sbmpd PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_D
 # Unit tests beside the code they test.
 file(GLOB SBMPD_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cc)
 add_executable(sbmpd_core_tests ${SBMPD_CORE_TESTS})
-target_link_libraries(sbmpd_core_tests PRIVATE sbmpd_core GTest::gtest GTest::gtest_main)
+target_link_libraries(sbmpd_core_tests PRIVATE sbmpd_core CLI11::CLI11 GTest::gtest GTest::gtest_main)
 target_compile_definitions(sbmpd_core_tests PRIVATE SBMPD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(sbmpd_core_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 include(GoogleTest)

@@ -1,3 +1,5 @@
+// The cut gate (core/matching/cut_gate.h) as the pipeline runs it: configs, comparisons, the
+// clip-set and streaming searches.
 #include "core/matching/cut_gate.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,4 @@
-// Tests of core/cli/validators.h; kept here because every core/cli/*.cc is compiled into the
-// sbmpd executable (core/CMakeLists.txt), which does not link GoogleTest.
+// Tests of core/cli/validators.h (header-only), in the unit-test executable.
 #include "core/cli/validators.h"
 
 #include <gtest/gtest.h>
