@@ -20,6 +20,7 @@
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/library/library.h"
+#include "core/library/queries.h"
 #include "core/io/output_set.h"
 #include "core/library/sha256.h"
 #include "core/matching/composition.h"
@@ -96,23 +97,10 @@ Script LoadScript(const std::string& text, const std::string& file, bool require
 }
 
 // A library read under the config's thresholds (the library's own similarity), with its cuts.
-struct Loaded {
-  StudyConfig config;
-  LibrarySnapshot snapshot;
-  CutSearchResult found;
-  ClipSet set;
-};
+using Loaded = LibraryRead;
 Loaded Load(const std::string& library_path, const ConfigArgs& args) {
   KeepFreedMatrices();
-  const TakeLibrary library(library_path, /*writable=*/false);
-  Loaded l;
-  l.config = WithSimilarity(args.Resolve(), library.Similarity());
-  const CutSearchOptions options = ToCutSearchOptions(l.config);
-  l.snapshot = library.Read(options, /*verify_checksums=*/true);
-  if (l.snapshot.takes.empty()) throw Error(library_path, "holds no takes (add some with `sbmpd library add`)");
-  l.found = TakeLibraryCuts(l.snapshot, options);
-  l.set = LibraryClipSet(l.snapshot);
-  return l;
+  return ReadLibraryCuts(library_path, args.Resolve());
 }
 
 // The inputs a reader's outputs must never overwrite: the library files and every take's CSV.
@@ -172,20 +160,6 @@ struct AddOptions {
   bool replace = false, json = false;
 };
 
-// The usable cuts (those passing the thresholds) touching take `index`, as text lines and JSON.
-struct TakeCuts {
-  std::vector<ClipCut> into, out_of, within;
-};
-TakeCuts CutsOfTake(const std::vector<ClipCut>& cuts, int index) {
-  TakeCuts t;
-  for (const ClipCut& c : cuts) {
-    if (c.from_clip == index && c.to_clip == index) t.within.push_back(c);
-    else if (c.to_clip == index) t.into.push_back(c);
-    else if (c.from_clip == index) t.out_of.push_back(c);
-  }
-  return t;
-}
-
 // One line per other take: how many cuts and the cheapest.
 void PrintCutSummary(const char* what, const std::vector<ClipCut>& cuts, const std::vector<LibraryTake>& takes,
                      int index) {
@@ -233,47 +207,20 @@ int RunAdd(const AddOptions& o) {
                 t.name.c_str(), static_cast<long long>(t.frames), t.frames / t.fps,
                 report.replaced ? "replaced in" : "added to", o.library.c_str(), report.index + 1, report.takes,
                 static_cast<long long>(report.blocks_computed), static_cast<long long>(report.raw_minima));
-  // The check's snapshot and cut lists outlive its block: the JSON fills its cut arrays from them.
-  std::optional<LibrarySnapshot> checked;
-  TakeCuts tc;
+  // The check outlives its block: the JSON fills its cut arrays from it.
+  std::optional<OnSetCheck> checked;
   if (script.given()) {
-    // The on-set check: the library as it now stands, read back (another add may have landed).
-    const TakeLibrary library(o.library, /*writable=*/false);
-    const CutSearchOptions options = ToCutSearchOptions(config);
-    // Only the blocks the check can use: the new take's (its cuts into and out of every take) and
-    // those among the takes a step names (a playlist plays only the steps' frames).
-    auto in_script = [&](const LibraryTake& k) {
-      for (const ScriptStep& s : script.steps)
-        if (k.name == s.name || k.labels.count(s.name)) return true;
-      return false;
-    };
-    const TakeLibrary::BlockFilter keep = [&](const LibraryTake& from, const LibraryTake& to) {
-      return from.name == t.name || to.name == t.name || (in_script(from) && in_script(to));
-    };
-    checked = library.Read(options, /*verify_checksums=*/true, keep);
-    LibrarySnapshot& snap = *checked;
-    const CutSearchResult found = TakeLibraryCuts(snap, options);
-    int index = -1;
-    for (size_t k = 0; k < snap.takes.size(); ++k)
-      if (snap.takes[k].name == t.name) index = static_cast<int>(k);
-    if (index < 0) throw Error(o.library, "take '" + t.name + "' vanished after it was added");
-    tc = CutsOfTake(found.cuts, index);
-    const ClipSet set = LibraryClipSet(snap);
-    ComposeOptions copt;
-    copt.blend_margin_frames = config.matching.blend_margin;
+    checked = CheckOnSet(o.library, t.name, script.steps, script.text, config);
+    const OnSetCheck& c = *checked;
+    const std::vector<LibraryTake>& takes = c.snapshot.takes;
+    const std::string& failure = c.failure;
+    const Playlist& playlist = c.playlist;
     nlohmann::json check = {{"script", script.text}, {"threshold", config.matching.threshold},
                             {"max_mean_joint_distance_m", MaxJoint(config)},
-                            {"max_filtered_distance_m", found.max_filtered_distance_m}};
+                            {"max_filtered_distance_m", c.found.max_filtered_distance_m}};
     // The cut lists (hundreds of thousands of cuts on a large library) are filled in as the JSON
     // is printed, and not made at all for the text.
     for (const char* key : {"cuts_into", "cuts_out_of", "cuts_within"}) check[key] = nlohmann::json::array();
-    std::string failure;
-    Playlist playlist;
-    try {
-      playlist = Compose(set, found.cuts, script.steps, copt, script.text);
-    } catch (const Error& e) {
-      failure = e.what();
-    }
     check["composable"] = failure.empty();
     check["failure"] = failure.empty() ? nlohmann::json() : nlohmann::json(failure);
     check["playlist"] = failure.empty() ? nlohmann::json::parse(PlaylistJson(playlist)) : nlohmann::json();
@@ -281,10 +228,10 @@ int RunAdd(const AddOptions& o) {
     if (!o.json) {
       std::printf("on-set check of '%s' against %zu takes (threshold %g on S'/max, max mean joint distance %g m, "
                   "0 = off):\n",
-                  t.name.c_str(), snap.takes.size(), config.matching.threshold, config.matching.max_mean_joint_m);
-      PrintCutSummary("into it (from another take)", tc.into, snap.takes, index);
-      PrintCutSummary("out of it (to another take)", tc.out_of, snap.takes, index);
-      PrintCutSummary("within it", tc.within, snap.takes, index);
+                  t.name.c_str(), takes.size(), config.matching.threshold, config.matching.max_mean_joint_m);
+      PrintCutSummary("into it (from another take)", c.cuts.into, takes, c.take_index);
+      PrintCutSummary("out of it (to another take)", c.cuts.out_of, takes, c.take_index);
+      PrintCutSummary("within it", c.cuts.within, takes, c.take_index);
       if (failure.empty())
         std::printf("  script: composable: %zu entries, %lld frames (%.2f s), %lld cuts, total cut cost %.4f\n",
                     playlist.entries.size(), static_cast<long long>(playlist.TotalFrames()),
@@ -298,9 +245,12 @@ int RunAdd(const AddOptions& o) {
     j["config"] = StudyConfigJson(config);
     std::vector<JsonArrayFill> fills;
     if (checked) {
+      const TakeCuts& tc = checked->cuts;
       for (const auto& [key, list] : {std::pair<const char*, const std::vector<ClipCut>*>{"cuts_into", &tc.into},
                                       {"cuts_out_of", &tc.out_of}, {"cuts_within", &tc.within}})
-        fills.push_back({key, list->size(), [&, list = list](size_t k) { return CutJson((*list)[k], checked->takes); }});
+        fills.push_back({key, list->size(), [&, list = list](size_t k) {
+          return CutJson((*list)[k], checked->snapshot.takes);
+        }});
     }
     PrintJson(DumpJsonFilled(j, fills));
   }
