@@ -94,6 +94,7 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/similarity/distance_matr
 # reassociation, and no FMA contraction in the AVX clones: every clone and the scalar tails give
 # the same bits, so the values stay those of the dense path, which shares the filter).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline/streaming.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/window_kernels.cc ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/compact_cuts.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/similarity/temporal_filter.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
 # The cut gate's bound (core/matching/cut_gate.cc): vectorised sums in its AVX clones; no FMA
 # contraction anywhere, so its exact distance keeps the bits of the scalar build.

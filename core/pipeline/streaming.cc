@@ -20,12 +20,16 @@
 #include "core/io/parallel.h"
 #include "core/io/progress.h"
 #include "core/matching/cut_gate.h"
+#include "core/pipeline/compact_cuts.h"
 #include "core/pipeline/options.h"
+#include "core/pipeline/window_kernels.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/similarity/temporal_filter.h"
 
 namespace sbmpd {
 namespace {
+
+using namespace stream;  // the kernels and the cut storage of the streaming path
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // The plateau tolerance of FindBlockMinima: 1e-9 of the block's maximum.
@@ -60,117 +64,10 @@ struct Candidate {
   double wmin;   // smallest finite S' of the neighbourhood (kAmbiguous)
 };
 
-// A lone minimum (the common candidate) of a known block: 16 bytes.
-struct Lone {
-  int32_t i, j;
-  double v;
-};
-
-// The cut a lone minimum of block (p, q) stands for; its cost against the normaliser `max` (0: unset).
-ClipCut CutOf(int p, int q, const Lone& l, double max) {
-  ClipCut c;
-  c.from_clip = p;
-  c.from_frame = l.i;
-  c.to_clip = q;
-  c.to_frame = l.j;
-  c.distance_m = l.v;
-  c.cost = max > 0 ? l.v / max : 0.0;
-  return c;
-}
-
 struct TileResult {
   std::vector<Candidate> rare;
   double dropped_min = kInf;  // smallest S' of a candidate dropped by the running maximum
   double running_used = 0;    // the running maximum it was dropped against
-};
-
-}  // namespace
-
-// The cuts of every block, sorted by (from_frame, to_frame); blocks in (p, q) order.
-struct CompactCuts {
-  struct BlockCuts {
-    int p = 0, q = 0;
-    // Per band of rows in row order, each sorted: chunked, grows without copying (millions of cuts).
-    // band_index[k] is bands[k]'s band (of T rows; empty bands are left out).
-    std::vector<int64_t> band_index;
-    std::vector<std::deque<Lone>> bands;
-  };
-  std::vector<BlockCuts> blocks;
-  // The groups ForEachCutIn reads: the blocks [first, last) of one row clip, their band `band`.
-  struct Group {
-    size_t first = 0, last = 0;
-    int64_t band = 0;
-  };
-  std::vector<Group> groups;
-  double max = 0;
-};
-
-namespace {
-
-// Sorts cuts by (i, j), as std::sort with that order would (no two share both): a least-significant-
-// digit radix sort of the key (i - min i, j - min j), a band's few bits of i above j's, through a
-// per-thread buffer (a band holds up to millions of cuts; its key has ~30 bits: 2 or 3 passes).
-void SortByRowAndColumn(std::deque<Lone>& v) {
-  const size_t n = v.size();
-  if (n < 2) return;
-  int32_t i0 = v[0].i, i1 = v[0].i, j0 = v[0].j, j1 = v[0].j;
-  for (const Lone& c : v) i0 = std::min(i0, c.i), i1 = std::max(i1, c.i), j0 = std::min(j0, c.j), j1 = std::max(j1, c.j);
-  auto bits = [](uint64_t span) { return span == 0 ? 0 : 64 - __builtin_clzll(span); };
-  const int jb = bits(static_cast<uint64_t>(j1 - j0)), total = jb + bits(static_cast<uint64_t>(i1 - i0));
-  auto key = [&](const Lone& c) {
-    return (static_cast<uint64_t>(c.i - i0) << jb) | static_cast<uint64_t>(c.j - j0);
-  };
-  if (n < 256 || total == 0) {
-    std::sort(v.begin(), v.end(), [&](const Lone& x, const Lone& y) { return key(x) < key(y); });
-    return;
-  }
-  const int passes = (total + 12) / 13, digit = (total + passes - 1) / passes;
-  thread_local std::vector<Lone> a, b;
-  thread_local std::vector<size_t> count;
-  a.assign(v.begin(), v.end());
-  b.resize(n);
-  count.resize(size_t{1} << digit);
-  for (int p = 0; p < passes; ++p) {
-    const int shift = p * digit;
-    const uint64_t mask = (uint64_t{1} << digit) - 1;
-    std::fill(count.begin(), count.end(), size_t{0});
-    for (const Lone& c : a) ++count[(key(c) >> shift) & mask];
-    size_t at = 0;
-    for (size_t& c : count) at += std::exchange(c, at);
-    for (const Lone& c : a) b[count[(key(c) >> shift) & mask]++] = c;
-    a.swap(b);
-  }
-  std::copy(a.begin(), a.end(), v.begin());
-}
-
-// The lone cuts of one block per band of T rows (T the tile side): a tile's own cuts lie in one
-// band and its mirror images in another, so Resolve thresholds and sorts the bands apart,
-// in parallel, and their concatenation is the block's cuts in (from_frame, to_frame) order. A band
-// is allocated when its first cut comes.
-class BandedCuts {
- public:
-  BandedCuts(int64_t rows, int64_t tile) : tile_(tile), bands_(static_cast<size_t>((rows + tile - 1) / tile)) {}
-  std::deque<Lone>& Band(int64_t k) {
-    std::unique_ptr<std::deque<Lone>>& b = bands_[static_cast<size_t>(k)];
-    if (!b) b = std::make_unique<std::deque<Lone>>();
-    return *b;
-  }
-  std::deque<Lone>& ForRow(int64_t i) { return Band(i / tile_); }
-  int64_t bands() const { return static_cast<int64_t>(bands_.size()); }
-  bool Has(int64_t k) const { return bands_[static_cast<size_t>(k)] != nullptr; }
-  // The bands holding cuts, in row order, with their indices (this object is left empty).
-  void Take(std::vector<int64_t>* index, std::vector<std::deque<Lone>>* out) {
-    for (size_t k = 0; k < bands_.size(); ++k) {
-      if (!bands_[k] || bands_[k]->empty()) continue;
-      index->push_back(static_cast<int64_t>(k));
-      out->push_back(std::move(*bands_[k]));
-    }
-    bands_.clear();
-  }
-
- private:
-  int64_t tile_;
-  std::vector<std::unique_ptr<std::deque<Lone>>> bands_;
 };
 
 struct Scratch {
@@ -180,135 +77,6 @@ struct Scratch {
   std::vector<int32_t> cand;
   std::vector<const double*> hrows;
 };
-
-// h[j] = min over d = -M..M of x[j + d], taken in d order from +inf as h = y < h ? y : h (NaN never
-// compares smaller, so h is never NaN): LocalMinima's row minima. Small M unrolled (the row read
-// once), larger M one pass per offset; clones per instruction set, as the distance kernel.
-template <int kM>
-__attribute__((always_inline)) inline void MinShiftsFixed(double* __restrict h, const double* __restrict x, int64_t n) {
-  for (int64_t j = 0; j < n; ++j) {
-    double v = std::numeric_limits<double>::infinity();
-    for (int d = -kM; d <= kM; ++d) {
-      const double y = x[j + d];
-      v = y < v ? y : v;
-    }
-    h[j] = v;
-  }
-}
-
-__attribute__((target_clones("avx512f", "avx2", "default")))
-void MinShifts(double* __restrict h, const double* __restrict x, int M, int64_t n) {
-  switch (M) {
-    case 1: return MinShiftsFixed<1>(h, x, n);
-    case 2: return MinShiftsFixed<2>(h, x, n);
-    case 3: return MinShiftsFixed<3>(h, x, n);
-    case 4: return MinShiftsFixed<4>(h, x, n);
-    case 5: return MinShiftsFixed<5>(h, x, n);
-    default:
-      for (int64_t j = 0; j < n; ++j) h[j] = std::numeric_limits<double>::infinity();
-      for (int d = -M; d <= M; ++d)
-        for (int64_t j = 0; j < n; ++j) h[j] = x[j + d] < h[j] ? x[j + d] : h[j];
-  }
-}
-
-// h[j - c0], j in [c0, c1): MinShifts over the offsets d with 0 <= j + d < cols (a row `x` of the
-// block, indexed by the block's column): the interior at once, the columns near the block's edges
-// one by one, in the same d order.
-void RowWindowMin(double* h, const double* x, int64_t c0, int64_t c1, int64_t cols, int M) {
-  const int64_t lo = std::min(c1, std::max<int64_t>(c0, M)), hi = std::max(lo, std::min(c1, cols - M));
-  auto edge = [&](int64_t j) {
-    double v = std::numeric_limits<double>::infinity();
-    for (int64_t d = -M; d <= M; ++d) {
-      if (j + d < 0 || j + d >= cols) continue;
-      const double y = x[j + d];
-      v = y < v ? y : v;
-    }
-    h[j - c0] = v;
-  };
-  for (int64_t j = c0; j < lo; ++j) edge(j);
-  if (lo < hi) MinShifts(h + (lo - c0), x + lo, M, hi - lo);
-  for (int64_t j = hi; j < c1; ++j) edge(j);
-}
-
-// *max = max(*max, the finite values of v) and *nans += their NaNs (*max >= 0). On the bits: a
-// non-negative finite double orders as its bit pattern does as an integer, and negative values
-// (sign bit set) never exceed *max, so the integer maximum of the bits of the non-negative finite
-// values is the maximum, exactly; integer reductions vectorise (floating ones would not, in order).
-__attribute__((target_clones("avx512f", "avx2", "default")))
-void FiniteMaxAndNans(const double* __restrict v, int64_t n, double* max, int64_t* nans) {
-  constexpr int64_t kInfBits = 0x7ff0000000000000, kAbs = 0x7fffffffffffffff;
-  int64_t best = 0, nan = 0;
-  std::memcpy(&best, max, sizeof best);
-  for (int64_t j = 0; j < n; ++j) {
-    int64_t b;
-    std::memcpy(&b, v + j, sizeof b);
-    nan += (b & kAbs) > kInfBits;
-    const int64_t f = (b >= 0 && b < kInfBits) ? b : 0;
-    best = f > best ? f : best;
-  }
-  std::memcpy(max, &best, sizeof best);
-  *nans += nan;
-}
-
-// mask[j] = 1 where v[j] is finite and not below by more than tau the minimum over the rows' h of
-// its neighbourhood (`h[0..rows)`: the column minima of the rows a0..a1 around it, in row order):
-// LocalMinima's window test relaxed by tau, so only a cell that may be a window minimum at some
-// plateau tolerance up to tau passes (the minimum is taken as the scalar test takes it; h is never
-// NaN). Branch-free, so it vectorises; the few cells it lets through are tested one by one.
-template <int kRows>
-__attribute__((always_inline)) inline void WindowMaskFixed(uint8_t* __restrict mask, const double* __restrict v,
-                                                          const double* const* h, double tau, int64_t n) {
-  const double* __restrict r[kRows];
-  for (int k = 0; k < kRows; ++k) r[k] = h[k];
-  for (int64_t j = 0; j < n; ++j) {
-    double w = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < kRows; ++k) {
-      const double x = r[k][j];
-      w = x < w ? x : w;
-    }
-    mask[j] = static_cast<uint8_t>(!(w < v[j] - tau) & (std::abs(v[j]) <= std::numeric_limits<double>::max()));
-  }
-}
-
-__attribute__((target_clones("avx512f", "avx2", "default")))
-void WindowMask(uint8_t* __restrict mask, const double* __restrict v, const double* const* h, int rows, double tau,
-                int64_t n) {
-  switch (rows) {
-    case 1: return WindowMaskFixed<1>(mask, v, h, tau, n);
-    case 2: return WindowMaskFixed<2>(mask, v, h, tau, n);
-    case 3: return WindowMaskFixed<3>(mask, v, h, tau, n);
-    case 4: return WindowMaskFixed<4>(mask, v, h, tau, n);
-    case 5: return WindowMaskFixed<5>(mask, v, h, tau, n);
-    default:
-      for (int64_t j = 0; j < n; ++j) {
-        double w = std::numeric_limits<double>::infinity();
-        for (int k = 0; k < rows; ++k) w = h[k][j] < w ? h[k][j] : w;
-        mask[j] = static_cast<uint8_t>(!(w < v[j] - tau) & (std::abs(v[j]) <= std::numeric_limits<double>::max()));
-      }
-  }
-}
-
-// The columns (0-based in the row) that WindowMask lets through, ascending, into `cand`; returns
-// their number. The mask is read eight bytes at a time: most words are zero (minima are rare).
-int64_t RowCandidates(const double* v, const double* const* h, int rows, double tau, int64_t n,
-                      std::vector<uint8_t>& mask, std::vector<int32_t>& cand) {
-  const int64_t padded = (n + 7) / 8 * 8;
-  if (static_cast<int64_t>(mask.size()) < padded) mask.resize(static_cast<size_t>(padded));
-  if (static_cast<int64_t>(cand.size()) < n) cand.resize(static_cast<size_t>(n));
-  WindowMask(mask.data(), v, h, rows, tau, n);
-  std::fill(mask.begin() + n, mask.begin() + padded, uint8_t{0});
-  int64_t found = 0;
-  for (int64_t w = 0; w < padded; w += 8) {
-    uint64_t bits;
-    std::memcpy(&bits, mask.data() + w, 8);
-    while (bits) {
-      const int byte = __builtin_ctzll(bits) / 8;
-      cand[static_cast<size_t>(found++)] = static_cast<int32_t>(w + byte);
-      bits &= ~(uint64_t{0xff} << (8 * byte));
-    }
-  }
-  return found;
-}
 
 // A tile's distances start M + m columns left of its first column (the neighbourhood's and the
 // filter's halo; M = max(1, m)), and tiles start at multiples of 32 (StreamingTileSide): the
@@ -952,53 +720,6 @@ class Streamer {
 };
 
 }  // namespace
-
-// The non-compact cuts are read in groups of this many.
-constexpr int64_t kCutsPerGroup = 1 << 16;
-
-int64_t StreamingResult::CutGroups() const {
-  if (!compact) return (static_cast<int64_t>(found.cuts.size()) + kCutsPerGroup - 1) / kCutsPerGroup;
-  return static_cast<int64_t>(compact->groups.size());
-}
-
-void StreamingResult::ForEachCutIn(int64_t group, const std::function<void(const ClipCut&)>& f) const {
-  if (group < 0 || group >= CutGroups()) throw Error("streaming: cut group " + std::to_string(group) + " out of range");
-  if (!compact) {
-    const size_t end = std::min(found.cuts.size(), static_cast<size_t>((group + 1) * kCutsPerGroup));
-    for (size_t k = static_cast<size_t>(group * kCutsPerGroup); k < end; ++k) f(found.cuts[k]);
-    return;
-  }
-  // The group's band of each block of its row clip, merged by (from_frame, to_clip, to_frame): the
-  // blocks are in to_clip order, each band sorted by (from_frame, to_frame).
-  const CompactCuts::Group& g = compact->groups[static_cast<size_t>(group)];
-  const double mx = compact->max;
-  struct Cursor {
-    const CompactCuts::BlockCuts* block;
-    const std::deque<Lone>* band;
-    size_t k;
-    const Lone* Get() const { return band && k < band->size() ? &(*band)[k] : nullptr; }
-  };
-  std::vector<Cursor> at;
-  for (size_t b = g.first; b < g.last; ++b) {
-    const CompactCuts::BlockCuts& blk = compact->blocks[b];
-    const auto it = std::lower_bound(blk.band_index.begin(), blk.band_index.end(), g.band);
-    const bool has = it != blk.band_index.end() && *it == g.band;
-    at.push_back({&blk, has ? &blk.bands[static_cast<size_t>(it - blk.band_index.begin())] : nullptr, 0});
-  }
-  for (;;) {
-    int32_t row = std::numeric_limits<int32_t>::max();
-    for (const Cursor& c : at)
-      if (const Lone* l = c.Get()) row = std::min(row, l->i);
-    if (row == std::numeric_limits<int32_t>::max()) break;
-    for (Cursor& cur : at)
-      for (const Lone* l = cur.Get(); l && l->i == row; ++cur.k, l = cur.Get())
-        f(CutOf(cur.block->p, cur.block->q, *l, mx));
-  }
-}
-
-void StreamingResult::ForEachCut(const std::function<void(const ClipCut&)>& f) const {
-  for (int64_t g = 0, n = CutGroups(); g < n; ++g) ForEachCutIn(g, f);
-}
 
 int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m) {
   // Per thread: S with the filter's halo, S' with the neighbourhood's, the column minima and a
