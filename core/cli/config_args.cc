@@ -36,7 +36,7 @@ ConfigArgs::ConfigArgs(CLI::App* sub) : sub_(sub) {
 }
 
 CLI::Option* ConfigArgs::Bind(const std::string& flags, const std::string& field, const std::string& help) {
-  StudyConfig defaults = DefaultStudyConfig();
+  StudyConfig defaults = ResolveStudyConfig({});
   const ConfigField f = FindField(defaults, field);
   std::string text = (help.empty() ? f.help : help) + " [" + field + ", default " + DefaultText(f) + "]";
   Override o;
@@ -67,7 +67,7 @@ CLI::Option* ConfigArgs::Bind(const std::string& flags, const std::string& field
 
 CLI::Option* ConfigArgs::BindFlag(const std::string& flag, const std::string& field, bool value,
                                   const std::string& help) {
-  StudyConfig defaults = DefaultStudyConfig();
+  StudyConfig defaults = ResolveStudyConfig({});
   const ConfigField f = FindField(defaults, field);
   if (!std::holds_alternative<bool*>(f.ref)) throw std::logic_error(field + " is not a boolean");
   Override o;
@@ -80,7 +80,7 @@ CLI::Option* ConfigArgs::BindFlag(const std::string& flag, const std::string& fi
 }
 
 StudyConfig ConfigArgs::Resolve() const {
-  StudyConfig config = config_path_->empty() ? DefaultStudyConfig() : LoadStudyConfig(*config_path_);
+  StudyConfig config = ResolveStudyConfig(*config_path_);
   bool overridden = false;
   for (const Override& o : overrides_) {
     if (o.option->count() == 0) continue;

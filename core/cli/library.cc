@@ -288,7 +288,7 @@ int RunList(const ListOptions& o) {
     frames += t.frames;
   }
   if (o.json) {
-    StudyConfig c = WithSimilarity(DefaultStudyConfig(), s);
+    StudyConfig c = WithSimilarity(ResolveStudyConfig({}), s);
     nlohmann::json j = {{"format", "sbmpd-library-list"}, {"version", 1}, {"library", o.library},
                         {"similarity", StudyConfigJson(c)["similarity"]}, {"takes", jt}};
     PrintJson(j);

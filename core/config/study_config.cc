@@ -223,6 +223,32 @@ StudyConfig LoadStudyConfig(const std::filesystem::path& path) {
   return c;
 }
 
+StudyConfig ResolveStudyConfig(const std::filesystem::path& path) {
+  return path.empty() ? DefaultStudyConfig() : LoadStudyConfig(path);
+}
+
+SimilarityConfig SimilarityFromJson(const nlohmann::json& j, const std::string& origin) {
+  const std::string where = origin + ": recorded similarity";
+  if (!j.is_object()) throw Error(where, "not a JSON object");
+  StudyConfig c = DefaultStudyConfig();
+  for (const ConfigField& f : ConfigFields(c)) {
+    if (f.section != "similarity") continue;
+    if (!j.contains(f.key)) throw Error(where, "lacks " + f.key);
+    const nlohmann::json& v = j[f.key];
+    std::visit([&](auto* out) {
+      using T = std::remove_pointer_t<decltype(out)>;
+      const bool ok = std::is_same_v<T, bool> ? v.is_boolean()
+                      : std::is_same_v<T, std::string> ? v.is_string()
+                      : std::is_same_v<T, int> ? v.is_number_integer()
+                                                 : v.is_number();
+      if (!ok) throw Error(where, f.key + " = " + v.dump() + " is of the wrong type");
+      *out = v.get<T>();
+    }, f.ref);
+  }
+  CheckStudyConfig(c, where);
+  return c.similarity;
+}
+
 nlohmann::json StudyConfigJson(const StudyConfig& config) {
   StudyConfig copy = config;
   nlohmann::json j = {{"source", config.source}};

@@ -97,6 +97,15 @@ const StudyConfig& DefaultStudyConfig();
 // the wrong type or a non-finite number, or a value outside the field's range (CheckStudyConfig).
 StudyConfig LoadStudyConfig(const std::filesystem::path& path);
 
+// The config a command runs with before its flags: LoadStudyConfig(path), or the defaults when
+// `path` is empty.
+StudyConfig ResolveStudyConfig(const std::filesystem::path& path);
+
+// A similarity section recorded as JSON (StudyConfigJson's "similarity", e.g. in a take
+// library): every key present, each value of its type and in its range. Throws
+// sbmpd::Error("<origin>: recorded similarity: <problem>") otherwise.
+SimilarityConfig SimilarityFromJson(const nlohmann::json& j, const std::string& origin);
+
 // Lays the keys of a TOML document over `config` (the parsing behind LoadStudyConfig);
 // `require_all` makes a missing key an error (the defaults file must be complete).
 void ApplyStudyConfigToml(const std::string& toml_text, const std::string& source, bool require_all,

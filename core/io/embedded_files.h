@@ -3,7 +3,7 @@
 // installed binary carries the rig, the keypoint models and the joint weights it was built with
 // and never searches the disk for them. The files in the source tree are the one copy; the build
 // regenerates the embedded bytes whenever one of them changes. The table is constant-initialised,
-// so it may be read during static initialisation (e.g. by DefaultStudyConfig()).
+// so it may be read during static initialisation (e.g. by the study config's defaults).
 #pragma once
 
 #include <optional>

@@ -293,6 +293,9 @@ void TakeLibrary::Create(const std::filesystem::path& path, const StudyConfig& c
   const std::string where = path.string();
   std::error_code ec;
   if (std::filesystem::exists(path, ec)) throw Error(where, "already exists (a library is created once)");
+  // The similarity every add must match: a joint_weights spec that does not resolve is refused now
+  // (it would fail every later add).
+  (void)ToDistanceOptions(config.similarity);
   // Built under a temporary name and renamed into place: never a half-made library.
   const std::filesystem::path tmp = path.string() + ".tmp-init";
   std::filesystem::remove(tmp, ec);
@@ -360,14 +363,9 @@ TakeLibrary::TakeLibrary(const std::filesystem::path& path, bool writable) : pat
 TakeLibrary::~TakeLibrary() { sqlite3_close(db_); }
 
 SimilarityConfig TakeLibrary::Similarity() const {
-  const nlohmann::json j = nlohmann::json::parse(SimilarityText());
-  StudyConfig c = DefaultStudyConfig();
-  for (const ConfigField& f : ConfigFields(c)) {
-    if (f.section != "similarity") continue;
-    if (!j.contains(f.key)) throw Error(path_.string(), "recorded similarity lacks " + f.name());
-    std::visit([&](auto* v) { *v = j[f.key].get<std::remove_pointer_t<decltype(v)>>(); }, f.ref);
-  }
-  return c.similarity;
+  const nlohmann::json j = nlohmann::json::parse(SimilarityText(), nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) throw Error(path_.string(), "recorded similarity: not valid JSON");
+  return SimilarityFromJson(j, path_.string());
 }
 
 std::vector<LibraryTake> TakeLibrary::Takes() const { return ReadTakes(db_, path_.string()); }
@@ -465,6 +463,7 @@ AddReport TakeLibrary::AddImpl(const NewTake& take, const StudyConfig& config, c
 
   Transaction txn(db_, where, /*write=*/true);
   {
+    (void)Similarity();  // a damaged record is an error naming the library, not a JSON exception
     const nlohmann::json stored = nlohmann::json::parse(SimilarityText());
     const nlohmann::json given = nlohmann::json::parse(SimilarityJson(config));
     for (const auto& [key, value] : given.items())

@@ -44,7 +44,7 @@ CutSearchResult Reference(const std::vector<std::filesystem::path>& csvs, const 
 std::filesystem::path FreshLibrary(const std::string& name, std::filesystem::path* dir) {
   *dir = FreshTestDir(name);
   const auto lib = *dir / "takes.sbmpdlib";
-  TakeLibrary::Create(lib, DefaultStudyConfig());
+  TakeLibrary::Create(lib, ResolveStudyConfig({}));
   return lib;
 }
 
@@ -71,7 +71,7 @@ TEST(LibrarySha256, KnownVectors) {
 TEST(Library, CutsEqualTheClipSetSearchAfterEveryAdd) {
   const auto dir = FreshTestDir("library_cuts");
   const auto lib = dir / "takes.sbmpdlib";
-  StudyConfig config = DefaultStudyConfig();
+  StudyConfig config = ResolveStudyConfig({});
   TakeLibrary::Create(lib, config);
   const std::vector<std::filesystem::path> csvs = {WriteTake(dir, "t1", 90, 10, 0.0), WriteTake(dir, "t2", 70, 0, 1.0),
                                                    WriteTake(dir, "t3", 60, 20, 2.5), WriteTake(dir, "t4", 50, 5, 4.0)};
@@ -129,7 +129,7 @@ TEST(Library, CutsEqualTheClipSetSearchAfterEveryAdd) {
 TEST(Library, ReplaceKeepsTheLabelsUnlessNewOnesAreGiven) {
   std::filesystem::path dir;
   const auto lib = FreshLibrary("library_replace_labels", &dir);
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   const auto a = WriteTake(dir, "a", 90, 10, 0.0);
   std::filesystem::create_directories(dir / "v2");
   std::filesystem::create_directories(dir / "v3");
@@ -165,7 +165,7 @@ TEST(Library, ReplaceKeepsTheLabelsUnlessNewOnesAreGiven) {
 TEST(Library, TakeNamesWithControlCharactersAreRefused) {
   std::filesystem::path dir;
   const auto lib = FreshLibrary("library_names", &dir);
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   const auto a = WriteTake(dir, "a", 60, 10, 0.0);
   {
     TakeLibrary library(lib, true);
@@ -193,7 +193,7 @@ TEST(Library, TakeNamesWithControlCharactersAreRefused) {
 TEST(Library, DamagedTakeRowsAreErrorsNamingTheTake) {
   std::filesystem::path dir;
   const auto lib = FreshLibrary("library_damaged_rows", &dir);
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   {
     TakeLibrary library(lib, true);
     NewTake t = Take(WriteTake(dir, "a", 120, 10, 0.0));
@@ -228,12 +228,68 @@ TEST(Library, DamagedTakeRowsAreErrorsNamingTheTake) {
   }
 }
 
+// Issue 25: `init` took joint_weights = "/etc/passwd" and every later add failed. A spec that
+// does not resolve is refused at init, and no library is left behind.
+TEST(Library, InitRefusesJointWeightsThatDoNotResolve) {
+  const std::filesystem::path dir = FreshTestDir("library_init_weights");
+  StudyConfig config = ResolveStudyConfig({});
+  config.similarity.joint_weights = "/etc/passwd";
+  const std::filesystem::path lib = dir / "takes.sbmpdlib";
+  const std::string e = ErrorOf([&] { TakeLibrary::Create(lib, config); });
+  EXPECT_NE(e.find("/etc/passwd"), std::string::npos) << e;
+  EXPECT_FALSE(std::filesystem::exists(lib));
+  config.similarity.joint_weights = "segment-mass";
+  EXPECT_NO_THROW(TakeLibrary::Create(lib, config));
+}
+
+// Issue 25: a damaged similarity record in `meta` was an "internal error: [json.exception...]".
+// Each is now an error naming the library and the problem, for a read and for an add.
+TEST(Library, DamagedSimilarityRecordIsAnErrorNamingTheLibrary) {
+  std::filesystem::path dir;
+  const auto lib = FreshLibrary("library_damaged_meta", &dir);
+  const StudyConfig config = ResolveStudyConfig({});
+  const std::string good = TakeLibrary(lib, false).SimilarityText();
+  auto set_meta = [&](const std::string& value) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(lib.c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE meta SET value = ? WHERE key = 'similarity'", -1, &st, nullptr), SQLITE_OK);
+    sqlite3_bind_text(st, 1, value.c_str(), -1, SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+  };
+  auto with_window = [&](const nlohmann::json& w) {
+    nlohmann::json j = nlohmann::json::parse(good);
+    j["window_m"] = w;
+    return j.dump();
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"{oops", "not valid JSON"},
+      {"[1, 2]", "not a JSON object"},
+      {"{}", "lacks "},
+      {with_window("2"), "window_m = \"2\" is of the wrong type"},
+      {with_window(2.5), "window_m = 2.5 is of the wrong type"},
+      {with_window(1000), "similarity.window_m = 1000 is outside"},
+  };
+  for (const auto& [value, says] : cases) {
+    set_meta(value);
+    for (const std::string& e : {ErrorOf([&] { TakeLibrary(lib, false).Similarity(); }),
+                                 ErrorOf([&] { TakeLibrary(lib, true).Add(Take(WriteTake(dir, "a", 60, 10, 0.0)), config); })}) {
+      EXPECT_NE(e.find(says), std::string::npos) << value << ": " << e;
+      EXPECT_NE(e.find(lib.string() + ": recorded similarity"), std::string::npos) << e;
+    }
+  }
+  set_meta(good);
+  EXPECT_NO_THROW(TakeLibrary(lib, true).Add(Take(WriteTake(dir, "a", 60, 10, 0.0)), config));
+}
+
 // Issue 25: a stored minimum edited to -10 m or to frame 1e9 was listed as a cut, and one block's
 // maximum S' of 1e300, -1 or 0 turned every cost into 0 or null. Each is now a damaged library.
 TEST(Library, DamagedBlocksAreErrorsNotAnswers) {
   std::filesystem::path dir;
   const auto lib = FreshLibrary("library_damaged_blocks", &dir);
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   {
     TakeLibrary library(lib, true);
     library.Add(Take(WriteTake(dir, "a", 120, 10, 0.0)), config);
@@ -288,7 +344,7 @@ TEST(Library, DamagedBlocksAreErrorsNotAnswers) {
 TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
   const auto dir = FreshTestDir("library_gate");
   const auto lib = dir / "takes.sbmpdlib";
-  StudyConfig config = DefaultStudyConfig();
+  StudyConfig config = ResolveStudyConfig({});
   config.similarity.joint_weights = "body-surface";
   TakeLibrary::Create(lib, config);
   const std::vector<std::filesystem::path> csvs = {WriteTake(dir, "t1", 90, 10, 0.0), WriteTake(dir, "t2", 70, 0, 1.0),
@@ -319,7 +375,7 @@ TEST(Library, CutsWithAGateOfItsOwnWeightsEqualTheClipSetSearch) {
 TEST(Library, AFilteredReadGivesTheFullReadsCutsOfItsBlocks) {
   const auto dir = FreshTestDir("library_filter");
   const auto lib = dir / "takes.sbmpdlib";
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   TakeLibrary::Create(lib, config);
   for (const auto& csv : {WriteTake(dir, "t1", 90, 10, 0.0), WriteTake(dir, "t2", 70, 0, 1.0),
                           WriteTake(dir, "t3", 60, 20, 2.5), WriteTake(dir, "t4", 50, 5, 4.0)})
@@ -360,7 +416,7 @@ TEST(Library, AFilteredReadGivesTheFullReadsCutsOfItsBlocks) {
 TEST(Library, RefusesAnotherSimilarityAndReportsChangedTakes) {
   const auto dir = FreshTestDir("library_errors");
   const auto lib = dir / "takes.sbmpdlib";
-  StudyConfig config = DefaultStudyConfig();
+  StudyConfig config = ResolveStudyConfig({});
   EXPECT_NE(ErrorOf([&] { TakeLibrary(lib, false); }).find("no take library here"), std::string::npos);
   TakeLibrary::Create(lib, config);
   EXPECT_NE(ErrorOf([&] { TakeLibrary::Create(lib, config); }).find("already exists"), std::string::npos);
@@ -405,7 +461,7 @@ TEST(Library, RefusesAnotherSimilarityAndReportsChangedTakes) {
 TEST(Library, FailureBeforeCommitLeavesThePreviousState) {
   const auto dir = FreshTestDir("library_rollback");
   const auto lib = dir / "takes.sbmpdlib";
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   TakeLibrary::Create(lib, config);
   const auto a = WriteTake(dir, "a", 60, 10, 0.0), b = WriteTake(dir, "b", 50, 0, 1.0);
   TakeLibrary library(lib, true);
@@ -424,7 +480,7 @@ TEST(Library, FailureBeforeCommitLeavesThePreviousState) {
 TEST(Library, KilledMidAddLosesNothingCommittedAndReadersGoOn) {
   const auto dir = FreshTestDir("library_kill");
   const auto lib = dir / "takes.sbmpdlib";
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   TakeLibrary::Create(lib, config);
   const auto a = WriteTake(dir, "a", 60, 10, 0.0), b = WriteTake(dir, "b", 50, 0, 1.0),
              c = WriteTake(dir, "c", 40, 5, 2.0);
@@ -488,7 +544,7 @@ TakeLibrary::BlockSource PairByPair(const TakeLibrary& library, const CutSearchO
 
 TEST(LibraryTasks, BlocksComputedPairByPairGiveTheLibraryOfAdd) {
   const auto dir = FreshTestDir("library_tasks");
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   const CutSearchOptions options = ToCutSearchOptions(config);
   const std::vector<std::filesystem::path> csvs = {WriteTake(dir, "a", 80, 10, 0.0), WriteTake(dir, "b", 60, 0, 1.2),
                                                    WriteTake(dir, "c", 70, 15, 2.4)};
@@ -520,7 +576,7 @@ TEST(LibraryTasks, BlocksComputedPairByPairGiveTheLibraryOfAdd) {
 
 TEST(LibraryTasks, AnIncompleteBlockSetOrAReplaceIsRefusedAndChangesNothing) {
   const auto dir = FreshTestDir("library_tasks_refused");
-  const StudyConfig config = DefaultStudyConfig();
+  const StudyConfig config = ResolveStudyConfig({});
   const CutSearchOptions options = ToCutSearchOptions(config);
   const auto lib = dir / "takes.sbmpdlib";
   TakeLibrary::Create(lib, config);

@@ -52,7 +52,7 @@ StreamingOptions Streaming(const std::string& memory) {
 
 // The config a call asks for: defaults, or `path` laid over them, then `overrides`.
 StudyConfig Resolve(const std::string& path, const py::dict& overrides) {
-  StudyConfig c = path.empty() ? DefaultStudyConfig() : LoadStudyConfig(path);
+  StudyConfig c = ResolveStudyConfig(path);
   if (overrides.empty()) return c;
   std::vector<ConfigField> fields = ConfigFields(c);
   for (const auto& [section_obj, keys_obj] : overrides) {
