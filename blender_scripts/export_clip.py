@@ -46,6 +46,7 @@ import sbmpd_detections as det  # noqa: E402
 from sbmpd_hashing import sha256_file  # noqa: E402
 import sbmpd_retarget  # noqa: E402
 import sbmpd_rig  # noqa: E402
+import sbmpd_skeleton  # noqa: E402
 
 SCRIPT_VERSION = "1.0.0"
 DEFAULT_RIG = REPO / "rigs" / "studio53.json"
@@ -482,10 +483,11 @@ def export(args, tmp):
 
     used = [Path(__file__).resolve()] + [SCRIPT_DIR / f"{m}.py" for m in
                                          ("sbmpd_bvh", "sbmpd_rig", "sbmpd_avatar", "sbmpd_retarget", "sbmpd_detections",
-                                          "sbmpd_hashing")]
+                                          "sbmpd_hashing", "sbmpd_skeleton")]
     if args.render:
         used += [SCRIPT_DIR / "sbmpd_render.py", Path(args.render_look).resolve()]
-    used += [rig_path.resolve(), AVATAR_FILE, PROFILES_FILE, Path(family["path"]).resolve()]
+    used += [rig_path.resolve(), AVATAR_FILE, PROFILES_FILE, Path(family["path"]).resolve(),
+             Path(sbmpd_skeleton.KEYPOINT_MODELS_FILE)]
     clip = {
         "format": "sbmpd-clip/1",
         "source": {"file": str(bvh_path), "name": bvh_path.name, "sha256": sha256_file(bvh_path),

@@ -29,7 +29,7 @@ import json
 
 import numpy as np
 
-from sbmpd_detections import BODY25_NAMES
+from sbmpd_skeleton import BODY25_NAMES
 
 MAX_WEIGHTS = 4
 

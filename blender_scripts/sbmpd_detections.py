@@ -6,11 +6,8 @@ import json
 
 import numpy as np
 
-BODY25_NAMES = [
-    "Nose", "Neck", "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "MidHip",
-    "RHip", "RKnee", "RAnkle", "LHip", "LKnee", "LAnkle", "REye", "LEye", "REar", "LEar",
-    "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel",
-]
+from sbmpd_skeleton import BODY25_NAMES  # the names of core/keypoints/models/keypoint_models.json
+
 # BODY_25 index of each joint's left/right counterpart (itself for the midline joints).
 LR_SWAP = [BODY25_NAMES.index(
     n if n in ("Nose", "Neck", "MidHip") else ("L" + n[1:] if n[0] == "R" else "R" + n[1:]))

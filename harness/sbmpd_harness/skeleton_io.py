@@ -5,7 +5,7 @@ columns; an empty cell is a missing value."""
 import numpy as np
 
 from .atomic import write_text_atomic
-from sbmpd_detections import BODY25_NAMES  # noqa: E402  (blender_scripts/, via the package)
+from sbmpd_skeleton import BODY25_NAMES  # noqa: E402  (blender_scripts/, via the package)
 
 JOINT_COLUMNS = ["%s_%s" % (name, axis) for name in BODY25_NAMES for axis in "xyz"]
 HEADER = ["frame"] + JOINT_COLUMNS
