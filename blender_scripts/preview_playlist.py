@@ -37,6 +37,10 @@ import numpy as np
 
 SCRIPT_DIR = Path(__file__).resolve().parent
 REPO = SCRIPT_DIR.parent
+if str(SCRIPT_DIR) not in sys.path:
+    sys.path.insert(0, str(SCRIPT_DIR))
+
+import sbmpd_skeleton  # noqa: E402  (plain numpy: the skeleton CSV reader)
 
 # BODY_25 bones of the stick figure (joint index pairs, OpenPose order).
 BODY25_BONES = [(1, 0), (1, 2), (2, 3), (3, 4), (1, 5), (5, 6), (6, 7), (1, 8), (8, 9), (9, 10), (10, 11),
@@ -53,23 +57,13 @@ class PreviewError(Exception):
 # Plain functions (no Blender)
 
 def read_skeleton_csv(path):
-    """Skeleton CSV (docs/formats.md) -> (F, 25, 3) float array, NaN where a joint is missing."""
-    with open(path) as f:
-        header = f.readline().strip().split(",")
-        if not header or header[0] != "frame":
-            raise PreviewError(f"{path}: not a skeleton CSV (first column must be 'frame')")
-        names = [h[:-2] for h in header[1:76:3]]
-        if len(names) != 25 or any(header[1 + 3 * k + a] != names[k] + "_" + "xyz"[a] for k in range(25) for a in range(3)):
-            raise PreviewError(f"{path}: expected 25 joints x (x, y, z) after 'frame'")
-        rows = []
-        for lineno, line in enumerate(f, start=2):
-            cells = line.rstrip("\n").split(",")
-            if len(cells) < 76:
-                raise PreviewError(f"{path}: line {lineno}: {len(cells)} cells, expected at least 76")
-            rows.append([float(c) if c.strip() else math.nan for c in cells[1:76]])
-    if not rows:
+    """Skeleton CSV (docs/formats.md; sbmpd_skeleton.read_skeleton, the reader the harness uses)
+    -> (F, 25, 3) float array, NaN where a joint is missing. PreviewError naming the file when it
+    has no frames (a wrong header or a bad row: sbmpd_skeleton.SkeletonError, naming file and line)."""
+    joints = sbmpd_skeleton.read_skeleton(path).joints
+    if not len(joints):
         raise PreviewError(f"{path}: no frames")
-    return np.array(rows, float).reshape(-1, 25, 3)
+    return joints
 
 
 def yaw_alignment(points_a, points_b):
@@ -217,7 +211,6 @@ def prepare(playlist, sources, mode, avatar_path):
     if mode in ("auto", "mesh"):
         have = all((sources[c]["folder"] / "vertices.npy").exists() for c in used)
         if have:
-            sys.path.insert(0, str(SCRIPT_DIR))
             import sbmpd_avatar  # plain numpy: faces of the shared topology
             av = sbmpd_avatar.load_avatar(avatar_path)
             verts = {c: np.load(sources[c]["folder"] / "vertices.npy", mmap_mode="r") for c in used}

@@ -24,6 +24,7 @@ import numpy as np
 
 from . import REPO
 from .atomic import write_text_atomic
+from .skeleton_io import SkeletonError, read_skeleton
 import sbmpd_detections as det  # noqa: E402  (blender_scripts/, via the package)
 import sbmpd_rig  # noqa: E402
 
@@ -73,9 +74,13 @@ def read_keypoint_dir(kp_dir):
 
 
 def read_landmarks(path):
-    """landmarks.csv -> (frames (F,), landmarks (F, 25, 3))."""
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return data[:, 0].astype(int), data[:, 1:].reshape(-1, 25, 3)
+    """landmarks.csv (a skeleton CSV, skeleton_io.read_skeleton) -> (frames (F,), landmarks (F, 25, 3));
+    DetectorError naming the file (and line) when it is not one."""
+    try:
+        sk = read_skeleton(path)
+    except SkeletonError as e:
+        raise DetectorError("true landmarks: %s" % e) from None
+    return sk.frame, sk.joints
 
 
 def detect(renders, out, calib=None, workers=None, stats=None, quiet=False):
@@ -253,8 +258,6 @@ def camera_groups(clip):
 def compare_3d(clip_dir, skeleton_csv):
     """Per-joint 3D error (metres) of a triangulated skeleton against landmarks.csv, over the
     frames and joints the skeleton has."""
-    from .skeleton_io import read_skeleton
-
     frames, lms = read_landmarks(os.path.join(clip_dir, "landmarks.csv"))
     row = {f: i for i, f in enumerate(frames)}
     sk = read_skeleton(skeleton_csv)

@@ -311,8 +311,7 @@ def joint_error(clips, csvs, truth_dir):
     mirror = sbmpd_detections.LR_SWAP  # BODY_25 index -> its mirror image
     d, dm, per_clip = [], [], {}
     for c, path in zip(clips, csvs):
-        lm = np.loadtxt(os.path.join(truth_dir, c["name"], "landmarks.csv"), delimiter=",", skiprows=1, ndmin=2)
-        lm = lm[:, 1:].reshape(len(lm), 25, 3)
+        lm = read_skeleton(os.path.join(truth_dir, c["name"], "landmarks.csv")).joints  # rows = frames 0..F-1
         sk = read_skeleton(path)
         truth = lm[sk.frame.astype(int)]
         d.append(np.linalg.norm(sk.joints - truth, axis=2))

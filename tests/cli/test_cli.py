@@ -1,7 +1,6 @@
 #!/usr/bin/env python3
 """End-to-end tests of `sbmpd triangulate` and `sbmpd similarity`: contracts, errors, atomic outputs."""
 import argparse
-import csv
 import json
 import math
 import os
@@ -18,6 +17,8 @@ SBMPD = None
 COMMANDS = ["compose", "config", "cost", "graph", "library", "loops", "matchpoints", "roc", "similarity", "synth", "tgt",
             "triangulate"]
 SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(SOURCE, "harness"))
+from sbmpd_harness import skeleton_io  # noqa: E402
 
 
 def run(*args, check=True):
@@ -28,15 +29,9 @@ def run(*args, check=True):
 
 
 def read_skeleton(path):
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    header, body = rows[0], rows[1:]
-    arr = np.full((len(body), 25, 3), np.nan)
-    for i, r in enumerate(body):
-        for k in range(75):
-            if r[1 + k] != "":
-                arr[i, k // 3, k % 3] = float(r[1 + k])
-    return header, arr
+    """(header, joints F x 25 x 3) of a skeleton CSV, read by the harness's reader (skeleton_io)."""
+    skel = skeleton_io.read_skeleton(path)
+    return skel.columns, skel.joints
 
 
 class Cli(unittest.TestCase):
