@@ -2,13 +2,15 @@
 
     blender -b --factory-startup --python-exit-code 1 -P blender_scripts/preview_playlist.py -- \
         --playlist PLAYLIST.json --clips CLIPS.json --out preview.mp4
-        [--mode auto|mesh|skeleton] [--size 480x270] [--avatar rigs/avatar.json]
+        [--mode auto|mesh|skeleton] [--size 480x270] [--avatar rigs/avatar.json] [--config FILE]
 
 What is drawn: every output frame of the playlist, each clip's frames moved so that the motion
 continues where the previous entry left off (at a cut A[i] -> B[j], B is turned about the up axis
-and shifted on the floor so that its skeleton at frame j best matches A's at frame i: the closed
-form of method.md section 4), and each cut crossfaded over its blend margins (the blend_in frames
-before B's first frame and the blend_out frames after A's last frame, linearly, vertex by vertex).
+and shifted on the floor so that its skeleton at frame j best matches A's at frame i: the core's
+weighted closed form of method.md section 4, with the study config's similarity.joint_weights and
+min_common_joints, sbmpd_alignment.py), and each cut crossfaded over its blend margins (the
+blend_in frames before B's first frame and the blend_out frames after A's last frame, linearly,
+vertex by vertex).
 - mesh: the avatar's mesh (faces from rigs/avatar.json, the topology every export shares) with each
   clip's vertices.npy (the export folder is the folder of the clip's skeleton CSV);
 - skeleton: a stick figure of the clip's BODY_25 skeleton CSV (when an export has no vertices.npy,
@@ -40,6 +42,7 @@ REPO = SCRIPT_DIR.parent
 if str(SCRIPT_DIR) not in sys.path:
     sys.path.insert(0, str(SCRIPT_DIR))
 
+import sbmpd_alignment  # noqa: E402  (plain numpy: the core's weighted yaw alignment)
 import sbmpd_skeleton  # noqa: E402  (plain numpy: the skeleton CSV reader)
 
 # BODY_25 bones of the stick figure (joint index pairs, OpenPose order).
@@ -66,26 +69,21 @@ def read_skeleton_csv(path):
     return joints
 
 
-def yaw_alignment(points_a, points_b):
-    """The rotation about Z and floor translation that best map points_b onto points_a (method.md
-    section 4: centred on the means in x and y, least squares). Returns a 4x4 matrix a_from_b.
-    Joints missing (NaN) in either are ignored; identity when fewer than 3 are shared."""
-    a = np.asarray(points_a, float)
-    b = np.asarray(points_b, float)
-    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
-    if ok.sum() < 3:
-        return np.eye(4)
-    a, b = a[ok], b[ok]
-    ma, mb = a[:, :2].mean(axis=0), b[:, :2].mean(axis=0)
-    x, y = (a[:, :2] - ma).T
-    xp, yp = (b[:, :2] - mb).T
-    # Maximise sum p . R(theta) p': theta = atan2(sum(y x' - x y'), sum(x x' + y y')).
-    theta = math.atan2(float(np.sum(y * xp - x * yp)), float(np.sum(x * xp + y * yp)))
-    c, s = math.cos(theta), math.sin(theta)
-    m = np.eye(4)
-    m[:2, :2] = [[c, -s], [s, c]]
-    m[:2, 3] = ma - m[:2, :2] @ mb
-    return m
+def study_alignment(config=None):
+    """(relative joint weights (25,), min_common_joints) of the study config (sbmpd.toml's
+    [similarity], with --config FILE's laid over): the settings the core aligns frames with."""
+    spec, min_common = sbmpd_alignment.similarity_settings(config)
+    return sbmpd_alignment.relative_joint_weights(spec), min_common
+
+
+def yaw_alignment(points_a, points_b, alignment=None):
+    """The rotation about Z and floor translation that best map points_b onto points_a: the core's
+    weighted closed form (core/similarity/alignment.cc, method.md section 4; the numpy twin
+    sbmpd_alignment.align_yaw) with `alignment` = (weights, min_common) (default: the study
+    config's, study_alignment()). Returns a 4x4 matrix a_from_b. Joints missing (NaN) in either are
+    ignored; identity where the core's alignment is undefined (fewer than min_common joints shared)."""
+    weights, min_common = alignment if alignment is not None else study_alignment()
+    return sbmpd_alignment.alignment_matrix(sbmpd_alignment.align_yaw(points_a, points_b, weights, min_common))
 
 
 def apply(matrix, points):
@@ -94,9 +92,11 @@ def apply(matrix, points):
     return p @ matrix[:3, :3].T + matrix[:3, 3]
 
 
-def entry_transforms(playlist, skeletons):
+def entry_transforms(playlist, skeletons, alignment=None):
     """world_from_clip for every entry: identity for the first; at a cut, the previous entry's
-    transform composed with the alignment of B's skeleton at cut_to onto A's at cut_from."""
+    transform composed with the alignment (yaw_alignment) of B's skeleton at cut_to onto A's at
+    cut_from."""
+    alignment = alignment if alignment is not None else study_alignment()
     entries = playlist["entries"]
     out = []
     for k, e in enumerate(entries):
@@ -106,7 +106,7 @@ def entry_transforms(playlist, skeletons):
             prev = entries[k - 1]
             a = skeletons[prev["clip"]][e["cut"]["from_frame"]]
             b = skeletons[e["clip"]][e["cut"]["to_frame"]]
-            out.append(out[-1] @ yaw_alignment(a, b))
+            out.append(out[-1] @ yaw_alignment(a, b, alignment))
         else:
             out.append(out[-1])
     return out
@@ -200,7 +200,7 @@ def clip_sources(clips_json_path):
     return out
 
 
-def prepare(playlist, sources, mode, avatar_path):
+def prepare(playlist, sources, mode, avatar_path, config=None):
     """Loads what the playlist uses and returns (mode, points (T, P, 3), faces or edges)."""
     used = sorted({e["clip"] for e in playlist["entries"]})
     missing = [c for c in used if c not in sources]
@@ -218,7 +218,7 @@ def prepare(playlist, sources, mode, avatar_path):
                 faces = av.faces
         if faces is None and mode == "mesh":
             raise PreviewError("mesh mode: a clip lacks vertices.npy matching the avatar (" + str(avatar_path) + ")")
-    transforms = entry_transforms(playlist, skeletons)
+    transforms = entry_transforms(playlist, skeletons, study_alignment(config))
     timeline = build_timeline(playlist)
     if faces is not None:
         for c in used:
@@ -358,6 +358,9 @@ def main(argv):
     ap.add_argument("--size", default="480x270", help="WxH pixels")
     ap.add_argument("--still", type=int, default=None, help="render only output frame N, as a PNG, to --out")
     ap.add_argument("--avatar", default=str(REPO / "rigs" / "avatar.json"), help="avatar description (mesh faces)")
+    ap.add_argument("--config", metavar="FILE", default=None,
+                    help="study config whose [similarity] joint_weights and min_common_joints (over sbmpd.toml's) "
+                         "align the cuts, as the playlist was composed with")
     args = ap.parse_args(argv)
     try:
         try:
@@ -370,7 +373,7 @@ def main(argv):
             raise PreviewError(f"{args.playlist}: not an sbmpd playlist")
         if not playlist.get("entries"):
             raise PreviewError(f"{args.playlist}: no entries")
-        mode, points, topology = prepare(playlist, clip_sources(args.clips), args.mode, args.avatar)
+        mode, points, topology = prepare(playlist, clip_sources(args.clips), args.mode, args.avatar, args.config)
         render(points, topology, mode, float(playlist["fps"]), (w + w % 2, h + h % 2), args.out, args.still)
         print(f"preview_playlist: {len(points)} frames ({mode}) -> {args.out}")
         return 0

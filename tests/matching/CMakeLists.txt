@@ -18,4 +18,12 @@ add_test(NAME matching_preview_blender
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_preview.py ${SBMPD_SOURCE_DIR} blender
           ${SBMPD_EXE} ${SBMPD_MATCHING_WORK}/preview)
 set_tests_properties(matching_preview_plain matching_preview_blender PROPERTIES TIMEOUT 300)
+# The preview's alignment (blender_scripts/sbmpd_alignment.py) against the core's, through `import sbmpd`.
+if(TARGET sbmpd_python)
+  add_test(NAME matching_preview_twin
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_preview.py ${SBMPD_SOURCE_DIR} twin
+            ${SBMPD_MATCHING_WORK}/preview_twin)
+  set_tests_properties(matching_preview_twin PROPERTIES TIMEOUT 120
+    ENVIRONMENT PYTHONPATH=${CMAKE_BINARY_DIR}/python)
+endif()
 set_tests_properties(matching_preview_blender PROPERTIES SKIP_RETURN_CODE 77)

@@ -2,10 +2,11 @@
 """Tests of blender_scripts/preview_playlist.py.
 
 Usage: test_preview.py SOURCE_DIR plain
+       test_preview.py SOURCE_DIR twin WORKDIR            (the sbmpd module on PYTHONPATH)
        test_preview.py SOURCE_DIR blender SBMPD WORKDIR   (exit 77 when Blender is missing)
 
 plain: the Blender-free functions (alignment, timeline and blending, transforms, PC2) with the
-system Python. blender: a synthetic clip composed with `sbmpd compose` and rendered as a stick
+system Python. twin: the preview's alignment against the core's (`import sbmpd`). blender: a synthetic clip composed with `sbmpd compose` and rendered as a stick
 figure to a small MP4.
 """
 
@@ -44,14 +45,31 @@ def plain(pp):
     a_noisy = a + rng.normal(scale=0.02, size=a.shape)
     m = pp.yaw_alignment(a_noisy, b)
     best = m
-    cost = lambda mm: np.sum((pp.apply(mm, b)[:, :2] - a_noisy[:, :2]) ** 2)
+    # The fit is the core's weighted one (the study's joint weights, weighted centroids).
+    w, _ = pp.study_alignment()
+    check(not np.all(w == w[0]), "the study's joint weights are not uniform (sbmpd.toml body-surface)")
+    cost = lambda mm: np.sum(w * np.sum((pp.apply(mm, b)[:, :2] - a_noisy[:, :2]) ** 2, axis=1))
+    ca, cb = (w @ a_noisy[:, :2]) / w.sum(), (w @ b[:, :2]) / w.sum()
     for th in np.linspace(-math.pi, math.pi, 3601):
         r = rot(th)
-        r[:2, 3] = a_noisy[:, :2].mean(0) - r[:2, :2] @ b[:, :2].mean(0)
+        r[:2, 3] = ca - r[:2, :2] @ cb
         check(cost(r) >= cost(best) - 1e-9, f"brute force theta {th} beats the closed form")
+    ma, mb = a_noisy[:, :2].mean(0), b[:, :2].mean(0)
+    (x, y), (xp, yp) = (a_noisy[:, :2] - ma).T, (b[:, :2] - mb).T
+    unweighted = rot(math.atan2(np.sum(y * xp - x * yp), np.sum(x * xp + y * yp)))
+    unweighted[:2, 3] = ma - unweighted[:2, :2] @ mb
+    check(cost(unweighted) > cost(best), "the unweighted fit is worse under the study's weights")
     b_missing = b.copy()
     b_missing[3] = np.nan
     check(np.abs(pp.apply(pp.yaw_alignment(a, b_missing), b) - a).max() < 1e-9, "NaN joints ignored")
+    # The core's minimum of joints shared (sbmpd.toml similarity.min_common_joints = 10): identity below it.
+    _, min_common = pp.study_alignment()
+    check(min_common == 10, f"min_common_joints {min_common} from sbmpd.toml")
+    few = b.copy()
+    few[min_common:] = np.nan
+    check(np.abs(pp.apply(pp.yaw_alignment(a, few), b) - a).max() < 1e-9, f"{min_common} shared joints align")
+    few[min_common - 1] = np.nan
+    check(np.array_equal(pp.yaw_alignment(a, few), np.eye(4)), f"{min_common - 1} shared joints: identity")
 
     # Timeline: two entries joined by a cut with margins 2 (in) and 3 (out).
     playlist = {"entries": [
@@ -98,6 +116,59 @@ def plain(pp):
     check(np.allclose(np.frombuffer(data[32:], "<f4").reshape(4, 6, 3), pts, atol=1e-6), "PC2 points")
     filled = pp.fill_missing_joints(np.where(np.arange(25)[None, :, None] == 4, np.nan, a_clip))
     check(np.isfinite(filled).all() and np.allclose(filled[:, 4], a_clip[:, 3]), "missing wrist takes the elbow")
+
+
+def twin(pp, work):
+    """The preview's alignment is the core's: for random pose pairs, the weighted distance after
+    pp.yaw_alignment equals `sbmpd.similarity`'s S (window 0: no temporal filter) to 1e-9 relative,
+    with missing joints, with each built-in weight set and a --config file, and the pairs the core
+    leaves undefined (fewer than min_common_joints shared) are the ones the preview leaves unaligned."""
+    import sbmpd
+
+    rng = np.random.default_rng(11)
+
+    def distance(a, b, alignment):
+        w, min_common = alignment
+        ok = np.isfinite(a[:, 0]) & np.isfinite(b[:, 0])
+        if ok.sum() < min_common:
+            check(np.array_equal(pp.yaw_alignment(a, b, alignment), np.eye(4)), "undefined pair: identity")
+            return math.nan
+        d = np.linalg.norm(a[ok] - pp.apply(pp.yaw_alignment(a, b, alignment), b[ok]), axis=1)
+        return 25 * np.sum(w[ok] * d) / np.sum(w[ok])
+
+    def compare(a, b, alignment, overrides, rtol, what, incomplete=True):
+        s, _ = sbmpd.similarity(a, b, overrides={"similarity": dict(overrides, window_m=0)})
+        t = np.array([[distance(x, y, alignment) for y in b] for x in a])
+        check(np.array_equal(np.isnan(s), np.isnan(t)), f"{what}: undefined where the core's S is")
+        defined = ~np.isnan(s)
+        check(defined.sum() >= s.size // 4, f"{what}: a quarter of the pairs defined ({defined.sum()} of {s.size})")
+        check(defined.all() or incomplete, f"{what}: complete poses are all defined")
+        check(not incomplete or not defined.all(), f"{what}: some pairs undefined ({s.size - defined.sum()})")
+        err = np.max(np.abs(t - s)[defined] / np.abs(s)[defined])
+        check(err < rtol, f"{what}: relative difference {err:.3g} < {rtol:g}")
+
+    # Poses turned and shifted, so the alignment matters; every frame misses 1 to 16 joints (the core
+    # computes such pairs with its double-precision AlignedDistance, which the preview twins).
+    a = rng.normal(scale=0.5, size=(24, 25, 3))
+    b = pp.apply(rot(2.0) @ np.array([[1, 0, 0, 0.7], [0, 1, 0, -1.2], [0, 0, 1, 0], [0, 0, 0, 1.0]]), a[::-1])
+    b = b + rng.normal(scale=0.1, size=b.shape)
+    for x in (a, b):
+        for f in range(len(x)):
+            x[f, rng.choice(25, size=int(rng.integers(1, 17)), replace=False)] = np.nan
+    for name in ("body-surface", "uniform", "segment-mass"):
+        _, min_common = pp.study_alignment()
+        compare(a, b, (pp.sbmpd_alignment.relative_joint_weights(name), min_common), {"joint_weights": name}, 1e-9,
+                f"missing joints, weights {name}")
+    compare(a, b, pp.study_alignment(), {}, 1e-9, "the study config's alignment")
+    config = os.path.join(work, "study.toml")
+    with open(config, "w") as f:
+        f.write('[similarity]\njoint_weights = "segment-mass"\nmin_common_joints = 14\n')
+    compare(a, b, pp.study_alignment(config), {"joint_weights": "segment-mass", "min_common_joints": 14}, 1e-9,
+            "--config's weights and minimum")
+    # Complete poses: the core's vectorised float kernel (measured 1.3e-7 relative; 1e-5 leaves 75x).
+    full_a = rng.normal(scale=0.5, size=(8, 25, 3))
+    full_b = pp.apply(rot(-1.0), full_a + rng.normal(scale=0.1, size=full_a.shape))
+    compare(full_a, full_b, pp.study_alignment(), {}, 1e-5, "complete poses (float kernel)", incomplete=False)
 
 
 def blender(source, sbmpd, work):
@@ -150,6 +221,11 @@ def main(argv):
     if argv[2] == "plain":
         plain(pp)
         print("preview plain: ok")
+        return 0
+    if argv[2] == "twin":
+        os.makedirs(argv[3], exist_ok=True)
+        twin(pp, argv[3])
+        print("preview twin: ok")
         return 0
     rc = blender(source, argv[3], argv[4])
     if rc == 0:
