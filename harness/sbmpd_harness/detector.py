@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from . import REPO
+from . import REPO, config
 from .atomic import write_text_atomic
 from .skeleton_io import SkeletonError, read_skeleton
 import sbmpd_detections as det  # noqa: E402  (blender_scripts/, via the package)
@@ -30,7 +30,8 @@ import sbmpd_rig  # noqa: E402
 
 DETECT = os.path.join(REPO, "harness", "detect")
 PROFILES_FILE = os.path.join(REPO, "rigs", "noise_profiles.json")
-MIN_CONFIDENCE = 0.3  # what `sbmpd triangulate` keeps by default ([triangulation] min_confidence)
+# What `sbmpd triangulate` keeps by default: the study config's [triangulation] min_confidence (sbmpd.toml).
+MIN_CONFIDENCE = config.load()["triangulation"]["min_confidence"]
 # The joints whose left/right labels are checked for a swapped view.
 SIDE_JOINTS = ["RShoulder", "RElbow", "RWrist", "RHip", "RKnee", "RAnkle",
                "LShoulder", "LElbow", "LWrist", "LHip", "LKnee", "LAnkle"]
