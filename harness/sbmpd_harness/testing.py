@@ -26,6 +26,27 @@ def unittest_main(work):
 def check(cond, msg):
     """A script test's assertion: prints ok or FAIL with `msg`, and exits 1 on FAIL."""
     if not cond:
-        print("FAIL: " + msg)
+        print("FAIL: " + msg, flush=True)
         sys.exit(1)
-    print("ok: " + msg)
+    print("ok: " + msg, flush=True)
+
+
+class Checks:
+    """A script test's assertions that go on after a failure: `check = Checks()`, then
+    `check(cond, msg)` prints ok or FAIL with `msg` (and records the FAIL in `failures`);
+    `check.done()` prints how many failed and returns the exit status (1 when any did)."""
+
+    def __init__(self):
+        self.failures = []
+
+    def __call__(self, cond, msg):
+        print(("ok: " if cond else "FAIL: ") + msg, flush=True)
+        if not cond:
+            self.failures.append(msg)
+        return bool(cond)
+
+    def done(self, kept=None):
+        """Prints the failure count (and `kept`, the folder left for a look, when any failed);
+        returns the exit status."""
+        print("%d failure(s)%s" % (len(self.failures), " (outputs kept in %s)" % kept if kept and self.failures else ""))
+        return 1 if self.failures else 0

@@ -34,6 +34,7 @@ import numpy as np
 SOURCE, CLIP, SBMPD = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3]
 sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
 import sbmpd_avatar  # noqa: E402
+from sbmpd_harness import testing  # noqa: E402  (harness/ on PYTHONPATH)
 import sbmpd_bvh  # noqa: E402
 import sbmpd_detections as det  # noqa: E402
 import sbmpd_retarget  # noqa: E402
@@ -44,13 +45,7 @@ if not os.path.isdir(CLIP):
     print(f"skipped: {CLIP} was not exported (its export test was skipped or failed)")
     sys.exit(77)
 
-failures = []
-
-
-def check(ok, what):
-    print(("ok:   " if ok else "FAIL: ") + what)
-    if not ok:
-        failures.append(what)
+check = testing.Checks()
 
 
 # --- contract -------------------------------------------------------------------------------
@@ -277,5 +272,4 @@ worst_j = int(np.argmax(ratio.max(axis=0)))
 check(ratio.max() <= 1.0, f"landmarks on the mesh: nearest vertex within the landmark's occlusion tolerance in every frame "
       f"(worst {det.BODY25_NAMES[worst_j]}: {1000 * near[:, worst_j].max():.1f} mm of {1000 * av.landmark_tolerance[worst_j]:.0f} mm)")
 
-print(f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+sys.exit(check.done())

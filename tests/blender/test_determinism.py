@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-from sbmpd_harness import skeleton_io
+from sbmpd_harness import skeleton_io, testing
 
 SOURCE, WORK = sys.argv[1], os.path.abspath(sys.argv[2])
 RUN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "run_export.py")
@@ -26,13 +26,7 @@ if not shutil.which("blender"):
     sys.exit(77)
 os.makedirs(WORK, exist_ok=True)
 BASE = ["--frames", "8", "--cameras", "12", "--noise", "openpose-like"]
-failures = []
-
-
-def check(ok, what):
-    print(("ok:   " if ok else "FAIL: ") + what)
-    if not ok:
-        failures.append(what)
+check = testing.Checks()
 
 
 def export(name, *extra):
@@ -111,5 +105,4 @@ _, ab0 = residuals(z0)
 share_exact = np.mean(ab0.max(axis=1) < 1e-3)
 check(share_exact > 0.97, f"--noise-scale 0: {100 * share_exact:.1f}% of visible detections exactly at the true projection (rest: swapped labels)")
 check(json.load(open(os.path.join(z0, "clip.json")))["noise_scale"] == 0.0, "clip.json records noise_scale 0")
-print(f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+sys.exit(check.done())

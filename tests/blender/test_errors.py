@@ -18,13 +18,10 @@ os.makedirs(WORK)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from test_plain_data import SMALL_BVH  # noqa: E402
 
-failures = []
+sys.path.insert(0, os.path.join(SOURCE, "harness"))
+from sbmpd_harness import testing  # noqa: E402
 
-
-def check(ok, what):
-    print(("ok:   " if ok else "FAIL: ") + what)
-    if not ok:
-        failures.append(what)
+check = testing.Checks()
 
 
 def write(name, text):
@@ -89,5 +86,4 @@ err_lines = [l for l in err.splitlines() if l.startswith("export_clip: error:")]
 print(f"      SIGTERM: exit {proc.returncode}: {err_lines[0] if err_lines else err.strip()[-300:]}")
 left = [n for n in os.listdir(WORK) if "out_interrupted" in n]
 check(proc.returncode == 1 and not left, f"SIGTERM during an export: exit 1, nothing left behind ({left})")
-print(f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+sys.exit(check.done())

@@ -28,15 +28,12 @@ sys.path.insert(0, os.path.join(SOURCE, "blender_scripts"))
 import sbmpd_avatar  # noqa: E402
 from sbmpd_detections import BODY25_NAMES  # noqa: E402
 
+sys.path.insert(0, os.path.join(SOURCE, "harness"))
+from sbmpd_harness import testing  # noqa: E402
+
 AVATAR = os.path.join(SOURCE, "rigs", "avatar.json")
 J = {n: i for i, n in enumerate(BODY25_NAMES)}
-failures = []
-
-
-def check(ok, what):
-    print(("ok:   " if ok else "FAIL: ") + what)
-    if not ok:
-        failures.append(what)
+check = testing.Checks()
 
 
 def measure(av, verts, lm):
@@ -128,5 +125,4 @@ for shape, claims in described.items():
 for shape in SHAPES:
     print(f"      {shape} relative to the default per stature: " +
           ", ".join(f"{k} {relative(shape, k):.3f}" for k in ("shoulder", "hip", "thigh_girth", "head", "leg")))
-print(f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+sys.exit(check.done())

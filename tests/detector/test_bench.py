@@ -17,15 +17,11 @@ import subprocess
 import sys
 import time
 
+from sbmpd_harness import testing  # (harness/ on PYTHONPATH)
+
 SOURCE, WORK, SBMPD = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3]
 FRAMES, CAMERAS = 6, 3
-failures = []
-
-
-def check(cond, msg):
-    print(("ok: " if cond else "FAIL: ") + msg, flush=True)
-    if not cond:
-        failures.append(msg)
+check = testing.Checks()
 
 
 def bench(out):
@@ -165,7 +161,7 @@ if p.returncode == 0:
 bad = subprocess.run([sys.executable, os.path.join(SOURCE, "harness", "detector_seeds"), "--seeds", "1", "--",
                       "--mocap", motions, "--out", run1, "--detector", "--seed", "3"], capture_output=True, text=True)
 check(bad.returncode == 2 and "no --seed" in bad.stderr, "detector_seeds refuses --seed among the benchmark's arguments")
-print("%d failure(s)" % len(failures))
-if not failures:
+status = check.done(kept=WORK)
+if status == 0:
     shutil.rmtree(WORK, ignore_errors=True)
-sys.exit(1 if failures else 0)
+sys.exit(status)

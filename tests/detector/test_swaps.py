@@ -17,19 +17,13 @@ import numpy as np
 SOURCE, WORK = sys.argv[1], os.path.abspath(sys.argv[2])
 sys.path.insert(0, os.path.join(SOURCE, "harness"))
 from sbmpd_harness import detector  # noqa: E402
+from sbmpd_harness.testing import check  # noqa: E402
 import sbmpd_detections as det  # noqa: E402
 
 os.makedirs(WORK, exist_ok=True)
 work = tempfile.mkdtemp(prefix="run-", dir=WORK)
 PROFILES = os.path.join(SOURCE, "rigs", "noise_profiles.json")
 N = det.BODY25_NAMES.index
-
-
-def check(cond, msg):
-    if not cond:
-        print("FAIL: " + msg)
-        sys.exit(1)
-    print("ok: " + msg)
 
 
 # facing_to_camera: a body facing +y (its left at -x), cameras in front, on its left, behind, above.

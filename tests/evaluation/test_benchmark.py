@@ -17,7 +17,7 @@ import tomllib
 
 import numpy as np
 
-from sbmpd_harness import skeleton_io
+from sbmpd_harness import skeleton_io, testing
 
 mode, exe, source, work_base = sys.argv[1:5]
 # A work folder of its own per run (several ctest runs may share one build tree); removed on success.
@@ -56,13 +56,7 @@ os.makedirs(work)
 motions = os.path.join(work, "motions")
 subprocess.run([sys.executable, os.path.join(source, "harness", "make_motions"), "--out", motions,
                 "--only", "builtin_walk", "builtin_jump", "builtin_idle"], check=True)
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL:", what)
+check = testing.Checks()
 
 
 run1 = os.path.join(work, "run1")
@@ -211,7 +205,7 @@ for label, r in (("0.3", run1), ("0.6", run3)):
     views[label] = np.nansum([t.column(c) for c in t.columns if c.endswith("_views")])
 check(views["0.6"] < 0.9 * views["0.3"], "min_confidence 0.6 drops views (%s)" % views)
 
-if failures:
-    sys.exit("%d check(s) failed (outputs kept in %s)" % (len(failures), work))
+if check.done(kept=work):
+    sys.exit(1)
 shutil.rmtree(work, ignore_errors=True)
 print("ok")

@@ -22,13 +22,7 @@ if shutil.which("blender") is None:
     print("blender not installed: skipped")
     sys.exit(77)
 work = testing.run_folder(work_base)
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
+check = testing.Checks()
 
 
 motions = os.path.join(work, "motions")
@@ -69,7 +63,6 @@ for shape in ("default", "child"):
     check(len(line) == 1 and cell in line[0], "summary_shapes.md row of %s shows its numbers" % shape)
 png = os.path.join(run, "plots", "shapes.png")
 check(os.path.exists(png) and open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n", "plots/shapes.png written")
-if failures:
-    print("%d check(s) failed" % len(failures))
+if check.done(kept=work):
     sys.exit(1)
 shutil.rmtree(work, ignore_errors=True)

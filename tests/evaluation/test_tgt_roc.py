@@ -18,20 +18,14 @@ import sys
 
 import numpy as np
 
-from sbmpd_harness import skeleton_io
+from sbmpd_harness import skeleton_io, testing
 
 exe, source, work_base = sys.argv[1], sys.argv[2], sys.argv[3]
 # A work folder of its own per run (several ctest runs may share one build tree); removed on success.
 work = os.path.join(work_base, "run-%d" % os.getpid())
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL:", what)
+check = testing.Checks()
 
 
 def sbmpd(*args, ok=True):
@@ -149,7 +143,7 @@ p = sbmpd("tgt", w("a.npy"), w("other_mesh.npy"), "-o", w("bad4.npy"), ok=False)
 check(p.returncode != 0 and "other_mesh.npy" in p.stderr and not os.path.exists(w("bad4.npy")),
       "vertex count mismatch error: %r" % p.stderr)
 
-if failures:
-    sys.exit("%d check(s) failed (outputs kept in %s)" % (len(failures), work))
+if check.done(kept=work):
+    sys.exit(1)
 shutil.rmtree(work, ignore_errors=True)
 print("ok")

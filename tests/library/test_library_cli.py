@@ -12,17 +12,15 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "harness"))
+from sbmpd_harness.testing import check  # noqa: E402
+
 
 def run(args, expect_rc=0):
     p = subprocess.run(args, capture_output=True, text=True)
     if p.returncode != expect_rc:
         sys.exit(f"FAIL: {' '.join(args)} -> rc {p.returncode} (expected {expect_rc})\n{p.stdout}\n{p.stderr}")
     return p
-
-
-def check(cond, what):
-    if not cond:
-        sys.exit("FAIL: " + what)
 
 
 def one_line_error(p, what, *needles):

@@ -12,6 +12,7 @@ import subprocess
 import sys
 
 from sbmpd_harness import skeleton_io
+from sbmpd_harness.testing import check
 
 
 def run(args, expect_rc=0):
@@ -19,11 +20,6 @@ def run(args, expect_rc=0):
     if p.returncode != expect_rc:
         sys.exit(f"FAIL: {' '.join(args)} -> rc {p.returncode} (expected {expect_rc})\n{p.stdout}\n{p.stderr}")
     return p
-
-
-def check(cond, what):
-    if not cond:
-        sys.exit("FAIL: " + what)
 
 
 def synth(sbmpd, work, name, frames, stand, yaw=0.0):

@@ -20,10 +20,8 @@ import sys
 
 import numpy as np
 
-
-def check(cond, what):
-    if not cond:
-        sys.exit("FAIL: " + what)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "harness"))
+from sbmpd_harness.testing import check  # noqa: E402
 
 
 def rot(theta):
@@ -50,10 +48,13 @@ def plain(pp):
     check(not np.all(w == w[0]), "the study's joint weights are not uniform (sbmpd.toml body-surface)")
     cost = lambda mm: np.sum(w * np.sum((pp.apply(mm, b)[:, :2] - a_noisy[:, :2]) ** 2, axis=1))
     ca, cb = (w @ a_noisy[:, :2]) / w.sum(), (w @ b[:, :2]) / w.sum()
+    beaten = []
     for th in np.linspace(-math.pi, math.pi, 3601):
         r = rot(th)
         r[:2, 3] = ca - r[:2, :2] @ cb
-        check(cost(r) >= cost(best) - 1e-9, f"brute force theta {th} beats the closed form")
+        if cost(r) < cost(best) - 1e-9:
+            beaten.append(th)
+    check(not beaten, f"no theta of a brute-force search beats the closed form ({beaten[:3]})")
     ma, mb = a_noisy[:, :2].mean(0), b[:, :2].mean(0)
     (x, y), (xp, yp) = (a_noisy[:, :2] - ma).T, (b[:, :2] - mb).T
     unweighted = rot(math.atan2(np.sum(y * xp - x * yp), np.sum(x * xp + y * yp)))
@@ -131,19 +132,21 @@ def twin(pp, work):
         w, min_common = alignment
         ok = np.isfinite(a[:, 0]) & np.isfinite(b[:, 0])
         if ok.sum() < min_common:
-            check(np.array_equal(pp.yaw_alignment(a, b, alignment), np.eye(4)), "undefined pair: identity")
-            return math.nan
+            return math.nan if np.array_equal(pp.yaw_alignment(a, b, alignment), np.eye(4)) else -1.0
         d = np.linalg.norm(a[ok] - pp.apply(pp.yaw_alignment(a, b, alignment), b[ok]), axis=1)
         return 25 * np.sum(w[ok] * d) / np.sum(w[ok])
 
     def compare(a, b, alignment, overrides, rtol, what, incomplete=True):
         s, _ = sbmpd.similarity(a, b, overrides={"similarity": dict(overrides, window_m=0)})
         t = np.array([[distance(x, y, alignment) for y in b] for x in a])
+        check(not (t == -1.0).any(), f"{what}: the pairs below min_common_joints are left unaligned (identity)")
         check(np.array_equal(np.isnan(s), np.isnan(t)), f"{what}: undefined where the core's S is")
         defined = ~np.isnan(s)
         check(defined.sum() >= s.size // 4, f"{what}: a quarter of the pairs defined ({defined.sum()} of {s.size})")
-        check(defined.all() or incomplete, f"{what}: complete poses are all defined")
-        check(not incomplete or not defined.all(), f"{what}: some pairs undefined ({s.size - defined.sum()})")
+        if incomplete:
+            check(not defined.all(), f"{what}: some pairs undefined ({s.size - defined.sum()})")
+        else:
+            check(defined.all(), f"{what}: complete poses are all defined")
         err = np.max(np.abs(t - s)[defined] / np.abs(s)[defined])
         check(err < rtol, f"{what}: relative difference {err:.3g} < {rtol:g}")
 
@@ -165,7 +168,7 @@ def twin(pp, work):
         f.write('[similarity]\njoint_weights = "segment-mass"\nmin_common_joints = 14\n')
     compare(a, b, pp.study_alignment(config), {"joint_weights": "segment-mass", "min_common_joints": 14}, 1e-9,
             "--config's weights and minimum")
-    # Complete poses: the core's vectorised float kernel (measured 1.3e-7 relative; 1e-5 leaves 75x).
+    # Complete poses: the core's vectorised float kernel (measured 1.3e-7 and 3.1e-7 relative on two draws; 1e-5 leaves 30x).
     full_a = rng.normal(scale=0.5, size=(8, 25, 3))
     full_b = pp.apply(rot(-1.0), full_a + rng.normal(scale=0.1, size=full_a.shape))
     compare(full_a, full_b, pp.study_alignment(), {}, 1e-5, "complete poses (float kernel)", incomplete=False)
