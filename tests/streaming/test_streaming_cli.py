@@ -4,6 +4,7 @@ a run stopped by SIGINT leaves no output and no temporary behind. `sbmpd graph` 
 `loops` on the streaming path against the bindings' pairwise search (FindCutsInClipSet)."""
 
 import json
+import math
 import os
 import shutil
 import signal
@@ -105,10 +106,32 @@ class StreamingCli(unittest.TestCase):
         self.assertEqual(got["playlist"], want["playlist"])
         self.assertEqual(got["meshing_cost"], want["meshing_cost"])
         self.assertGreater(got["candidate_cuts"], 100)
-        # Loops: each loop is a cut of the streamed set, and -q silences the progress.
-        p = cli("loops", *takes, "--top", "0", "--json", "-q")
-        self.assertEqual(p.stderr, "")
-        self.assertGreater(sum(len(c["loops"]) for c in json.loads(p.stdout)["clips"]), 0)
+        # Loops: exactly the backward cuts within each clip of the module's search over the takes laid
+        # end to end (sbmpd.match_points with the clip layout: one normaliser over all pairs, as the
+        # clip-set search), between the loop lengths, cheapest first (ties: shorter, then earlier);
+        # with the defaults and with a --config of other lengths, every loop and --top 3; -q silences
+        # the progress.
+        joints = [sbmpd.read_skeleton(t) for t in takes]
+        with open(w("loops.toml"), "w") as f:
+            f.write("[matching]\nloop_min_s = 1.0\nloop_max_s = 4.0\n")
+        for config, over in (([], {}), (["--config", w("loops.toml")], {"matching": {"loop_min_s": 1.0, "loop_max_s": 4.0}})):
+            cuts = sbmpd.match_points(np.concatenate(joints), clips=[len(j) for j in joints], overrides=over)
+            mc = sbmpd.config(overrides=over)["matching"]
+            for top in (0, 3):
+                p = cli("loops", *takes, "--top", top, "--json", "-q", *config)
+                self.assertEqual(p.stderr, "")
+                got = json.loads(p.stdout)["clips"]
+                self.assertEqual([c["clip"] for c in got], ["a", "b", "c"])
+                for k, c in enumerate(got):
+                    shortest = max(1, math.ceil(mc["loop_min_s"] * c["fps"] - 1e-9))
+                    longest = math.floor(mc["loop_max_s"] * c["fps"] + 1e-9) if mc["loop_max_s"] > 0 else math.inf
+                    want = sorted(((x["cost"], x["from"] - x["to"], x["to"] + 1, x["from"], x["distance_m"]) for x in cuts
+                                   if x["from_clip"] == x["to_clip"] == k and shortest <= x["from"] - x["to"] <= longest),
+                                  key=lambda t: t[:3])
+                    want = want[:top] if top > 0 else want
+                    self.assertGreater(len(want), 2, (config, top, c["clip"]))
+                    self.assertEqual([(l["cost"], l["frames"], l["first"], l["last"], l["distance_m"]) for l in c["loops"]],
+                                     want, (config, top, c["clip"]))
         for args in (["graph", *takes], ["loops", *takes], ["compose", *takes, "--script", script]):
             p = cli(*args, "--memory", "lots", check=False)
             self.assertEqual(p.returncode, 1)
