@@ -174,7 +174,36 @@ def twin(pp, work):
     compare(full_a, full_b, pp.study_alignment(), {}, 1e-5, "complete poses (float kernel)", incomplete=False)
 
 
-def blender(source, sbmpd, work):
+def mp4_video(path):
+    """(frames, seconds) of the first track of an MP4: the sample counts of its stts box and the
+    duration / timescale of its mdhd box."""
+    with open(path, "rb") as f:
+        data = f.read()
+
+    def box(path_, start=0, end=len(data)):
+        while start < end:
+            size, kind = struct.unpack(">I4s", data[start:start + 8])
+            head = 8
+            if size == 1:
+                size, head = struct.unpack(">Q", data[start + 8:start + 16])[0], 16
+            size = size or end - start
+            if kind.decode("latin-1") == path_[0]:
+                return (start + head, start + size) if len(path_) == 1 else box(path_[1:], start + head, start + size)
+            start += size
+        raise AssertionError(f"{path}: no {path_[0]} box")
+
+    s, _ = box(["moov", "trak", "mdia", "minf", "stbl", "stts"])
+    entries = struct.unpack(">I", data[s + 4:s + 8])[0]
+    frames = sum(struct.unpack(">I", data[s + 8 + 8 * i:s + 12 + 8 * i])[0] for i in range(entries))
+    s, _ = box(["moov", "trak", "mdia", "mdhd"])
+    if data[s] == 1:
+        timescale, duration = struct.unpack(">IQ", data[s + 20:s + 32])
+    else:
+        timescale, duration = struct.unpack(">II", data[s + 12:s + 20])
+    return frames, duration / timescale
+
+
+def blender(pp_module, source, sbmpd, work):
     exe = shutil.which("blender")
     if not exe:
         print("skipped: no blender")
@@ -182,7 +211,8 @@ def blender(source, sbmpd, work):
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     cap = os.path.join(work, "cap")
-    subprocess.run([sbmpd, "synth", "-o", cap, "--frames", "60", "--stand-frames", "10", "--cameras", "2"], check=True,
+    # A walk without standing frames, so that the cut falls inside the motion (S of centimetres).
+    subprocess.run([sbmpd, "synth", "-o", cap, "--frames", "60", "--stand-frames", "0", "--cameras", "2"], check=True,
                    capture_output=True)
     clips = os.path.join(work, "clips.json")
     with open(clips, "w") as f:
@@ -198,11 +228,37 @@ def blender(source, sbmpd, work):
                         os.path.join(source, "blender_scripts", "preview_playlist.py"), "--",
                         "--playlist", playlist, "--clips", clips, "--out", out, "--size", "160x90"],
                        capture_output=True, text=True)
-    check(p.returncode == 0, f"preview failed:\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
+    check(p.returncode == 0, "preview exits 0" + ("" if p.returncode == 0 else f":\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}"))
     check(f"{pl['total_frames']} frames (skeleton)" in p.stdout, "stick figure mode, every frame")
     with open(out, "rb") as f:
         head = f.read(12)
     check(head[4:8] == b"ftyp" and os.path.getsize(out) > 2000, "an MP4 was written")
+    frames, seconds = mp4_video(out)
+    check(frames == pl["total_frames"], f"the MP4 has the playlist's {pl['total_frames']} frames ({frames})")
+    check(abs(seconds - pl["total_frames"] / pl["fps"]) < 1e-9 and abs(seconds - pl["duration_s"]) < 1e-9,
+          f"the MP4 lasts the playlist's {pl['duration_s']} s ({seconds} s)")
+    # At every cut, the poses the preview places (A at from_frame, B at to_frame, each moved by its
+    # entry's transform) are as far apart as the core's aligned distance S(from, to) says: the
+    # weighted distance in the preview's world equals `sbmpd similarity --window 0` (the core's float
+    # kernel on these complete poses: measured 4.9e-7 m off at S = 0.041 m, checked to 1e-5 m).
+    s_path = os.path.join(work, "S.npy")
+    subprocess.run([sbmpd, "similarity", os.path.join(cap, "landmarks.csv"), "--window", "0", "-o", s_path], check=True,
+                   capture_output=True)
+    S = np.load(s_path)
+    skeletons = {"walk": pp_module.read_skeleton_csv(os.path.join(cap, "landmarks.csv"))}
+    transforms = pp_module.entry_transforms(pl, skeletons)
+    weights, _ = pp_module.study_alignment()
+    entries = pl["entries"]
+    worst, smallest = 0.0, math.inf
+    for k, e in enumerate(entries[1:], start=1):
+        cut = e["cut"]
+        a = pp_module.apply(transforms[k - 1], skeletons[entries[k - 1]["clip"]][cut["from_frame"]])
+        b = pp_module.apply(transforms[k], skeletons[e["clip"]][cut["to_frame"]])
+        placed = 25 * np.sum(weights * np.linalg.norm(a - b, axis=1)) / np.sum(weights)
+        core = S[cut["from_frame"], cut["to_frame"]]
+        worst, smallest = max(worst, abs(placed - core)), min(smallest, core)
+    check(smallest > 1e-3, f"the cuts join moving poses (S >= {smallest:.4f} m)")
+    check(worst < 1e-5, f"{pl['cuts']} cut(s): the placed poses' distance is the core's S (worst {worst:.2g} m off)")
     check(not [n for n in os.listdir(work) if n.startswith(".preview-")], "no temporary folder left")
     # A bad playlist: one-line error, exit 1, no output.
     bad = os.path.join(work, "bad.json")
@@ -230,7 +286,7 @@ def main(argv):
         twin(pp, argv[3])
         print("preview twin: ok")
         return 0
-    rc = blender(source, argv[3], argv[4])
+    rc = blender(pp, source, argv[3], argv[4])
     if rc == 0:
         print("preview blender: ok")
     return rc
