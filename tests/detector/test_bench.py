@@ -3,8 +3,9 @@
 
 Usage: test_bench.py SOURCE_DIR WORK_DIR SBMPD_EXE. Two built-in clips (walk, jump), the first
 FRAMES frames, CAMERAS cameras rendered and detected under both protocols, no ablations. Checks:
-the three columns exist under both protocols with AUCs in (0.5, 1]; the camera sweep and the 3D
-joint errors are there (the real detector's 3D error is centimetres, the projected openpose-like
+the three columns exist under both protocols with all-pairs AUCs above floors set from measured
+values, and the report's fields agree with each other (sweep, differences, summary.md); the camera
+sweep and the 3D joint errors are there (the real detector's 3D error is centimetres, the projected openpose-like
 one millimetres: renders and projections are not mixed up); summary.md shows the section; a
 second run reuses every export and detection (command cache) and gives byte-identical summary
 numbers and detections."""
@@ -88,10 +89,26 @@ check(commands and not any(" /" in c or c.startswith("/") for c in commands),
       "no machine path in the exports' commands (published results are committed)")
 columns = ("openpose_like", "detector_fit", "real_detector")
 check(sorted(d["columns"]) == sorted(columns), "three columns: %s" % sorted(d["columns"]))
+# All-pairs AUC floors from the measured values (2 clips x 6 frames x 3 cameras, seeded noise, a
+# deterministic detector): openpose-like 1.0 / 1.0 (poster / strict), detector-fit 0.8894 / 0.8677,
+# real detector 1.0 / 1.0; the floors leave 0.05 below 1 and about 0.07 below detector-fit.
+FLOORS = {"openpose_like": 0.95, "detector_fit": 0.80, "real_detector": 0.95}
 for c in columns:
     for p in ("poster", "strict"):
         a = d["columns"][c][p]["all_pairs"]
-        check(a is not None and 0.5 < a <= 1.0, "%s %s all-pairs AUC %s in (0.5, 1]" % (c, p, a))
+        check(a is not None and FLOORS[c] <= a <= 1.0, "%s %s all-pairs AUC %s in [%.2f, 1]" % (c, p, a, FLOORS[c]))
+# The report's fields agree: the sweep at N cameras is the column, the difference is the columns',
+# summary.md's table shows summary.json's numbers.
+md = open(os.path.join(run1, "summary.md")).read()
+for p, k, label in (("poster", "all_pairs", "poster all pairs"), ("strict", "all_pairs", "strict all pairs"),
+                    ("poster", "self_similarity", "poster self-similarity")):
+    fit, real = d["columns"]["detector_fit"][p][k], d["columns"]["real_detector"][p][k]
+    check(d["detector_fit_minus_real"][p][k] == fit - real, "detector-fit - real (%s %s) = %r" % (p, k, fit - real))
+    row = "| %s | %s | %+.4f |" % (label, " | ".join("%.4f" % d["columns"][c][p][k] for c in columns), fit - real)
+    check(row in md.splitlines(), "summary.md row %r" % row)
+for c in columns:
+    check(all(d["cameras_sweep"][c][str(CAMERAS)][p] == d["columns"][c][p]["all_pairs"] for p in ("poster", "strict")),
+          "%s: the camera sweep at %d cameras is the column's AUC" % (c, CAMERAS))
 check(all(list(d["cameras_sweep"][c]) == [str(CAMERAS)] for c in columns),
       "camera sweep: the %d rendered cameras (no smaller count of the benchmark's)" % CAMERAS)
 e = d["joint_error_3d"]
@@ -119,7 +136,6 @@ check(lb["flagged_swapped"] + lb["false_flags"] <= lb["flagged"] and lb["missed"
 r = d["rates"]
 check(r["images"] == 2 * 2 * FRAMES * CAMERAS and r["detections"] == r["images"],
       "%d images detected (2 clips x 2 protocols x %d frames x %d cameras)" % (r["detections"], FRAMES, CAMERAS))
-md = open(os.path.join(run1, "summary.md")).read()
 check("## Real detector on renders" in md and "real detector on renders" in md, "summary.md has the detector table")
 check("The view labelling of `sbmpd triangulate`" in md and "| angle | views | swapped | rate |" in md
       and "frames with a mean joint error > 10 cm" in md, "summary.md has the swaps, the labelling and the 3D error rows")
