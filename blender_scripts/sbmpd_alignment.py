@@ -29,24 +29,18 @@ class AlignmentError(ValueError):
     """A config or joint-weights file that cannot be used; the message names the file."""
 
 
-def _read_toml(path):
-    try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except OSError as e:
-        raise AlignmentError("%s: cannot read: %s" % (path, e.strerror)) from None
-    except tomllib.TOMLDecodeError as e:
-        raise AlignmentError("%s: not valid TOML: %s" % (path, e)) from None
-
-
 def similarity_settings(config=None):
     """(joint_weights spec, min_common_joints) of the study config: sbmpd.toml's [similarity],
     with those keys of the file `config` (a --config FILE, if any) laid over them."""
-    sim = dict(_read_toml(STUDY_CONFIG_FILE)["similarity"])
-    if config:
-        sim.update({k: v for k, v in _read_toml(config).get("similarity", {}).items()
-                    if k in ("joint_weights", "min_common_joints")})
-    return str(sim["joint_weights"]), int(sim["min_common_joints"])
+    settings = {}
+    for path in [STUDY_CONFIG_FILE] + ([config] if config else []):
+        try:
+            with open(path, "rb") as f:
+                similarity = tomllib.load(f).get("similarity", {})
+        except (OSError, tomllib.TOMLDecodeError) as e:
+            raise AlignmentError("%s: not a readable study config (%s)" % (path, e)) from None
+        settings.update({k: v for k, v in similarity.items() if k in ("joint_weights", "min_common_joints")})
+    return str(settings["joint_weights"]), int(settings["min_common_joints"])
 
 
 def _weight_sets(path):
