@@ -32,6 +32,7 @@ import shutil
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 SCRIPT_DIR = Path(__file__).resolve().parent
 REPO = SCRIPT_DIR.parent
@@ -284,11 +285,9 @@ def write_debug_projections(bpy, scene, cam_objs, cams, points, path):
 # ---------------------------------------------------------------------------------------------
 
 
-def export(args, tmp):
-    import bpy
-    from mathutils import Vector
-    from mathutils.bvhtree import BVHTree
-
+def load_inputs(args):
+    """Stage 1, parse: the noise profile, BVH and its skeleton family, rig and cameras, avatar, the
+    retarget onto it, the render request and look, and the armature's keys (quaternions, root)."""
     t_start = time.time()
     cpu_start = time.process_time()
     bvh_path = Path(args.bvh)
@@ -332,50 +331,63 @@ def export(args, tmp):
         quats[f, flip] *= -1
     root_loc = (av.rest[0].T @ (rt["root"] - av.head[0]).T).T
     t_retarget = time.time()
+    return SimpleNamespace(t_start=t_start, cpu_start=cpu_start, bvh_path=bvh_path, profile=profile, bvh=bvh,
+                           family=family, rig_path=rig_path, rig=rig, all_cams=all_cams, cams=cams, av=av, rt=rt,
+                           N=N, render_req=render_req, look=look, quats=quats, root_loc=root_loc,
+                           t_retarget=t_retarget)
 
-    # Scene.
-    scene = bpy.context.scene
+
+def build_scene(bpy, t):
+    """Stage 2, the Blender scene: render size and frame range, the cameras, the avatar's armature
+    and mesh keyed per frame."""
+    t.scene = bpy.context.scene
     clear_scene(bpy)
-    W, H = all_cams[0].width, all_cams[0].height
-    scene.render.resolution_x, scene.render.resolution_y = W, H
-    scene.render.resolution_percentage = 100
-    scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
-    scene.render.fps, scene.render.fps_base = sbmpd_retarget.TARGET_FPS, 1.0
-    scene.frame_start, scene.frame_end = 0, N - 1
-    cam_objs = build_cameras(bpy, cams, rig)
-    arm_obj, mesh_obj = sbmpd_avatar.build_blender_avatar(av)
-    keyframe_armature(arm_obj, av, quats, root_loc)
+    W, H = t.all_cams[0].width, t.all_cams[0].height
+    t.scene.render.resolution_x, t.scene.render.resolution_y = W, H
+    t.scene.render.resolution_percentage = 100
+    t.scene.render.pixel_aspect_x = t.scene.render.pixel_aspect_y = 1.0
+    t.scene.render.fps, t.scene.render.fps_base = sbmpd_retarget.TARGET_FPS, 1.0
+    t.scene.frame_start, t.scene.frame_end = 0, t.N - 1
+    t.cam_objs = build_cameras(bpy, t.cams, t.rig)
+    t.arm_obj, t.mesh_obj = sbmpd_avatar.build_blender_avatar(t.av)
+    keyframe_armature(t.arm_obj, t.av, t.quats, t.root_loc)
 
-    V = len(av.vertices)
-    C = len(cams)
-    verts_out = np.zeros((N, V, 3), np.float32)
-    landmarks = np.zeros((N, 25, 3))
-    occluded = np.zeros((N, C, 25), bool)
-    bone_dirs = np.zeros((N, len(av.bone_names), 3))
-    centres = np.array([c.centre for c in cams])
+
+def frame_loop(bpy, t):
+    """Stage 3, per frame: the evaluated mesh's vertices, the landmarks, the bone directions, and
+    occlusion rays from every camera against a BVHTree of the deformed mesh."""
+    from mathutils import Vector
+    from mathutils.bvhtree import BVHTree
+
+    N, C, V = t.N, len(t.cams), len(t.av.vertices)
+    t.verts_out = np.zeros((N, V, 3), np.float32)
+    t.landmarks = np.zeros((N, 25, 3))
+    t.occluded = np.zeros((N, C, 25), bool)
+    t.bone_dirs = np.zeros((N, len(t.av.bone_names), 3))
+    centres = np.array([c.centre for c in t.cams])
     ray_origins = [Vector(o) for o in centres for _ in range(25)]
-    tol = av.landmark_tolerance
-    pbs = [arm_obj.pose.bones[n] for n in av.bone_names]
+    tol = t.av.landmark_tolerance
+    pbs = [t.arm_obj.pose.bones[n] for n in t.av.bone_names]
     buf = np.zeros(V * 3, np.float32)
-    t_loop = time.time()
-    cpu_loop = time.process_time()
-    prof = np.zeros(4)
+    t.t_loop = time.time()
+    t.cpu_loop = time.process_time()
+    t.prof = np.zeros(4)
     for f in range(N):
         tp0 = time.perf_counter()
-        scene.frame_set(f)
+        t.scene.frame_set(f)
         dg = bpy.context.evaluated_depsgraph_get()
-        me = mesh_obj.evaluated_get(dg).data
+        me = t.mesh_obj.evaluated_get(dg).data
         me.vertices.foreach_get("co", buf)
         tp1 = time.perf_counter()
         verts = buf.reshape(V, 3)
-        verts_out[f] = verts
+        t.verts_out[f] = verts
         mats = np.array([pb.matrix for pb in pbs])  # armature space == world (identity object)
         # Bone-fixed, blended and derived landmarks (docs/avatars.md "Landmarks").
-        lm = sbmpd_avatar.pose_landmarks(av, mats[None, :, :3, 3], mats[None, :, :3, :3])[0]
-        landmarks[f] = lm
-        bone_dirs[f] = mats[:, :3, 1] / np.linalg.norm(mats[:, :3, 1], axis=1, keepdims=True)
+        lm = sbmpd_avatar.pose_landmarks(t.av, mats[None, :, :3, 3], mats[None, :, :3, :3])[0]
+        t.landmarks[f] = lm
+        t.bone_dirs[f] = mats[:, :3, 1] / np.linalg.norm(mats[:, :3, 1], axis=1, keepdims=True)
         tp2 = time.perf_counter()
-        tree = BVHTree.FromObject(mesh_obj, dg)  # evaluated (deformed) mesh, object = world space
+        tree = BVHTree.FromObject(t.mesh_obj, dg)  # evaluated (deformed) mesh, object = world space
         tp3 = time.perf_counter()
         # Occlusion: a ray from each camera centre towards each landmark; a mesh hit closer than
         # the landmark's own tolerance (about its limb's radius) before it occludes it.
@@ -385,120 +397,131 @@ def export(args, tmp):
         reach = (dist - tol[None, :]).reshape(-1).tolist()
         cast = tree.ray_cast
         hits = [cast(o, dv, r)[0] is not None for o, dv, r in zip(ray_origins, dirs, reach)]
-        occluded[f] = np.array(hits, bool).reshape(C, 25)
-        prof += [tp1 - tp0, tp2 - tp1, tp3 - tp2, time.perf_counter() - tp3]
-    t_frames = time.time()
-    if not np.all(np.isfinite(verts_out)) or np.abs(verts_out).max() > 100:
-        raise ExportError(f"{bvh_path}: deformed mesh has non-finite or huge vertices")
+        t.occluded[f] = np.array(hits, bool).reshape(C, 25)
+        t.prof += [tp1 - tp0, tp2 - tp1, tp3 - tp2, time.perf_counter() - tp3]
+    t.t_frames = time.time()
+    if not np.all(np.isfinite(t.verts_out)) or np.abs(t.verts_out).max() > 100:
+        raise ExportError(f"{t.bvh_path}: deformed mesh has non-finite or huge vertices")
 
-    # Detections (numpy, here), then their JSON files, written by a forked child process while
-    # this one writes the other outputs and the glb (2 cores); in-process where fork is missing.
-    kp_dir = tmp / "keypoints"
-    stats = dict(total=0, behind=0, outside=0, occluded=0, visible=0, written=0)
+
+def detections(args, t, kp_dir):
+    """Stage 4, the 2D detections of every camera (numpy): projection, visibility, the noise
+    profile's draws. Makes kp_dir/<camera>/ and returns the keypoints per camera; t.stats counts
+    them."""
+    N = t.N
+    t.stats = dict(total=0, behind=0, outside=0, occluded=0, visible=0, written=0)
     kp_all = []
-    swap_model = profile.get("swap_by_view")
+    swap_model = t.profile.get("swap_by_view")
     if swap_model is not None:  # swaps by viewing direction, correlated within a frame (docs/detector.md)
-        frame_normal = det.frame_swap_normals(det.make_frame_rng(args.seed, bvh_path.stem), N,
+        frame_normal = det.frame_swap_normals(det.make_frame_rng(args.seed, t.bvh_path.stem), N,
                                               swap_model.get("time_correlation", 0.0))
-    for ci, c in enumerate(cams):
-        px, z = det.project_points(landmarks, c.R, c.t, c.K, c.dist)
+    for ci, c in enumerate(t.cams):
+        px, z = det.project_points(t.landmarks, c.R, c.t, c.K, c.dist)
         in_front = z > 1e-9
         inside = det.inside_image(px, c.width, c.height) & in_front
-        occ = occluded[:, ci] & inside
+        occ = t.occluded[:, ci] & inside
         rng = det.make_rng(args.seed, c.index)
         view = None
         if swap_model is not None:
-            angle, elevation = det.facing_to_camera(landmarks, c.centre)
+            angle, elevation = det.facing_to_camera(t.landmarks, c.centre)
             view = {"angle": angle, "elevation": elevation, "frame_normal": frame_normal,
-                    "skeleton_family": family["name"]}
-        kp = det.synthesize(px, in_front, inside, occ, profile, rng, args.noise_scale, view)
-        stats["total"] += in_front.size
-        stats["behind"] += int((~in_front).sum())
-        stats["outside"] += int((in_front & ~inside).sum())
-        stats["occluded"] += int(occ.sum())
-        stats["visible"] += int((inside & ~occ).sum())
-        stats["written"] += int((kp[..., 2] > 0).sum())
+                    "skeleton_family": t.family["name"]}
+        kp = det.synthesize(px, in_front, inside, occ, t.profile, rng, args.noise_scale, view)
+        t.stats["total"] += in_front.size
+        t.stats["behind"] += int((~in_front).sum())
+        t.stats["outside"] += int((in_front & ~inside).sum())
+        t.stats["occluded"] += int(occ.sum())
+        t.stats["visible"] += int((inside & ~occ).sum())
+        t.stats["written"] += int((kp[..., 2] > 0).sum())
         (kp_dir / c.name).mkdir(parents=True)
         kp_all.append(kp)
-    writer = start_keypoint_writer(kp_dir, [c.name for c in cams], kp_all)
-    try:
-        t_det = time.time()
-        cpu_det = time.process_time()
+    return kp_all
 
-        # Calibration, landmarks, vertices.
-        (tmp / "calibration.toml").write_text(sbmpd_rig.calibration_toml(cams))
-        header = "frame," + ",".join(f"{n}_{a}" for n in det.BODY25_NAMES for a in "xyz")
-        lines = [header] + [f"{f}," + ",".join(repr(float(v)) for v in landmarks[f].reshape(-1)) for f in range(N)]
-        (tmp / "landmarks.csv").write_text("\n".join(lines) + "\n")
-        np.save(tmp / "vertices.npy", verts_out)
 
-        # Retarget report: avatar bone directions (Blender) vs source segment directions.
-        cosang = np.clip(np.sum(bone_dirs * rt["source_dirs"], axis=2), -1, 1)
-        ang = np.degrees(np.arccos(cosang))
-        low = verts_out[:, :, 2].min(axis=1)
-        contact = rt["contact"]
-        lbs = sbmpd_avatar.skin_points(av, np.arange(V), rt["heads"], rt["rots"])
-        lbs_err = float(np.abs(lbs - verts_out).max())
+def write_outputs(bpy, args, t, tmp):
+    """Stage 5 (while the keypoint JSON files are written beside it): calibration.toml,
+    landmarks.csv, vertices.npy, the retarget report's numbers, debug/projections.json, renders/,
+    avatar.glb."""
+    N, V = t.N, len(t.av.vertices)
+    t.t_det = time.time()
+    t.cpu_det = time.process_time()
 
-        if args.debug_projections:
-            g = np.stack(np.meshgrid(np.linspace(-1.4, 1.4, 5), np.linspace(-1.4, 1.4, 5),
-                                     np.linspace(0.0, 2.5, 4), indexing="ij"), -1).reshape(-1, 3)
-            pts = np.vstack([g, landmarks[0]])
-            write_debug_projections(bpy, scene, cam_objs, cams, pts, tmp / "debug" / "projections.json")
+    # Calibration, landmarks, vertices.
+    (tmp / "calibration.toml").write_text(sbmpd_rig.calibration_toml(t.cams))
+    header = "frame," + ",".join(f"{n}_{a}" for n in det.BODY25_NAMES for a in "xyz")
+    lines = [header] + [f"{f}," + ",".join(repr(float(v)) for v in t.landmarks[f].reshape(-1)) for f in range(N)]
+    (tmp / "landmarks.csv").write_text("\n".join(lines) + "\n")
+    np.save(tmp / "vertices.npy", t.verts_out)
 
-        # Renders (sbmpd_render, another module of this folder).
-        if args.render:
-            names, frames = render_req
-            by_name = {o.name: o for o in cam_objs}
-            sbmpd_render.apply_look(scene, av, arm_obj, mesh_obj, look)
-            t_r0, cpu_r0 = time.time(), time.process_time()
-            paths = sbmpd_render.render_views(scene, [by_name[n] for n in names], frames, str(tmp / "renders"),
-                                              resolution=tuple(look["resolution"]),
-                                              engine=look.get("engine", "BLENDER_WORKBENCH"))
-            t_r, cpu_r = time.time() - t_r0, time.process_time() - cpu_r0
-            print(f"export_clip: render: {len(paths)} images {look['resolution'][0]}x{look['resolution'][1]} in "
-                  f"{t_r:.2f} s wall, {cpu_r:.2f} s CPU ({len(paths) / max(t_r, 1e-9):.2f} renders/s wall, "
-                  f"{len(paths) / max(cpu_r, 1e-9):.2f} renders/s per core)")
-            if len(names) > 1 and hasattr(sbmpd_render, "contact_sheet"):
-                for f in frames:
-                    sbmpd_render.contact_sheet(sbmpd_render.paths_for_frame(paths, f),
-                                               str(tmp / "renders" / f"contact_sheet_{f:06d}.png"))
+    # Retarget report: avatar bone directions (Blender) vs source segment directions.
+    cosang = np.clip(np.sum(t.bone_dirs * t.rt["source_dirs"], axis=2), -1, 1)
+    t.ang = np.degrees(np.arccos(cosang))
+    t.low = t.verts_out[:, :, 2].min(axis=1)
+    lbs = sbmpd_avatar.skin_points(t.av, np.arange(V), t.rt["heads"], t.rt["rots"])
+    t.lbs_err = float(np.abs(lbs - t.verts_out).max())
 
-        # The animated, skinned avatar.
-        scene.frame_set(0)
-        for o in bpy.data.objects:
-            o.select_set(o in (arm_obj, mesh_obj))
-        bpy.context.view_layer.objects.active = arm_obj
-        bpy.ops.export_scene.gltf(
-            filepath=str(tmp / "avatar.glb"), export_format="GLB", use_selection=True,
-            export_animations=True, export_skins=True, export_all_influences=False, export_apply=False,
-            export_force_sampling=True, export_frame_range=True, export_cameras=False,
-            export_lights=False, export_yup=True, export_morph=False, export_materials="NONE",
-            export_nla_strips=False, export_optimize_animation_size=False, export_attributes=True)
-        t_glb = time.time()
-    except BaseException:
-        writer.abort()
-        raise
-    t_json = writer.wait()
+    if args.debug_projections:
+        g = np.stack(np.meshgrid(np.linspace(-1.4, 1.4, 5), np.linspace(-1.4, 1.4, 5),
+                                 np.linspace(0.0, 2.5, 4), indexing="ij"), -1).reshape(-1, 3)
+        pts = np.vstack([g, t.landmarks[0]])
+        write_debug_projections(bpy, t.scene, t.cam_objs, t.cams, pts, tmp / "debug" / "projections.json")
 
+    # Renders (sbmpd_render, another module of this folder).
+    if args.render:
+        import sbmpd_render
+        names, frames = t.render_req
+        look = t.look
+        by_name = {o.name: o for o in t.cam_objs}
+        sbmpd_render.apply_look(t.scene, t.av, t.arm_obj, t.mesh_obj, look)
+        t_r0, cpu_r0 = time.time(), time.process_time()
+        paths = sbmpd_render.render_views(t.scene, [by_name[n] for n in names], frames, str(tmp / "renders"),
+                                          resolution=tuple(look["resolution"]),
+                                          engine=look.get("engine", "BLENDER_WORKBENCH"))
+        t_r, cpu_r = time.time() - t_r0, time.process_time() - cpu_r0
+        print(f"export_clip: render: {len(paths)} images {look['resolution'][0]}x{look['resolution'][1]} in "
+              f"{t_r:.2f} s wall, {cpu_r:.2f} s CPU ({len(paths) / max(t_r, 1e-9):.2f} renders/s wall, "
+              f"{len(paths) / max(cpu_r, 1e-9):.2f} renders/s per core)")
+        if len(names) > 1 and hasattr(sbmpd_render, "contact_sheet"):
+            for f in frames:
+                sbmpd_render.contact_sheet(sbmpd_render.paths_for_frame(paths, f),
+                                           str(tmp / "renders" / f"contact_sheet_{f:06d}.png"))
+
+    # The animated, skinned avatar.
+    t.scene.frame_set(0)
+    for o in bpy.data.objects:
+        o.select_set(o in (t.arm_obj, t.mesh_obj))
+    bpy.context.view_layer.objects.active = t.arm_obj
+    bpy.ops.export_scene.gltf(
+        filepath=str(tmp / "avatar.glb"), export_format="GLB", use_selection=True,
+        export_animations=True, export_skins=True, export_all_influences=False, export_apply=False,
+        export_force_sampling=True, export_frame_range=True, export_cameras=False,
+        export_lights=False, export_yup=True, export_morph=False, export_materials="NONE",
+        export_nla_strips=False, export_optimize_animation_size=False, export_attributes=True)
+    t.t_glb = time.time()
+
+
+def clip_record(args, t):
+    """clip.json: the source, family, settings, cameras, avatar, the sha256 of every file the
+    export used, the retarget report and the detection counts."""
+    bvh, rt, av, contact = t.bvh, t.rt, t.av, t.rt["contact"]
     used = [Path(__file__).resolve()] + [SCRIPT_DIR / f"{m}.py" for m in
                                          ("sbmpd_bvh", "sbmpd_rig", "sbmpd_avatar", "sbmpd_retarget", "sbmpd_detections",
                                           "sbmpd_hashing", "sbmpd_skeleton")]
     if args.render:
         used += [SCRIPT_DIR / "sbmpd_render.py", Path(args.render_look).resolve()]
-    used += [rig_path.resolve(), AVATAR_FILE, PROFILES_FILE, Path(family["path"]).resolve(),
+    used += [t.rig_path.resolve(), AVATAR_FILE, PROFILES_FILE, Path(t.family["path"]).resolve(),
              Path(sbmpd_skeleton.KEYPOINT_MODELS_FILE)]
     clip = {
         "format": "sbmpd-clip/1",
-        "source": {"file": str(bvh_path), "name": bvh_path.name, "sha256": sha256_file(bvh_path),
+        "source": {"file": str(t.bvh_path), "name": t.bvh_path.name, "sha256": sha256_file(t.bvh_path),
                    "frames": bvh.frames, "fps": round(bvh.fps, 6),
                    "rows_used": {"first": int(rt["source_rows"][0]),
                                  "step": _step(rt["source_rows"], bvh),
                                  "interpolated": bool(np.any(rt["source_rows"] != np.round(rt["source_rows"])))}},
-        "skeleton_family": family["name"],
-        "family_file": rel(family["path"]),
+        "skeleton_family": t.family["name"],
+        "family_file": rel(t.family["path"]),
         "fps": sbmpd_retarget.TARGET_FPS,
-        "frames": N,
+        "frames": t.N,
         "frames_available": rt["total_frames"],
         "glb_time_of_frame": "t = frame / fps (frame 0 at t = 0)",
         "glb_vertex_id_attribute": "_VERTEX_ID: per glb vertex, its index in vertices.npy (float)",
@@ -507,46 +530,82 @@ def export(args, tmp):
         "seed": args.seed,
         "yaw_deg": args.yaw,
         "offset_xy": list(args.offset_xy),
-        "camera_count": len(cams),
-        "camera_names": [c.name for c in cams],
-        "rig_file": rel(rig_path),
+        "camera_count": len(t.cams),
+        "camera_names": [c.name for c in t.cams],
+        "rig_file": rel(t.rig_path),
         "avatar": {"shape": av.shape_name, "parameters": av.shape_parameters, "file": rel(AVATAR_FILE),
                    "rest_m": sbmpd_avatar.rest_measurements(av)},
-        "vertex_count": V,
+        "vertex_count": len(av.vertices),
         "script_version": SCRIPT_VERSION,
         "files_sha256": {rel(p): sha256_file(p) for p in used},
         "retarget": {
             "leg_scale": rt["scale"], "source_floor_m": rt["floor_src"], "centre_xy_source_m": rt["centre"],
             "support_frame_share": float(contact.mean()),
-            "bone_angle_error_deg": {"max": float(ang.max()), "mean": float(ang.mean()),
-                                     "per_bone_max": {n: float(ang[:, b].max()) for b, n in enumerate(av.bone_names)}},
-            "numpy_skinning_vs_blender_max_m": lbs_err,
-            "lowest_vertex_m": {"min": float(low.min()), "max": float(low.max()),
-                                "support_frames_max_abs": float(np.abs(low[contact]).max()) if contact.any() else None},
+            "bone_angle_error_deg": {"max": float(t.ang.max()), "mean": float(t.ang.mean()),
+                                     "per_bone_max": {n: float(t.ang[:, b].max()) for b, n in enumerate(av.bone_names)}},
+            "numpy_skinning_vs_blender_max_m": t.lbs_err,
+            "lowest_vertex_m": {"min": float(t.low.min()), "max": float(t.low.max()),
+                                "support_frames_max_abs": float(np.abs(t.low[contact]).max()) if contact.any() else None},
         },
-        "detections": {k: v for k, v in stats.items()},
+        "detections": {k: v for k, v in t.stats.items()},
     }
     if args.render:
+        names, frames = t.render_req
         clip["render"] = {"spec": args.render, "cameras": names, "frames": frames,
-                          "look_file": rel(args.render_look), "resolution": look["resolution"],
+                          "look_file": rel(args.render_look), "resolution": t.look["resolution"],
                           "files": "renders/<camera>_<frame:06d>.png, renders/contact_sheet_<frame:06d>.png"}
-    (tmp / "clip.json").write_text(json.dumps(clip, indent=1) + "\n")
-    t_end = time.time()
+    return clip
+
+
+def report(t, t_end):
+    """The export's summary lines: occlusion, the per-frame loop's profile, timing and rates."""
+    N, C, stats = t.N, len(t.cams), t.stats
     occ_share = stats["occluded"] / max(1, stats["occluded"] + stats["visible"])
-    print(f"export_clip: {bvh_path.name}: {N} frames x {C} cameras; family {family['name']}; "
+    print(f"export_clip: {t.bvh_path.name}: {N} frames x {C} cameras; family {t.family['name']}; "
           f"occluded {100 * occ_share:.1f}% of in-image joints, outside {stats['outside']}, behind {stats['behind']}; "
-          f"bone angle error max {ang.max():.4f} deg")
-    print("export_clip: per-frame loop: evaluate %.1f ms, landmarks %.1f ms, bvhtree %.1f ms, rays %.1f ms" % tuple(1000 * prof / N))
-    per_frame = t_det - t_loop
+          f"bone angle error max {t.ang.max():.4f} deg")
+    print("export_clip: per-frame loop: evaluate %.1f ms, landmarks %.1f ms, bvhtree %.1f ms, rays %.1f ms" % tuple(1000 * t.prof / N))
+    per_frame = t.t_det - t.t_loop
     ch = os.times()
-    cpu_total = time.process_time() - cpu_start + ch.children_user + ch.children_system
-    print(f"export_clip: timing: parse+retarget {t_retarget - t_start:.2f} s, frames (pose, mesh, occlusion) "
-          f"{t_frames - t_loop:.2f} s, detections {t_det - t_frames:.2f} s, glb {t_glb - t_det:.2f} s, "
-          f"keypoint JSON (in parallel) {t_json:.2f} s, total {t_end - t_start:.2f} s wall, {cpu_total:.2f} s CPU")
-    print(f"export_clip: rate: {N / max(t_end - t_start, 1e-9):.1f} frames/s wall, "
+    cpu_total = time.process_time() - t.cpu_start + ch.children_user + ch.children_system
+    print(f"export_clip: timing: parse+retarget {t.t_retarget - t.t_start:.2f} s, frames (pose, mesh, occlusion) "
+          f"{t.t_frames - t.t_loop:.2f} s, detections {t.t_det - t.t_frames:.2f} s, glb {t.t_glb - t.t_det:.2f} s, "
+          f"keypoint JSON (in parallel) {t.t_json:.2f} s, total {t_end - t.t_start:.2f} s wall, {cpu_total:.2f} s CPU")
+    print(f"export_clip: rate: {N / max(t_end - t.t_start, 1e-9):.1f} frames/s wall, "
           f"{N / max(cpu_total, 1e-9):.1f} frames/s CPU, overall ({C} cameras, occlusion, JSON, glb and scene "
           f"setup included, Blender start-up not); per-frame loop and detections alone "
-          f"{N / max(per_frame, 1e-9):.1f} frames/s wall, {N / max(cpu_det - cpu_loop, 1e-9):.1f} frames/s CPU")
+          f"{N / max(per_frame, 1e-9):.1f} frames/s wall, {N / max(t.cpu_det - t.cpu_loop, 1e-9):.1f} frames/s CPU")
+
+
+def export(args, tmp):
+    """The export into the folder `tmp`, in stages: parse and retarget (load_inputs), the Blender
+    scene (build_scene), the per-frame loop (frame_loop), the detections (detections), the files
+    (write_outputs, while a forked writer writes the keypoint JSON files; clip_record). Returns
+    clip.json's record."""
+    import bpy
+    # Imported here, before the retarget, as before the export was split into stages (frame_loop
+    # uses them): where they are imported moves the last bits of clip.json's retarget report
+    # (measured: source_floor_m at 1e-17 m), which follow incidental interpreter state.
+    from mathutils import Vector  # noqa: F401
+    from mathutils.bvhtree import BVHTree  # noqa: F401
+
+    t = load_inputs(args)
+    build_scene(bpy, t)
+    frame_loop(bpy, t)
+    # Detections (numpy, here), then their JSON files, written by a forked child process while
+    # this one writes the other outputs and the glb (2 cores); in-process where fork is missing.
+    kp_dir = tmp / "keypoints"
+    kp_all = detections(args, t, kp_dir)
+    writer = start_keypoint_writer(kp_dir, [c.name for c in t.cams], kp_all)
+    try:
+        write_outputs(bpy, args, t, tmp)
+    except BaseException:
+        writer.abort()
+        raise
+    t.t_json = writer.wait()
+    clip = clip_record(args, t)
+    (tmp / "clip.json").write_text(json.dumps(clip, indent=1) + "\n")
+    report(t, time.time())
     return clip
 
 
