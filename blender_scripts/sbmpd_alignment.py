@@ -59,7 +59,8 @@ def _relative(path, name, weights):
     w = []
     for j, pair in enumerate(weights):
         if not (isinstance(pair, list) and len(pair) == 2 and pair[0] == BODY25_NAMES[j]
-                and isinstance(pair[1], (int, float)) and math.isfinite(pair[1]) and pair[1] >= 0):
+                and isinstance(pair[1], (int, float)) and not isinstance(pair[1], bool)
+                and math.isfinite(pair[1]) and pair[1] >= 0):
             raise AlignmentError("%s: set '%s': weight %d must be [\"%s\", a finite number >= 0]"
                                  % (path, name, j + 1, BODY25_NAMES[j]))
         w.append(float(pair[1]))
