@@ -18,6 +18,7 @@
 #include "core/io/text.h"
 #include "core/io/npy.h"
 #include "core/io/output_set.h"
+#include "core/pipeline/compare.h"
 #include "core/pipeline/options.h"
 
 namespace sbmpd::cli {
@@ -156,7 +157,7 @@ const CommandRegistrar reg("roc", "ROC curve and exact AUC of a score matrix aga
                     "Off-band protocols leave out |i-j| <= K (default 2m, m = [similarity] window_m)")
         ->check(IntegerRange(0, 1000000000));
     o->config.Bind("-m,--window", "similarity.window_m", "The detector's temporal window m (sets the default band 2m)");
-    sub->add_option("--blocks", o->blocks, "clips.json: the clips' frame ranges (self-similarity, per clip)");
+    sub->add_option("--blocks", o->blocks, "A clip set JSON (as `sbmpd tgt --clips` writes): the clips laid end to end (self-similarity, per clip)");
     sub->add_option("-o,--out", o->out, "Output folder: roc.csv and auc.json (plot them with harness/plot_roc)")->required();
     sub->add_option("--max-points", o->max_points, "Thin each curve in roc.csv to ~N points (0 = every threshold)")
         ->capture_default_str()->check(IntegerRange(0, 100000000));

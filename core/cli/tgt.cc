@@ -114,12 +114,8 @@ int Run(const Options& o) {
   const double rate = seconds > 0 ? pairs * static_cast<double>(all.vertices) / seconds : 0;
 
   nlohmann::json clip_list = nlohmann::json::array();
-  int64_t begin = 0;
-  for (size_t i = 0; i < clips.size(); ++i) {
-    clip_list.push_back({{"name", names[i]}, {"source", clips[i].source}, {"begin", begin}, {"end", begin + frames[i]},
-                         {"frames", frames[i]}});
-    begin += frames[i];
-  }
+  for (size_t i = 0; i < clips.size(); ++i)
+    clip_list.push_back({{"name", names[i]}, {"source", clips[i].source}, {"frames", frames[i]}});
   // All outputs after all computing, each atomically.
   OutputSet out(std::vector<std::filesystem::path>(o.inputs.begin(), o.inputs.end()));
   WriteNpyMatrix(out.Stage(o.output), t.normalized, o.float32);

@@ -11,38 +11,6 @@
 
 namespace sbmpd {
 
-std::vector<ClipBlock> ReadClipBlocks(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const nlohmann::json j = ReadJsonFile(path);
-  if (!j.is_object() || !j.contains("clips") || !j["clips"].is_array() || j["clips"].empty()) {
-    throw Error(file, "expected {\"clips\": [{\"name\", \"begin\", \"end\"}, ...]}");
-  }
-  std::vector<ClipBlock> blocks;
-  int64_t expected = 0;
-  for (const auto& c : j["clips"]) {
-    if (!c.is_object() || !c.contains("begin") || !c.contains("end") || !c["begin"].is_number_integer() ||
-        !c["end"].is_number_integer()) {
-      throw Error(file, "each clip needs integer \"begin\" and \"end\"");
-    }
-    ClipBlock b;
-    b.name = c.contains("name") && c["name"].is_string() ? c["name"].get<std::string>()
-                                                          : "clip" + std::to_string(blocks.size());
-    b.begin = c["begin"].get<int64_t>();
-    b.end = c["end"].get<int64_t>();
-    if (b.begin != expected || b.end <= b.begin) {
-      throw Error(file, "clip '" + b.name + "': frames [" + std::to_string(b.begin) + ", " + std::to_string(b.end) +
-                            ") must be non-empty and start where the previous clip ends (" +
-                            std::to_string(expected) + ")");
-    }
-    for (const ClipBlock& other : blocks) {
-      if (other.name == b.name) throw Error(file, "clip name '" + b.name + "' appears twice");
-    }
-    expected = b.end;
-    blocks.push_back(b);
-  }
-  return blocks;
-}
-
 std::vector<ClipBlock> SingleBlock(int64_t n) { return {ClipBlock{"all", 0, n}}; }
 
 double BlockMax(const MatrixRM& m, const ClipBlock& rows, const ClipBlock& cols) {

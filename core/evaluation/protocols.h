@@ -36,9 +36,7 @@ struct ClipBlock {
   int64_t frames() const { return end - begin; }
 };
 
-// Reads clips.json: {"clips": [{"name": "...", "begin": 0, "end": 43, ...}, ...]} (extra keys
-// ignored). Throws sbmpd::Error("<path>: <problem>") unless the blocks are contiguous from 0.
-std::vector<ClipBlock> ReadClipBlocks(const std::filesystem::path& path);
+// (The blocks of a clip set file: ReadClipBlocks, core/pipeline/compare.h.)
 
 // One block covering all n frames ("all").
 std::vector<ClipBlock> SingleBlock(int64_t n);

@@ -119,21 +119,5 @@ TEST(RocProtocols, ErrorsOnShapeMismatchAndEmptyClass) {
   EXPECT_THROW(EvaluateProtocols(a, a, SingleBlock(3), {}), Error);
 }
 
-TEST(RocProtocols, ReadsClipBlocksAndRejectsGaps) {
-  const auto dir = std::filesystem::temp_directory_path() / ("sbmpd_blocks_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir / "ok.json") << R"({"clips": [{"name": "x", "begin": 0, "end": 5}, {"name": "y", "begin": 5, "end": 9}]})";
-  std::ofstream(dir / "gap.json") << R"({"clips": [{"name": "x", "begin": 0, "end": 5}, {"name": "y", "begin": 6, "end": 9}]})";
-  std::ofstream(dir / "bad.json") << "{not json";
-  const auto blocks = ReadClipBlocks(dir / "ok.json");
-  ASSERT_EQ(blocks.size(), 2u);
-  EXPECT_EQ(blocks[1].name, "y");
-  EXPECT_EQ(blocks[1].frames(), 4);
-  EXPECT_THROW(ReadClipBlocks(dir / "gap.json"), Error);
-  EXPECT_THROW(ReadClipBlocks(dir / "bad.json"), Error);
-  EXPECT_THROW(ReadClipBlocks(dir / "missing.json"), Error);
-  std::filesystem::remove_all(dir);
-}
-
 }  // namespace
 }  // namespace sbmpd

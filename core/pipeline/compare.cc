@@ -54,6 +54,18 @@ ClipSet ReadClipLayout(const std::filesystem::path& clips_json, int64_t a_frames
   return layout;
 }
 
+std::vector<ClipBlock> ReadClipBlocks(const std::filesystem::path& clips_json) {
+  const ClipSet set = ReadClipSet(clips_json, /*load_skeletons=*/false);
+  std::vector<ClipBlock> blocks;
+  int64_t begin = 0;
+  for (const Clip& c : set.clips) {
+    if (c.frames <= 0) throw Error(clips_json.string(), "clip '" + c.name + "' has no frames");
+    blocks.push_back({c.name, begin, begin + c.frames});
+    begin += c.frames;
+  }
+  return blocks;
+}
+
 std::vector<int64_t> ClipFrames(const ClipSet& layout) {
   std::vector<int64_t> frames;
   for (const Clip& c : layout.clips) frames.push_back(c.frames);

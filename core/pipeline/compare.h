@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/config/study_config.h"
+#include "core/evaluation/protocols.h"
 #include "core/io/npy.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/match_points.h"
@@ -48,6 +49,12 @@ void CheckDenseSize(int64_t rows, int64_t cols);
 // sbmpd::Error naming the JSON file otherwise.
 ClipSet ReadClipLayout(const std::filesystem::path& clips_json, int64_t a_frames, const std::string& a_path);
 std::vector<int64_t> ClipFrames(const ClipSet& layout);
+
+// The evaluation's blocks (core/evaluation/protocols.h) of a clip set JSON (ReadClipSet without
+// skeletons: names and frame counts, laid end to end, as `sbmpd tgt --clips` writes it). Throws
+// sbmpd::Error naming the file for a bad clip set (ReadClipSet: none, a duplicate name, ...) or a
+// clip of no frames.
+std::vector<ClipBlock> ReadClipBlocks(const std::filesystem::path& clips_json);
 
 // The match points of a comparison of `a` with `b` (null: itself; as given to CompareSkeletons)
 // (method.md section 7): the local minima of each block of S', normalised by max(S'), below

@@ -170,7 +170,7 @@ def read_exported_clips(clips, exports, run_dir):
         begin = c["end"]
     blocks = os.path.join(run_dir, "clips.json")
     with open(blocks, "w") as f:
-        json.dump({"clips": [{k: c[k] for k in ("name", "begin", "end", "frames", "fps", "bvh_sha256",
+        json.dump({"clips": [{k: c[k] for k in ("name", "frames", "fps", "bvh_sha256",
                                                 "skeleton_family", "exports")} for c in clips]}, f, indent=1)
     return blocks
 

@@ -106,7 +106,7 @@ check(w.get("auc_strict", {}).get("all_pairs") not in (None, s["auc_strict"]["al
       and isinstance(w.get("cuts_strict", {}).get("cuts"), int) and "cut_precision_strict" in w,
       "the %s weights are scored as their own detector, with their own cuts (%r)" % (other, w))
 clips = json.load(open(os.path.join(run1, "clips.json")))["clips"]
-n = clips[-1]["end"]
+n = sum(c["frames"] for c in clips)
 check(n == 90, "90 frames in all (%d)" % n)
 for rel in ("all_pairs/score.npy", "all_pairs/truth.npy", "strict/score.npy", "strict/truth_m.npy"):
     a = np.load(os.path.join(run1, rel))

@@ -73,8 +73,8 @@ check(np.abs(np.diag(cross)).max() < 1e-4, "TGT of a clip against itself turned 
 check(np.allclose(cross, Tm[:n, :n], atol=1e-4), "turned clip block equals the self block")
 check(Tm[0, n - 1] > 0.05, "distant frames differ")
 blocks = json.load(open(w("clips.json")))["clips"]
-check([b["name"] for b in blocks] == ["a", "clipb"] and blocks[1]["begin"] == n and blocks[1]["end"] == 2 * n,
-      "clips.json blocks %s" % blocks)
+check([b["name"] for b in blocks] == ["a", "clipb"] and [b["frames"] for b in blocks] == [n, n]
+      and all("begin" not in b and "end" not in b for b in blocks), "clips.json is a clip set: %s" % blocks)
 
 # --- tgt of one clip for the ROC against the detector
 sbmpd("tgt", w("a.npy"), "--window", "2", "-o", w("Ta.npy"), "--metres", w("Tam.npy"))
