@@ -137,7 +137,7 @@ def metadata(args, argv, sbmpd, clips, exports, truth, ev, stage_seconds):
         "sbmpd_version": run([sbmpd, "--version"], capture=True).strip(),
         "command": "harness/benchmark " + " ".join(argv),
         "parameters": {"frames": args.frames, "window_m": args.window, "truth_window_m": args.truth_window,
-                       "threshold": args.threshold, "strict_m": args.strict_m, "exclude_band": 2 * args.window,
+                       "threshold": args.threshold, "strict_m": args.strict_m, "exclude_band": ev.results["default"]["poster"]["protocol"]["exclude_band"],
                        "cut_threshold": args.cut_threshold, "cut_max_joint_m": args.cut_max_joint_m,
                        "joint_weights": args.joint_weights, "avatar": args.avatar,
                        "max_reprojection_px": args.max_reprojection_px, "min_confidence": args.min_confidence,

@@ -309,7 +309,7 @@ def roc(args, sbmpd, score_path, truth_path, blocks, out_dir, strict):
     """`sbmpd roc` of one score against one truth (numbers only: roc.csv and auc.json; the
     benchmark draws every plot itself, plots.py); its JSON summary."""
     cmd = [sbmpd, "roc", "--score", score_path, "--truth", truth_path, "--blocks", blocks, "-o", out_dir,
-           "--exclude-band", str(2 * args.window), "--max-points", "1500", "--json"]
+           "--window", str(args.window), "--max-points", "1500", "--json"]  # the band: sbmpd's 2m
     if strict:
         cmd += ["--truth-is-metres", "--strict-m", str(args.strict_m)]
     else:
