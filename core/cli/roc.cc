@@ -19,7 +19,7 @@
 #include "core/io/npy.h"
 #include "core/io/output_set.h"
 #include "core/pipeline/compare.h"
-#include "core/pipeline/options.h"
+#include "core/pipeline/evaluate.h"
 
 namespace sbmpd::cli {
 namespace {
@@ -61,14 +61,14 @@ int Run(const Options& o) {
     throw Error(o.blocks, "clips cover " + std::to_string(blocks.back().end) + " frames but " + o.score + " has " +
                               std::to_string(score.rows()));
   }
-  const ProtocolOptions po = ToProtocolOptions(config, o.truth_is_metres, o.exclude_band);
-  const int64_t exclude_band = po.exclude_band;
-  ProtocolReport r;
+  Evaluation evaluation;
   try {
-    r = EvaluateProtocols(score, truth, blocks, po);
+    evaluation = Evaluate(score, truth, blocks, config, o.truth_is_metres, o.exclude_band);
   } catch (const Error& e) {
     throw Error(o.truth, e.what());
   }
+  const ProtocolReport& r = evaluation.report;
+  const int64_t exclude_band = evaluation.options.exclude_band;
 
   // Everything computed: now the outputs, each under a temporary name until all are written.
   EnsureOutputFolder(o.out);

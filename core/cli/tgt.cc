@@ -12,6 +12,7 @@
 #include "core/cli/config_args.h"
 #include "core/groundtruth/gltf_skin.h"
 #include "core/groundtruth/tgt.h"
+#include "core/pipeline/evaluate.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/io/json_file.h"
@@ -101,17 +102,19 @@ int Run(const Options& o) {
     frames.push_back(c.vertices.frames);
     seqs.push_back(std::move(c.vertices));
   }
-  const VertexSequence all = Concatenate(seqs, o.inputs);
-  seqs.clear();
+  int64_t all_frames = 0;
+  for (int64_t f : frames) all_frames += f;
+  const int64_t vertices = seqs.empty() ? 0 : seqs.front().vertices;  // the same in every clip (checked)
 
   const int threads = o.threads > 0 ? o.threads : DefaultThreadCount();
-  Progress progress("tgt", all.frames, "rows", !o.quiet && !o.json);
+  Progress progress("tgt", all_frames, "rows", !o.quiet && !o.json);
   const auto t0 = std::chrono::steady_clock::now();
-  const TemporalGroundTruth t = ComputeTgt(all, frames, window, threads, [&](int64_t n) { progress.Add(n); });
+  const TemporalGroundTruth t = GroundTruth(std::move(seqs), std::vector<std::string>(o.inputs.begin(), o.inputs.end()),
+                                            config, threads, [&](int64_t n) { progress.Add(n); });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.Finish();
-  const double pairs = static_cast<double>(all.frames) * static_cast<double>(all.frames - 1) / 2.0;
-  const double rate = seconds > 0 ? pairs * static_cast<double>(all.vertices) / seconds : 0;
+  const double pairs = static_cast<double>(all_frames) * static_cast<double>(all_frames - 1) / 2.0;
+  const double rate = seconds > 0 ? pairs * static_cast<double>(vertices) / seconds : 0;
 
   nlohmann::json clip_list = nlohmann::json::array();
   for (size_t i = 0; i < clips.size(); ++i)
@@ -123,7 +126,7 @@ int Run(const Options& o) {
   if (!o.clips.empty()) out.Write(o.clips, DumpJson(nlohmann::json({{"clips", clip_list}})) + "\n");
   out.Commit();
 
-  nlohmann::json j = {{"frames", all.frames}, {"vertices", all.vertices}, {"clips", clip_list},
+  nlohmann::json j = {{"frames", all_frames}, {"vertices", vertices}, {"clips", clip_list},
                       {"window_m", window}, {"max_filtered_metres", t.max_metres},
                       {"vertices_from", o.from_glb ? "avatar.glb (skin evaluated)" : "vertices.npy"},
                       {"kernel", TgtKernelName()}, {"threads", threads}, {"seconds", seconds},
@@ -135,7 +138,7 @@ int Run(const Options& o) {
   } else if (!o.quiet) {
     std::printf("tgt: %lld frames (%zu clips) x %lld vertices, window m = %d, max filtered %.4f m, "
                 "%.3f s, %.3g vertex-pair distances/s (%s, %d threads)\n",
-                static_cast<long long>(all.frames), clips.size(), static_cast<long long>(all.vertices), window,
+                static_cast<long long>(all_frames), clips.size(), static_cast<long long>(vertices), window,
                 t.max_metres, seconds, rate, TgtKernelName(), threads);
   }
   return 0;
@@ -150,7 +153,7 @@ const CommandRegistrar reg("tgt", "Temporal ground truth from avatar vertices: a
     o->config.Bind("-m,--window", "evaluation.tgt_window_m");
     sub->add_option("-o,--output", o->output, "Normalised TGT (filtered / its maximum), .npy")->required();
     sub->add_option("--metres", o->metres, "Also write the filtered TGT in metres (strict protocol), .npy");
-    sub->add_option("--clips", o->clips, "Also write clips.json: each clip's name, source and [begin, end) frames");
+    sub->add_option("--clips", o->clips, "Also write clips.json: the clips as a clip set (name, source, frames, in matrix order)");
     sub->add_flag("--from-glb", o->from_glb, "Take the vertices of a clip folder from avatar.glb (skin evaluated)");
     sub->add_option("--fps", o->fps, "Frame rate for sampling a .glb (default: clip.json's fps, else 30)")
         ->check(FiniteRange(0, 1e4));

@@ -5,6 +5,7 @@
 #include "core/io/error.h"
 #include "core/io/limits.h"
 #include "core/matching/cut_gate.h"
+#include "core/pipeline/evaluate.h"
 #include "core/pipeline/options.h"
 #include "core/similarity/distance_matrix.h"
 #include "core/similarity/temporal_filter.h"
@@ -33,6 +34,7 @@ Comparison CompareSkeletons(const std::vector<Pose>& a, const std::vector<Pose>*
   const std::vector<Pose>& columns = b ? *b : a;
   c.row_clips = a_clips.empty() ? std::vector<int64_t>{static_cast<int64_t>(a.size())} : a_clips;
   c.col_clips = b ? std::vector<int64_t>{static_cast<int64_t>(b->size())} : c.row_clips;
+  CheckClipLayout(c.row_clips, static_cast<int64_t>(a.size()), "clip layout");
   CheckDenseSize(static_cast<int64_t>(a.size()), static_cast<int64_t>(columns.size()));
   c.distance = ToDistanceOptions(config.similarity);
   const MatrixRM S = DistanceMatrix(a, columns, c.distance);

@@ -21,6 +21,7 @@
 #include "core/io/progress.h"
 #include "core/matching/cut_gate.h"
 #include "core/pipeline/compact_cuts.h"
+#include "core/pipeline/evaluate.h"
 #include "core/pipeline/options.h"
 #include "core/pipeline/window_kernels.h"
 #include "core/similarity/distance_matrix.h"
@@ -103,11 +104,7 @@ class Streamer {
     result_.cols = static_cast<int64_t>(columns_.size());
     result_.row_clips = a_clips.empty() ? std::vector<int64_t>{result_.rows} : a_clips;
     result_.col_clips = b ? std::vector<int64_t>{result_.cols} : result_.row_clips;
-    int64_t total = 0;
-    for (int64_t f : result_.row_clips) total += f;
-    if (total != result_.rows)
-      throw Error("clip layout: the clips hold " + std::to_string(total) + " frames but the matrix has " +
-                  std::to_string(result_.rows) + " rows");
+    CheckClipLayout(result_.row_clips, result_.rows, "clip layout");
     gate_.emplace(CutGate::ForComparison(a, b, a_clips, cut_options_));
     threads_ = options.threads > 0 ? options.threads : DefaultThreadCount();
     const int64_t frames = result_.rows + (self_ ? 0 : result_.cols);

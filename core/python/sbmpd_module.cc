@@ -28,6 +28,7 @@
 #include "core/matching/motion_graph.h"
 #include "core/matching/playlist.h"
 #include "core/pipeline/compare.h"
+#include "core/pipeline/evaluate.h"
 #include "core/pipeline/options.h"
 #include "core/pipeline/stream_clips.h"
 #include "core/pipeline/streaming.h"
@@ -231,16 +232,14 @@ PYBIND11_MODULE(sbmpd, m) {
         const StudyConfig c = Resolve(config, overrides);
         std::vector<VertexSequence> seqs;
         std::vector<std::string> names;
-        std::vector<int64_t> frames;
         for (const auto& p : vertices_npy) {
           seqs.push_back(ReadVerticesNpy(p));
           names.push_back(p.string());
-          frames.push_back(seqs.back().frames);
         }
         TemporalGroundTruth t;
         {
           py::gil_scoped_release release;
-          t = ComputeTgt(Concatenate(seqs, names), frames, c.evaluation.tgt_window_m);
+          t = GroundTruth(std::move(seqs), names, c);
         }
         return py::make_tuple(MatrixArray(t.normalized), MatrixArray(t.metres));
       }, py::arg("vertices"), py::arg("config") = "", py::arg("overrides") = py::dict(),
@@ -250,14 +249,8 @@ PYBIND11_MODULE(sbmpd, m) {
                   const std::string& config, const py::dict& overrides) {
         const StudyConfig c = Resolve(config, overrides);
         const MatrixRM s = Matrix(score, "score"), t = Matrix(truth, "truth");
-        std::vector<ClipBlock> blocks;
-        int64_t begin = 0;
-        for (size_t k = 0; k < clips.size(); ++k) {
-          blocks.push_back({"clip" + std::to_string(k), begin, begin + clips[k]});
-          begin += clips[k];
-        }
-        if (blocks.empty()) blocks = SingleBlock(s.rows());
-        const ProtocolReport r = EvaluateProtocols(s, t, blocks, ToProtocolOptions(c, strict), false);
+        const std::vector<ClipBlock> blocks = ClipBlocksOfFrames(clips, s.rows(), "clips");
+        const ProtocolReport r = Evaluate(s, t, blocks, c, strict, -1, false).report;
         py::dict d;
         d["all_pairs"] = r.all_pairs.roc.auc;
         d["self_similarity"] = r.self_similarity.roc.auc;

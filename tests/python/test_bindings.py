@@ -189,6 +189,27 @@ class Bindings(unittest.TestCase):
         missing[0, 0, :] = np.nan  # a missing joint is still fine
         self.assertEqual(sbmpd.similarity(missing)[0].shape, (90, 90))
 
+    def test_clip_layouts_are_checked(self):
+        # Issue 25: similarity(A, clips=[-5, 125]) raised MemoryError and auc(clips=[-5, 15])
+        # returned NaNs; a layout is now checked as the CLI checks it (counts >= 0 adding up to the
+        # frames; for the ROC every clip has frames).
+        a = sbmpd.read_skeleton(w("a.csv"))  # 90 frames
+        for call in (lambda c: sbmpd.similarity(a, clips=c), lambda c: sbmpd.match_points(a, clips=c)):
+            with self.assertRaises(sbmpd.Error) as e:
+                call([-5, 95])
+            self.assertIn("clip 0 has -5 frames", str(e.exception))
+            with self.assertRaises(sbmpd.Error) as e:
+                call([40, 40])
+            self.assertIn("the clips hold 80 frames but the matrix has 90 rows", str(e.exception))
+        s = np.abs(np.subtract.outer(np.arange(20.0), np.arange(20.0)))
+        for clips, says in (([-5, 25], "clip 0 has -5 frames"), ([10, 0, 10], "clip 1 has no frames"),
+                            ([10, 5], "the clips hold 15 frames")):
+            with self.assertRaises(sbmpd.Error) as e:
+                sbmpd.auc(s, s, clips=clips)
+            self.assertIn(says, str(e.exception))
+        good = sbmpd.auc(s + 0.01 * np.eye(20), s, clips=[10, 10])
+        self.assertEqual(len(good["per_clip"]), 2)
+
 
 if __name__ == "__main__":
     sys.exit(testing.unittest_main(work))
