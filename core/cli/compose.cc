@@ -8,6 +8,7 @@
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
 #include "core/io/output_set.h"
+#include "core/pipeline/compose.h"
 #include "core/pipeline/options.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
@@ -36,10 +37,9 @@ int Run(const Options& o) {
   const ClipSet set = o.cut.Load(config);
   CheckScript(set, steps);  // a misspelt step fails now, not after the search
   const CutSearchResult found = o.cut.FindCuts(set, config, "compose", !o.json);
-  ComposeOptions opt;
-  opt.blend_margin_frames = mc.blend_margin;
-  const Playlist p = Compose(set, found.cuts, steps, opt, text);
-  const MeshingCost m = ComputeMeshingCost(p, mc.cost_per_frame);
+  const ComposedPlaylist composed = ComposePlaylist(set, found.cuts, steps, text, config);
+  const Playlist& p = composed.playlist;
+  const MeshingCost& m = composed.cost;
   OutputSet out(std::vector<std::filesystem::path>(o.cut.csvs.begin(), o.cut.csvs.end()));
   out.AddInput(o.cut.clips);
   out.AddInput(o.script_file);

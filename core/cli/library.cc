@@ -26,6 +26,7 @@
 #include "core/matching/composition.h"
 #include "core/matching/motion_graph.h"
 #include "core/matching/playlist.h"
+#include "core/pipeline/compose.h"
 #include "core/pipeline/options.h"
 
 namespace sbmpd::cli {
@@ -214,7 +215,7 @@ int RunAdd(const AddOptions& o) {
     const OnSetCheck& c = *checked;
     const std::vector<LibraryTake>& takes = c.snapshot.takes;
     const std::string& failure = c.failure;
-    const Playlist& playlist = c.playlist;
+    const Playlist& playlist = c.composed.playlist;
     nlohmann::json check = {{"script", script.text}, {"threshold", config.matching.threshold},
                             {"max_mean_joint_distance_m", MaxJoint(config)},
                             {"max_filtered_distance_m", c.found.max_filtered_distance_m}};
@@ -417,10 +418,9 @@ int RunCompose(const ComposeArgs& o) {
   const Script script = LoadScript(o.script, o.script_file, true);
   const Loaded l = Load(o.library, o.config);
   const MatchingConfig& mc = l.config.matching;
-  ComposeOptions opt;
-  opt.blend_margin_frames = mc.blend_margin;
-  const Playlist p = Compose(l.set, l.found.cuts, script.steps, opt, script.text);
-  const MeshingCost m = ComputeMeshingCost(p, mc.cost_per_frame);
+  const ComposedPlaylist composed = ComposePlaylist(l.set, l.found.cuts, script.steps, script.text, l.config);
+  const Playlist& p = composed.playlist;
+  const MeshingCost& m = composed.cost;
   const std::string playlist = PlaylistJson(p);
   OutputSet out;  // all or nothing
   AddLibraryInputs(out, o.library, l);

@@ -1,6 +1,7 @@
 #include "core/library/queries.h"
 
 #include "core/io/error.h"
+#include "core/pipeline/compose.h"
 #include "core/pipeline/options.h"
 
 namespace sbmpd {
@@ -50,9 +51,8 @@ OnSetCheck CheckOnSet(const std::filesystem::path& library_path, const std::stri
     if (check.snapshot.takes[k].name == take) check.take_index = static_cast<int>(k);
   if (check.take_index < 0) throw Error(library_path.string(), "take '" + take + "' vanished after it was added");
   check.cuts = CutsOfTake(check.found.cuts, check.take_index);
-  check.compose.blend_margin_frames = config.matching.blend_margin;
   try {
-    check.playlist = Compose(LibraryClipSet(check.snapshot), check.found.cuts, script, check.compose, script_text);
+    check.composed = ComposePlaylist(LibraryClipSet(check.snapshot), check.found.cuts, script, script_text, config);
   } catch (const Error& e) {
     check.failure = e.what();
   }

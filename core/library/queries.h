@@ -12,6 +12,7 @@
 #include "core/matching/composition.h"
 #include "core/matching/match_points.h"
 #include "core/matching/playlist.h"
+#include "core/pipeline/compose.h"
 
 namespace sbmpd {
 
@@ -40,9 +41,8 @@ struct OnSetCheck {
   CutSearchResult found;
   int take_index = -1;       // the take's place in snapshot.takes
   TakeCuts cuts;
-  ComposeOptions compose;    // what the composition ran with (the config's blend margin)
   std::string failure;       // why the script cannot be composed ("" when it can)
-  Playlist playlist;         // the cheapest playlist when it can
+  ComposedPlaylist composed; // the cheapest playlist when it can, its options and meshing cost
   bool composable() const { return failure.empty(); }
 };
 // Throws sbmpd::Error naming the library when it cannot be read or the take is not in it.

@@ -27,6 +27,7 @@
 #include "core/matching/composition.h"
 #include "core/matching/motion_graph.h"
 #include "core/matching/playlist.h"
+#include "core/pipeline/compose.h"
 #include "core/pipeline/compare.h"
 #include "core/pipeline/evaluate.h"
 #include "core/pipeline/options.h"
@@ -288,12 +289,10 @@ PYBIND11_MODULE(sbmpd, m) {
           py::gil_scoped_release release;
           found = StreamCutsInClipSet(set, c, so);
         }
-        ComposeOptions opt;
-        opt.blend_margin_frames = c.matching.blend_margin;
-        const Playlist p = Compose(set, found.cuts, ParseScript(script), opt, script);
+        const ComposedPlaylist composed = ComposePlaylist(set, found.cuts, ParseScript(script), script, c);
         py::dict d;
-        d["playlist"] = Json(PlaylistJson(p));
-        d["meshing_cost"] = Json(MeshingCostJson(ComputeMeshingCost(p, c.matching.cost_per_frame)));
+        d["playlist"] = Json(PlaylistJson(composed.playlist));
+        d["meshing_cost"] = Json(MeshingCostJson(composed.cost));
         return d;
       }, py::arg("script"), py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "",
       py::arg("config") = "", py::arg("overrides") = py::dict(), py::arg("memory") = "2G",
