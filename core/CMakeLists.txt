@@ -70,6 +70,10 @@ sbmpd_folder(groundtruth DEPS io similarity)
 sbmpd_folder(evaluation DEPS io)
 sbmpd_folder(pipeline DEPS camera config evaluation groundtruth io keypoints matching similarity skeleton synthetic triangulation)
 sbmpd_folder(library DEPS config io matching pipeline skeleton TEST_DEPS synthetic)
+# The take library's checksums: SHA-256 from Nettle (Debian's nettle-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)
+target_link_libraries(sbmpd_library PRIVATE PkgConfig::NETTLE)
 sbmpd_folder(cli DEPS config evaluation groundtruth io library matching pipeline similarity skeleton synthetic)
 sbmpd_folder(python DEPS camera config evaluation groundtruth io keypoints matching pipeline skeleton triangulation)
 

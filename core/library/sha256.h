@@ -1,5 +1,5 @@
 // SHA-256 (FIPS 180-4) of files and byte strings, for the take library's checksums of skeleton
-// CSVs (docs/library.md). Plain C++; no crypto library needed for a checksum.
+// CSVs (docs/library.md), computed by Nettle (Debian's nettle-dev).
 #pragma once
 
 #include <cstdint>
