@@ -17,6 +17,7 @@ find_package(CLI11 REQUIRED CONFIG)
 find_package(tomlplusplus REQUIRED CONFIG)
 find_package(simdjson REQUIRED CONFIG)
 find_package(Threads REQUIRED)
+find_package(TBB REQUIRED CONFIG)  # the thread pool of core/io/parallel.h
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED CONFIG)
 

@@ -54,7 +54,7 @@ add_library(sbmpd_third_party INTERFACE)
 target_include_directories(sbmpd_third_party INTERFACE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(sbmpd_third_party INTERFACE SBMPD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sbmpd_third_party INTERFACE Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  tomlplusplus::tomlplusplus simdjson::simdjson TinyGLTF::TinyGLTF Threads::Threads SQLite::SQLite3)
+  tomlplusplus::tomlplusplus simdjson::simdjson TinyGLTF::TinyGLTF Threads::Threads TBB::tbb SQLite::SQLite3)
 
 sbmpd_folder(io ${SBMPD_EMBEDDED_SOURCE})
 target_link_libraries(sbmpd_io PUBLIC sbmpd_third_party)

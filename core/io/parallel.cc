@@ -1,6 +1,7 @@
 #include "core/io/parallel.h"
 
 #include <cstdlib>
+#include <thread>
 
 namespace sbmpd {
 

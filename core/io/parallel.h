@@ -1,22 +1,27 @@
-// A minimal parallel-for over an index range on std::threads. Each index is processed exactly
-// once and results go to per-index slots, so output is deterministic whatever the thread count.
+// Parallel loops over an index range on TBB's work-stealing pool (Debian's libtbb-dev): the
+// worker threads are started once per process, not per loop (core/io/parallel_bench.cc). Each
+// index is processed exactly once and results go to per-index slots, so output is deterministic
+// whatever the thread count or the schedule.
 #pragma once
 
 #include <algorithm>
-#include <atomic>
 #include <cstdint>
 #include <exception>
-#include <mutex>
-#include <thread>
 #include <vector>
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/partitioner.h>
+#include <oneapi/tbb/task_arena.h>
 
 namespace sbmpd {
 
 // Number of worker threads: SBMPD_THREADS if set (>= 1), else hardware concurrency.
 int DefaultThreadCount();
 
-// Calls body(i) for i in [begin, end), in chunks of `grain`, on up to `threads` threads.
-// The first exception thrown by any body is rethrown on the caller's thread.
+// Calls body(i) for i in [begin, end), in chunks of `grain`, on up to `threads` threads (the
+// caller's among them). The first exception thrown by any body is rethrown on the caller's thread
+// (the chunks not yet started are skipped). A body may itself call ParallelFor.
 template <typename Body>
 void ParallelFor(int64_t begin, int64_t end, Body&& body, int64_t grain = 1, int threads = 0) {
   if (end <= begin) return;
@@ -28,29 +33,23 @@ void ParallelFor(int64_t begin, int64_t end, Body&& body, int64_t grain = 1, int
     for (int64_t i = begin; i < end; ++i) body(i);
     return;
   }
-  std::atomic<int64_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&]() {
-    for (;;) {
-      const int64_t c = next.fetch_add(1);
-      if (c >= chunks) return;
-      const int64_t lo = begin + c * grain, hi = std::min(end, lo + grain);
-      try {
-        for (int64_t i = lo; i < hi; ++i) body(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next.store(chunks);
-        return;
-      }
-    }
+  auto loop = [&] {
+    oneapi::tbb::parallel_for(
+        oneapi::tbb::blocked_range<int64_t>(0, chunks, 1),
+        [&](const oneapi::tbb::blocked_range<int64_t>& r) {
+          for (int64_t c = r.begin(); c < r.end(); ++c) {
+            const int64_t lo = begin + c * grain, hi = std::min(end, lo + grain);
+            for (int64_t i = lo; i < hi; ++i) body(i);
+          }
+        },
+        oneapi::tbb::simple_partitioner());
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
+  if (threads == oneapi::tbb::this_task_arena::max_concurrency()) {
+    loop();
+  } else {
+    oneapi::tbb::task_arena arena(threads);
+    arena.execute(loop);
+  }
 }
 
 // ParallelFor where every index runs (none is cut short by another's exception) and the
