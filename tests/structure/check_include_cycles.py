@@ -108,16 +108,21 @@ def check(source_dir):
     return errors
 
 
+def write_tree(files, prefix):
+    """A temporary source tree holding `files` ({relative path: text}); returns its root."""
+    root = tempfile.mkdtemp(prefix=prefix)
+    for rel, text in files.items():
+        path = os.path.join(root, rel)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "w") as f:
+            f.write(text)
+    return root
+
+
 def self_test():
     """The checker must pass an acyclic tree and catch a folder cycle and a file cycle."""
     def tree(files):
-        root = tempfile.mkdtemp(prefix="sbmpd_cycles_")
-        for rel, text in files.items():
-            path = os.path.join(root, rel)
-            os.makedirs(os.path.dirname(path), exist_ok=True)
-            with open(path, "w") as f:
-                f.write(text)
-        return root
+        return write_tree(files, "sbmpd_cycles_")
 
     ok = tree({"core/a/x.h": '#include "core/b/y.h"\n', "core/b/y.h": "#pragma once\n",
                "core/b/y_test.cc": '#include "core/a/x.h"\n'})  # a test closing the loop is fine

@@ -18,7 +18,8 @@ Usage: check_layering.py SOURCE_DIR LAYERS_FILE [STAMP]   LAYERS_FILE: one line 
 import os
 import re
 import sys
-import tempfile
+
+from check_include_cycles import write_tree  # the self-tests' temporary trees
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"core/([^/"]+)/[^"]+"')
 
@@ -85,16 +86,8 @@ def check(source_dir, layers):
 
 def self_test():
     def tree(files, layers_text):
-        root = tempfile.mkdtemp(prefix="layering-")
-        for rel, text in files.items():
-            p = os.path.join(root, rel)
-            os.makedirs(os.path.dirname(p), exist_ok=True)
-            with open(p, "w") as f:
-                f.write(text)
-        lp = os.path.join(root, "layers.txt")
-        with open(lp, "w") as f:
-            f.write(layers_text)
-        return root, read_layers(lp)
+        root = write_tree(dict(files, **{"layers.txt": layers_text}), "sbmpd_layering_")
+        return root, read_layers(os.path.join(root, "layers.txt"))
 
     base = {"core/io/a.h": "", "core/sim/b.h": '#include "core/io/a.h"\n', "core/pipe/c.cc": '#include "core/sim/b.h"\n'}
     layers = "io||\nsim|io|\npipe|sim|\n"
