@@ -30,9 +30,7 @@ int Run(const Options& o) {
   // Everything is computed before anything is written; each file atomically.
   OutputSet out(std::vector<std::filesystem::path>(o.cut.csvs.begin(), o.cut.csvs.end()));
   out.AddInput(o.cut.clips);
-  if (!o.output.empty()) WriteMotionGraphJsonFile(out.Stage(o.output), o.output, g);  // streamed: gigabytes on a shoot day
-  if (!o.dot.empty()) out.Write(o.dot, MotionGraphDot(g));
-  if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
+  StageMotionGraphFiles(out, g, o.output, o.dot, o.png);
   out.Commit();
   if (o.json) {
     PrintJson([&](const TextSink& write) { WriteMotionGraphJson(g, write); });  // streamed, as the file

@@ -386,9 +386,7 @@ int RunGraph(const GraphOptions& o) {
   g.max_filtered_distance_m = l.found.max_filtered_distance_m;
   OutputSet out;  // all or nothing
   AddLibraryInputs(out, o.library, l);
-  if (!o.output.empty()) WriteMotionGraphJsonFile(out.Stage(o.output), o.output, g);  // streamed: gigabytes on a shoot day
-  if (!o.dot.empty()) out.Write(o.dot, MotionGraphDot(g));
-  if (!o.png.empty()) WriteMotionGraphPng(out.Stage(o.png), g);
+  StageMotionGraphFiles(out, g, o.output, o.dot, o.png);
   out.Commit();
   if (o.json) {
     PrintJson([&](const TextSink& write) { WriteMotionGraphJson(g, write); });  // streamed, as the file

@@ -662,13 +662,7 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
                                  std::to_string(tb.frames) + " frames or [0, " + CompactNumber(block_max) + "]: damaged library");
         }
         if (!(d <= bound)) continue;
-        ClipCut c;
-        c.from_clip = from;
-        c.from_frame = f;
-        c.to_clip = to;
-        c.to_frame = t;
-        c.distance_m = d;
-        snap.raw.push_back(c);
+        snap.raw.push_back(ClipCut{from, f, to, t, /*cost=*/0.0, /*distance_m=*/d});
       }
     }
     if (!gate_reads_score) {

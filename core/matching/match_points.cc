@@ -199,15 +199,8 @@ BlockMinima FindBlockMinima(const MatrixRM& filtered, int from_clip, int to_clip
   lo.below = std::numeric_limits<double>::infinity();
   lo.band = same_clip ? TrivialBand(window_m) : -1;
   lo.plateau_tolerance = 1e-9 * out.max_filtered_distance_m;
-  for (const Cut& c : LocalMinima(filtered, lo)) {
-    ClipCut cc;
-    cc.from_clip = from_clip;
-    cc.from_frame = c.from;
-    cc.to_clip = to_clip;
-    cc.to_frame = c.to;
-    cc.distance_m = c.cost;
-    out.cuts.push_back(cc);
-  }
+  for (const Cut& c : LocalMinima(filtered, lo))
+    out.cuts.push_back(ClipCut{from_clip, c.from, to_clip, c.to, /*cost=*/0.0, /*distance_m=*/c.cost});
   return out;
 }
 

@@ -308,4 +308,11 @@ void WriteMotionGraphPng(const std::filesystem::path& path, const MotionGraph& g
   WriteFileAtomic(path, std::string(png.begin(), png.end()));
 }
 
+void StageMotionGraphFiles(OutputSet& out, const MotionGraph& graph, const std::string& json_path,
+                           const std::string& dot_path, const std::string& png_path) {
+  if (!json_path.empty()) WriteMotionGraphJsonFile(out.Stage(json_path), json_path, graph);  // gigabytes on a shoot day
+  if (!dot_path.empty()) out.Write(dot_path, MotionGraphDot(graph));
+  if (!png_path.empty()) WriteMotionGraphPng(out.Stage(png_path), graph);
+}
+
 }  // namespace sbmpd

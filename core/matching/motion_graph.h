@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/io/json_file.h"
+#include "core/io/output_set.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/match_points.h"
 
@@ -64,5 +65,9 @@ void WriteMotionGraphJson(const MotionGraph& graph, const TextSink& write);
 void WriteMotionGraphJsonFile(const std::filesystem::path& path, const std::string& name, const MotionGraph& graph);
 std::string MotionGraphDot(const MotionGraph& graph);
 void WriteMotionGraphPng(const std::filesystem::path& path, const MotionGraph& graph);
+// Stages the graph's files into `out` (each path empty = not asked for): the JSON (streamed), the
+// DOT file and the PNG, for `sbmpd graph` and `sbmpd library graph`.
+void StageMotionGraphFiles(OutputSet& out, const MotionGraph& graph, const std::string& json_path,
+                           const std::string& dot_path, const std::string& png_path);
 
 }  // namespace sbmpd

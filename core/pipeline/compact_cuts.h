@@ -21,14 +21,7 @@ struct Lone {
 
 // The cut a lone minimum of block (p, q) stands for; its cost against the normaliser `max` (0: unset).
 inline ClipCut CutOf(int p, int q, const Lone& l, double max) {
-  ClipCut c;
-  c.from_clip = p;
-  c.from_frame = l.i;
-  c.to_clip = q;
-  c.to_frame = l.j;
-  c.distance_m = l.v;
-  c.cost = max > 0 ? l.v / max : 0.0;
-  return c;
+  return ClipCut{p, l.i, q, l.j, max > 0 ? l.v / max : 0.0, l.v};
 }
 
 // Sorts cuts by (i, j), as std::sort with that order would (no two share both): a least-significant-
