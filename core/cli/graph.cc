@@ -26,7 +26,8 @@ struct Options {
 int Run(const Options& o) {
   const StudyConfig config = o.cut.config.Resolve();
   const ClipSet set = o.cut.Load(config);
-  const MotionGraph g = BuildMotionGraph(set, o.cut.FindCuts(set, config, "graph", !o.json), ToCutSearchOptions(config));
+  const CooperativeInterrupt interrupt;
+  const MotionGraph g = StreamMotionGraph(set, config, o.cut.streaming.Options("graph", !o.json));
   // Everything is computed before anything is written; each file atomically.
   OutputSet out(std::vector<std::filesystem::path>(o.cut.csvs.begin(), o.cut.csvs.end()));
   out.AddInput(o.cut.clips);

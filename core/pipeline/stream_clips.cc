@@ -8,7 +8,7 @@
 namespace sbmpd {
 
 CutSearchResult StreamCutsInClipSet(const ClipSet& set, const StudyConfig& config, const StreamingOptions& options,
-                                    StreamingStats* stats) {
+                                    StreamingStats* stats, CutSearchOptions* resolved) {
   const std::vector<int64_t> frames = ClipFrameCounts(set);
   const std::vector<int64_t> first = ClipFirstNodes(frames);  // checks the total against kMaxFrames
   std::vector<Pose> all;
@@ -23,7 +23,14 @@ CutSearchResult StreamCutsInClipSet(const ClipSet& set, const StudyConfig& confi
   o.compact_cuts = false;
   StreamingResult r = StreamCompare(all, nullptr, frames, config, o);
   if (stats) *stats = r.stats;
+  if (resolved) *resolved = r.resolved;
   return std::move(r.found);
+}
+
+MotionGraph StreamMotionGraph(const ClipSet& set, const StudyConfig& config, const StreamingOptions& options) {
+  CutSearchOptions resolved;
+  CutSearchResult found = StreamCutsInClipSet(set, config, options, nullptr, &resolved);
+  return BuildMotionGraph(set, std::move(found), resolved);
 }
 
 }  // namespace sbmpd

@@ -10,6 +10,7 @@
 #include "core/config/study_config.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/match_points.h"
+#include "core/matching/motion_graph.h"
 #include "core/pipeline/streaming.h"
 
 namespace sbmpd {
@@ -18,7 +19,12 @@ namespace sbmpd {
 // skeletons). `options.compact_cuts` is ignored: the cuts come back as ClipCuts. `stats`, when
 // given, receives the run's tile statistics. Throws sbmpd::Error as StreamCompare does (the
 // budget, an interrupt) and when the clips' total is over kMaxFrames (docs/limits.md).
+// `resolved`, when given, receives the options the search resolved from the config.
 CutSearchResult StreamCutsInClipSet(const ClipSet& set, const StudyConfig& config, const StreamingOptions& options,
-                                    StreamingStats* stats = nullptr);
+                                    StreamingStats* stats = nullptr, CutSearchOptions* resolved = nullptr);
+
+// The motion graph of `sbmpd graph` and `sbmpd.graph` (method.md section 7): the streamed
+// clip-set search, and the pruned graph over its cuts with the options it resolved.
+MotionGraph StreamMotionGraph(const ClipSet& set, const StudyConfig& config, const StreamingOptions& options);
 
 }  // namespace sbmpd

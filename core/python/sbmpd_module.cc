@@ -272,7 +272,7 @@ PYBIND11_MODULE(sbmpd, m) {
         std::string text;
         {
           py::gil_scoped_release release;
-          text = MotionGraphJson(BuildMotionGraph(set, StreamCutsInClipSet(set, c, so), ToCutSearchOptions(c)));
+          text = MotionGraphJson(StreamMotionGraph(set, c, so));
         }
         return Json(text);
       }, py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "", py::arg("config") = "",
