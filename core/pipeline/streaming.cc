@@ -756,10 +756,12 @@ int64_t ParseMemorySize(const std::string& text, const std::string& what) {
   else if (unit == "M") scale = 1024.0 * 1024;
   else if (unit == "G") scale = 1024.0 * 1024 * 1024;
   else if (unit == "T") scale = 1024.0 * 1024 * 1024 * 1024;
+  else if (unit == "P") scale = 1024.0 * 1024 * 1024 * 1024 * 1024;
+  else if (unit == "E") scale = 1024.0 * 1024 * 1024 * 1024 * 1024 * 1024;
   else if (!unit.empty()) throw bad();
   const double bytes = value * scale;
-  if (!std::isfinite(bytes) || bytes < (1 << 20) || bytes > 9e18)
-    throw Error(what, "'" + text + "' must be between 1M and 8E bytes");
+  if (!std::isfinite(bytes) || bytes < (1 << 20) || bytes >= 9223372036854775807.0)
+    throw Error(what, "'" + text + "' must be at least 1M and less than 8E bytes");
   return static_cast<int64_t>(bytes);
 }
 

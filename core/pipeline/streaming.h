@@ -98,8 +98,9 @@ StreamingResult StreamCompare(const std::vector<Pose>& a, const std::vector<Pose
 // The tile side the streaming path uses for a budget, a thread count and the window m.
 int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m);
 
-// "2G", "512M", "64k", "1.5G" or a plain number of bytes (K/M/G/T binary, optional trailing
-// "B" or "iB"); throws sbmpd::Error naming `what` otherwise.
+// "2G", "512M", "64k", "1.5G" or a plain number of bytes (K/M/G/T/P/E binary, optional trailing
+// "B" or "iB"), at least 1M and less than 8E (what an int64 holds); throws sbmpd::Error naming
+// `what` otherwise.
 int64_t ParseMemorySize(const std::string& text, const std::string& what = "--memory");
 
 }  // namespace sbmpd

@@ -195,6 +195,14 @@ TEST(Streaming, MemorySizesParse) {
   EXPECT_EQ(ParseMemorySize("1.5GiB"), int64_t{3} << 29);
   EXPECT_EQ(ParseMemorySize("4194304"), int64_t{4} << 20);
   for (const char* bad : {"", "G", "2X", "-1G", "nanG", "1k", "inf"}) EXPECT_THROW(ParseMemorySize(bad), Error) << bad;
+  // Issue 25: the message said "between 1M and 8E" and refused 8E. The bound is what an int64 holds.
+  EXPECT_EQ(ParseMemorySize("7E"), int64_t{7} << 60);
+  try {
+    ParseMemorySize("8E");
+    ADD_FAILURE() << "8E accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 1M and less than 8E bytes"), std::string::npos) << e.what();
+  }
   // The tile side follows the budget and stays within its bounds.
   EXPECT_LE(StreamingTileSide(int64_t{64} << 20, 2, 2), StreamingTileSide(int64_t{2} << 30, 2, 2));
   EXPECT_GE(StreamingTileSide(int64_t{1} << 20, 16, 5), 16);

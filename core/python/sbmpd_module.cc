@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -60,12 +61,20 @@ StudyConfig Resolve(const std::string& path, const py::dict& overrides) {
   for (const auto& [section_obj, keys_obj] : overrides) {
     const std::string section = py::str(section_obj);
     if (!py::isinstance<py::dict>(keys_obj)) throw Error("overrides", "'" + section + "' must map keys to values");
+    const bool known_section =
+        std::any_of(fields.begin(), fields.end(), [&](const ConfigField& f) { return f.section == section; });
+    if (!known_section) throw Error("overrides", "unknown section '" + section + "'");
     for (const auto& [key_obj, value] : keys_obj.cast<py::dict>()) {
       const std::string name = section + "." + std::string(py::str(key_obj));
       bool found = false;
       for (ConfigField& f : fields) {
         if (f.name() != name) continue;
         found = true;
+        // As the TOML reader: a boolean only for a boolean key, and never a boolean for a number
+        // (Python's True is an int; 1 would cast to true).
+        const bool is_bool = py::isinstance<py::bool_>(value);
+        const bool wants_bool = std::holds_alternative<bool*>(f.ref);
+        if (is_bool != wants_bool) throw Error("overrides", name + ": wrong type");
         try {
           std::visit([&](auto* target) { *target = value.cast<std::remove_pointer_t<decltype(target)>>(); }, f.ref);
         } catch (const py::cast_error&) {
@@ -184,6 +193,7 @@ PYBIND11_MODULE(sbmpd, m) {
   m.def("write_skeleton", [](const std::filesystem::path& path, const Array& joints) {
         SkeletonSequence s;
         s.poses = Poses(joints, "joints");
+        if (s.poses.empty()) throw Error("joints", "no frames (a skeleton CSV holds at least one)");
         for (size_t f = 0; f < s.poses.size(); ++f) s.frame_numbers.push_back(static_cast<long long>(f));
         WriteSkeletonCsv(path, s);
       }, py::arg("path"), py::arg("joints"), "Writes (frames, 25, 3) as a skeleton CSV (frames numbered from 0).");

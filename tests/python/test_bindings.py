@@ -168,6 +168,21 @@ class Bindings(unittest.TestCase):
         with self.assertRaises(sbmpd.Error) as e:
             sbmpd.config(overrides={"similarity": {"window": 3}})
         self.assertIn("unknown key similarity.window", str(e.exception))
+        # Issue 25: overrides took window_m=True (as 1) and align=1 (as true), and ignored an unknown
+        # section when it was empty; the TOML refuses all three.
+        for ov, says in (({"similarity": {"window_m": True}}, "similarity.window_m: wrong type"),
+                         ({"similarity": {"align": 1}}, "similarity.align: wrong type"),
+                         ({"nosuch": {}}, "unknown section 'nosuch'")):
+            with self.assertRaises(sbmpd.Error) as e:
+                sbmpd.config(overrides=ov)
+            self.assertIn(says, str(e.exception))
+        self.assertEqual(sbmpd.config(overrides={"matching": {"threshold": 1}})["matching"]["threshold"], 1.0)
+        self.assertFalse(sbmpd.config(overrides={"similarity": {"align": False}})["similarity"]["align"])
+        # write_skeleton wrote a header-only file that read_skeleton refuses.
+        with self.assertRaises(sbmpd.Error) as e:
+            sbmpd.write_skeleton(w("empty.csv"), np.zeros((0, 25, 3)))
+        self.assertIn("no frames", str(e.exception))
+        self.assertFalse(os.path.exists(w("empty.csv")))
         with self.assertRaises(sbmpd.Error):
             sbmpd.similarity(np.zeros((4, 24, 3)))
         with self.assertRaises(ValueError):  # sbmpd.Error is a ValueError
