@@ -113,7 +113,10 @@ class Slurm:
                         if r.get("ArrayJobId") == job_id or (r.get("JobId") == job_id and "ArrayJobId" not in r)]
             if recs:
                 return recs
-        out = self.call(["sacct", "-n", "-P", "-X", "-j", job_id, "-o", "JobID,State,ExitCode"], check=False)
+        try:
+            out = self.call(["sacct", "-n", "-P", "-X", "-j", job_id, "-o", "JobID,State,ExitCode"], check=False)
+        except BackendError:  # no sacct (client commands without accounting): the status files decide
+            return []
         recs = []
         for line in (out or "").splitlines():
             parts = line.split("|")
@@ -155,9 +158,14 @@ class SlurmBackend:
 
     name = "slurm"
 
+    # How long a task may have no state anywhere (scontrol forgot it, no jobcomp or sacct record)
+    # before its status file decides, or it is reported lost: a bounded wait, never a silent poll.
+    LOST_AFTER_S = 120.0
+
     def __init__(self, run_root, partition=None, account=None, time_limit=None, cpus_per_task=None,
-                 retries=2, poll=0.5, python=None, slurm=None, label="tasks", max_array=None):
+                 retries=2, poll=0.5, python=None, slurm=None, label="tasks", max_array=None, lost_after=None):
         self.run_root, self.label = os.path.abspath(run_root), label
+        self.lost_after = self.LOST_AFTER_S if lost_after is None else lost_after
         self.partition, self.account, self.time_limit, self.cpus_per_task = partition, account, time_limit, cpus_per_task
         self.retries, self.poll, self.max_array = retries, poll, max_array
         self.python = python or sys.executable
@@ -203,14 +211,47 @@ class SlurmBackend:
                 shlex.quote(self.python), kind, shlex.quote(arg)), mode=0o755)
 
     def states(self, job_id):
-        """{array index: (JobState, exit status or None)} of one array job (pending ranges left out)."""
-        recs = self.slurm.jobs(job_id) or self.slurm.finished_records(job_id)
+        """({array index: (JobState, exit status or None)}, known): the tasks of one array job with
+        a state of their own (pending ranges left out); `known` is False when no command knows the
+        job any more (scontrol forgot it and there is no jobcomp or sacct record)."""
+        live = self.slurm.jobs(job_id)
+        recs = live or self.slurm.finished_records(job_id)
         out = {}
         for r in recs:
             idx = r.get("ArrayTaskId", "")
             if idx.isdigit():
                 out[int(idx)] = (r.get("JobState", "UNKNOWN"), exit_code(r.get("ExitCode", "")))
-        return out
+        return out, bool(live)
+
+    def status_file(self, i):
+        """RUN/status/I.json as the array task wrote it (None when it is not there)."""
+        try:
+            with open(os.path.join(self.run_dir, "status", "%d.json" % i)) as f:
+                return json.load(f)
+        except (OSError, ValueError):
+            return None
+
+    def lost_state(self, i, job, since):
+        """The state of a task no command knows any more: its status file's exit, or FAILED with
+        why (a bounded wait: the driver never polls a vanished job for ever)."""
+        s = self.status_file(i)
+        if s is not None:
+            return ("COMPLETED" if s.get("rc") == 0 else "FAILED"), s.get("rc"), None
+        return "FAILED", None, (
+            "slurm job %s: no state for %.0f s (scontrol forgot it, and neither jobcomp/filetxt nor sacct "
+            "knows it: accounting disabled, and its end missed for longer than MinJobAge?) and no status "
+            "file %s" % (job, time.time() - since, os.path.join(self.run_dir, "status", "%d.json" % i)))
+
+    def check_run_folder_shared(self, i, job):
+        """A task ended but left nothing in the run folder here (neither its status file nor Slurm's
+        output file): the nodes do not see the folder. Raised at once (no retries: every attempt
+        would fail the same way)."""
+        out = os.path.join(self.run_dir, "slurm", "%s.out" % job)
+        if self.status_file(i) is None and not os.path.exists(out):
+            raise BackendError(
+                "slurm: task %s (job %s) ended but wrote nothing to the run folder %s as this machine sees it "
+                "(no %s, no %s): the run root must be on a filesystem the nodes share (docs/slurm.md)"
+                % (i, job, self.run_dir, os.path.join("status", "%d.json" % i), os.path.join("slurm", "%s.out" % job)))
 
     def job_state(self, job_id):
         """JobState and exit status of a plain (non-array) job."""
@@ -286,14 +327,32 @@ class SlurmBackend:
         left = set(todo)
         merge_done = False
         job_of = {}
+        unknown_since = {}  # task -> when no command knew it first (a lost job's bounded wait)
+        lost_message = {}
+        probed = False
         while left or not merge_done:
             if signals:
                 raise Interrupted(signals[0])
             st = {}
+            now = time.time()
             for jid, offset in (arrays if left else []):
-                for k, v in self.states(jid).items():
+                states, live = self.states(jid)
+                for k, v in states.items():
                     st[k + offset] = v
                     job_of[k + offset] = "%s_%d" % (jid, k)
+                for i in left:
+                    if i - i % (self.max_array or self.slurm.max_array_size()) != offset:
+                        continue
+                    job_of.setdefault(i, "%s_%d" % (jid, i - offset))
+                    if live or i in st:
+                        unknown_since.pop(i, None)
+                        continue
+                    since = unknown_since.setdefault(i, now)
+                    if now - since >= self.lost_after:
+                        state, rc, why = self.lost_state(i, job_of[i], since)
+                        st[i] = (state, rc)
+                        if why:
+                            lost_message[i] = why
             self.running = [tasks[i] for i in left if st.get(i, ("PENDING",))[0] in ("RUNNING", "COMPLETING")]
             for t in self.running:
                 if t.state == "pending":
@@ -304,12 +363,15 @@ class SlurmBackend:
                     continue
                 left.discard(i)
                 t = tasks[i]
+                if not probed:
+                    self.check_run_folder_shared(i, job_of.get(i, "?"))
+                    probed = True
                 t.seconds = self.task_seconds(i)
                 if state == "COMPLETED":
                     t.rc = rc if rc is not None else 0
                 else:
                     t.rc = rc if rc else -1
-                    t.message = "slurm job %s %s (exit %s): %s" % (
+                    t.message = lost_message.get(i) or "slurm job %s %s (exit %s): %s" % (
                         job_of.get(i, "?"), state, rc, last_error_line(t.log) or "no output")
                 finished(t, t.rc if state == "COMPLETED" else (t.rc or -1))
                 if state != "COMPLETED" and t.state != "failed":
@@ -332,11 +394,7 @@ class SlurmBackend:
 
     def task_seconds(self, i):
         """The command's own seconds, from the status file the array task wrote (None without)."""
-        try:
-            with open(os.path.join(self.run_dir, "status", "%d.json" % i)) as f:
-                return json.load(f).get("seconds")
-        except (OSError, ValueError):
-            return None
+        return (self.status_file(i) or {}).get("seconds")
 
     def cancel(self):
         """scancel every job this driver submitted and wait (10 s at most) until none runs; returns

@@ -182,6 +182,77 @@ class Backend(unittest.TestCase):
             backend.run_commands(b, self.flaky_cmds(2), os.path.join(self.dir, "w"), "items")
         self.assertIn("CANCELLED", str(e.exception))
 
+    def test_lost_jobs_are_decided_by_status_files_within_a_bounded_wait(self):
+        # Issue 25: with accounting disabled (no jobcomp record, sacct answering nothing) a job whose
+        # end scontrol forgot stayed PENDING for ever. Now, after `lost_after` seconds with no state
+        # anywhere, the task's status file decides; without one the task fails saying why.
+        class NoAccounting(FakeSlurm):
+            def jobs(self, job_id):
+                return []  # MinJobAge passed before the driver looked
+
+            def finished_records(self, job_id):
+                return []  # jobcomp/none and no slurmdbd
+
+        fake = NoAccounting(None)
+        b = backend.SlurmBackend(os.path.join(self.dir, "runs"), retries=0, poll=0.01, slurm=fake, lost_after=0.2)
+        t0 = time.time()
+        out = backend.run_commands(b, self.flaky_cmds(3), os.path.join(self.dir, "w"), "items", capture=True)
+        self.assertEqual(out, ["stdout of %d\n" % i for i in range(3)])
+        self.assertLess(time.time() - t0, 30)
+
+        class Vanished(NoAccounting):
+            def run_array(self, jid):
+                # The node started the task (Slurm's output file exists) and died: no status file.
+                idx, _, _, flags = self.arrays[jid]
+                out = dict(x.split("=", 1) for x in flags if "=" in x)["--output"]
+                for i in idx:
+                    open(out.replace("%A", jid).replace("%a", str(i)), "w").close()
+                self.records[jid] = []
+
+        fake = Vanished(None)
+        b = backend.SlurmBackend(os.path.join(self.dir, "runs2"), retries=0, poll=0.01, slurm=fake, lost_after=0.2)
+        with self.assertRaises(backend.BackendError) as e:
+            backend.run_commands(b, self.flaky_cmds(1), os.path.join(self.dir, "w2"), "items")
+        msg = str(e.exception)
+        self.assertIn("no state for", msg)
+        self.assertIn("MinJobAge", msg)
+        self.assertIn(os.path.join("status", "0.json"), msg)
+
+    def test_no_sacct_is_not_a_failure(self):
+        # Issue 25: with sacct missing the run failed even if its tasks succeeded.
+        calls = []
+
+        class NoSacct(backend.Slurm):
+            def call(self, args, check=True):
+                calls.append(args[0])
+                raise backend.BackendError("%s not found (install Slurm's client commands, or use --backend local)"
+                                           % args[0])
+
+            def jobcomp_file(self):
+                return None
+
+        self.assertEqual(NoSacct().finished_records("7"), [])
+        self.assertIn("sacct", calls)
+
+    def test_a_run_folder_the_nodes_do_not_see_fails_at_once(self):
+        # Issue 25: a run folder not shared with the nodes ended, after three attempts, as "FAILED
+        # (exit 1): no output". The first task to end without leaving its status file or Slurm's
+        # output file in the run folder stops the run, saying so.
+        class Elsewhere(FakeSlurm):
+            def run_array(self, jid):
+                idx = self.arrays[jid][0]
+                self.records[jid] = [{"JobId": str(1000 + i), "ArrayJobId": jid, "ArrayTaskId": str(i),
+                                      "JobState": "FAILED", "ExitCode": "1:0"} for i in idx]
+
+        fake = Elsewhere(None)
+        b = backend.SlurmBackend(os.path.join(self.dir, "runs"), retries=2, poll=0.01, slurm=fake)
+        with self.assertRaises(backend.BackendError) as e:
+            backend.run_commands(b, self.flaky_cmds(2), os.path.join(self.dir, "w"), "items")
+        msg = str(e.exception)
+        self.assertIn("wrote nothing to the run folder", msg)
+        self.assertIn("filesystem the nodes share", msg)
+        self.assertEqual(len(fake.arrays), 1)  # no retries
+
     def test_cache_skips_done_commands_and_reruns_changed_ones(self):
         work = os.path.join(self.dir, "w")
         cmds = self.flaky_cmds(3)

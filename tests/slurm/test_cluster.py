@@ -149,6 +149,37 @@ class Cluster(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("1 exported, 2 skipped", r.stderr)
 
+    def test_accounting_disabled_and_forgotten_jobs_end_by_their_status_files(self):
+        # Issue 25: on a cluster without accounting (no jobcomp, sacct answering nothing: this one's
+        # accounting_storage/none) a task whose end scontrol had forgotten (MinJobAge) kept the
+        # driver polling for ever. Real sbatch, scontrol and sacct; scontrol's finished records
+        # hidden as MinJobAge would: the status files decide within the bounded wait.
+        from sbmpd_harness import backend
+
+        class NoAccounting(backend.Slurm):
+            def jobcomp_file(self):
+                return None
+
+            def jobs(self, job_id):
+                return [r for r in super().jobs(job_id) if r.get("JobState", "").split()[0] not in backend.TERMINAL]
+
+        saved = dict(os.environ)
+        os.environ.update(ENV)
+        try:
+            d = os.path.join(WORK, "no_accounting")
+            b = backend.SlurmBackend(os.path.join(d, "runs"), retries=0, poll=0.2, slurm=NoAccounting(),
+                                     lost_after=2.0, label="noacct")
+            cmds = [[PY, "-c", "print('task %d')" % i] for i in range(3)]
+            t0 = time.time()
+            out = backend.run_commands(b, cmds, os.path.join(d, "w"), "items", capture=True)
+            self.assertEqual(out, ["task %d\n" % i for i in range(3)])
+            self.assertLess(time.time() - t0, 90)
+            self.assertEqual(NoAccounting().finished_records(b.submitted[0]), [])  # sacct knows nothing here
+        finally:
+            os.environ.clear()
+            os.environ.update(saved)
+        self.assertEqual(squeue(), [])
+
     def test_sigint_cancels_jobs(self):
         out = os.path.join(WORK, "interrupted")
         pids = os.path.join(WORK, "pids")
