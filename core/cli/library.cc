@@ -270,6 +270,11 @@ struct ListOptions {
 int RunList(const ListOptions& o) {
   (void)o.config.Resolve();
   const TakeLibrary library(o.library, /*writable=*/false);
+  const std::vector<std::string> damage = library.IntegrityProblems();
+  if (!damage.empty())
+    throw Error(o.library, "damaged (SQLite integrity check: " + damage.front() +
+                               (damage.size() > 1 ? "; " + std::to_string(damage.size() - 1) + " more" : "") +
+                               "): rebuild it from the takes' CSVs");
   const SimilarityConfig s = library.Similarity();
   const std::vector<LibraryTake> takes = library.Takes();
   nlohmann::json jt = nlohmann::json::array();

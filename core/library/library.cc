@@ -342,22 +342,41 @@ TakeLibrary::TakeLibrary(const std::filesystem::path& path, bool writable) : pat
   // A committed add survives a crash of the machine too, not only of the process.
   if (writable) sqlite3_exec(db_, "PRAGMA synchronous=FULL", nullptr, nullptr, nullptr);
   std::string format, version;
+  auto refuse = [&](const std::string& why) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw Error(where, why);
+  };
+  // SQLite's own errors pass through (a read-only folder, another user's -wal / -shm, a lock, a
+  // damaged file): only a database without sbmpd's meta table is "not an sbmpd take library".
+  sqlite3_stmt* probe = nullptr;
+  int rc = sqlite3_prepare_v2(db_, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'", -1,
+                              &probe, nullptr);
+  if (rc == SQLITE_OK) rc = sqlite3_step(probe);
+  const bool has_meta = rc == SQLITE_ROW && sqlite3_column_int(probe, 0) == 1;
+  const int code = sqlite3_extended_errcode(db_);
+  const std::string message = sqlite3_errmsg(db_);
+  sqlite3_finalize(probe);
+  if (rc != SQLITE_ROW) {
+    if ((code & 0xff) == SQLITE_NOTADB) refuse("not an sbmpd take library (" + message + ")");
+    const bool access = (code & 0xff) == SQLITE_CANTOPEN || (code & 0xff) == SQLITE_READONLY ||
+                        (code & 0xff) == SQLITE_PERM || (code & 0xff) == SQLITE_AUTH;
+    refuse("cannot read: " + message +
+           (access ? " (a take library keeps its journal in -wal and -shm files beside it: even a read needs write "
+                     "access to them and to their folder; docs/library.md)"
+                   : ""));
+  }
+  if (!has_meta) refuse("not an sbmpd take library (no meta table)");
   try {
     Statement s(db_, where, "SELECT key, value FROM meta WHERE key IN ('format', 'version')");
     while (s.Step()) (s.Text(0) == "format" ? format : version) = s.Text(1);
   } catch (const Error&) {
-    format.clear();
-  }
-  if (format != kFormat) {
-    sqlite3_close(db_);
+    sqlite3_close(db_);  // a throwing constructor runs no destructor
     db_ = nullptr;
-    throw Error(where, "not an sbmpd take library");
+    throw;
   }
-  if (version != kVersion) {
-    sqlite3_close(db_);
-    db_ = nullptr;
-    throw Error(where, "take library format version " + version + " (this sbmpd reads version " + kVersion + ")");
-  }
+  if (format != kFormat) refuse("not an sbmpd take library");
+  if (version != kVersion) refuse("take library format version " + version + " (this sbmpd reads version " + kVersion + ")");
 }
 
 TakeLibrary::~TakeLibrary() { sqlite3_close(db_); }
@@ -427,6 +446,14 @@ std::vector<TakeBlock> ComputeAddBlocks(const std::vector<Pose>& take, int64_t t
   for (auto& job : blocks)
     for (TakeBlock& b : job) out.push_back(std::move(b));
   return out;
+}
+
+std::vector<std::string> TakeLibrary::IntegrityProblems() const {
+  Statement s(db_, path_.string(), "PRAGMA integrity_check");
+  std::vector<std::string> problems;
+  while (s.Step())
+    if (s.Text(0) != "ok") problems.push_back(s.Text(0));
+  return problems;
 }
 
 std::string TakeLibrary::SimilarityText() const {

@@ -133,6 +133,11 @@ class TakeLibrary {
 
   // The similarity section as recorded (JSON text), and a take's skeleton as stored when added.
   std::string SimilarityText() const;
+  // SQLite's PRAGMA integrity_check of the whole file (every page, index and constraint): the
+  // problems it reports, none when the file is sound. It reads the whole library (`sbmpd library
+  // list` runs it; the other commands rely on SQLite's detection in the pages they read and on the
+  // checks of every value read back).
+  std::vector<std::string> IntegrityProblems() const;
   std::vector<Pose> StoredPoses(const LibraryTake& take) const;
 
   // The library in one read transaction: its takes and the raw minima that can pass `options`'

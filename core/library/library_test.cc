@@ -228,6 +228,61 @@ TEST(Library, DamagedTakeRowsAreErrorsNamingTheTake) {
   }
 }
 
+// Issue 25: every SQLite error on open was "not an sbmpd take library" (a read-only folder,
+// another user's -wal / -shm). SQLite's message now passes through; only a database without
+// sbmpd's tables, or a file that is no database, is called not a library.
+TEST(Library, OpenErrorsSaySQLitesReason) {
+  std::filesystem::path dir;
+  const auto lib = FreshLibrary("library_open_errors", &dir);
+  ASSERT_NO_THROW(TakeLibrary(lib, false));
+  // A -wal that cannot be opened (as another user's would be; a folder here, since the tests may run
+  // as root, whom permissions do not stop).
+  std::filesystem::remove(lib.string() + "-wal");
+  std::filesystem::create_directory(lib.string() + "-wal");
+  for (const bool writable : {false, true}) {
+    const std::string e = ErrorOf([&] { TakeLibrary(lib, writable); });
+    EXPECT_NE(e.find("cannot read: "), std::string::npos) << e;
+    EXPECT_NE(e.find("-wal and -shm"), std::string::npos) << e;
+    EXPECT_EQ(e.find("not an sbmpd take library"), std::string::npos) << e;
+  }
+  std::filesystem::remove(lib.string() + "-wal");
+  EXPECT_NO_THROW(TakeLibrary(lib, false));
+
+  const auto text = dir / "notes.sbmpdlib";
+  std::ofstream(text) << std::string(4096, 'x');
+  EXPECT_NE(ErrorOf([&] { TakeLibrary(text, false); }).find("not an sbmpd take library (file is not a database)"),
+            std::string::npos);
+  const auto other = dir / "other.db";
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(other.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE t(x)", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  EXPECT_NE(ErrorOf([&] { TakeLibrary(other, false); }).find("not an sbmpd take library (no meta table)"),
+            std::string::npos);
+}
+
+// Issue 25: `PRAGMA integrity_check` is the library's health check (`library list` runs it): a
+// page that no table or index owns is damage the other commands would not read.
+TEST(Library, IntegrityCheckFindsDamageTheReadsDoNotTouch) {
+  std::filesystem::path dir;
+  const auto lib = FreshLibrary("library_integrity", &dir);
+  {
+    TakeLibrary library(lib, true);
+    library.Add(Take(WriteTake(dir, "a", 60, 10, 0.0)), ResolveStudyConfig({}));
+  }
+  EXPECT_TRUE(TakeLibrary(lib, false).IntegrityProblems().empty());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(lib.c_str(), &db), SQLITE_OK);
+  for (const char* sql : {"CREATE INDEX extra ON takes(frames)", "PRAGMA writable_schema = ON",
+                          "DELETE FROM sqlite_master WHERE name = 'extra'"})
+    ASSERT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, nullptr), SQLITE_OK) << sql;
+  sqlite3_close(db);
+  const std::vector<std::string> problems = TakeLibrary(lib, false).IntegrityProblems();
+  ASSERT_FALSE(problems.empty());
+  EXPECT_NE(problems.front().find("never used"), std::string::npos) << problems.front();
+  EXPECT_NO_THROW(TakeLibrary(lib, false).Takes());  // what a read touches is sound
+}
+
 // Issue 25: `init` took joint_weights = "/etc/passwd" and every later add failed. A spec that
 // does not resolve is refused at init, and no library is left behind.
 TEST(Library, InitRefusesJointWeightsThatDoNotResolve) {
