@@ -216,6 +216,12 @@ std::vector<TakeBlock> PairBlocks(const Piece& p, const PiecePair& pair, int64_t
       ClipCut c;
       c.from_frame = JsonIntegerValue(m[0], 0, from_frames - 1, p.path, "a minimum's from frame");
       c.to_frame = JsonIntegerValue(m[1], 0, to_frames - 1, p.path, "a minimum's to frame");
+      if (!t.minima.cuts.empty()) {
+        const ClipCut& last = t.minima.cuts.back();
+        if (std::make_pair(c.from_frame, c.to_frame) <= std::make_pair(last.from_frame, last.to_frame))
+          throw Error(p.path, "damaged piece: the minimum at frames " + std::to_string(c.from_frame) + " -> " +
+                                  std::to_string(c.to_frame) + " is repeated or out of (from, to) order");
+      }
       if (!m[2].is_number() || !std::isfinite(m[2].get<double>()) || m[2].get<double>() < 0)
         throw Error(p.path, "damaged piece: a minimum's distance is not a finite number >= 0");
       c.distance_m = m[2].get<double>();

@@ -675,12 +675,19 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
       if (bytes != static_cast<size_t>(s.Int(2)) * kMinimumBytes) throw Error(where, "a block's minima are truncated: damaged library");
       const double block_max = s.Real(4);
       const LibraryTake &ta = snap.takes[static_cast<size_t>(from)], &tb = snap.takes[static_cast<size_t>(to)];
+      int64_t previous = -1;  // (from_frame, to_frame) as one key: strictly increasing in a block
       for (size_t off = 0; off < bytes; off += kMinimumBytes) {
         int32_t f, t;
         double d;
         std::memcpy(&f, data + off, 4);
         std::memcpy(&t, data + off + 4, 4);
         std::memcpy(&d, data + off + 8, 8);
+        const int64_t key = (int64_t{f} << 32) | static_cast<uint32_t>(t);
+        if (f >= 0 && t >= 0 && key <= previous)
+          throw Error(where, "the block of take '" + ta.name + "' against '" + tb.name + "' stores the minimum at frames " +
+                                 std::to_string(f) + " -> " + std::to_string(t) +
+                                 " twice or out of (from, to) order: damaged library");
+        previous = key;
         // A stored minimum inside both takes, its S' in [0, the block's maximum].
         if (f < 0 || f >= ta.frames || t < 0 || t >= tb.frames || !(d >= 0 && d <= block_max * (1 + 1e-12))) {
           throw Error(where, "the block of take '" + ta.name + "' against '" + tb.name + "' stores a minimum at frames " +

@@ -389,6 +389,23 @@ TEST(Library, DamagedBlocksAreErrorsNotAnswers) {
   edit_first_minimum(0, -10.0);
   EXPECT_NE(ErrorOf(cuts).find("with S' -10 m"), std::string::npos) << ErrorOf(cuts);
   restore();
+  // Issue 25: a duplicated minimum (a block's first record written twice) gave a duplicate cut.
+  {
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT rowid, minima FROM blocks WHERE minima_count > 0 ORDER BY rowid LIMIT 1", -1, &st, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+    const int64_t rowid = sqlite3_column_int64(st, 0);
+    const std::string blob(static_cast<const char*>(sqlite3_column_blob(st, 1)), static_cast<size_t>(sqlite3_column_bytes(st, 1)));
+    sqlite3_finalize(st);
+    const std::string twice = blob.substr(0, 16) + blob;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE blocks SET minima = ?, minima_count = minima_count + 1 WHERE rowid = ?", -1, &st, nullptr), SQLITE_OK);
+    sqlite3_bind_blob(st, 1, twice.data(), static_cast<int>(twice.size()), SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, rowid);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+    EXPECT_NE(ErrorOf(cuts).find("twice or out of (from, to) order: damaged library"), std::string::npos) << ErrorOf(cuts);
+    restore();
+  }
   EXPECT_EQ(cuts(), good);
   sqlite3_close(db);
 }

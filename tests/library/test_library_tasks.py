@@ -169,6 +169,13 @@ def case_refused(sbmpd, work):
     with open(bad, "w") as f:
         json.dump(j, f)
     refused("frame outside", [walk2, bad, piece["turn"], piece["self"]], bad, "frame")
+    # Issue 25: a duplicated minimum gave a duplicate cut.
+    j = json.loads(text)
+    block = next(b for b in j["pairs"][0]["blocks"] if b["minima"])
+    block["minima"].insert(1, list(block["minima"][0]))
+    with open(bad, "w") as f:
+        json.dump(j, f)
+    refused("duplicated minimum", [walk2, bad, piece["turn"], piece["self"]], bad, "is repeated or out of (from, to) order")
     # match: its own errors, and no piece left behind.
     out = os.path.join(work, "none.json")
     for args, needle in (([lib, walk2, "-o", out], "--against"),
