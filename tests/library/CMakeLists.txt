@@ -9,7 +9,7 @@ foreach(case agree errors onset concurrent)
 endforeach()
 # An add in pieces: `sbmpd library match` / `merge` and harness/library_add (local backend) give the
 # library `sbmpd library add` gives; missing, duplicate, stale and damaged pieces are refused.
-foreach(case pieces refused harness)
+foreach(case pieces refused harness interrupt)
   add_test(NAME library_tasks_${case}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_library_tasks.py
             ${SBMPD_EXE} ${SBMPD_LIBRARY_WORK}/tasks_${case} ${case})

@@ -10,7 +10,9 @@ import os
 import shutil
 import sqlite3
 import subprocess
+import signal
 import sys
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from test_library_cli import check, lib_json, one_line_error, run, synth, takes  # noqa: E402
@@ -256,7 +258,43 @@ def case_harness(sbmpd, work):
     check(p.returncode == 2 and "--backend slurm" in p.stderr, p.stderr)
 
 
-CASES = {"pieces": case_pieces, "refused": case_refused, "harness": case_harness}
+def case_interrupt(sbmpd, work):
+    """Ctrl-C during the pieces of the second take (issue 25: it exited 1 without the line saying
+    how many takes were added): exit 130, that line, the pieces ended, the library holding the
+    first take only; a rerun then adds the rest."""
+    sw, turn, _ = takes(sbmpd, work)
+    lib = os.path.join(work, "takes.sbmpdlib")
+    run([sbmpd, "library", "init", lib])
+    started = os.path.join(work, "started")
+    slow = os.path.join(work, "slow_sbmpd")
+    with open(slow, "w") as f:  # `library match` for the take 'turn' waits, as a long piece would
+        f.write("#!/bin/sh\ncase \"$*\" in *'match'*turn.csv*) touch %s.$$; sleep 60;; esac\nexec %s \"$@\"\n"
+                % (started, sbmpd))
+    os.chmod(slow, 0o755)
+    p = subprocess.Popen(["/usr/bin/python3", HARNESS, lib, sw, turn, "--sbmpd", slow], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not any(n.startswith("started.") for n in os.listdir(work)) and time.time() < deadline:
+        time.sleep(0.1)
+    check(any(n.startswith("started.") for n in os.listdir(work)), "the second take's piece started")
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    check(p.returncode == 130, f"exit 130 after Ctrl-C during the pieces: {p.returncode} {err!r}")
+    check("interrupted; 1 of 2 takes added (a rerun goes on from here)" in err, f"how many were added: {err!r}")
+    pids = [int(n.split(".")[1]) for n in os.listdir(work) if n.startswith("started.")]
+    for pid in pids:
+        try:
+            os.kill(pid, 0)
+            alive = True
+        except ProcessLookupError:
+            alive = False
+        check(not alive, f"the interrupted piece {pid} was ended")
+    check([t[1] for t in content(lib)["takes"]] == ["sw"], "the library holds the first take only")
+    run(["/usr/bin/python3", HARNESS, lib, sw, turn, "--sbmpd", sbmpd])
+    check(len(content(lib)["takes"]) == 2, "the rerun adds the second take")
+
+
+CASES = {"pieces": case_pieces, "refused": case_refused, "harness": case_harness, "interrupt": case_interrupt}
 
 
 def main(argv):
