@@ -655,11 +655,18 @@ LibrarySnapshot TakeLibrary::Read(const CutSearchOptions& options, bool verify_c
     };
     {
       Statement count(db_, where,
-                      "SELECT from_take, to_take, minima_count FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
+                      "SELECT from_take, to_take, minima_count, length(minima) FROM blocks WHERE min_m IS NOT NULL AND min_m <= ?");
       count.Bind(1, sql_bound);
       int64_t total = 0;
-      while (count.Step())
-        if (kept(count.Int(0), count.Int(1))) total += count.Int(2);
+      while (count.Step()) {
+        if (!kept(count.Int(0), count.Int(1))) continue;
+        // The count is the blob's (16 bytes a minimum): a count edited alone is damage, not an allocation.
+        const int64_t bytes = count.Int(3), per = static_cast<int64_t>(kMinimumBytes);
+        if (bytes % per != 0 || count.Int(2) != bytes / per)
+          throw Error(where, "a block's minima count (" + std::to_string(count.Int(2)) + ") disagrees with its " +
+                                 std::to_string(count.Int(3)) + " bytes of minima: damaged library");
+        total += count.Int(2);
+      }
       ReserveHuge(snap.raw, static_cast<size_t>(total));
     }
     std::vector<bool> involved(snap.takes.size(), false);

@@ -359,6 +359,13 @@ TEST(Library, DamagedBlocksAreErrorsNotAnswers) {
   auto exec = [&](const std::string& sql) { ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sql; };
   exec("CREATE TABLE saved AS SELECT * FROM blocks");
   auto restore = [&] { exec("DELETE FROM blocks; INSERT INTO blocks SELECT * FROM saved"); };
+  // Found by the library fuzz target: a count edited apart from its blob reserved 4e18 cuts.
+  for (const char* n : {"4189028716643820155", "-3", "1"}) {
+    exec(std::string("UPDATE blocks SET minima_count = ") + n + " WHERE rowid = (SELECT MIN(rowid) FROM blocks WHERE minima_count > 1)");
+    const std::string e = ErrorOf(cuts);
+    EXPECT_NE(e.find("disagrees with its"), std::string::npos) << n << ": " << e;
+    restore();
+  }
   for (const char* max : {"1e300", "-1", "0"}) {
     exec(std::string("UPDATE blocks SET max_filtered_m = ") + max + " WHERE rowid = (SELECT MIN(rowid) FROM blocks WHERE minima_count > 0)");
     const std::string e = ErrorOf(cuts);

@@ -7,7 +7,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   return()
 endif()
 
-set(SBMPD_FUZZ_TARGETS calibration openpose keypoint_models skeleton_csv trc npy glb clip_set playlist script)
+set(SBMPD_FUZZ_TARGETS calibration openpose keypoint_models skeleton_csv trc npy glb clip_set playlist script library)
 foreach(target ${SBMPD_FUZZ_TARGETS})
   add_executable(fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_targets.cc)
   target_compile_definitions(fuzz_${target} PRIVATE SBMPD_FUZZ_${target})

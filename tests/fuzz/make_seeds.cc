@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   }
   const fs::path out = argv[1];
   for (const char* t : {"calibration", "openpose", "keypoint_models", "skeleton_csv", "trc", "npy", "glb", "clip_set",
-                        "playlist", "script"})
+                        "playlist", "script", "library"})
     fs::create_directories(out / t);
   const std::vector<Camera> rig = MakeStudioRig(true, 3);
   WriteCalibrationToml(out / "calibration" / "rig3.toml", rig);
@@ -61,6 +61,16 @@ int main(int argc, char** argv) {
   WriteFileAtomic(out / "script" / "text.txt", "start -> walk(>=1s, <=90f) -> idle(2s..4s) # comment\n-> stop(=3f)\n");
   WriteFileAtomic(out / "script" / "json.json",
                   R"({"steps": [{"name": "start"}, {"name": "walk", "min_s": 1, "max_frames": 60}, {"name": "stop"}]})");
+  // The library target's edits ([op][length][bytes], tests/fuzz/fuzz_targets.cc): the damaged rows of
+  // issue 25 (labels out of the take, a pair cut short, a maximum of 1e300, a duplicated minimum).
+  const auto edit = [](uint8_t op, const std::string& bytes) {
+    return std::string(1, static_cast<char>(op)) + std::string(1, static_cast<char>(bytes.size())) + bytes;
+  };
+  double big = 1e300;
+  WriteFileAtomic(out / "library" / "none.bin", std::string());
+  WriteFileAtomic(out / "library" / "labels.bin", edit(0, R"({"walk": [[60, 10]]})") + edit(11, R"({"stop": [[1]]})"));
+  WriteFileAtomic(out / "library" / "max.bin", edit(6, std::string(reinterpret_cast<const char*>(&big), 8)));
+  WriteFileAtomic(out / "library" / "meta.bin", edit(4, R"({"window_m": true})") + edit(10, "2"));
   std::cout << "fuzz seeds written to " << out.string() << "\n";
   return 0;
 }
