@@ -32,7 +32,8 @@ constexpr int64_t kMaxFrames = (int64_t{1} << 31) - 1;
 constexpr int64_t kMaxMatrixCells = int64_t{1} << 30;
 // Skinned avatar output (frames x vertices x 3 floats): at most 2^32 floats (16 GiB).
 constexpr int64_t kMaxVertexFloats = int64_t{1} << 32;
-// The temporal filter's half-width m (method.md section 5): 0 .. 1000.
+// The temporal filter's half-width m (method.md section 5) the filter itself accepts: 0 .. 1000
+// (the study config narrows it to 0 .. 100 for every command, core/config/study_config.cc).
 constexpr int kMaxTemporalWindowM = 1000;
 // A skeleton coordinate (world metres: skeleton CSV, TRC, arrays given to the Python module): at
 // most 1e4 in size. A capture volume is metres across; beyond this a value is a unit or file

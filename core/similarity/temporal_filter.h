@@ -15,7 +15,8 @@ namespace sbmpd {
 
 // The 2m binomial weights w_{-m} .. w_{m-1} (summing to 1), computed so that they stay finite for
 // every m. Empty for m = 0. Throws sbmpd::Error for m outside
-// [0, kMaxTemporalWindowM] (1000, the CLI's -m range; docs/limits.md).
+// [0, kMaxTemporalWindowM] (1000: the function's own bound; the study config, and so every command,
+// allows 0 .. 100, docs/limits.md).
 std::vector<double> TemporalFilterWeights(int m);
 
 MatrixRM TemporalFilter(const MatrixRM& S, int m);
