@@ -84,10 +84,10 @@ bool WriteCutsInOrder(const StreamingResult& comparison, size_t skip_first,
 
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
-  const SkeletonSequence a = ReadSkeletonCsv(o.a);
+  const SkeletonSequence a = ReadSkeleton(o.a);
   const bool same_clip = o.b.empty();
   SkeletonSequence b_storage;
-  if (!same_clip) b_storage = ReadSkeletonCsv(o.b);
+  if (!same_clip) b_storage = ReadSkeleton(o.b);
   const SkeletonSequence& b = same_clip ? a : b_storage;
   if (!o.clips.empty() && !same_clip) throw Error(o.clips, "--clips describes A's concatenated clips: give A only");
   ClipSet layout;

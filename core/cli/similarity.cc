@@ -51,9 +51,9 @@ class NpySink : public FilteredTileSink {
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
   StreamingOptions so = o.streaming.Options("similarity", !o.json);
-  const SkeletonSequence a = ReadSkeletonCsv(o.a);
+  const SkeletonSequence a = ReadSkeleton(o.a);
   SkeletonSequence b;
-  if (!o.b.empty()) b = ReadSkeletonCsv(o.b);
+  if (!o.b.empty()) b = ReadSkeleton(o.b);
   if (!o.clips.empty() && !o.b.empty()) throw Error(o.clips, "--clips describes A's concatenated clips: give A only");
   const std::vector<int64_t> layout =
       o.clips.empty() ? std::vector<int64_t>{} : ClipFrames(ReadClipLayout(o.clips, a.size(), o.a));

@@ -184,6 +184,8 @@ int Run(const Options& o) {
   OutputSet out({o.calib, o.models_file});
   if (IsTrcPath(o.output)) {
     WriteTrc(out.Stage(o.output), result.skeleton, t.fps, std::filesystem::path(o.output).filename().string());
+  } else if (IsSkeletonArrayPath(o.output)) {  // by the name asked for, not the staged one
+    WriteSkeletonNpy(out.Stage(o.output), result.skeleton);
   } else {
     WriteSkeletonCsv(out.Stage(o.output), result.skeleton);
   }
@@ -211,7 +213,7 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
     sub->add_option("--calib", o->calib, "Calibration TOML (Pose2Sim/anipose format)")->required();
     sub->add_option("--keypoints", o->keypoints,
                     "Folder with one subfolder of OpenPose JSON per camera (matched by name, else by order)")->required();
-    sub->add_option("-o,--output", o->output, "Output skeleton: CSV, or TRC when the name ends in .trc")->required();
+    sub->add_option("-o,--output", o->output, "Output skeleton: CSV, a float32 array when the name ends in .npy, or TRC when it ends in .trc")->required();
     sub->add_option("--trc", o->trc, "Also write the skeleton as TRC (OpenSim markers, Y up, metres)");
     o->config.Bind("--model", "triangulation.model");
     sub->add_option("--models-file", o->models_file,

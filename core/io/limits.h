@@ -3,6 +3,7 @@
 // in a one-line error instead of a crash, a hang or an out-of-memory kill.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace sbmpd {
@@ -44,6 +45,8 @@ constexpr int64_t kMaxScriptSteps = 10000;
 constexpr int64_t kMaxScriptStepChars = 4096;
 // Extra columns after the 75 joint columns of a skeleton CSV: at most 1 000.
 constexpr int64_t kMaxExtraColumns = 1000;
+// One line of a skeleton CSV (the header with its extras included): at most 1 MiB.
+constexpr size_t kMaxSkeletonLineBytes = size_t{1} << 20;
 // Markers in a TRC file: at most 10 000.
 constexpr int64_t kMaxTrcMarkers = 10000;
 // Camera image size: 1 .. 100 000 pixels a side.

@@ -402,7 +402,7 @@ PreparedTake PrepareTake(const NewTake& take) {
   // Read once: the checksum is of the very bytes parsed (capped, so a stream cannot hang it).
   const std::string text = ReadFile(csv);
   row.sha256 = Sha256Hex(text);
-  p.poses = ParseSkeletonCsv(text, csv.string()).poses;
+  p.poses = ParseSkeleton(text, csv.string(), IsSkeletonArrayPath(csv)).poses;
   row.frames = static_cast<int64_t>(p.poses.size());
   if (row.frames == 0) throw Error(csv.string(), "no frames");
   if (row.frames > std::numeric_limits<int32_t>::max()) throw Error(csv.string(), "too many frames for a take");

@@ -72,7 +72,7 @@ ClipSet ParseClipSet(const std::string& text, const std::string& file, const std
     }
     if (load_skeletons || declared < 0) {
       if (clip.skeleton_path.empty()) throw Error(file, what + ": needs \"skeleton\" (a skeleton CSV)");
-      clip.skeleton = ReadSkeletonCsv(clip.skeleton_path);
+      clip.skeleton = ReadSkeleton(clip.skeleton_path);
       clip.frames = static_cast<int64_t>(clip.skeleton.size());
       if (declared >= 0 && declared != clip.frames)
         throw Error(file, what + ": \"frames\" is " + std::to_string(declared) + " but " +
@@ -113,7 +113,7 @@ ClipSet ClipSetFromCsvs(const std::vector<std::filesystem::path>& csvs, double f
     clip.name = p.stem().string();
     if (set.Find(clip.name) >= 0) throw Error(p.string(), "two clips named " + Quoted(clip.name) + " (file stems must differ)");
     clip.skeleton_path = p;
-    clip.skeleton = ReadSkeletonCsv(p);
+    clip.skeleton = ReadSkeleton(p);
     clip.frames = static_cast<int64_t>(clip.skeleton.size());
     clip.fps = fps;
     set.clips.push_back(std::move(clip));

@@ -106,25 +106,12 @@ py::array_t<double> PosesArray(const std::vector<Pose>& poses) {
 std::vector<Pose> Poses(const Array& a, const char* what) {
   if (a.ndim() != 3 || a.shape(1) != kNumJoints || a.shape(2) != 3)
     throw Error(what, "expected an array of shape (frames, 25, 3)");
-  auto m = a.unchecked<3>();
-  std::vector<Pose> poses(static_cast<size_t>(a.shape(0)));
-  for (py::ssize_t f = 0; f < a.shape(0); ++f) {
-    for (int j = 0; j < kNumJoints; ++j) {
-      const Eigen::Vector3d v(m(f, j, 0), m(f, j, 1), m(f, j, 2));
-      // As the skeleton CSV reader: NaN (all three) is a missing joint; an infinity, a joint with
-      // only some of x, y, z, or a coordinate beyond 1e4 m is refused.
-      const int nan = std::isnan(v.x()) + std::isnan(v.y()) + std::isnan(v.z());
-      const std::string at = "frame " + std::to_string(f) + ", joint " + Body25JointNames()[static_cast<size_t>(j)];
-      if (nan == 3) {
-        poses[f][j] = Eigen::Vector3d::Constant(std::nan(""));
-        continue;
-      }
-      if (nan != 0) throw Error(what, at + " has only some of x, y, z");
-      if (!v.allFinite()) throw Error(what, at + ": not a finite number");
-      if (!(v.cwiseAbs().maxCoeff() <= kMaxCoordinateM)) throw Error(what, at + ": a coordinate beyond 1e4 m (docs/limits.md)");
-      poses[f][j] = v;
-    }
-  }
+  // As every skeleton reader (CheckedPose): NaN in all three is a missing joint; an infinity, a
+  // joint with only some of x, y, z, or a coordinate beyond 1e4 m is refused.
+  std::vector<Pose> poses;
+  poses.reserve(static_cast<size_t>(a.shape(0)));
+  for (py::ssize_t f = 0; f < a.shape(0); ++f)
+    poses.push_back(CheckedPose(a.data() + f * 3 * kNumJoints, what, "frame " + std::to_string(f) + ", "));
   return poses;
 }
 
@@ -187,16 +174,17 @@ PYBIND11_MODULE(sbmpd, m) {
       }, py::arg("config") = "", py::arg("overrides") = py::dict(),
       "The resolved study config as a dict (sbmpd.toml's defaults, `config` and `overrides` laid over them).");
 
-  m.def("read_skeleton", [](const std::filesystem::path& path) { return PosesArray(ReadSkeletonCsv(path).poses); },
-        py::arg("path"), "A skeleton CSV as an array (frames, 25, 3), metres, NaN = missing.");
+  m.def("read_skeleton", [](const std::filesystem::path& path) { return PosesArray(ReadSkeleton(path).poses); },
+        py::arg("path"), "A skeleton CSV or .npy array as an array (frames, 25, 3), metres, NaN = missing.");
 
   m.def("write_skeleton", [](const std::filesystem::path& path, const Array& joints) {
         SkeletonSequence s;
         s.poses = Poses(joints, "joints");
         if (s.poses.empty()) throw Error("joints", "no frames (a skeleton CSV holds at least one)");
         for (size_t f = 0; f < s.poses.size(); ++f) s.frame_numbers.push_back(static_cast<long long>(f));
-        WriteSkeletonCsv(path, s);
-      }, py::arg("path"), py::arg("joints"), "Writes (frames, 25, 3) as a skeleton CSV (frames numbered from 0).");
+        WriteSkeleton(path, s);
+      }, py::arg("path"), py::arg("joints"), "Writes (frames, 25, 3) as a skeleton CSV (frames numbered from 0), or as a float32 .npy array when "
+      "`path` ends in .npy.");
 
   m.def("triangulate", [](const std::filesystem::path& calibration, const std::filesystem::path& keypoints,
                           const std::string& config, const py::dict& overrides) {

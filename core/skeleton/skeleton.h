@@ -41,10 +41,36 @@ struct SkeletonSequence {
 // one row per frame, empty cell = missing. Numbers are written with 17 significant digits
 // trimmed of trailing noise ("%.10g" in metres: 0.1 um, far below any measurement here).
 // Throws sbmpd::Error("<path>: line N: <problem>") on malformed input.
-// Reads at most kMaxTextFileBytes (docs/limits.md); messages quote cells shortened and printable.
+// Streamed: the file is read a window at a time (any size; a line may be at most
+// kMaxSkeletonLineBytes, the frames at most kMaxFrames, docs/limits.md), so a read holds the
+// poses, not the text. Messages quote cells shortened and printable.
 SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path);
+// The same in windows of `window_bytes` (the tests' small windows; the default is 32 MiB).
+SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path, size_t window_bytes);
+constexpr size_t kSkeletonReadWindowBytes = size_t{32} << 20;
 // The same from the file's text; `source` names it in errors.
 SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& source);
 void WriteSkeletonCsv(const std::filesystem::path& path, const SkeletonSequence& seq);
+
+// Skeleton array (docs/formats.md): a .npy of float32 (or float64), shape (frames, 25, 3), C
+// order, metres, BODY_25 order; a missing joint is NaN in all three. Frame numbers 0 .. n-1. A
+// shoot day's hour is 324 MB of float32 and reads at disk speed. Throws sbmpd::Error naming the
+// file for another shape, a joint with only some of x, y, z, an infinity or a coordinate beyond
+// 1e4 m (as the CSV reader).
+SkeletonSequence ReadSkeletonNpy(const std::filesystem::path& path);
+// Writes float32 (0.1 mm at 10 km: below any measurement here), atomically.
+void WriteSkeletonNpy(const std::filesystem::path& path, const SkeletonSequence& seq);
+bool IsSkeletonArrayPath(const std::filesystem::path& path);  // ".npy"
+// Either format, by the extension: ".npy" an array, anything else a CSV. Every command that reads
+// or writes a skeleton goes through these.
+SkeletonSequence ReadSkeleton(const std::filesystem::path& path);
+void WriteSkeleton(const std::filesystem::path& path, const SkeletonSequence& seq);
+// The same from a file's bytes (an array when `array`), for a reader that hashes what it parses.
+SkeletonSequence ParseSkeleton(const std::string& bytes, const std::string& source, bool array);
+
+// The pose of 75 values (joint-major x, y, z) checked as every skeleton reader checks them: NaN in
+// all three is a missing joint; a joint with only some, an infinity or a coordinate beyond 1e4 m
+// throws sbmpd::Error(source, at + "joint <name> ...").
+Pose CheckedPose(const double* xyz, const std::string& source, const std::string& at);
 
 }  // namespace sbmpd

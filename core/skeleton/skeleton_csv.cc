@@ -8,6 +8,7 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/input_file.h"
 #include "core/io/limits.h"
 #include "core/io/parallel.h"
 #include "core/io/text.h"
@@ -121,25 +122,9 @@ void ParseRows(std::string_view text, int64_t first_line, const std::vector<std:
   }
 }
 
-}  // namespace
-
-SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) {
-  return ParseSkeletonCsv(ReadFile(path), path.string());
-}
-
-SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p) {
-  // Lines as std::getline splits them ('\n'; a last line without one counts), as views.
-  size_t at = 0;
-  auto next_line = [&](std::string_view& out) {
-    if (at >= text.size()) return false;
-    const size_t e = text.find('\n', at);
-    const size_t stop = e == std::string::npos ? text.size() : e;
-    out = std::string_view(text).substr(at, stop - at);
-    at = stop + 1;
-    return true;
-  };
-  std::string_view first;
-  if (!next_line(first)) throw Error(p, "empty file (expected a skeleton CSV header)");
+// The header line: its cells (checked: 'frame', the 75 BODY_25 columns, then extras); seq's
+// extras named after them.
+std::vector<std::string> ParseHeader(std::string_view first, const std::string& p, SkeletonSequence& seq) {
   const std::string line(first);
   if (CountCells(line, ',') > 1 + 3 * kNumJoints + kMaxExtraColumns)
     throw Error(p, "line 1: " + std::to_string(CountCells(line, ',')) + " columns, more than the 75 joint columns and " +
@@ -160,13 +145,17 @@ SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p)
       }
     }
   }
-  SkeletonSequence seq;
   for (size_t c = 1 + 3 * kNumJoints; c < header.size(); ++c) seq.extras.push_back({header[c], {}});
-  // The rows in chunks of whole lines, parsed in parallel (an hour of capture is ~100 MB of text),
-  // each into a sequence of its own, then joined in order; a chunk's line numbers start after the
-  // lines before it, and the first chunk's error in file order is the one reported, so errors read
-  // as a one-pass parse's.
-  const std::string_view rest = std::string_view(text).substr(std::min(at, text.size()));
+  return header;
+}
+
+// The rows of `rest` (whole lines, the first of them line `first_line`) appended to `seq`, in
+// chunks of lines parsed in parallel (an hour of capture is ~100 MB of text), each into a
+// sequence of its own, then joined in order; a chunk's line numbers start after the lines before
+// it, and the first chunk's error in file order is the one reported, so errors read as a one-pass
+// parse's.
+void ParseRowsInParallel(std::string_view rest, int64_t first_line, const std::vector<std::string>& header,
+                         const std::string& p, SkeletonSequence& seq) {
   constexpr size_t kChunkBytes = size_t{1} << 22;
   std::vector<size_t> cut{0};
   while (rest.size() - cut.back() > kChunkBytes) {
@@ -176,20 +165,25 @@ SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p)
   }
   cut.push_back(rest.size());
   const size_t chunks = cut.size() - 1;
-  std::vector<int64_t> first_line(chunks + 1, 2);  // line 1 is the header
+  std::vector<int64_t> line_of(chunks + 1, first_line);
   for (size_t c = 0; c < chunks; ++c)
-    first_line[c + 1] = first_line[c] + std::count(rest.begin() + cut[c], rest.begin() + cut[c + 1], '\n');
+    line_of[c + 1] = line_of[c] + std::count(rest.begin() + cut[c], rest.begin() + cut[c + 1], '\n');
   std::vector<SkeletonSequence> parts(chunks);
+  for (SkeletonSequence& part : parts)  // the extras' names, none of the values read so far
+    for (const ExtraColumn& e : seq.extras) part.extras.push_back({e.name, {}});
   ParallelForFirstErrorInOrder(0, static_cast<int64_t>(chunks), [&](int64_t c) {
     SkeletonSequence& part = parts[static_cast<size_t>(c)];
-    part.extras = seq.extras;
     ParseRows(rest.substr(cut[static_cast<size_t>(c)], cut[static_cast<size_t>(c) + 1] - cut[static_cast<size_t>(c)]),
-              first_line[static_cast<size_t>(c)], header, p, part);
+              line_of[static_cast<size_t>(c)], header, p, part);
   });
-  size_t frames = 0;
+  size_t frames = seq.poses.size();
   for (const SkeletonSequence& part : parts) frames += part.poses.size();
-  seq.frame_numbers.reserve(frames);
-  seq.poses.reserve(frames);
+  if (frames > static_cast<size_t>(kMaxFrames))
+    throw Error(p, "more than " + std::to_string(kMaxFrames) + " frames (docs/limits.md)");
+  if (seq.poses.empty()) {  // a streamed read appends window after window: let the vectors grow
+    seq.frame_numbers.reserve(frames);
+    seq.poses.reserve(frames);
+  }
   for (SkeletonSequence& part : parts) {
     seq.frame_numbers.insert(seq.frame_numbers.end(), part.frame_numbers.begin(), part.frame_numbers.end());
     seq.poses.insert(seq.poses.end(), part.poses.begin(), part.poses.end());
@@ -197,6 +191,65 @@ SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p)
       seq.extras[e].values.insert(seq.extras[e].values.end(), part.extras[e].values.begin(), part.extras[e].values.end());
     part = SkeletonSequence();
   }
+}
+
+}  // namespace
+
+SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path) { return ReadSkeletonCsv(path, kSkeletonReadWindowBytes); }
+
+SkeletonSequence ReadSkeletonCsv(const std::filesystem::path& path, size_t window_bytes) {
+  // Streamed: a window of text at a time, cut after its last whole line, so what the read holds
+  // is the window and the poses, whatever the file's size (a shoot day's CSV is gigabytes).
+  const std::string p = path.string();
+  InputFile in(path);
+  window_bytes = std::max<size_t>(window_bytes, 1);
+  std::string buf;
+  SkeletonSequence seq;
+  std::vector<std::string> header;
+  int64_t line = 1;  // the line buf starts at
+  int64_t total = 0;
+  for (bool eof = false; !eof;) {
+    const size_t old = buf.size();
+    buf.resize(old + window_bytes);
+    const size_t got = in.Read(buf.data() + old, window_bytes);
+    buf.resize(old + got);
+    eof = got < window_bytes;
+    total += static_cast<int64_t>(got);
+    // A regular file is read to its end, whatever its size; a stream (a pipe, /dev/zero) stops at
+    // the streams' bound, so an endless one ends instead of hanging (docs/limits.md).
+    if (!in.regular() && total > kMaxStreamBytes)
+      throw Error(p, "larger than the " + ByteSize(kMaxStreamBytes) + " limit for a stream (docs/limits.md)");
+    size_t end = eof ? buf.size() : buf.rfind('\n');
+    if (end == std::string::npos) {  // no whole line yet
+      if (buf.size() > kMaxSkeletonLineBytes)
+        throw Error(p, "line " + std::to_string(line) + ": longer than " + ByteSize(static_cast<int64_t>(kMaxSkeletonLineBytes)) +
+                           " (not a skeleton CSV? docs/limits.md)");
+      continue;
+    }
+    if (!eof) ++end;  // through the newline
+    std::string_view view(buf.data(), end);
+    if (header.empty()) {
+      const size_t nl = view.find('\n');
+      if (view.empty()) throw Error(p, "empty file (expected a skeleton CSV header)");
+      header = ParseHeader(view.substr(0, nl == std::string_view::npos ? view.size() : nl), p, seq);
+      view = nl == std::string_view::npos ? std::string_view() : view.substr(nl + 1);
+      ++line;
+    }
+    ParseRowsInParallel(view, line, header, p, seq);
+    line += std::count(view.begin(), view.end(), '\n');
+    buf.erase(0, end);
+  }
+  if (seq.poses.empty()) throw Error(p, "no frames (header only)");
+  return seq;
+}
+
+SkeletonSequence ParseSkeletonCsv(const std::string& text, const std::string& p) {
+  const size_t nl = text.find('\n');
+  if (text.empty()) throw Error(p, "empty file (expected a skeleton CSV header)");
+  SkeletonSequence seq;
+  const std::string_view all(text);
+  const std::vector<std::string> header = ParseHeader(all.substr(0, nl == std::string::npos ? all.size() : nl), p, seq);
+  if (nl != std::string::npos) ParseRowsInParallel(all.substr(nl + 1), 2, header, p, seq);
   if (seq.poses.empty()) throw Error(p, "no frames (header only)");
   return seq;
 }

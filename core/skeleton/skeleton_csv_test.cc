@@ -11,6 +11,7 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
+#include "core/io/npy.h"
 #include "core/skeleton/skeleton.h"
 #include "core/io/test_dirs.h"
 
@@ -128,6 +129,108 @@ TEST(SkeletonCsv, ALargeFileParsesInOrderAndNamesItsFirstBadLine) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("line 25005, column"), std::string::npos) << e.what();
   }
+}
+
+// Issue 24: the CSV is read a window at a time (a shoot day's CSV was refused at 256 MiB). Any
+// window gives the whole-text parse's result and its first error, with the same line number.
+TEST(SkeletonCsv, AStreamedReadInAnyWindowEqualsTheWholeTextsParse) {
+  const auto d = TestDir("csv_windows");
+  std::string text = Header() + ",views\n";
+  for (int f = 0; f < 400; ++f) {
+    text += std::to_string(f);
+    for (int c = 0; c < 75; ++c) text += (f % 7 == 3 && c < 3) ? "," : "," + std::to_string(0.001 * (f + c));
+    text += "," + std::to_string(f % 4) + (f % 50 == 0 ? "\r\n\n" : "\n");
+  }
+  text.pop_back();  // a last line without its newline
+  WriteFileAtomic(d / "w.csv", text);
+  const SkeletonSequence whole = ParseSkeletonCsv(text, "w.csv");
+  for (size_t window : {size_t{1}, size_t{7}, size_t{999}, size_t{4096}, size_t{65536}, kSkeletonReadWindowBytes}) {
+    const SkeletonSequence got = ReadSkeletonCsv(d / "w.csv", window);
+    ASSERT_EQ(got.size(), whole.size()) << window;
+    EXPECT_EQ(got.frame_numbers, whole.frame_numbers) << window;
+    for (size_t f = 0; f < got.size(); ++f)
+      for (int j = 0; j < kNumJoints; ++j)
+        EXPECT_TRUE(got.poses[f][j].isApprox(whole.poses[f][j]) || (std::isnan(got.poses[f][j].x()) && std::isnan(whole.poses[f][j].x())))
+            << window << " " << f;
+    ASSERT_EQ(got.extras.size(), 1u);
+    EXPECT_EQ(got.extras[0].values, whole.extras[0].values);
+  }
+  std::string bad = text;
+  bad.insert(bad.find("\n317,") + 1, "oops\n");
+  WriteFileAtomic(d / "bad.csv", bad);
+  std::string want;
+  try {
+    ParseSkeletonCsv(bad, (d / "bad.csv").string());
+  } catch (const Error& e) {
+    want = e.what();
+  }
+  ASSERT_NE(want.find("cells"), std::string::npos) << want;
+  for (size_t window : {size_t{5}, size_t{3000}, kSkeletonReadWindowBytes}) {
+    try {
+      ReadSkeletonCsv(d / "bad.csv", window);
+      ADD_FAILURE() << window;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), want) << window;
+    }
+  }
+  // A line longer than the bound (no newline in sight) is an error, not an ever-growing buffer.
+  WriteFileAtomic(d / "long.csv", Header() + "\n" + std::string(size_t{3} << 20, '1'));
+  try {
+    ReadSkeletonCsv(d / "long.csv", 1 << 16);
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("line 2: longer than 1"), std::string::npos) << e.what();
+  }
+}
+
+// Issue 24: the skeleton array (.npy float32, frames x 25 x 3) is read wherever a CSV is.
+TEST(SkeletonArray, RoundTripAndTheCsvReadersChecks) {
+  const auto d = TestDir("skeleton_npy");
+  SkeletonSequence s;
+  for (int f = 0; f < 5; ++f) {
+    Pose p;
+    for (int j = 0; j < kNumJoints; ++j) p[j] = Eigen::Vector3d(0.5 * j - f, 0.25 * f, 1.0 + 0.125 * j);
+    if (f == 2) p[7] = Eigen::Vector3d::Constant(std::nan(""));
+    s.poses.push_back(p);
+    s.frame_numbers.push_back(f);
+  }
+  WriteSkeleton(d / "s.npy", s);
+  const NpyArray raw = ReadNpy(d / "s.npy");
+  EXPECT_TRUE(raw.was_float32);
+  EXPECT_EQ(raw.shape, (std::vector<int64_t>{5, 25, 3}));
+  const SkeletonSequence r = ReadSkeleton(d / "s.npy");
+  ASSERT_EQ(r.size(), 5u);
+  EXPECT_EQ(r.frame_numbers, s.frame_numbers);
+  for (int f = 0; f < 5; ++f)
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (f == 2 && j == 7) {
+        EXPECT_TRUE(std::isnan(r.poses[2][7].x()) && std::isnan(r.poses[2][7].z()));
+        continue;
+      }
+      EXPECT_EQ(r.poses[f][j], s.poses[f][j]);  // these values are exact in float32
+    }
+  auto error_of = [&](const std::vector<int64_t>& shape, std::vector<double> values) {
+    WriteNpy(d / "bad.npy", shape, values.data());
+    try {
+      ReadSkeleton(d / "bad.npy");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::vector<double> ok(2 * 75, 1.0);
+  EXPECT_NE(error_of({2, 75}, ok).find("shape (2, 75), expected (frames, 25, 3)"), std::string::npos);
+  EXPECT_NE(error_of({0, 25, 3}, {}).find("no frames"), std::string::npos);
+  std::vector<double> partial = ok;
+  partial[75 + 3 * 2 + 1] = std::nan("");  // frame 1, joint 2 (RShoulder), its y
+  EXPECT_NE(error_of({2, 25, 3}, partial).find("frame 1, joint RShoulder has only some of x, y, z"), std::string::npos);
+  std::vector<double> far = ok;
+  far[3] = 2e4;
+  EXPECT_NE(error_of({2, 25, 3}, far).find("frame 0, joint Neck: a coordinate beyond 1e4 m"), std::string::npos);
+  std::vector<double> inf = ok;
+  inf[0] = INFINITY;
+  EXPECT_NE(error_of({2, 25, 3}, inf).find("not a finite number"), std::string::npos);
+  EXPECT_EQ(error_of({2, 25, 3}, ok), "");
 }
 
 // The reader's numbers are strtod's, whatever the spelling: the fast path (std::from_chars) and

@@ -117,6 +117,32 @@ class Bindings(unittest.TestCase):
         self.assertGreater(len(ref), 0)
         self.assertEqual([(c["from"], c["to"], c["cost"]) for c in got], [(c["from"], c["to"], c["cost"]) for c in ref])
 
+    def test_skeleton_arrays_are_read_wherever_a_csv_is(self):
+        # Issue 24: a (frames, 25, 3) float32 .npy is a skeleton file: the module writes and reads it,
+        # numpy reads it, and the commands take it as they take a CSV (the same cuts as the module's
+        # on the same values), triangulate writes it.
+        a = sbmpd.read_skeleton(w("a.csv"))
+        sbmpd.write_skeleton(w("a32.npy"), a)
+        raw = np.load(w("a32.npy"))
+        self.assertEqual((raw.dtype, raw.shape), (np.dtype("<f4"), a.shape))
+        a32 = sbmpd.read_skeleton(w("a32.npy"))
+        np.testing.assert_array_equal(a32, a.astype(np.float32).astype(np.float64))
+        ref = json.loads(cli("matchpoints", w("a32.npy"), "--json"))["cuts"]
+        got = sbmpd.match_points(a32)
+        self.assertGreater(len(ref), 0)
+        self.assertEqual([(c["from"], c["to"], c["cost"]) for c in got], [(c["from"], c["to"], c["cost"]) for c in ref])
+        for out in ("tri.npy", "tri.csv"):
+            cli("triangulate", "--calib", w("cap_a", "calibration.toml"), "--keypoints", w("cap_a", "keypoints"),
+                "-o", w(out), "-q")
+        tri, tri_csv = np.load(w("tri.npy")), sbmpd.read_skeleton(w("tri.csv"))
+        self.assertEqual(tri.shape, (90, 25, 3))
+        np.testing.assert_allclose(tri, tri_csv, rtol=0, atol=1e-6)  # float32 of the CSV's numbers
+        bad = np.zeros((3, 25, 2), np.float32)
+        np.save(w("bad.npy"), bad)
+        with self.assertRaises(sbmpd.Error) as e:
+            sbmpd.read_skeleton(w("bad.npy"))
+        self.assertIn("expected (frames, 25, 3)", str(e.exception))
+
     def test_match_points_streams_beyond_the_dense_limit(self):
         # 33,000 frames: a dense matrix would be over kMaxMatrixCells (2^30 cells); the binding runs
         # on the streaming path as the command does, within its `memory`, and gives the command's cuts.
