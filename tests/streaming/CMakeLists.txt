@@ -10,3 +10,7 @@ endif()
 add_test(NAME bench_scaling
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_scaling.py ${SBMPD_EXE} ${CMAKE_CURRENT_BINARY_DIR}/bench_scaling)
 set_tests_properties(bench_scaling PROPERTIES TIMEOUT 300)
+# harness/make_shoot_day: a seeded shoot day of differing takes that sbmpd reads (issue 24).
+add_test(NAME shoot_day
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_shoot_day.py ${SBMPD_EXE} ${CMAKE_CURRENT_BINARY_DIR}/shoot_day)
+set_tests_properties(shoot_day PROPERTIES TIMEOUT 120)
