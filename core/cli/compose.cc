@@ -9,7 +9,6 @@
 #include "core/cli/command.h"
 #include "core/io/output_set.h"
 #include "core/pipeline/compose.h"
-#include "core/pipeline/options.h"
 #include "core/io/atomic_file.h"
 #include "core/io/error.h"
 #include "core/matching/clip_set.h"

@@ -7,7 +7,6 @@
 #include "core/cli/clip_cut_args.h"
 #include "core/cli/command.h"
 #include "core/io/output_set.h"
-#include "core/pipeline/options.h"
 #include "core/io/atomic_file.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/motion_graph.h"

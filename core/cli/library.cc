@@ -27,7 +27,6 @@
 #include "core/matching/motion_graph.h"
 #include "core/matching/playlist.h"
 #include "core/pipeline/compose.h"
-#include "core/pipeline/options.h"
 
 namespace sbmpd::cli {
 

@@ -13,7 +13,6 @@
 #include "core/io/npy.h"
 #include "core/pipeline/compare.h"
 #include "core/pipeline/streaming.h"
-#include "core/pipeline/options.h"
 #include "core/similarity/joint_weights.h"
 #include "core/similarity/heatmap.h"
 #include "core/skeleton/skeleton.h"

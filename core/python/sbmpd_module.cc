@@ -15,15 +15,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/camera/calibration.h"
 #include "core/config/study_config.h"
 #include "core/evaluation/protocols.h"
 #include "core/groundtruth/tgt.h"
 #include "core/groundtruth/vertices.h"
 #include "core/io/error.h"
-#include "core/io/limits.h"
-#include "core/keypoints/keypoint_folder.h"
-#include "core/keypoints/keypoint_model.h"
 #include "core/matching/clip_set.h"
 #include "core/matching/composition.h"
 #include "core/matching/motion_graph.h"
@@ -31,13 +27,10 @@
 #include "core/pipeline/compose.h"
 #include "core/pipeline/compare.h"
 #include "core/pipeline/evaluate.h"
-#include "core/pipeline/options.h"
 #include "core/pipeline/stream_clips.h"
 #include "core/pipeline/streaming.h"
 #include "core/pipeline/triangulate.h"
-#include "core/skeleton/gaps.h"
 #include "core/skeleton/skeleton.h"
-#include "core/triangulation/sequence.h"
 
 namespace py = pybind11;
 
