@@ -9,7 +9,11 @@ a random source with its own
 - floor offset (within 1.5 m of the volume's centre),
 - body scale (0.9 to 1.1, about the point under the centroid: heights scale from the floor),
 - mirroring (with probability 0.3: reflected in a vertical plane, left and right joints swapped, as
-  the keypoint model's mirror pairs say).
+  the keypoint model's mirror pairs say),
+
+and every coordinate jittered (Gaussian, --jitter-m, 5 mm by default, as harness/bench_scaling's
+walk): a capture is never still to the bit, while exported landmarks hold poses exactly (the
+built-in motions' standing phases), which would make every held frame a tie of the cut search.
 
 Seeded: the same sources and arguments give the same bytes. Writes to --out:
   takes/take_NNNN.npy   each take, a skeleton array (docs/formats.md) or .csv with --csv
@@ -18,7 +22,7 @@ Seeded: the same sources and arguments give the same bytes. Writes to --out:
   manifest.json         the seed, the arguments, the sources' hashes and every segment's parameters
 
 Usage: harness/make_shoot_day --out DIR --hours H SOURCE... [--seed 1] [--take-seconds 20,120]
-                              [--csv] [--no-day]
+                              [--jitter-m 0.005] [--csv] [--no-day]
 """
 
 import argparse
@@ -40,6 +44,7 @@ SPEED = (0.8, 1.25)
 SCALE = (0.9, 1.1)
 OFFSET_M = 1.5
 MIRROR_P = 0.3
+JITTER_M = 0.005
 
 
 class ShootDayError(ValueError):
@@ -130,7 +135,7 @@ def save_array(path, joints):
     os.replace(tmp, path)
 
 
-def generate(out, hours, sources, seed=1, take_seconds=(20.0, 120.0), csv=False, day=True):
+def generate(out, hours, sources, seed=1, take_seconds=(20.0, 120.0), csv=False, day=True, jitter_m=JITTER_M):
     """Writes the shoot day (module docstring) to `out`; returns the manifest."""
     if not sources:
         raise ShootDayError("give at least one source skeleton (CSV or .npy)")
@@ -139,6 +144,8 @@ def generate(out, hours, sources, seed=1, take_seconds=(20.0, 120.0), csv=False,
     lo, hi = take_seconds
     if not 0 < lo <= hi:
         raise ShootDayError("--take-seconds: expected 0 < MIN <= MAX")
+    if not 0 <= jitter_m < 1:
+        raise ShootDayError("--jitter-m must be in [0, 1) metres")
     loaded = []
     for p in sources:
         j = read_source(p)
@@ -146,6 +153,7 @@ def generate(out, hours, sources, seed=1, take_seconds=(20.0, 120.0), csv=False,
             raise ShootDayError("%s: fewer than 2 frames" % p)
         loaded.append((os.path.basename(p), j))
     rng = random.Random(seed)
+    noise = np.random.default_rng(seed)  # the jitter's own stream: --jitter-m changes no segment
     perm = mirror_permutation()
     os.makedirs(os.path.join(out, "takes"), exist_ok=True)
     total = int(round(hours * 3600 * FPS))
@@ -153,6 +161,8 @@ def generate(out, hours, sources, seed=1, take_seconds=(20.0, 120.0), csv=False,
     while done < total:
         frames = min(total - done, max(2, int(round(rng.uniform(lo, hi) * FPS))))
         joints, segments = make_take(loaded, rng, frames, perm)
+        if jitter_m > 0:
+            joints = joints + noise.normal(0.0, jitter_m, joints.shape)
         name = "take_%04d" % len(takes)
         rel = os.path.join("takes", name + (".csv" if csv else ".npy"))
         path = os.path.join(out, rel)
@@ -170,7 +180,7 @@ def generate(out, hours, sources, seed=1, take_seconds=(20.0, 120.0), csv=False,
     write_text_atomic(os.path.join(out, "clips.json"), json.dumps({"fps": FPS, "clips": clips}, indent=1) + "\n")
     manifest = {"format": "sbmpd-shoot-day", "version": 1, "seed": seed, "hours": hours, "frames": done, "fps": FPS,
                 "take_seconds": [lo, hi], "speed": list(SPEED), "scale": list(SCALE), "offset_m": OFFSET_M,
-                "mirror_probability": MIRROR_P,
+                "mirror_probability": MIRROR_P, "jitter_m": jitter_m,
                 "sources": [{"file": os.path.basename(p), "frames": len(j), "sha256": sha256_file(p)}
                             for p, (_, j) in zip(sources, loaded)],
                 "takes": takes}
@@ -187,10 +197,11 @@ def main(argv):
     ap.add_argument("--take-seconds", default="20,120", help="MIN,MAX length of a take (seconds)")
     ap.add_argument("--csv", action="store_true", help="write the takes as CSVs, not .npy arrays")
     ap.add_argument("--no-day", action="store_true", help="no shoot_day.npy of every take end to end")
+    ap.add_argument("--jitter-m", type=float, default=JITTER_M, help="Gaussian jitter of every coordinate (metres)")
     args = ap.parse_args(argv)
     try:
         lo, hi = (float(v) for v in args.take_seconds.split(","))
-        m = generate(args.out, args.hours, args.sources, args.seed, (lo, hi), args.csv, not args.no_day)
+        m = generate(args.out, args.hours, args.sources, args.seed, (lo, hi), args.csv, not args.no_day, args.jitter_m)
     except ValueError as e:
         print("make_shoot_day: error: %s" % e, file=sys.stderr)
         return 1

@@ -35,11 +35,15 @@ def make(name, *extra):
 
 
 a, b, c = make("a"), make("b"), make("c", "--seed", "2")
+clean = make("clean", "--jitter-m", "0")
 for rel in ["shoot_day.npy", "clips.json", "manifest.json"] + ["takes/" + n for n in sorted(os.listdir(os.path.join(a, "takes")))]:
     check(filecmp.cmp(os.path.join(a, rel), os.path.join(b, rel), shallow=False), "same seed, same bytes: " + rel)
 check(not filecmp.cmp(os.path.join(a, "shoot_day.npy"), os.path.join(c, "shoot_day.npy"), shallow=False),
       "another seed, another day")
 m = json.load(open(os.path.join(a, "manifest.json")))
+m_clean = json.load(open(os.path.join(clean, "manifest.json")))
+check(m_clean["takes"] == m["takes"], "the jitter changes no take or segment")
+day_clean = np.load(os.path.join(clean, "shoot_day.npy"))
 check(m["frames"] == 5400 and sum(t["frames"] for t in m["takes"]) == 5400, "0.05 h = 5400 frames: %d" % m["frames"])
 day = np.load(os.path.join(a, "shoot_day.npy"))
 check(day.dtype == np.dtype("<f4") and day.shape == (5400, 25, 3), "the day is a skeleton array: %s %s" % (day.dtype, day.shape))
@@ -60,7 +64,7 @@ for t in m["takes"]:
     at = start
     for s in t["segments"]:
         d_src = src[s["first"], right, 2] - src[s["first"], left, 2]
-        d_seg = day[at, right, 2] - day[at, left, 2]
+        d_seg = day_clean[at, right, 2] - day_clean[at, left, 2]
         if np.abs(d_src).max() > 0.01:
             want = (-1 if s["mirrored"] else 1) * s["scale"] * d_src
             check(np.allclose(d_seg, want, atol=1e-4), "%s: the sides %s" % (
@@ -69,6 +73,9 @@ for t in m["takes"]:
         at += s["frames"]
     start += t["frames"]
 check(compared >= 5, "sides compared on %d segments" % compared)
+jitter = (day - day_clean).ravel()
+check(abs(jitter.std() - 0.005) < 0.0002 and abs(jitter.mean()) < 0.0002,
+      "5 mm of jitter by default: std %.5f mean %.5f" % (jitter.std(), jitter.mean()))
 # sbmpd reads both: the day self-matched, the takes as a clip set.
 out = json.loads(subprocess.run([SBMPD, "matchpoints", os.path.join(a, "shoot_day.npy"), "--json"], check=True,
                                 capture_output=True, text=True).stdout)
