@@ -149,7 +149,13 @@ int Run(const Options& o) {
                                        {"tiles", comparison.stats.tiles},
                                        {"recomputed_tiles", comparison.stats.recomputed_tiles},
                                        {"plateau_seeds", comparison.stats.plateau_seeds},
-                                       {"ambiguous", comparison.stats.ambiguous}}},
+                                       {"ambiguous", comparison.stats.ambiguous},
+                                       {"pruned", comparison.stats.pruned},
+                                       {"tiles_total", comparison.stats.tiles_total},
+                                       {"tiles_skipped", comparison.stats.tiles_skipped},
+                                       {"tiles_for_max", comparison.stats.tiles_for_max},
+                                       {"pairs_computed", comparison.stats.pairs_computed},
+                                       {"pairs_share", comparison.stats.pairs_share}}},
                         {"config", StudyConfigJson(config)},
                         {"joint_weights", JointWeightsRecord(used.distance.weights)}};
     if (!o.clips.empty()) {

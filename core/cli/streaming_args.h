@@ -1,5 +1,5 @@
 // What `sbmpd similarity`, `matchpoints`, `graph`, `loops` and `compose` share for the streaming path
-// (core/pipeline/streaming.h, docs/streaming.md): the --memory budget, --quiet, Ctrl-C.
+// (core/pipeline/streaming.h, docs/streaming.md): the --memory budget, --quiet, --no-prune, Ctrl-C.
 #pragma once
 
 #include <string>
@@ -20,6 +20,7 @@ namespace sbmpd::cli {
 struct StreamingArgs {
   std::string memory = "2G";
   bool quiet = false;
+  bool no_prune = false;
 
   void Bind(CLI::App* sub) {
     sub->add_option("--memory", memory,
@@ -27,6 +28,9 @@ struct StreamingArgs {
                     "bounded whatever the length (docs/streaming.md)")
         ->capture_default_str();
     sub->add_flag("-q,--quiet", quiet, "No progress lines on stderr");
+    sub->add_flag("--no-prune", no_prune,
+                  "Compute every tile: no exact pruning by the distance's bounds (the same cuts, slower; "
+                  "docs/streaming.md \"Pruning\")");
   }
   // The options for a run (the budget parsed: a bad one is a one-line error).
   StreamingOptions Options(const std::string& label, bool progress) const {
@@ -34,6 +38,7 @@ struct StreamingArgs {
     o.memory_bytes = ParseMemorySize(memory, "--memory");
     o.progress = progress && !quiet;
     o.progress_label = label;
+    o.prune = !no_prune;
     o.cancel = &InterruptRequested();
     return o;
   }

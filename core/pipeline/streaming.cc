@@ -25,6 +25,7 @@
 #include "core/pipeline/options.h"
 #include "core/pipeline/window_kernels.h"
 #include "core/similarity/distance_matrix.h"
+#include "core/similarity/lower_bound.h"
 #include "core/similarity/temporal_filter.h"
 
 namespace sbmpd {
@@ -39,6 +40,13 @@ constexpr double kPlateauRelative = 1e-9;
 // kept; the others are dropped, and their tile recomputed at the end should the final maximum
 // make one of them pass (docs/streaming.md).
 constexpr double kKeepFactor = 1.25;
+// The pruning's bounds are summarised over groups of this many frames (docs/streaming.md
+// "Pruning"): a tile's bound is the extreme over the group pairs its frames and halos touch.
+constexpr int64_t kBoundGroup = 32;
+// The float kernel's S differs from the double S the bounds hold for by ~1e-6 relative and a few
+// 1e-6 m: the pruning compares the bounds widened by these margins.
+constexpr double kBoundRelative = 1e-5;
+constexpr double kBoundAbsolute = 1e-4;
 
 // One block [row clip p] x [column clip q] of the comparison.
 struct Block {
@@ -63,6 +71,14 @@ struct Candidate {
   uint8_t kind;
   double v;      // S'
   double wmin;   // smallest finite S' of the neighbourhood (kAmbiguous)
+};
+
+// A tile's bounds on S' over its interior (from the frames its S region reads).
+struct TileBound {
+  double lb = 0;       // on S' (the ranking's weights)
+  double lb_gate = 0;  // on the gate's S' (its weights; when the gate computes)
+  double ub = kInf;    // on S'
+  bool complete = false;  // every frame it reads has all 25 joints (else it is always computed)
 };
 
 struct TileResult {
@@ -108,8 +124,13 @@ class Streamer {
     gate_.emplace(CutGate::ForComparison(a, b, a_clips, cut_options_));
     threads_ = options.threads > 0 ? options.threads : DefaultThreadCount();
     const int64_t frames = result_.rows + (self_ ? 0 : result_.cols);
-    const int64_t fixed =
-        frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame()) + gate_->MemoryBytes();
+    prune_ = options.prune && !options.sink && options.heatmap_side <= 0 && cut_options_.distance.align;
+    gate_prunes_ = prune_ && !gate_reads_score_ && cut_options_.max_mean_joint_distance_m > 0;
+    const int64_t summaries = prune_ ? (frames / kBoundGroup + 2) * static_cast<int64_t>(sizeof(BlockBounds)) *
+                                           (gate_prunes_ ? 2 : 1)
+                                     : 0;
+    const int64_t fixed = frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame()) +
+                          gate_->MemoryBytes() + summaries;
     if (fixed > options.memory_bytes / 4)
       throw Error("memory budget", "the " + std::to_string(frames) + " frames alone need " +
                                        std::to_string(fixed >> 10) + " KiB, more than a quarter of the budget of " +
@@ -118,6 +139,14 @@ class Streamer {
     max_candidates_ = std::max<int64_t>(1 << 16, options.memory_bytes / 2 / static_cast<int64_t>(sizeof(Lone)));
     tau_ = kPlateauRelative * UpperBoundOfS();
     MakeBlocks();
+    if (prune_) {
+      rank_[0] = Summaries(a_, cut_options_.distance.weights);
+      if (!self_) rank_[1] = Summaries(columns_, cut_options_.distance.weights);
+      if (gate_prunes_) {
+        gate_bounds_[0] = Summaries(a_, cut_options_.gate_weights);
+        if (!self_) gate_bounds_[1] = Summaries(columns_, cut_options_.gate_weights);
+      }
+    }
   }
 
   StreamingResult Run() {
@@ -132,27 +161,49 @@ class Streamer {
     // candidates are dropped against a low one (the result does not depend on the order).
     std::vector<TileJob> jobs = MakeJobs();
     const int64_t n = static_cast<int64_t>(jobs.size());
-    std::vector<int64_t> order(static_cast<size_t>(n));
-    int64_t stride = 1;
-    if (n > 2) {
-      stride = static_cast<int64_t>(std::sqrt(static_cast<double>(n))) | 1;
-      while (std::gcd(stride, n) != 1) stride += 2;
+    auto cells_of = [&](int64_t t) {
+      const TileJob& j = jobs[static_cast<size_t>(t)];
+      return (j.r1 - j.r0) * (j.c1 - j.c0);
+    };
+    // With pruning, the tiles that may hold a cut; the others wait for the maximum (MaxOfSkipped).
+    std::vector<TileBound> bounds;
+    std::vector<uint8_t> computed(static_cast<size_t>(n), 1);
+    if (prune_) {
+      bounds = BoundTiles(jobs);
+      double ub_all = 0;
+      for (const TileBound& b : bounds) ub_all = std::max(ub_all, b.ub);
+      for (int64_t t = 0; t < n; ++t) computed[static_cast<size_t>(t)] = MayHoldCut(bounds[static_cast<size_t>(t)], ub_all);
     }
-    for (int64_t k = 0; k < n; ++k) order[static_cast<size_t>(k)] = (k * stride) % n;
-    int64_t cells = 0;
-    for (const TileJob& j : jobs) cells += (j.r1 - j.r0) * (j.c1 - j.c0);
+    std::vector<int64_t> pass;
+    for (int64_t t = 0; t < n; ++t)
+      if (computed[static_cast<size_t>(t)]) pass.push_back(t);
+    const int64_t np = static_cast<int64_t>(pass.size());
+    std::vector<int64_t> order(static_cast<size_t>(np));
+    int64_t stride = 1;
+    if (np > 2) {
+      stride = static_cast<int64_t>(std::sqrt(static_cast<double>(np))) | 1;
+      while (std::gcd(stride, np) != 1) stride += 2;
+    }
+    for (int64_t k = 0; k < np; ++k) order[static_cast<size_t>(k)] = pass[static_cast<size_t>((k * stride) % np)];
+    int64_t cells = 0, cells_all = 0;
+    for (int64_t t : pass) cells += cells_of(t);
+    for (int64_t t = 0; t < n; ++t) cells_all += cells_of(t);
     Progress progress(options_.progress_label, cells, "pairs", options_.progress);
     std::vector<TileResult> results(static_cast<size_t>(n));
-    ParallelFor(0, n, [&](int64_t k) {
+    ParallelFor(0, np, [&](int64_t k) {
       CheckCancel();
       const int64_t t = order[static_cast<size_t>(k)];
       thread_local Scratch scratch;
       results[static_cast<size_t>(t)] = RunTile(jobs[static_cast<size_t>(t)], scratch, /*first_pass=*/true);
-      const TileJob& j = jobs[static_cast<size_t>(t)];
-      progress.Add((j.r1 - j.r0) * (j.c1 - j.c0));
+      progress.Add(cells_of(t));
     }, 1, threads_);
     progress.Finish();
-    result_.stats.tiles = n;
+    result_.stats.tiles = np;
+    result_.stats.tiles_total = n;
+    result_.stats.tiles_skipped = n - np;
+    result_.stats.pruned = prune_;
+    if (prune_) cells += MaxOfSkipped(jobs, bounds, computed, results);
+    result_.stats.pairs_share = cells_all > 0 ? static_cast<double>(cells) / static_cast<double>(cells_all) : 1.0;
     double max_all = 0;
     for (double v : block_max_) max_all = std::max(max_all, v);
     result_.max_filtered_m = max_all;
@@ -181,6 +232,7 @@ class Streamer {
       }
     }
     result_.undefined = undefined_.load();
+    result_.stats.pairs_computed = pairs_.load();
     return std::move(result_);
   }
 
@@ -292,6 +344,137 @@ class Streamer {
     return jobs;
   }
 
+  // The bound summaries of every kBoundGroup frames of `poses` (in parallel: each its own).
+  std::vector<BlockBounds> Summaries(const std::vector<Pose>& poses, const JointWeights& weights) const {
+    const int64_t n = static_cast<int64_t>(poses.size()), groups = (n + kBoundGroup - 1) / kBoundGroup;
+    std::vector<BlockBounds> out(static_cast<size_t>(groups));
+    ParallelFor(0, groups, [&](int64_t g) {
+      const int64_t first = g * kBoundGroup;
+      out[static_cast<size_t>(g)] = SummarisePoses(poses.data() + first, std::min(kBoundGroup, n - first), weights);
+    }, 64, threads_);
+    return out;
+  }
+
+  // A tile's bounds: over the group pairs that cover the rows and columns of S its S' interior
+  // reads (FilteredRegion of the tile grown by M), the smallest lower and the largest upper bound
+  // (the taps of S' are a weighted mean of S, so S' lies between its taps' bounds).
+  TileBound BoundOf(const TileJob& job) const {
+    const Block& blk = blocks_[static_cast<size_t>(job.block)];
+    auto span = [&](int64_t lo, int64_t hi, int64_t len) {
+      const int64_t e0 = std::max<int64_t>(0, lo - M_), e1 = std::min(len, hi + M_);
+      return std::make_pair(std::max<int64_t>(0, e0 - m_), std::min(len, e1 + std::max(0, m_ - 1)));
+    };
+    const auto [fr0, fr1] = span(job.r0, job.r1, blk.rows);
+    const auto [fc0, fc1] = span(job.c0, job.c1, blk.cols);
+    const int64_t g0 = (blk.row0 + fr0) / kBoundGroup, g1 = (blk.row0 + fr1 - 1) / kBoundGroup;
+    const int64_t h0 = (blk.col0 + fc0) / kBoundGroup, h1 = (blk.col0 + fc1 - 1) / kBoundGroup;
+    const std::vector<BlockBounds>& rr = rank_[0];
+    const std::vector<BlockBounds>& rc = rank_[self_ ? 0 : 1];
+    const std::vector<BlockBounds>& gr = gate_bounds_[0];
+    const std::vector<BlockBounds>& gc = gate_bounds_[self_ ? 0 : 1];
+    const JointWeights& w = cut_options_.distance.weights;
+    TileBound b;
+    b.lb = b.lb_gate = kInf;
+    b.ub = 0;
+    for (int64_t g = g0; g <= g1; ++g) {
+      for (int64_t h = h0; h <= h1; ++h) {
+        const BlockBounds& x = rr[static_cast<size_t>(g)];
+        const BlockBounds& y = rc[static_cast<size_t>(h)];
+        if (!x.complete || !y.complete) return TileBound{};
+        b.lb = std::min(b.lb, BlockLowerBound(x, y, w));
+        b.ub = std::max(b.ub, BlockUpperBound(x, y, w));
+        if (gate_prunes_)
+          b.lb_gate = std::min(b.lb_gate, BlockLowerBound(gr[static_cast<size_t>(g)], gc[static_cast<size_t>(h)],
+                                                          cut_options_.gate_weights));
+      }
+    }
+    b.complete = true;
+    return b;
+  }
+
+  std::vector<TileBound> BoundTiles(const std::vector<TileJob>& jobs) const {
+    std::vector<TileBound> out(jobs.size());
+    ParallelFor(0, static_cast<int64_t>(jobs.size()), [&](int64_t t) {
+      out[static_cast<size_t>(t)] = BoundOf(jobs[static_cast<size_t>(t)]);
+    }, 16, threads_);
+    return out;
+  }
+
+  // False when no entry of the tile can be a cut: its S' is too large for the gate (which does not
+  // depend on the maximum) or for the threshold against any maximum up to `ub_all` (an upper bound
+  // of the largest S'). The bounds are widened by the float kernel's margins first.
+  bool MayHoldCut(const TileBound& b, double ub_all) const {
+    if (!b.complete) return true;
+    const double lb = b.lb * (1 - kBoundRelative) - kBoundAbsolute;
+    const double max_hi = ub_all * (1 + kBoundRelative) + kBoundAbsolute;
+    if (lb > 0 && lb / max_hi >= cut_options_.threshold * (1 + 1e-9)) return false;
+    const double joint = cut_options_.max_mean_joint_distance_m;
+    if (joint > 0) {
+      // The gate's S' is computed in double (CutGate), the bound's own 1e-12 margin covers it.
+      const double g = gate_reads_score_ ? lb : b.lb_gate * (1 - 1e-9);
+      if (!PassesMeanJointDistance(g, joint)) return false;
+    }
+    return true;
+  }
+
+  // The maximum of S' exactly, with tiles skipped: a skipped tile can raise it only when its upper
+  // bound is above the maximum found, so those are computed (for the maximum alone: they hold no
+  // cut), the highest bound first, until no skipped tile's bound is above it. A block holding
+  // candidates that read its own maximum (the plateau tolerance: plateau seeds, ambiguous cells)
+  // gets its maximum exactly too. Returns the entries computed.
+  int64_t MaxOfSkipped(const std::vector<TileJob>& jobs, const std::vector<TileBound>& bounds,
+                       const std::vector<uint8_t>& computed, const std::vector<TileResult>& results) {
+    std::vector<uint8_t> exact(blocks_.size(), 0);
+    for (const TileResult& r : results)
+      for (const Candidate& c : r.rare) exact[static_cast<size_t>(c.block)] = 1;
+    auto ub_of = [&](int64_t t) { return bounds[static_cast<size_t>(t)].ub * (1 + kBoundRelative) + kBoundAbsolute; };
+    std::vector<int64_t> pending;
+    for (int64_t t = 0; t < static_cast<int64_t>(jobs.size()); ++t)
+      if (!computed[static_cast<size_t>(t)]) pending.push_back(t);
+    std::sort(pending.begin(), pending.end(), [&](int64_t x, int64_t y) {
+      return std::make_pair(-ub_of(x), x) < std::make_pair(-ub_of(y), y);
+    });
+    const int64_t batch = std::max<int64_t>(8, 4 * threads_);
+    int64_t cells = 0;
+    while (!pending.empty()) {
+      double global = 0;
+      for (double v : block_max_) global = std::max(global, v);
+      std::vector<int64_t> keep;
+      for (int64_t t : pending) {
+        const TileJob& job = jobs[static_cast<size_t>(t)];
+        const Block& blk = blocks_[static_cast<size_t>(job.block)];
+        const bool own = exact[static_cast<size_t>(job.block)] || (blk.mirror >= 0 && exact[static_cast<size_t>(blk.mirror)]);
+        if (ub_of(t) > (own ? block_max_[static_cast<size_t>(job.block)] : global)) keep.push_back(t);
+      }
+      pending.swap(keep);
+      const int64_t take = std::min<int64_t>(batch, static_cast<int64_t>(pending.size()));
+      ParallelFor(0, take, [&](int64_t k) {
+        CheckCancel();
+        thread_local Scratch scratch;
+        MaxOnly(jobs[static_cast<size_t>(pending[static_cast<size_t>(k)])], scratch);
+      }, 1, threads_);
+      for (int64_t k = 0; k < take; ++k) {
+        const TileJob& j = jobs[static_cast<size_t>(pending[static_cast<size_t>(k)])];
+        cells += (j.r1 - j.r0) * (j.c1 - j.c0);
+      }
+      result_.stats.tiles_for_max += take;
+      pending.erase(pending.begin(), pending.begin() + take);
+    }
+    return cells;
+  }
+
+  // A tile's S' for its maximum and NaN count only (a skipped tile: it holds no cut).
+  void MaxOnly(const TileJob& job, Scratch& sc) {
+    const Block& blk = blocks_[static_cast<size_t>(job.block)];
+    FilteredRegion(blk, job.r0, job.r1, job.c0, job.c1, sc);
+    const int64_t w = job.c1 - job.c0;
+    double tile_max = 0;
+    int64_t nan = 0;
+    for (int64_t i = job.r0; i < job.r1; ++i) FiniteMaxAndNans(sc.e.data() + (i - job.r0) * w, w, &tile_max, &nan);
+    undefined_ += (blk.mirror >= 0 || job.mirror_in_block) ? 2 * nan : nan;
+    UpdateMax(job.block, tile_max);
+  }
+
   // S(i, j) of the whole matrix as DistanceMatrix gives it: with a self-comparison the entries
   // below the diagonal are those above it (computed as row j).
   void FillDistances(const Block& blk, int64_t r0, int64_t r1, int64_t c0, int64_t c1, Scratch& sc,
@@ -319,6 +502,7 @@ class Streamer {
     const int64_t fr0 = std::max<int64_t>(0, r0 - m_), fr1 = std::min(blk.rows, r1 + std::max(0, m_ - 1));
     const int64_t fc0 = std::max<int64_t>(0, c0 - m_), fc1 = std::min(blk.cols, c1 + std::max(0, m_ - 1));
     const int64_t fw = fc1 - fc0;
+    pairs_ += (fr1 - fr0) * fw;
     Grow(sc.s, (fr1 - fr0) * fw);
     FillDistances(blk, fr0, fr1, fc0, fc1, sc, sc.s.data(), fw);
     Grow(sc.e, (r1 - r0) * (c1 - c0));
@@ -711,6 +895,11 @@ class Streamer {
   std::mutex max_mutex_, pool_mutex_, lone_mutex_;
   std::vector<BandedCuts> lone_;  // per block: the lone cuts (candidates, then the cuts)
   std::atomic<int64_t> undefined_{0}, kept_total_{0};
+  mutable std::atomic<int64_t> pairs_{0};  // distance entries computed
+  // The pruning: on, with the gate's own bound when the gate computes, and the bound summaries per
+  // kBoundGroup frames of the rows [0] and (not a self-comparison) of the columns [1].
+  bool prune_ = false, gate_prunes_ = false;
+  std::vector<BlockBounds> rank_[2], gate_bounds_[2];
   int64_t pool_ = 0;
   std::vector<double> pooled_;
   StreamingResult result_;

@@ -47,6 +47,11 @@ struct StreamingOptions {
   // The options an earlier pass over the same config resolved (StreamingResult::resolved), so a
   // second pass reads no weights file again; null: resolved from the config.
   const CutSearchOptions* resolved = nullptr;
+  // Exact pruning (docs/streaming.md "Pruning"): tiles whose lower bound rules out every cut are
+  // not computed, nor, for the maximum, those whose upper bound is below the maximum found; the
+  // cuts and the maximum are the same to the last bit. Off with --no-prune, and always off when
+  // every entry is wanted (a sink, a heatmap) or the frames are not aligned (the bound needs it).
+  bool prune = true;
 };
 
 struct CompactCuts;  // the cuts per clip block, 16 bytes each (streaming.cc)
@@ -58,7 +63,12 @@ struct StreamingStats {
   int64_t plateau_seeds = 0;     // candidates resolved at the end by the flat-basin search
   int64_t ambiguous = 0;         // lone candidates whose test depended on the plateau tolerance
   int64_t candidates_kept = 0;   // candidate cuts held at the end of the pass
-  int64_t pairs_computed = 0;    // distance entries computed (tiles with their halos)
+  int64_t pairs_computed = 0;    // distance entries computed (tiles with their halos, plateau regions)
+  bool pruned = false;           // the exact pruning ran (StreamingOptions::prune and it applies)
+  int64_t tiles_total = 0;       // the tiles of the comparison (what `tiles` is without pruning)
+  int64_t tiles_skipped = 0;     // tiles the bound ruled out for cuts (not computed in the pass)
+  int64_t tiles_for_max = 0;     // of those, computed for the maximum of S' only
+  double pairs_share = 1;        // share of the matrix's entries whose tiles were computed
 };
 
 struct StreamingResult {

@@ -42,9 +42,12 @@ void ExpectSameMatrix(const MatrixRM& got, const MatrixRM& want) {
   EXPECT_EQ(differ, 0) << "entries differ";
 }
 
-// The streamed cuts equal the dense path's exactly (frames, clips, S' and cost to the last bit).
+// The streamed cuts equal the dense path's exactly (frames, clips, S' and cost to the last bit),
+// with the exact pruning (the default without a sink) and without it; the pruned run's stats in
+// `stats` when given.
 void ExpectSameAsDense(const std::vector<Pose>& a, const std::vector<Pose>* b, const std::vector<int64_t>& clips,
-                       const StudyConfig& config, int64_t tile, bool check_matrix = true) {
+                       const StudyConfig& config, int64_t tile, bool check_matrix = true,
+                       StreamingStats* stats = nullptr) {
   const Comparison dense = CompareSkeletons(a, b, clips, config);
   const CutSearchResult want = FindCuts(dense, config, a, b);
   StreamingOptions o;
@@ -69,10 +72,27 @@ void ExpectSameAsDense(const std::vector<Pose>& a, const std::vector<Pose>* b, c
   oc.compact_cuts = true;
   const StreamingResult compact = StreamCompare(a, b, clips, config, oc);
   EXPECT_TRUE(compact.found.cuts.empty());
+  if (stats) *stats = compact.stats;
   std::vector<ClipCut> streamed;
   compact.ForEachCut([&](const ClipCut& c) { streamed.push_back(c); });
   EXPECT_EQ(compact.cut_count, static_cast<int64_t>(streamed.size()));
   EXPECT_TRUE(streamed == want.cuts) << "compact cuts differ";
+  EXPECT_EQ(compact.max_filtered_m, dense.max_filtered_m);
+  EXPECT_EQ(compact.undefined, dense.undefined);
+  // Pruned (no sink: the default) and not, ClipCuts: the same cuts, maximum and NaN count.
+  for (bool prune : {true, false}) {
+    StreamingOptions op;
+    op.tile = tile;
+    op.prune = prune;
+    const StreamingResult r = StreamCompare(a, b, clips, config, op);
+    EXPECT_EQ(r.stats.pruned, prune);
+    EXPECT_EQ(r.max_filtered_m, dense.max_filtered_m) << "prune " << prune;
+    EXPECT_EQ(r.undefined, dense.undefined) << "prune " << prune;
+    EXPECT_TRUE(r.found.cuts == want.cuts) << "prune " << prune << ": " << r.found.cuts.size() << " cuts, want "
+                                           << want.cuts.size();
+    EXPECT_EQ(r.stats.tiles + r.stats.tiles_skipped, r.stats.tiles_total);
+    if (!prune) EXPECT_EQ(r.stats.tiles_skipped, 0);
+  }
   if (!check_matrix) return;
   ExpectSameMatrix(sink.m, dense.filtered);
   EXPECT_EQ(sink.count.minCoeff(), 1);
@@ -88,6 +108,7 @@ void ExpectSameAsDense(const std::vector<Pose>& a, const std::vector<Pose>* b, c
       if (std::isfinite(v) && !(p <= v)) p = v;
     }
   ExpectSameMatrix(got.pooled, pooled);
+  EXPECT_FALSE(got.stats.pruned);  // a sink and a heatmap want every entry
 }
 
 TEST(Streaming, SelfComparisonMatchesDenseForEveryWindowAndTile) {
@@ -140,6 +161,49 @@ TEST(Streaming, FlatBasinsAcrossTilesMatchDense) {
   o.tile = 16;
   const StreamingResult r = StreamCompare(a, nullptr, {}, TestConfig(2, "uniform", 1.0, 0.0), o);
   EXPECT_GT(r.stats.plateau_seeds, 0);  // the case does exercise the basin search
+}
+
+// Issue 24: takes that differ (a crouch, a taller body, the walk again turned and moved, stretches
+// held still), where the bound rules tiles out: the pruned search gives the dense path's cuts,
+// maximum and NaN count, for every window, tile, weighting and criterion, self and against another.
+TEST(Streaming, PruningSkipsTilesAndKeepsEveryCut) {
+  auto walk = NoisyWalk(150, 12, 0.0, false, 31);
+  auto crouch = NoisyWalk(120, 13, 0.4, false);
+  for (Pose& p : crouch)
+    for (auto& v : p) v.z() *= 0.7;
+  auto tall = NoisyWalk(110, 14, 1.0, false);
+  for (Pose& p : tall)
+    for (auto& v : p) v *= 1.15;
+  auto again = NoisyWalk(150, 15, 2.2, false, 31);
+  std::vector<Pose> day;
+  for (const std::vector<Pose>* clip : {&walk, &crouch, &tall, &again}) day.insert(day.end(), clip->begin(), clip->end());
+  const std::vector<int64_t> clips{150, 120, 110, 150};
+  int64_t skipped = 0, for_max = 0, runs = 0;
+  double share = 0;
+  for (const char* w : {"uniform", "body-surface"})
+    for (int m : {0, 2, 5})
+      for (int64_t tile : {16, 32, 64}) {
+        for (const StudyConfig& c : {TestConfig(m, w, 0.3, 0.05), TestConfig(m, w, 0.1, 0.0)}) {
+          StreamingStats st[3];
+          ExpectSameAsDense(day, nullptr, {}, c, tile, false, &st[0]);
+          ExpectSameAsDense(day, nullptr, clips, c, tile, false, &st[1]);
+          ExpectSameAsDense(walk, &day, {}, c, tile, false, &st[2]);
+          for (const StreamingStats& s : st) {
+            EXPECT_TRUE(s.pruned);
+            skipped += s.tiles_skipped;
+            for_max += s.tiles_for_max;
+            share += s.pairs_share;
+            ++runs;
+          }
+        }
+      }
+  // The case does prune (a bound of 0 would pass the checks above and skip nothing); the maximum
+  // needs some skipped tiles computed (the skipped tiles are the far ones, where it lies), and the
+  // upper bound spares others (measured: 682 of 4,620 skipped tiles spared, mean share 0.987).
+  EXPECT_GT(skipped, 0);
+  EXPECT_GT(for_max, 0);
+  EXPECT_LT(for_max, skipped);
+  EXPECT_LT(share / static_cast<double>(runs), 1.0);
 }
 
 TEST(Streaming, FiveThousandFramesMatchDense) {

@@ -39,10 +39,12 @@ namespace {
 
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-// The streaming path's options for a call: the `memory` budget ("2G", "512M", ...), no progress.
-StreamingOptions Streaming(const std::string& memory) {
+// The streaming path's options for a call: the `memory` budget ("2G", "512M", ...), the exact
+// pruning (`prune`, as the commands' --no-prune), no progress.
+StreamingOptions Streaming(const std::string& memory, bool prune) {
   StreamingOptions so;
   so.memory_bytes = ParseMemorySize(memory, "memory");
+  so.prune = prune;
   return so;
 }
 
@@ -202,9 +204,10 @@ PYBIND11_MODULE(sbmpd, m) {
       "clips concatenated in `a` (the filter runs per block).");
 
   m.def("match_points", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
-                           const std::string& config, const py::dict& overrides, const std::string& memory) {
+                           const std::string& config, const py::dict& overrides, const std::string& memory,
+                           bool prune) {
         const StudyConfig c = Resolve(config, overrides);
-        const StreamingOptions so = Streaming(memory);
+        const StreamingOptions so = Streaming(memory, prune);
         const std::vector<Pose> pa = Poses(a, "a");
         std::vector<Pose> pb;
         if (b) pb = Poses(*b, "b");
@@ -215,9 +218,10 @@ PYBIND11_MODULE(sbmpd, m) {
         }
         return CutsList(found.found);
       }, py::arg("a"), py::arg("b") = py::none(), py::arg("clips") = std::vector<int64_t>{},
-      py::arg("config") = "", py::arg("overrides") = py::dict(), py::arg("memory") = "2G",
+      py::arg("config") = "", py::arg("overrides") = py::dict(), py::arg("memory") = "2G", py::arg("prune") = true,
       "The cuts of `sbmpd matchpoints`: dicts with from_clip, from, to_clip, to, cost, distance_m. On the "
-      "streaming path, as the command: no matrix is held, `memory` bounds the run (docs/streaming.md).");
+      "streaming path, as the command: no matrix is held, `memory` bounds the run, `prune=False` computes "
+      "every tile (the same cuts; docs/streaming.md).");
 
   m.def("tgt", [](const std::vector<std::filesystem::path>& vertices_npy, const std::string& config,
                   const py::dict& overrides) {
@@ -256,9 +260,9 @@ PYBIND11_MODULE(sbmpd, m) {
       "Exact AUCs of `sbmpd roc` (poster protocol, or strict: truth in metres).");
 
   m.def("graph", [](const std::vector<std::string>& csvs, const std::string& clip_set, const std::string& config,
-                    const py::dict& overrides, const std::string& memory) {
+                    const py::dict& overrides, const std::string& memory, bool prune) {
         const StudyConfig c = Resolve(config, overrides);
-        const StreamingOptions so = Streaming(memory);
+        const StreamingOptions so = Streaming(memory, prune);
         const ClipSet set = LoadClips(csvs, clip_set, c.triangulation.fps);
         std::string text;
         {
@@ -267,13 +271,14 @@ PYBIND11_MODULE(sbmpd, m) {
         }
         return Json(text);
       }, py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "", py::arg("config") = "",
-      py::arg("overrides") = py::dict(), py::arg("memory") = "2G",
+      py::arg("overrides") = py::dict(), py::arg("memory") = "2G", py::arg("prune") = true,
       "The motion graph of `sbmpd graph` as a dict (the streaming clip-set search, as the command).");
 
   m.def("compose", [](const std::string& script, const std::vector<std::string>& csvs, const std::string& clip_set,
-                      const std::string& config, const py::dict& overrides, const std::string& memory) {
+                      const std::string& config, const py::dict& overrides, const std::string& memory,
+                      bool prune) {
         const StudyConfig c = Resolve(config, overrides);
-        const StreamingOptions so = Streaming(memory);
+        const StreamingOptions so = Streaming(memory, prune);
         const ClipSet set = LoadClips(csvs, clip_set, c.triangulation.fps);
         CutSearchResult found;
         {
@@ -286,6 +291,6 @@ PYBIND11_MODULE(sbmpd, m) {
         d["meshing_cost"] = Json(MeshingCostJson(composed.cost));
         return d;
       }, py::arg("script"), py::arg("csvs") = std::vector<std::string>{}, py::arg("clip_set") = "",
-      py::arg("config") = "", py::arg("overrides") = py::dict(), py::arg("memory") = "2G",
+      py::arg("config") = "", py::arg("overrides") = py::dict(), py::arg("memory") = "2G", py::arg("prune") = true,
       "The cheapest playlist of `sbmpd compose` and its meshing cost (the streaming clip-set search).");
 }

@@ -3,7 +3,8 @@
 // change neither a joint's height z nor its floor-plane distance r from its frame's centroid, so
 // ||a_j - T(b_j)|| >= sqrt((z_a - z_b)^2 + (r_a - r_b)^2) for every rotation, and
 // LB = 25 sum_j w_j sqrt(dz_j^2 + dr_j^2) / sum_j w_j <= S for any weights. The temporal filter's
-// weighted sum of LB bounds S' (its taps are positive). Per-block summaries (each joint's range of
+// weighted sum of LB bounds S' (its taps are positive and renormalised: S' is a weighted mean of
+// S, between the smallest and the largest of its taps). Per-block summaries (each joint's range of
 // z and r over a block of frames) bound every pair of two blocks at once: the exact search of
 // issue 24 skips the tiles whose bound is above what any cut may cost.
 //
@@ -40,9 +41,22 @@ struct BlockBounds {
   bool complete = false;
 };
 BlockBounds SummariseFrames(const std::vector<BoundFeatures>& frames, int64_t first, int64_t last_exclusive);
+// The same summary of n poses, from their features one frame at a time (none kept: a long take's
+// summaries cost 800 bytes per block, its features 408 bytes per frame).
+BlockBounds SummarisePoses(const Pose* poses, int64_t n, const JointWeights& weights);
 
 // A bound on DistanceLowerBound(a_i, b_j) for every frame i of block `a` and j of block `b`: per
 // joint the smallest dz and dr the two ranges allow.
 double BlockLowerBound(const BlockBounds& a, const BlockBounds& b, const JointWeights& weights);
+
+// Upper bounds, the other side of the same geometry: whatever the yaw, joint j of the turned frame
+// lies within r_a + r_b of joint j of the other on the floor once the centroids coincide, so its
+// aligned distance is at most sqrt((r_a + r_b)^2 + dz^2); and the yaw minimises the weighted sum of
+// squared residuals, which is at most its mean over all yaws, sum_j w_j (r_a^2 + r_b^2 + dz^2).
+// UB, the smaller of the two bounds of S they give (lower_bound.cc), is >= S (grown by 1e-12;
+// +inf when either frame or block is incomplete). The exact search uses it to skip, for the
+// maximum of S', the tiles that cannot hold it.
+double DistanceUpperBound(const BoundFeatures& a, const BoundFeatures& b, const JointWeights& weights);
+double BlockUpperBound(const BlockBounds& a, const BlockBounds& b, const JointWeights& weights);
 
 }  // namespace sbmpd

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "core/similarity/alignment.h"
@@ -97,6 +98,49 @@ TEST(LowerBound, BlocksAndTheTemporalFilterKeepTheBound) {
   const MatrixRM Sf = TemporalFilter(S, 2), Lf = TemporalFilter(L, 2);
   for (int64_t k = 0; k < Sf.size(); ++k)
     if (std::isfinite(Sf.data()[k])) ASSERT_LE(Lf.data()[k], Sf.data()[k] * (1 + 1e-12)) << k;
+}
+
+// The upper bound: UB >= S on every pair, whatever the weights, a block's UB above every pair's,
+// +inf for a missing joint; and finite and not absurdly loose (it decides which tiles the exact
+// search computes for the maximum of S').
+TEST(UpperBound, NeverBelowTheAlignedDistance) {
+  const auto a = Noisy(MakeWalkingSkeleton(96, 10, 0.0), 5, 0.01);
+  auto b = Noisy(MakeWalkingSkeleton(80, 0, 1.3), 6, 0.01);
+  for (Pose& p : b) p = Moved(p, -1.9, 2.0, 0.5);
+  for (int f = 40; f < 80; ++f)  // a crouch: lower and wider
+    for (int j = 0; j < kNumJoints; ++j) {
+      b[static_cast<size_t>(f)][j].z() *= 0.6;
+      b[static_cast<size_t>(f)][j].x() *= 1.4;
+    }
+  for (const JointWeights& w : {UniformJointWeights(), BuiltInJointWeights("body-surface"),
+                                BuiltInJointWeights("segment-mass")}) {
+    const auto fa = FrameBoundFeatures(a, w), fb = FrameBoundFeatures(b, w);
+    double ratio_sum = 0;
+    int64_t pairs = 0;
+    for (size_t i = 0; i < a.size(); ++i)
+      for (size_t j = 0; j < b.size(); ++j) {
+        const double s = AlignedDistance(a[i], b[j], true, kMinCommonJoints, w);
+        const double ub = DistanceUpperBound(fa[i], fb[j], w);
+        ASSERT_GE(ub, s) << w.name() << " " << i << " " << j;
+        ratio_sum += s / ub;
+        ++pairs;
+      }
+    // Mean S / UB measured 0.605 (uniform), 0.623 (body-surface), 0.618 (segment-mass) here; a bound
+    // of +inf would pass the first check and skip nothing.
+    EXPECT_GT(ratio_sum / pairs, 0.3) << w.name();
+    for (int bi = 0; bi + 16 <= 96; bi += 16)
+      for (int bj = 0; bj + 16 <= 80; bj += 16) {
+        const double block = BlockUpperBound(SummariseFrames(fa, bi, bi + 16), SummariseFrames(fb, bj, bj + 16), w);
+        for (int i = bi; i < bi + 16; ++i)
+          for (int j = bj; j < bj + 16; ++j) ASSERT_GE(block, DistanceUpperBound(fa[i], fb[j], w)) << bi << " " << bj;
+      }
+  }
+  auto c = a;
+  c[2][7] = Eigen::Vector3d::Constant(std::nan(""));
+  const auto fc = FrameBoundFeatures(c, UniformJointWeights()), fa = FrameBoundFeatures(a, UniformJointWeights());
+  EXPECT_EQ(DistanceUpperBound(fc[2], fa[0], UniformJointWeights()), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(BlockUpperBound(SummariseFrames(fc, 0, 4), SummariseFrames(fa, 0, 4), UniformJointWeights()),
+            std::numeric_limits<double>::infinity());
 }
 
 }  // namespace

@@ -116,6 +116,14 @@ class Bindings(unittest.TestCase):
         got = sbmpd.match_points(a, overrides={"matching": {"max_mean_joint_m": 0.0}})
         self.assertGreater(len(ref), 0)
         self.assertEqual([(c["from"], c["to"], c["cost"]) for c in got], [(c["from"], c["to"], c["cost"]) for c in ref])
+        # Issue 24: the exact pruning changes nothing, against another clip too (prune=False is --no-prune).
+        b = sbmpd.read_skeleton(w("b.csv"))
+        for args in ((a,), (a, b)):
+            self.assertEqual(sbmpd.match_points(*args), sbmpd.match_points(*args, prune=False))
+            ref = json.loads(cli("matchpoints", *[w(n) for n in ("a.csv", "b.csv")[:len(args)]], "--no-prune",
+                                 "--json"))
+            self.assertFalse(ref["streaming"]["pruned"])
+            self.assertEqual(ref["streaming"]["tiles"], ref["streaming"]["tiles_total"])
 
     def test_skeleton_arrays_are_read_wherever_a_csv_is(self):
         # Issue 24: a (frames, 25, 3) float32 .npy is a skeleton file: the module writes and reads it,
