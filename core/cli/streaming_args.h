@@ -21,6 +21,7 @@ struct StreamingArgs {
   std::string memory = "2G";
   bool quiet = false;
   bool no_prune = false;
+  int64_t tile = 0;
 
   void Bind(CLI::App* sub) {
     sub->add_option("--memory", memory,
@@ -28,6 +29,11 @@ struct StreamingArgs {
                     "bounded whatever the length (docs/streaming.md)")
         ->capture_default_str();
     sub->add_flag("-q,--quiet", quiet, "No progress lines on stderr");
+    sub->add_option("--tile", tile,
+                    "Tile side in frames (0: from the budget, at most 512); smaller tiles let the pruning skip "
+                    "finer, at the cost of more halo (docs/streaming.md)")
+        ->check(CLI::Range(int64_t{0}, int64_t{1} << 20))
+        ->capture_default_str();
     sub->add_flag("--no-prune", no_prune,
                   "Compute every tile: no exact pruning by the distance's bounds (the same cuts, slower; "
                   "docs/streaming.md \"Pruning\")");
@@ -39,6 +45,7 @@ struct StreamingArgs {
     o.progress = progress && !quiet;
     o.progress_label = label;
     o.prune = !no_prune;
+    o.tile = tile;
     o.cancel = &InterruptRequested();
     return o;
   }

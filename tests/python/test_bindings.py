@@ -124,6 +124,10 @@ class Bindings(unittest.TestCase):
                                  "--json"))
             self.assertFalse(ref["streaming"]["pruned"])
             self.assertEqual(ref["streaming"]["tiles"], ref["streaming"]["tiles_total"])
+            small = json.loads(cli("matchpoints", *[w(n) for n in ("a.csv", "b.csv")[:len(args)]], "--tile", "16",
+                                   "--json"))
+            self.assertEqual(small["streaming"]["tile"], 16)
+            self.assertEqual(small["cuts"], ref["cuts"])
 
     def test_skeleton_arrays_are_read_wherever_a_csv_is(self):
         # Issue 24: a (frames, 25, 3) float32 .npy is a skeleton file: the module writes and reads it,
