@@ -142,6 +142,27 @@ TEST(Streaming, FlatBasinsAcrossTilesMatchDense) {
   EXPECT_GT(r.stats.plateau_seeds, 0);  // the case does exercise the basin search
 }
 
+TEST(Streaming, ExactlyPeriodicInputMatchesDense) {
+  // One 12-frame cycle repeated 50 times (issue 24): S' repeats exactly every 12 frames each way,
+  // so plateau seeds lie all over the matrix and their basins cross small tiles' edges.
+  const auto cycle = NoisyWalk(12, 12, 0.0, false);
+  std::vector<Pose> a;
+  for (int k = 0; k < 50; ++k) a.insert(a.end(), cycle.begin(), cycle.end());
+  const std::vector<Pose> b(a.begin() + 5, a.begin() + 437);  // another phase and length
+  for (int m : {0, 2, 5}) {
+    for (int64_t tile : {32, 64}) {
+      ExpectSameAsDense(a, nullptr, {}, TestConfig(m, "uniform", 0.3, 0.05), tile, /*check_matrix=*/false);
+      ExpectSameAsDense(a, nullptr, {}, TestConfig(m, "uniform", 1.0, 0.0), tile, /*check_matrix=*/false);
+      ExpectSameAsDense(a, &b, {}, TestConfig(m, "uniform", 1.0, 0.0), tile, /*check_matrix=*/false);
+      ExpectSameAsDense(a, nullptr, {250, 350}, TestConfig(m, "body-surface", 1.0, 0.0), tile, false);
+    }
+  }
+  StreamingOptions o;
+  o.tile = 32;
+  const StreamingResult r = StreamCompare(a, nullptr, {}, TestConfig(2, "uniform", 1.0, 0.0), o);
+  EXPECT_GT(r.stats.plateau_seeds, 10000);  // seeds all over: the case the shared regions are for
+}
+
 TEST(Streaming, FiveThousandFramesMatchDense) {
   const auto a = NoisyWalk(5000, 8, 0.0, true);
   ExpectSameAsDense(a, nullptr, {}, TestConfig(2, "uniform", 0.3, 0.05), 0, /*check_matrix=*/false);
