@@ -11,8 +11,6 @@
 #include <mutex>
 #include <numeric>
 #include <optional>
-#include <tuple>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -592,38 +590,81 @@ class Streamer {
     return gate_->Passes(CutOf(blk.p, blk.q, Lone{i, j, v}, 0));
   }
 
+  // A rectangle [r0, r1) x [c0, c1) of a block.
+  struct Area {
+    int64_t r0 = 0, r1 = 0, c0 = 0, c1 = 0;
+    int64_t Cells() const { return (r1 - r0) * (c1 - c0); }
+    bool Within(const Area& o) const { return r0 >= o.r0 && r1 <= o.r1 && c0 >= o.c0 && c1 <= o.c1; }
+  };
+
+  // The cells [i0, i1] x [j0, j1] of a block and those within `reach` of them.
+  static Area Around(const Block& blk, int64_t i0, int64_t i1, int64_t j0, int64_t j1, int64_t reach) {
+    return {std::max<int64_t>(0, i0 - reach), std::min(blk.rows, i1 + reach + 1), std::max<int64_t>(0, j0 - reach),
+            std::min(blk.cols, j1 + reach + 1)};
+  }
+
+  // Whether cell (i, j) and its neighbourhood lie in `a` (the neighbourhood may end at the block's edge).
+  bool Holds(const Block& blk, const Area& a, int64_t i, int64_t j) const {
+    return i >= a.r0 && i < a.r1 && j >= a.c0 && j < a.c1 && (a.r0 == 0 || i - M_ >= a.r0) &&
+           (a.r1 == blk.rows || i + M_ < a.r1) && (a.c0 == 0 || j - M_ >= a.c0) && (a.c1 == blk.cols || j + M_ < a.c1);
+  }
+
+  // A region's S with its halo, S' and the basin search's marks fit in a quarter of the budget.
+  bool Affordable(const Area& a) const {
+    return a.Cells() * static_cast<int64_t>(3 * sizeof(double)) <= options_.memory_bytes / 4;
+  }
+
   // LocalMinima's flat-basin search (match_points.cc) for the seeds of one block, on regions of
-  // S' computed around them: the seed +- pad (reused by the next seeds that lie inside it), grown
-  // around the seed (x2) until the basin lies inside.
-  void ResolvePlateaus(int block, std::vector<std::pair<int32_t, int32_t>>& seeds) {
+  // S' computed around them. The seeds are taken tile by tile, in raster order within a tile. A
+  // tile's seeds share one region, their bounding box +- pad, when it has fewer entries than the
+  // regions of the seed +- pad they would compute one after the other (a region held serves the
+  // next seeds inside it): an exactly periodic input has seeds all over its tiles, a noisy one a
+  // few here and there. A basin that leaves the region grows it (its reach x2) until it lies
+  // inside. S' does not depend on the region it is computed in, so neither do the basins.
+  void ResolvePlateaus(int block, std::vector<std::pair<int32_t, int32_t>>& seed_cells) {
     BandedCuts& raw = lone_[static_cast<size_t>(block)];
     const Block& blk = blocks_[static_cast<size_t>(block)];
     const double tol = kPlateauRelative * block_max_[static_cast<size_t>(block)];
     const int64_t band = blk.same_clip ? TrivialBand(m_) : -1;
     const int64_t cols = blk.cols, pad = std::max<int64_t>(32, 4 * M_);
-    std::sort(seeds.begin(), seeds.end(), [&](const auto& x, const auto& y) {
-      return std::make_tuple(x.first / tile_, x.second / tile_, x.first, x.second) <
-             std::make_tuple(y.first / tile_, y.second / tile_, y.first, y.second);
-    });
-    std::unordered_set<int64_t> visited;
+    // A seed's key orders the seeds by tile, then by row and column: its tile's index T^2 times,
+    // plus its offset in the tile.
+    const int64_t across = (cols + tile_ - 1) / tile_, square = tile_ * tile_;
+    auto key = [&](int64_t i, int64_t j) {
+      return (i / tile_ * across + j / tile_) * square + i % tile_ * tile_ + j % tile_;
+    };
+    auto row_of = [&](int64_t k) { return k / square / across * tile_ + k % square / tile_; };
+    auto col_of = [&](int64_t k) { return k / square % across * tile_ + k % tile_; };
+    std::vector<int64_t> seeds;
+    seeds.reserve(seed_cells.size());
+    for (const auto& [i, j] : seed_cells) seeds.push_back(key(i, j));
+    std::sort(seeds.begin(), seeds.end());
+    // The seeds that lie in a basin found (they would find it again). Only seeds are marked: a
+    // flood never reaches a cell of an earlier basin, as that basin's flood would have taken the
+    // cell it came from. A cell of the current tile is looked up among its seeds [g, h) only.
+    std::vector<uint8_t> found(seeds.size(), 0);
+    auto mark = [&](int64_t c, size_t g, size_t h) {
+      const int64_t k = key(c / cols, c % cols);
+      if (k / square != seeds[g] / square) g = 0, h = seeds.size();
+      const int64_t *first = seeds.data() + g, *last = seeds.data() + h, *it = std::lower_bound(first, last, k);
+      if (it != last && *it == k) found[static_cast<size_t>(it - seeds.data())] = 1;
+    };
     Scratch sc;
-    int64_t r0 = 0, r1 = 0, c0 = 0, c1 = 0;  // the region held in sc.e (empty at first)
-    auto compute = [&](int64_t a0, int64_t a1, int64_t b0, int64_t b1) {
-      r0 = std::max<int64_t>(0, a0);
-      r1 = std::min(blk.rows, a1);
-      c0 = std::max<int64_t>(0, b0);
-      c1 = std::min(blk.cols, b1);
-      const int64_t bytes = (r1 - r0) * (c1 - c0) * static_cast<int64_t>(3 * sizeof(double));
-      if (bytes > options_.memory_bytes / 4)
+    Area held;                   // the region held in sc.e (none at first)
+    std::vector<uint32_t> seen;  // per entry of the region, the last flood that reached it
+    uint32_t flood = 0;
+    auto compute = [&](const Area& a) {
+      if (!Affordable(a))
         throw Error("memory budget", "a flat basin of S' is larger than the budget allows: raise --memory");
-      FilteredRegion(blk, r0, r1, c0, c1, sc);
+      held = a;
+      FilteredRegion(blk, a.r0, a.r1, a.c0, a.c1, sc);
+      seen.assign(static_cast<size_t>(a.Cells()), 0);
+      flood = 0;
     };
-    auto S = [&](int64_t i, int64_t j) { return sc.e[static_cast<size_t>((i - r0) * (c1 - c0) + (j - c0))]; };
-    // Cells whose neighbourhood lies in the region (or ends at the block's edge).
-    auto inside = [&](int64_t i, int64_t j) {
-      return i >= r0 && i < r1 && j >= c0 && j < c1 && (r0 == 0 || i - M_ >= r0) && (r1 == blk.rows || i + M_ < r1) &&
-             (c0 == 0 || j - M_ >= c0) && (c1 == blk.cols || j + M_ < c1);
+    auto at = [&](int64_t i, int64_t j) {
+      return static_cast<size_t>((i - held.r0) * (held.c1 - held.c0) + (j - held.c0));
     };
+    auto S = [&](int64_t i, int64_t j) { return sc.e[at(i, j)]; };
     auto eligible = [&](int64_t i, int64_t j) {
       const double v = S(i, j);
       return std::isfinite(v) && !(band >= 0 && std::llabs(i - j) <= band);
@@ -636,54 +677,84 @@ class Streamer {
       return !(wmin < S(i, j) - tol) && eligible(i, j);
     };
     std::vector<int64_t> basin, queue;
-    std::unordered_set<int64_t> seen;
-    for (const auto& [si, sj] : seeds) {
-      const int64_t seed = si * cols + sj;
-      if (visited.count(seed)) continue;
-      // The region: the one held when the seed's neighbourhood lies in it, else the seed +- pad
-      // (a chance near-tie of two cells fits; a held pose's large basin grows it x2 until inside).
-      for (int64_t radius = 0;; radius = radius ? 2 * radius : 2 * pad) {
-        if (radius > 0) compute(si - radius, si + radius + 1, sj - radius, sj + radius + 1);
-        else if (!inside(si, sj)) compute(si - pad, si + pad + 1, sj - pad, sj + pad + 1);
-        if (!window_min(si, sj)) break;  // not a minimum at the block's tolerance: no cut from it
-        basin.clear();
-        queue.assign(1, seed);
-        seen.clear();
-        seen.insert(seed);
-        bool escaped = false;
-        while (!queue.empty()) {
-          const int64_t c = queue.back();
-          queue.pop_back();
-          basin.push_back(c);
-          const int64_t i = c / cols, j = c % cols;
-          if (!inside(i, j)) {
-            escaped = true;
-            break;
+    for (size_t g = 0; g < seeds.size();) {
+      // The tile's seeds [g, h), their bounding box, and the entries of the regions they would
+      // compute one after the other.
+      size_t h = g;
+      int64_t i0 = blk.rows, i1 = -1, j0 = cols, j1 = -1, one_by_one = 0;
+      for (Area next = held; h < seeds.size() && seeds[h] / square == seeds[g] / square; ++h) {
+        const int64_t i = row_of(seeds[h]), j = col_of(seeds[h]);
+        i0 = std::min(i0, i);
+        i1 = std::max(i1, i);
+        j0 = std::min(j0, j);
+        j1 = std::max(j1, j);
+        if (Holds(blk, next, i, j)) continue;
+        next = Around(blk, i, i, j, j, pad);
+        one_by_one += next.Cells();
+      }
+      const Area box = Around(blk, i0, i1, j0, j1, pad);
+      const bool shared = box.Cells() < one_by_one && Affordable(box);
+      for (size_t k = g; k < h; ++k) {
+        if (found[k]) continue;
+        const int64_t si = row_of(seeds[k]), sj = col_of(seeds[k]), seed = si * cols + sj;
+        // The region within r of the tile's seeds (shared, while the budget allows) or of this one.
+        auto region = [&](int64_t r) {
+          const Area all = Around(blk, i0, i1, j0, j1, r);
+          return shared && Affordable(all) ? all : Around(blk, si, si, sj, sj, r);
+        };
+        int64_t r = pad;
+        if (!Holds(blk, held, si, sj)) compute(region(r));
+        for (;;) {
+          if (!window_min(si, sj)) break;  // not a minimum at the block's tolerance: no cut from it
+          if (++flood == 0) {  // the marks wrapped around: clear them
+            std::fill(seen.begin(), seen.end(), 0);
+            flood = 1;
           }
-          const double v = S(i, j);
-          for (int64_t a = std::max<int64_t>(0, i - M_); a <= std::min(blk.rows - 1, i + M_); ++a) {
-            for (int64_t b = std::max<int64_t>(0, j - M_); b <= std::min(blk.cols - 1, j + M_); ++b) {
-              const int64_t n = a * cols + b;
-              if (seen.count(n) || visited.count(n) || !eligible(a, b) || !(std::abs(S(a, b) - v) <= tol)) continue;
-              seen.insert(n);
-              queue.push_back(n);
+          basin.clear();
+          queue.assign(1, seed);
+          seen[at(si, sj)] = flood;
+          bool escaped = false;
+          while (!queue.empty()) {
+            const int64_t c = queue.back();
+            queue.pop_back();
+            basin.push_back(c);
+            const int64_t i = c / cols, j = c % cols;
+            if (!Holds(blk, held, i, j)) {
+              escaped = true;
+              break;
+            }
+            const double v = S(i, j);
+            for (int64_t a = std::max<int64_t>(0, i - M_); a <= std::min(blk.rows - 1, i + M_); ++a) {
+              for (int64_t b = std::max<int64_t>(0, j - M_); b <= std::min(blk.cols - 1, j + M_); ++b) {
+                uint32_t& last = seen[at(a, b)];
+                if (last == flood || !eligible(a, b) || !(std::abs(S(a, b) - v) <= tol)) continue;
+                last = flood;
+                queue.push_back(a * cols + b);
+              }
             }
           }
-        }
-        if (escaped) continue;  // grow the region
-        for (int64_t c : basin) visited.insert(c);
-        if (basin.size() == 1) {
-          if (GatePasses(block, si, sj, S(si, sj))) raw.ForRow(si).push_back({si, sj, S(si, sj)});
+          if (escaped) {  // grow the region: the next reach that adds to the one held
+            r *= 2;
+            while (region(r).Within(held)) r *= 2;
+            compute(region(r));
+            continue;
+          }
+          for (int64_t c : basin) mark(c, g, h);
+          if (basin.size() == 1) {
+            const int32_t i = static_cast<int32_t>(si), j = static_cast<int32_t>(sj);
+            if (GatePasses(block, i, j, S(si, sj))) raw.ForRow(si).push_back({i, j, S(si, sj)});
+            break;
+          }
+          bool all_min = true;
+          for (int64_t c : basin) all_min = all_min && window_min(c / cols, c % cols);
+          if (!all_min) break;
+          const int64_t best = BasinCentre(basin, cols);
+          const int32_t bi = static_cast<int32_t>(best / cols), bj = static_cast<int32_t>(best % cols);
+          if (GatePasses(block, bi, bj, S(bi, bj))) raw.ForRow(bi).push_back({bi, bj, S(bi, bj)});
           break;
         }
-        bool all_min = true;
-        for (int64_t c : basin) all_min = all_min && window_min(c / cols, c % cols);
-        if (!all_min) break;
-        const int64_t best = BasinCentre(basin, cols);
-        const int32_t bi = static_cast<int32_t>(best / cols), bj = static_cast<int32_t>(best % cols);
-        if (GatePasses(block, bi, bj, S(bi, bj))) raw.ForRow(bi).push_back({bi, bj, S(bi, bj)});
-        break;
       }
+      g = h;
     }
   }
 
