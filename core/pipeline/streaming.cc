@@ -641,13 +641,21 @@ class Streamer {
     std::sort(seeds.begin(), seeds.end());
     // The seeds that lie in a basin found (they would find it again). Only seeds are marked: a
     // flood never reaches a cell of an earlier basin, as that basin's flood would have taken the
-    // cell it came from. A cell of the current tile is looked up among its seeds [g, h) only.
+    // cell it came from. The current tile's seeds [g, h) are found by their offset in the tile
+    // (index - g + 1, 0 for none), those of other tiles by their key.
     std::vector<uint8_t> found(seeds.size(), 0);
-    auto mark = [&](int64_t c, size_t g, size_t h) {
-      const int64_t k = key(c / cols, c % cols);
-      if (k / square != seeds[g] / square) g = 0, h = seeds.size();
-      const int64_t *first = seeds.data() + g, *last = seeds.data() + h, *it = std::lower_bound(first, last, k);
-      if (it != last && *it == k) found[static_cast<size_t>(it - seeds.data())] = 1;
+    const int64_t tw = std::min(tile_, cols);
+    std::vector<uint32_t> in_tile(static_cast<size_t>(std::min(tile_, blk.rows) * tw), 0);
+    auto offset = [&](int64_t k) { return static_cast<size_t>(k % square / tile_ * tw + k % tile_); };
+    auto mark = [&](int64_t c, size_t g, int64_t ti0, int64_t tj0) {
+      const int64_t i = c / cols, j = c % cols;
+      if (i >= ti0 && i < ti0 + tile_ && j >= tj0 && j < tj0 + tile_) {
+        if (const uint32_t s = in_tile[static_cast<size_t>((i - ti0) * tw + j - tj0)]) found[g + s - 1] = 1;
+        return;
+      }
+      const int64_t k = key(i, j);
+      const auto it = std::lower_bound(seeds.begin(), seeds.end(), k);
+      if (it != seeds.end() && *it == k) found[static_cast<size_t>(it - seeds.begin())] = 1;
     };
     Scratch sc;
     Area held;                   // the region held in sc.e (none at first)
@@ -694,6 +702,8 @@ class Streamer {
       }
       const Area box = Around(blk, i0, i1, j0, j1, pad);
       const bool shared = box.Cells() < one_by_one && Affordable(box);
+      const int64_t ti0 = seeds[g] / square / across * tile_, tj0 = seeds[g] / square % across * tile_;
+      for (size_t k = g; k < h; ++k) in_tile[offset(seeds[k])] = static_cast<uint32_t>(k - g + 1);
       for (size_t k = g; k < h; ++k) {
         if (found[k]) continue;
         const int64_t si = row_of(seeds[k]), sj = col_of(seeds[k]), seed = si * cols + sj;
@@ -739,7 +749,7 @@ class Streamer {
             compute(region(r));
             continue;
           }
-          for (int64_t c : basin) mark(c, g, h);
+          for (int64_t c : basin) mark(c, g, ti0, tj0);
           if (basin.size() == 1) {
             const int32_t i = static_cast<int32_t>(si), j = static_cast<int32_t>(sj);
             if (GatePasses(block, i, j, S(si, sj))) raw.ForRow(si).push_back({i, j, S(si, sj)});
@@ -754,6 +764,7 @@ class Streamer {
           break;
         }
       }
+      for (size_t k = g; k < h; ++k) in_tile[offset(seeds[k])] = 0;
       g = h;
     }
   }
