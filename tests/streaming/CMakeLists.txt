@@ -14,3 +14,7 @@ set_tests_properties(bench_scaling PROPERTIES TIMEOUT 300)
 add_test(NAME shoot_day
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_shoot_day.py ${SBMPD_EXE} ${CMAKE_CURRENT_BINARY_DIR}/shoot_day)
 set_tests_properties(shoot_day PROPERTIES TIMEOUT 120)
+# harness/bench_pruning at a tiny size (--sources, no Blender): outputs, identity check, CSV = JSON.
+add_test(NAME bench_pruning
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_pruning.py ${SBMPD_EXE} ${CMAKE_CURRENT_BINARY_DIR}/bench_pruning)
+set_tests_properties(bench_pruning PROPERTIES TIMEOUT 120)
