@@ -19,8 +19,9 @@ size (ru_maxrss); the cut count and the "streaming" stats of `matchpoints --json
            frames, SBMPD_THREADS=1, pruned and --no-prune, compared (goal: pruned under 1 s);
   library  `sbmpd library init`, then `sbmpd library add` of every take of the --library-hours day
            in order (one add a take: the fastest local way, docs/slurm.md), then one extra 30 s take
-           (make_shoot_day with another seed) added to a copy of it, timed (goal: under 2 s); with
-           --no-prune on another copy too, the two adds' JSON compared.
+           (the shoot_day.npy of a 30 s make_shoot_day from another seed) added to a copy of it,
+           timed (goal: under 2 s); with --no-prune on another copy too, the two adds' JSON
+           compared.
 A sbmpd that does not accept --no-prune yet (`sbmpd matchpoints --help`) runs both modes without
 the flag; the results then say so (prune_flag false: "pruned" is the only path there is).
 
@@ -692,12 +693,13 @@ def bench(a, argv):
     build = None
     if lib_hours > 0:
         day = next(d for d in days if d["hours"] == lib_hours)
-        # A day of one take of --extra-take-seconds (another seed: not a take of the library's day).
+        # The extra take: a day of --extra-take-seconds from another seed (none of the library's
+        # takes), its shoot_day.npy (exactly that many frames; make_shoot_day's takes are shorter
+        # where the sources are, 1-4 segments of at most a source each).
         x = "%r,%r" % (a.extra_take_seconds, a.extra_take_seconds)
-        xd, xman, _ = make_day(a, work, a.extra_take_seconds / 3600.0, a.seed + 1000, sources,
-                               ["--no-day"], tag="extra", take_seconds=x)
-        xd_take = xman["takes"][0]
-        extra = {"path": os.path.join(xd, xd_take["file"]), "frames": xd_take["frames"]}
+        xd, xman, _ = make_day(a, work, a.extra_take_seconds / 3600.0, a.seed + 1000, sources, tag="extra",
+                               take_seconds=x)
+        extra = {"path": os.path.join(xd, "shoot_day.npy"), "frames": xman["frames"]}
         build = b.library(day["dir"], day["manifest"], extra)
     doc = {"format": "sbmpd-bench-pruning", "version": 1,
            "command": repo_relative_command(["harness/bench_pruning"] + argv), "git_revision": revision,
