@@ -5,7 +5,10 @@ days, on the worst cases, and on a take library.
 Sources: the built-in motions (harness/make_motions) and, with --mocap DIR, that folder's BVH clips,
 exported with Blender by harness/export_batch (its content-hash cache under --work, so a rerun
 exports nothing); each export's landmarks.csv (the avatar's true 3D joints) is a source skeleton.
---sources FILE... uses the given skeleton files (CSV or .npy) instead and needs no Blender.
+--sources FILE... uses the given skeleton files (CSV or .npy) instead and needs no Blender. Every
+source gets --jitter-mm (default 5) of seeded Gaussian jitter on each coordinate first: the exports
+hold still for whole stretches, and exact ties across takes are plateau seeds by the million
+(0.1 h of the built-in motions: 4.1 M seeds, 6 s, 438 MiB; jittered: 346 seeds, 0.9 s, 126 MiB).
 
 Runs (each timed: wall time, CPU time of the child (user + sys, os.wait4) and its peak resident
 size (ru_maxrss); the cut count and the "streaming" stats of `matchpoints --json`):
@@ -34,7 +37,7 @@ Usage: harness/bench_pruning --out DIR [--sbmpd build/sbmpd] [--work results/cac
                              [--mocap DIR | --sources FILE...] [--hours 1,2,5,10] [--dense-hours 1]
                              [--walk-frames 20000,50000] [--periodic-frames 6000]
                              [--library-hours H (default: the largest --hours; 0 = skip)]
-                             [--extra-take-seconds 30] [--take-seconds 20,120] [--seed 1]
+                             [--extra-take-seconds 30] [--take-seconds 20,120] [--jitter-mm 5] [--seed 1]
                              [--memory 2G] [--threads N] [--repeat 1] [--publish DIR]
 Exit status 0 (also when a goal fails: summary.md says which), 1 on a failed step or bad input (one
 line naming the file or the command), 2 on bad arguments.
@@ -221,6 +224,32 @@ def export_sources(a, work):
                 raise BenchError("%s: missing after export_batch" % lm)
             sources.append(lm)
     return sources
+
+
+def jitter_sources(sources, jitter_mm, seed, work):
+    """Each source with seeded Gaussian jitter of jitter_mm on every coordinate (NaN stays NaN), as
+    .npy arrays under WORK/sources-jitterJ/; the sources themselves when jitter_mm is 0. The
+    exported motions hold still for whole stretches (the built-in stands: ~50 identical frames in a
+    120-230 frame clip), and a shoot day of them then has exact ties across takes: millions of
+    plateau seeds (docs/streaming.md "Exact plateaus"), which no capture with noise has."""
+    if not jitter_mm:
+        return list(sources)
+    d = os.path.join(work, "sources-jitter%g" % jitter_mm)
+    os.makedirs(d, exist_ok=True)
+    out = []
+    for k, src in enumerate(sources):
+        stem = os.path.splitext(os.path.basename(src))[0]
+        if stem == "landmarks":  # an export: name it by its clip folder
+            stem = os.path.basename(os.path.dirname(src))
+        digest = sha256_file(src)
+        rng = np.random.default_rng([seed, int(digest[:15], 16)])
+        j = shoot_day.read_source(src)
+        path = os.path.join(d, "%02d_%s.npy" % (k, re.sub(r"[^A-Za-z0-9._-]", "_", stem)))
+        tmp = path + ".tmp.npy"
+        np.save(tmp, (j + rng.normal(0.0, jitter_mm / 1000.0, j.shape)).astype("<f4"), allow_pickle=False)
+        os.replace(tmp, path)
+        out.append(path)
+    return out
 
 
 def make_day(a, work, hours, seed, sources, extra_args=(), tag="day", take_seconds=None):
@@ -511,8 +540,9 @@ def summary_md(doc):
     if not doc["prune_flag"]:
         lines += ["**This sbmpd has no `--no-prune`**: the \"pruned\" and \"dense\" runs below are the same path "
                   "(whatever the build does by default); the comparisons and ratios say nothing about pruning.", ""]
-    lines += ["Sources: %d skeletons (%s); shoot days: %s." % (
+    lines += ["Sources: %d skeletons (%s), %s; shoot days: %s." % (
         len(doc["sources"]), doc["sources_kind"],
+        "with %g mm of Gaussian jitter on every coordinate" % doc["jitter_mm"] if doc["jitter_mm"] else "exact",
         ", ".join("%g h (%d takes, %d frames)" % (d["hours"], d["takes"], d["frames"]) for d in doc["days"])), "",
         "## Goals", "", "| goal | measured | status |", "|---|---|---|"]
     for g in doc["goals"]:
@@ -609,6 +639,9 @@ def parse_args(argv):
     ap.add_argument("--periodic-frames", type=int, default=6000, help="periodic worst case length (0 = skip)")
     ap.add_argument("--library-hours", type=float, help="the library's day (default: the largest --hours; 0 = skip)")
     ap.add_argument("--extra-take-seconds", type=float, default=30.0, help="the take added to the library")
+    ap.add_argument("--jitter-mm", type=float, default=5.0,
+                    help="seeded Gaussian jitter added to every source coordinate, mm (default %(default)s, as "
+                         "bench_scaling's walk; 0 = the exact exports, whose still stretches tie exactly)")
     ap.add_argument("--take-seconds", default="20,120", help="make_shoot_day's MIN,MAX take length")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--memory", default="2G", help="sbmpd --memory (default %(default)s)")
@@ -618,8 +651,8 @@ def parse_args(argv):
     a = ap.parse_args(argv)
     if a.repeat < 1:
         ap.error("--repeat must be >= 1")
-    if a.periodic_frames < 0 or a.extra_take_seconds <= 0 or a.walk_base_frames < 3:
-        ap.error("--periodic-frames >= 0, --extra-take-seconds > 0, --walk-base-frames >= 3")
+    if a.periodic_frames < 0 or a.extra_take_seconds <= 0 or a.walk_base_frames < 3 or a.jitter_mm < 0:
+        ap.error("--periodic-frames >= 0, --extra-take-seconds > 0, --walk-base-frames >= 3, --jitter-mm >= 0")
     return a
 
 
@@ -662,6 +695,8 @@ def bench(a, argv):
     else:
         sources = export_sources(a, work)
         kind = "Blender exports' landmarks.csv: built-in motions" + (" and %s" % a.mocap if a.mocap else "")
+    originals = sources
+    sources = jitter_sources(originals, a.jitter_mm, a.seed, work)
     b = Bench(a, work)
     log("sbmpd %s --no-prune (matchpoints: %s, library add: %s); %d sources" % (
         "accepts" if b.prune_flag else "does not accept", b.prune_flag, b.library_prune_flag, len(sources)))
@@ -709,9 +744,9 @@ def bench(a, argv):
            "sbmpd_sha256": sha256_file(sbmpd),
            "prune_flag": b.prune_flag, "library_prune_flag": b.library_prune_flag,
            "memory": a.memory, "threads": a.threads or os.cpu_count(), "repeat": a.repeat, "seed": a.seed,
-           "sources_kind": kind,
+           "sources_kind": kind, "jitter_mm": a.jitter_mm,
            "sources": [{"file": os.path.relpath(s, work) if s.startswith(work + os.sep) else os.path.basename(s),
-                        "sha256": sha256_file(s)} for s in sources],
+                        "sha256": sha256_file(s)} for s in originals],
            "days": [{"hours": d["hours"], "frames": d["manifest"]["frames"], "takes": len(d["manifest"]["takes"]),
                      "seed": d["manifest"]["seed"]} for d in days],
            "runs": b.runs, "checks": b.checks, "library_build": build,

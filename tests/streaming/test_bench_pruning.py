@@ -57,6 +57,8 @@ class BenchPruning(unittest.TestCase):
             self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
         doc = json.loads(read(os.path.join(self.out, "pruning.json")))
         self.assertEqual(doc["format"], "sbmpd-bench-pruning")
+        self.assertEqual(doc["jitter_mm"], 5.0)
+        self.assertEqual(len(doc["sources"]), 2)
         self.assertEqual(doc["git_revision"], git_revision())
         self.assertFalse([w for w in doc["command"].split() if os.path.isabs(w)], doc["command"])
         names = [(r["name"], r["mode"]) for r in doc["runs"]]
