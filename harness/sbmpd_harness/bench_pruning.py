@@ -38,7 +38,7 @@ Usage: harness/bench_pruning --out DIR [--sbmpd build/sbmpd] [--work results/cac
                              [--walk-frames 20000,50000] [--periodic-frames 6000]
                              [--library-hours H (default: the largest --hours; 0 = skip)]
                              [--extra-take-seconds 30] [--take-seconds 20,120] [--jitter-mm 5] [--seed 1]
-                             [--memory 2G] [--threads N] [--repeat 1] [--publish DIR]
+                             [--memory 2G] [--threads N] [--repeat 3] [--day-repeat 1] [--publish DIR]
 Exit status 0 (also when a goal fails: summary.md says which), 1 on a failed step or bad input (one
 line naming the file or the command), 2 on bad arguments.
 """
@@ -207,7 +207,8 @@ def export_sources(a, work):
         bvhs = sorted(os.path.join(a.mocap, f) for f in os.listdir(a.mocap) if f.lower().endswith(".bvh"))
         if not bvhs:
             raise BenchError("%s: no .bvh files (--mocap)" % a.mocap)
-        sets.append(("mocap-" + os.path.basename(os.path.abspath(a.mocap)), [os.path.abspath(b) for b in bvhs]))
+        name = os.path.basename(os.path.abspath(a.mocap))
+        sets.append((name if name != "builtin" else "builtin-mocap", [os.path.abspath(b) for b in bvhs]))
     sources = []
     for name, bvhs in sets:
         out = os.path.join(work, "exports", name)
@@ -299,50 +300,58 @@ class Bench:
         supported = self.library_prune_flag if library else self.prune_flag
         return ["--no-prune"] if mode == "dense" and supported else []
 
-    def matchpoints(self, name, kind, path, frames, mode, env, text):
-        """One timed `matchpoints --json` run (and with `text` the text output, timed too): a row."""
-        base = [self.sbmpd, "matchpoints", path, "--memory", self.a.memory] + self.mode_flags(mode)
-        best, walls = None, []
+    def matchpoints(self, name, kind, path, frames, modes, env, text, repeat):
+        """Timed `matchpoints --json` runs of each mode, `repeat` rounds with the modes alternating
+        (the fastest wall and CPU time of each kept), and with `text` the text output once a mode:
+        {mode: row}."""
+        timings = {m: [] for m in modes}
         out = os.path.join(self.scratch, "out.json")
-        for r in range(self.a.repeat):
-            t = timed(base + ["--json"], env, out)
-            walls.append(t["wall_s"])
-            if best is None or t["wall_s"] < best["wall_s"]:
-                best = t
-            if r + 1 < self.a.repeat:
-                continue
-            dig = json_digest(out)
-        os.remove(out)
-        row = {"name": name, "kind": kind, "hours": frames / FPS / 3600 if kind == "day" else None,
-               "frames": frames, "mode": mode,
-               "prune_flag": self.prune_flag, "threads": int(env.get("SBMPD_THREADS") or 0) or os.cpu_count(),
-               "wall_s": best["wall_s"], "cpu_s": best["cpu_s"], "peak_rss_bytes": best["peak_rss_bytes"],
-               "walls_s": walls, "cuts": dig["cuts"], "stats": dig["streaming"],
-               "max_filtered_distance_m": dig["doc"].get("max_filtered_distance_m"),
-               "json_sha256": dig["sha256"], "load_average_1min": os.getloadavg()[0]}
-        if text:
-            txt = os.path.join(self.scratch, "out.txt")
-            t = timed(base + ["-q"], env, txt)
-            row["text_wall_s"] = t["wall_s"]
-            row["text_sha256"] = sha256_of(txt)
-            with open(txt, errors="replace") as f:
-                m = re.match(r"matchpoints: (\d+) cuts", f.readline())
-            os.remove(txt)
-            if not m:
-                raise BenchError("%s: no 'matchpoints: N cuts' summary line in the text output" % path)
-            row["text_cuts"] = int(m.group(1))
-        s = row["stats"]
-        log("%-22s %-6s %8.2f s wall, %8.2f s CPU, %6.0f MiB, %d cuts%s" % (
-            name, mode, row["wall_s"], row["cpu_s"], row["peak_rss_bytes"] / 2**20, row["cuts"],
-            (", %.1f %% of the pairs computed" % (100 * s["pairs_share"]))
-            if isinstance(s.get("pairs_share"), (int, float)) else ""))
-        self.runs.append(row)
-        return row
+        digests = {}
+        for r in range(repeat):
+            for mode in modes:
+                base = [self.sbmpd, "matchpoints", path, "--memory", self.a.memory] + self.mode_flags(mode)
+                timings[mode].append(timed(base + ["--json"], env, out))
+                if r + 1 == repeat:
+                    digests[mode] = json_digest(out)
+                os.remove(out)
+        rows = {}
+        for mode in modes:
+            ts, dig = timings[mode], digests[mode]
+            row = {"name": name, "kind": kind, "hours": frames / FPS / 3600 if kind == "day" else None,
+                   "frames": frames, "mode": mode,
+                   "prune_flag": self.prune_flag, "threads": int(env.get("SBMPD_THREADS") or 0) or os.cpu_count(),
+                   "wall_s": min(t["wall_s"] for t in ts), "cpu_s": min(t["cpu_s"] for t in ts),
+                   "peak_rss_bytes": max(t["peak_rss_bytes"] for t in ts),
+                   "walls_s": [t["wall_s"] for t in ts], "cpus_s": [t["cpu_s"] for t in ts],
+                   "cuts": dig["cuts"], "stats": dig["streaming"],
+                   "max_filtered_distance_m": dig["doc"].get("max_filtered_distance_m"),
+                   "json_sha256": dig["sha256"], "load_average_1min": os.getloadavg()[0]}
+            if text:
+                base = [self.sbmpd, "matchpoints", path, "--memory", self.a.memory] + self.mode_flags(mode)
+                txt = os.path.join(self.scratch, "out.txt")
+                t = timed(base + ["-q"], env, txt)
+                row["text_wall_s"] = t["wall_s"]
+                row["text_sha256"] = sha256_of(txt)
+                with open(txt, errors="replace") as f:
+                    m = re.match(r"matchpoints: (\d+) cuts", f.readline())
+                os.remove(txt)
+                if not m:
+                    raise BenchError("%s: no 'matchpoints: N cuts' summary line in the text output" % path)
+                row["text_cuts"] = int(m.group(1))
+            s = row["stats"]
+            log("%-22s %-6s %8.2f s wall, %8.2f s CPU, %6.0f MiB, %d cuts%s%s" % (
+                name, mode, row["wall_s"], row["cpu_s"], row["peak_rss_bytes"] / 2**20, row["cuts"],
+                (", %.1f %% of the pairs computed" % (100 * s["pairs_share"]))
+                if isinstance(s.get("pairs_share"), (int, float)) else "",
+                " (fastest of %d)" % repeat if repeat > 1 else ""))
+            self.runs.append(row)
+            rows[mode] = row
+        return rows
 
-    def pair(self, name, kind, path, frames, env, dense=True):
+    def pair(self, name, kind, path, frames, env, dense=True, repeat=1):
         """pruned (and dense, compared): the check's dict, or None."""
         modes = ["pruned", "dense"] if dense else ["pruned"]
-        rows = {m: self.matchpoints(name, kind, path, frames, m, env, dense) for m in modes}
+        rows = self.matchpoints(name, kind, path, frames, modes, env, dense, repeat)
         if not dense:
             return None
         p, d = rows["pruned"], rows["dense"]
@@ -403,32 +412,39 @@ class Bench:
             write_text_atomic(stamp, json.dumps({"key": key, "build": build}, indent=1) + "\n")
             build["cached"] = False
         modes = ["pruned", "dense"] if self.library_prune_flag else ["pruned"]
+        timings, digests = {m: [] for m in modes}, {}
+        # One path for every copy: the add's JSON names its library.
+        copy = os.path.join(self.scratch, "extra.sbmpdlib")
+        out = os.path.join(self.scratch, "extra.json")
+        for r in range(a.repeat):
+            for mode in modes:
+                for suffix in ("", "-wal"):
+                    if os.path.exists(lib + suffix):
+                        shutil.copyfile(lib + suffix, copy + suffix)
+                timings[mode].append(timed([self.sbmpd, "library", "add", copy, extra["path"], "--name", "extra_take",
+                                            "--json"] + self.mode_flags(mode, library=True), self.env, out))
+                if r + 1 == a.repeat:
+                    digests[mode] = json_digest(out)
+                for suffix in ("", "-wal", "-shm"):
+                    if os.path.exists(copy + suffix):
+                        os.remove(copy + suffix)
+                os.remove(out)
         rows = {}
         for mode in modes:
-            # One path for both copies: the add's JSON names its library.
-            copy = os.path.join(self.scratch, "extra.sbmpdlib")
-            for suffix in ("", "-wal"):
-                if os.path.exists(lib + suffix):
-                    shutil.copyfile(lib + suffix, copy + suffix)
-            out = os.path.join(self.scratch, "extra_%s.json" % mode)
-            t = timed([self.sbmpd, "library", "add", copy, extra["path"], "--name", "extra_take", "--json"]
-                      + self.mode_flags(mode, library=True), self.env, out)
-            dig = json_digest(out)
+            ts, dig = timings[mode], digests[mode]
             row = {"name": "library_add_%gh" % a.library_hours, "kind": "library_add", "hours": a.library_hours,
                    "frames": extra["frames"], "mode": mode, "prune_flag": self.library_prune_flag,
                    "threads": int(self.env.get("SBMPD_THREADS") or 0) or os.cpu_count(),
-                   "wall_s": t["wall_s"], "cpu_s": t["cpu_s"], "peak_rss_bytes": t["peak_rss_bytes"],
-                   "walls_s": [t["wall_s"]], "cuts": None, "stats": dig["streaming"], "json_sha256": dig["sha256"],
+                   "wall_s": min(t["wall_s"] for t in ts), "cpu_s": min(t["cpu_s"] for t in ts),
+                   "peak_rss_bytes": max(t["peak_rss_bytes"] for t in ts),
+                   "walls_s": [t["wall_s"] for t in ts], "cpus_s": [t["cpu_s"] for t in ts],
+                   "cuts": None, "stats": dig["streaming"], "json_sha256": dig["sha256"],
                    "library_takes": len(takes), "library_frames": manifest["frames"],
                    "blocks": dig["doc"].get("blocks", dig["doc"].get("blocks_computed")),
                    "raw_minima": dig["doc"].get("raw_minima"), "load_average_1min": os.getloadavg()[0]}
-            for suffix in ("", "-wal", "-shm"):
-                if os.path.exists(copy + suffix):
-                    os.remove(copy + suffix)
-            os.remove(out)
-            log("%-22s %-6s %8.2f s wall, %8.2f s CPU, %6.0f MiB (a %d-frame take to %d takes, %.2f h)" % (
+            log("%-22s %-6s %8.2f s wall, %8.2f s CPU, %6.0f MiB (a %d-frame take to %d takes, %.2f h)%s" % (
                 row["name"], mode, row["wall_s"], row["cpu_s"], row["peak_rss_bytes"] / 2**20, extra["frames"],
-                len(takes), manifest["frames"] / FPS / 3600))
+                len(takes), manifest["frames"] / FPS / 3600, " (fastest of %d)" % a.repeat if a.repeat > 1 else ""))
             self.runs.append(row)
             rows[mode] = row
         if "dense" in rows:
@@ -512,11 +528,13 @@ def goals(doc):
                         "measured": "x%.2f wall, x%.2f CPU" % (c["speedup"], c["cpu_speedup"]),
                         "status": "recorded" if flag else "n/a (no --no-prune)"})
         elif c["kind"] == "walk":
-            r = c["pruned_over_dense_wall"]
-            out.append({"goal": "%s (repeated walk, worst case): pruned at most 15 %% slower than --no-prune"
-                                % c["name"],
-                        "measured": "pruned / dense wall = %.3f (%+.1f %%)" % (r, 100 * (r - 1)),
-                        "status": ("pass" if r <= WALK_SLOWER_MAX else "FAIL") if flag else "n/a (no --no-prune)"})
+            r, rc = c["pruned_over_dense_wall"], 1.0 / c["cpu_speedup"]
+            out.append({"goal": "%s (repeated walk, worst case): pruned at most 15 %% slower than --no-prune "
+                                "(wall and CPU time)" % c["name"],
+                        "measured": "pruned / dense: wall %.3f (%+.1f %%), CPU %.3f (%+.1f %%)" % (
+                            r, 100 * (r - 1), rc, 100 * (rc - 1)),
+                        "status": ("pass" if max(r, rc) <= WALK_SLOWER_MAX else "FAIL") if flag else
+                        "n/a (no --no-prune)"})
     for r in runs:
         if r["kind"] == "periodic" and r["mode"] == "pruned":
             out.append({"goal": "%s (30-frame cycle, %d frames, 1 thread): pruned under %g s" % (
@@ -548,8 +566,10 @@ def summary_md(doc):
     for g in doc["goals"]:
         lines.append("| %s | %s | %s |" % (g["goal"], g["measured"], g["status"]))
     lines += ["", "## Runs", "",
-              "Wall and CPU time (user + sys) and peak resident size of the sbmpd process; the minimum wall of "
-              "--repeat runs. \"share\": the share of the matrix's entries whose tiles were computed (pairs_share).",
+              "Wall and CPU time (user + sys) and peak resident size of the sbmpd process; of repeated runs "
+              "(%d rounds of the walk, periodic and library timings, %d of the days, the modes alternating) the "
+              "fastest wall and CPU time. \"share\": the share of the matrix's entries whose tiles were computed "
+              "(pairs_share)." % (doc["repeat"], doc["day_repeat"]),
               "", "| run | frames | mode | wall | CPU | peak MiB | cuts | share | tiles skipped / total | identical | "
               "speed-up |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in doc["runs"]:
@@ -646,11 +666,14 @@ def parse_args(argv):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--memory", default="2G", help="sbmpd --memory (default %(default)s)")
     ap.add_argument("--threads", type=int, default=0, help="SBMPD_THREADS (0: all cores; periodic: always 1)")
-    ap.add_argument("--repeat", type=int, default=1, help="runs of each timing, the fastest kept (default 1)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="rounds of the walk, periodic and library-add timings (the modes alternating), the "
+                         "fastest kept (default %(default)s: the goals' ratios and limits, cheap runs)")
+    ap.add_argument("--day-repeat", type=int, default=1, help="rounds of the shoot days' timings (default 1)")
     ap.add_argument("--publish", help="also copy the outputs here (a committed clean revision only)")
     a = ap.parse_args(argv)
-    if a.repeat < 1:
-        ap.error("--repeat must be >= 1")
+    if a.repeat < 1 or a.day_repeat < 1:
+        ap.error("--repeat and --day-repeat must be >= 1")
     if a.periodic_frames < 0 or a.extra_take_seconds <= 0 or a.walk_base_frames < 3 or a.jitter_mm < 0:
         ap.error("--periodic-frames >= 0, --extra-take-seconds > 0, --walk-base-frames >= 3, --jitter-mm >= 0")
     return a
@@ -710,7 +733,7 @@ def bench(a, argv):
             continue
         path = os.path.join(day["dir"], "shoot_day.npy")
         dense = any(abs(h - x) < 1e-9 for x in dense_hours)
-        b.pair("day_%gh" % h, "day", path, day["manifest"]["frames"], b.env, dense)
+        b.pair("day_%gh" % h, "day", path, day["manifest"]["frames"], b.env, dense, a.day_repeat)
     if walk_frames:
         base = synth(sbmpd, os.path.join(b.scratch, "walk_base"), b.env, "--frames", str(a.walk_base_frames),
                      "--seed", str(a.seed))
@@ -719,12 +742,12 @@ def bench(a, argv):
             path = os.path.join(b.scratch, "walk_%d.csv" % n)
             log("walk %d frames: writing %s" % (n, path))
             write_long(path, header, walk, n, a.seed + n)
-            b.pair("walk_%d" % n, "walk", path, n, b.env)
+            b.pair("walk_%d" % n, "walk", path, n, b.env, repeat=a.repeat)
             os.remove(path)
     if a.periodic_frames:
         path = periodic_input(sbmpd, b.scratch, b.env, a.periodic_frames, a.seed)
         b.pair("periodic_%d" % a.periodic_frames, "periodic", path, a.periodic_frames,
-               dict(b.env, SBMPD_THREADS="1"))
+               dict(b.env, SBMPD_THREADS="1"), repeat=a.repeat)
     build = None
     if lib_hours > 0:
         day = next(d for d in days if d["hours"] == lib_hours)
@@ -743,7 +766,8 @@ def bench(a, argv):
            "sbmpd": os.path.relpath(sbmpd, REPO) if sbmpd.startswith(REPO + os.sep) else os.path.basename(sbmpd),
            "sbmpd_sha256": sha256_file(sbmpd),
            "prune_flag": b.prune_flag, "library_prune_flag": b.library_prune_flag,
-           "memory": a.memory, "threads": a.threads or os.cpu_count(), "repeat": a.repeat, "seed": a.seed,
+           "memory": a.memory, "threads": a.threads or os.cpu_count(), "repeat": a.repeat,
+           "day_repeat": a.day_repeat, "seed": a.seed,
            "sources_kind": kind, "jitter_mm": a.jitter_mm,
            "sources": [{"file": os.path.relpath(s, work) if s.startswith(work + os.sep) else os.path.basename(s),
                         "sha256": sha256_file(s)} for s in originals],

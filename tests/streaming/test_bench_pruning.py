@@ -79,6 +79,10 @@ class BenchPruning(unittest.TestCase):
                 self.assertEqual(r["cuts"], r.get("text_cuts", r["cuts"]))
                 self.assertIn("tiles", r["stats"])
         self.assertEqual(doc["runs"][5]["threads"], 1)  # the periodic case: SBMPD_THREADS=1
+        # --repeat 3 (default) rounds of the goals' timings, the fastest kept; --day-repeat 1 of the days.
+        self.assertEqual([len(r["walls_s"]) for r in doc["runs"]][:7], [1, 1, 1, 3, 3, 3, 3])
+        self.assertEqual(doc["runs"][3]["wall_s"], min(doc["runs"][3]["walls_s"]))
+        self.assertEqual(doc["runs"][3]["cpu_s"], min(doc["runs"][3]["cpus_s"]))
         lib = [r for r in doc["runs"] if r["kind"] == "library_add"]
         self.assertEqual(lib[0]["frames"], 120)  # the extra take: 4 s at 30 fps
         self.assertEqual(lib[0]["library_takes"], doc["days"][0]["takes"])
