@@ -308,10 +308,10 @@ class Bench:
         out = os.path.join(self.scratch, "out.json")
         digests = {}
         for r in range(repeat):
-            for mode in modes:
+            for mode in (modes if r % 2 == 0 else modes[::-1]):  # each mode first in every other round
                 base = [self.sbmpd, "matchpoints", path, "--memory", self.a.memory] + self.mode_flags(mode)
                 timings[mode].append(timed(base + ["--json"], env, out))
-                if r + 1 == repeat:
+                if r == 0:
                     digests[mode] = json_digest(out)
                 os.remove(out)
         rows = {}
@@ -363,6 +363,12 @@ class Bench:
                  "cpu_speedup": d["cpu_s"] / p["cpu_s"] if p["cpu_s"] > 0 else None,
                  "pruned_over_dense_wall": p["wall_s"] / d["wall_s"] if d["wall_s"] > 0 else None}
         check["identical"] = check["text_identical"] and check["json_identical"]
+        # The stats say which path ran: "pruned" true, and false with --no-prune (which skips no tile).
+        if self.prune_flag and "pruned" in p["stats"] and "pruned" in d["stats"]:
+            check["stats_consistent"] = (p["stats"]["pruned"] is True and d["stats"]["pruned"] is False
+                                         and not d["stats"].get("tiles_skipped"))
+        else:
+            check["stats_consistent"] = None
         for r in (p, d):
             r["identical"] = check["identical"]
         p["speedup"] = check["speedup"]
@@ -417,13 +423,13 @@ class Bench:
         copy = os.path.join(self.scratch, "extra.sbmpdlib")
         out = os.path.join(self.scratch, "extra.json")
         for r in range(a.repeat):
-            for mode in modes:
+            for mode in (modes if r % 2 == 0 else modes[::-1]):
                 for suffix in ("", "-wal"):
                     if os.path.exists(lib + suffix):
                         shutil.copyfile(lib + suffix, copy + suffix)
                 timings[mode].append(timed([self.sbmpd, "library", "add", copy, extra["path"], "--name", "extra_take",
                                             "--json"] + self.mode_flags(mode, library=True), self.env, out))
-                if r + 1 == a.repeat:
+                if r == 0:
                     digests[mode] = json_digest(out)
                 for suffix in ("", "-wal", "-shm"):
                     if os.path.exists(copy + suffix):
@@ -522,6 +528,14 @@ def goals(doc):
                         len(same), len(checks), ", ".join(c["name"] for c in checks)),
                     "status": ("pass" if len(same) == len(checks) else "FAIL") if flag else
                     "n/a (this sbmpd has no --no-prune: both runs took the same path)"})
+    told = [c for c in checks if c.get("stats_consistent") is not None]
+    if told:
+        bad = [c["name"] for c in told if not c["stats_consistent"]]
+        out.append({"goal": "the JSON's streaming.pruned says the path that ran (true; false with --no-prune, "
+                            "which skips no tile)",
+                    "measured": "%d of %d comparisons%s" % (len(told) - len(bad), len(told),
+                                                           " (not: %s)" % ", ".join(bad) if bad else ""),
+                    "status": "FAIL" if bad else "pass"})
     for c in checks:
         if c["kind"] == "day":
             out.append({"goal": "%s: speed-up of the pruned search over --no-prune" % c["name"],
@@ -699,6 +713,9 @@ def bench(a, argv):
         raise BenchError("--out must not be under results/ (publish with --publish from a clean revision)")
     hours = float_list(a.hours, "--hours")
     dense_hours = float_list(a.dense_hours, "--dense-hours") if a.dense_hours.strip() else []
+    for x in dense_hours:
+        if not any(abs(x - h) < 1e-9 for h in hours):
+            raise BenchError("--dense-hours %g: not one of --hours (%s)" % (x, a.hours))
     walk_frames = [int(v) for v in float_list(a.walk_frames, "--walk-frames")] if a.walk_frames.strip() else []
     lib_hours = max(hours) if a.library_hours is None else a.library_hours
     if lib_hours < 0:

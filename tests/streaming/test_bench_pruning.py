@@ -25,6 +25,27 @@ TINY = ["--hours", "0.01,0.02", "--dense-hours", "0.01", "--walk-frames", "600",
         "--periodic-frames", "300", "--library-hours", "0.01", "--take-seconds", "4,8", "--extra-take-seconds", "4"]
 
 
+FAKE = r'''#!/usr/bin/python3
+import subprocess, sys
+SBMPD = %r
+args = sys.argv[1:]
+dense = "--no-prune" in args
+args = [a for a in args if a != "--no-prune"]
+if args[-1:] == ["--help"]:
+    p = subprocess.run([SBMPD] + args, capture_output=True, text=True)
+    sys.stdout.write(p.stdout + "  --no-prune  the dense search\n")
+    sys.exit(p.returncode)
+p = subprocess.run([SBMPD] + args, stdout=subprocess.PIPE)
+out = p.stdout
+if args[:1] == ["matchpoints"] and "--json" in args:
+    extra = ('"pruned": %%s, "tiles_total": 10, "tiles_skipped": %%d, "tiles_for_max": 1, "pairs_computed": 99, '
+             '"pairs_share": %%s, ' %% ("false" if dense else "true", 0 if dense else 5, "1.0" if dense else "0.5"))
+    out = out.replace(b'"streaming": {', b'"streaming": {' + extra.encode(), 1)
+sys.stdout.buffer.write(out)
+sys.exit(p.returncode)
+'''
+
+
 def read(path):
     with open(path) as f:
         return f.read()
@@ -126,6 +147,62 @@ class BenchPruning(unittest.TestCase):
         doc = json.loads(read(os.path.join(out, "pruning.json")))
         self.assertTrue(doc["library_build"]["cached"])
         self.assertEqual(doc["days"], json.loads(read(os.path.join(self.out, "pruning.json")))["days"])
+
+    def test_with_an_sbmpd_that_has_no_prune(self):
+        # Until the pruned search lands: a wrapper of sbmpd that accepts --no-prune (drops it) and
+        # adds the pruned search's stats to matchpoints' "streaming" object, so the flag's path of the
+        # harness (both modes, the stats, the goals) is exercised now.
+        fake = os.path.join(self.dir, "fake_sbmpd")
+        with open(fake, "w") as f:
+            f.write(FAKE % SBMPD)
+        os.chmod(fake, 0o755)
+        out = os.path.join(self.dir, "out_flag")
+        p = subprocess.run([sys.executable, os.path.join(REPO, "harness", "bench_pruning"), "--sbmpd", fake,
+                            "--work", os.path.join(self.dir, "work_flag"), "--out", out, "--sources", self.csv,
+                            "--repeat", "1", *TINY], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        doc = json.loads(read(os.path.join(out, "pruning.json")))
+        self.assertTrue(doc["prune_flag"])
+        self.assertTrue(doc["library_prune_flag"])
+        self.assertEqual([r["mode"] for r in doc["runs"] if r["kind"] == "library_add"], ["pruned", "dense"])
+        for r in doc["runs"]:
+            if r["kind"] != "library_add":
+                self.assertEqual(r["stats"]["pruned"], r["mode"] == "pruned")
+        for c in doc["checks"]:
+            self.assertTrue(c["identical"], c)
+        goals = {g["goal"].split(" (")[0].split(":")[0]: g["status"] for g in doc["goals"]}
+        self.assertEqual(goals["pruned and --no-prune give the same outputs"], "pass")
+        self.assertEqual(goals["the JSON's streaming.pruned says the path that ran"], "pass")
+        self.assertIn(goals["walk_600"], ("pass", "FAIL"))
+        rows = list(csv.DictReader(io.StringIO(read(os.path.join(out, "pruning.csv")))))
+        self.assertEqual([row["pairs_share"] for row in rows if row["kind"] == "day"], ["0.5", "1.0", "0.5"])
+        self.assertNotIn("no --no-prune", read(os.path.join(out, "summary.md")))
+
+    def test_json_comparison_ignores_streaming_and_timings_only(self):
+        from sbmpd_harness.bench_pruning import json_digest
+        def doc(cuts, streaming, seconds=1.0, max_m=2.0):
+            lines = ['{', '  "a": "x.npy",', '  "cuts": [' if cuts else '  "cuts": [],']
+            lines += ['    %s%s' % (json.dumps(c, separators=(",", ":")), "," if k + 1 < len(cuts) else "")
+                      for k, c in enumerate(cuts)]
+            lines += ['  ],'] if cuts else []
+            lines += ['  "max_filtered_distance_m": %r,' % max_m, '  "seconds": %r,' % seconds,
+                      '  "streaming": %s' % json.dumps(streaming), '}']
+            path = os.path.join(self.dir, "doc%d.json" % len(os.listdir(self.dir)))
+            with open(path, "w") as f:
+                f.write("\n".join(lines) + "\n")
+            return json_digest(path)
+        cuts = [{"from": 1, "to": 9, "cost": 0.1}, {"from": 2, "to": 7, "cost": 0.2}]
+        a = doc(cuts, {"pruned": True, "tiles_skipped": 5})
+        self.assertEqual(a["cuts"], 2)
+        self.assertEqual(a["streaming"]["tiles_skipped"], 5)
+        self.assertEqual(a["sha256"], doc(cuts, {"pruned": False, "tiles_skipped": 0}, seconds=7.5)["sha256"])
+        self.assertNotEqual(a["sha256"], doc(cuts[:1], {})["sha256"])
+        self.assertNotEqual(a["sha256"], doc([cuts[0], dict(cuts[1], cost=0.2000001)], {})["sha256"])
+        self.assertNotEqual(a["sha256"], doc(cuts, {}, max_m=2.5)["sha256"])
+        empty = doc([], {"tiles": 1})
+        self.assertEqual(empty["cuts"], 0)
+        self.assertEqual(empty["sha256"], doc([], {})["sha256"])
+        self.assertNotEqual(empty["sha256"], a["sha256"])
 
     def test_bad_sources_are_one_line_errors_naming_the_file(self):
         missing = os.path.join(self.dir, "missing.csv")
