@@ -39,6 +39,10 @@ Usage: harness/bench_pruning --out DIR [--sbmpd build/sbmpd] [--work results/cac
                              [--library-hours H (default: the largest --hours; 0 = skip)]
                              [--extra-take-seconds 30] [--take-seconds 20,120] [--jitter-mm 5] [--seed 1]
                              [--memory 2G] [--threads N] [--repeat 3] [--day-repeat 1] [--publish DIR]
+A shoot day that fails (sbmpd's one-line error: memory, disk) or that is predicted not to fit
+(its cuts grow at least as n^2 from the largest day run: their JSON against the free disk under
+--work, 16 bytes a cut against half of --memory) is recorded and the others still run; the outputs
+are written and the exit status is then 1.
 Exit status 0 (also when a goal fails: summary.md says which), 1 on a failed step or bad input (one
 line naming the file or the command), 2 on bad arguments.
 """
@@ -255,11 +259,13 @@ def jitter_sources(sources, jitter_mm, seed, work):
 
 def make_day(a, work, hours, seed, sources, extra_args=(), tag="day", take_seconds=None):
     """A shoot day (harness/make_shoot_day), cached under WORK/days/ while its inputs are unchanged."""
-    d = os.path.join(work, "days", "%s_%gh_seed%d" % (tag, hours, seed))
-    cmd = [sys.executable, os.path.join(REPO, "harness", "make_shoot_day"), "--out", d, "--hours", repr(hours),
-           "--seed", str(seed), "--take-seconds", take_seconds or a.take_seconds] + list(extra_args) + sources
-    key = {"command": cmd[2:], "sources": [sha256_file(s) for s in sources],
-           "generator": sha256_file(shoot_day.__file__)}
+    args = ["--hours", repr(hours), "--seed", str(seed), "--take-seconds", take_seconds or a.take_seconds] + list(
+        extra_args)
+    key = {"args": args, "sources": [sha256_file(s) for s in sources], "generator": sha256_file(shoot_day.__file__)}
+    # One folder per inputs (days of other sources, e.g. with and without --mocap, are kept side by side).
+    tag_hash = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:10]
+    d = os.path.join(work, "days", "%s_%gh_seed%d_%s" % (tag, hours, seed, tag_hash))
+    cmd = [sys.executable, os.path.join(REPO, "harness", "make_shoot_day"), "--out", d] + args + sources
     stamp = os.path.join(d, ".bench_inputs.json")
     manifest = os.path.join(d, "manifest.json")
     try:
@@ -312,7 +318,7 @@ class Bench:
                 base = [self.sbmpd, "matchpoints", path, "--memory", self.a.memory] + self.mode_flags(mode)
                 timings[mode].append(timed(base + ["--json"], env, out))
                 if r == 0:
-                    digests[mode] = json_digest(out)
+                    digests[mode] = dict(json_digest(out), bytes=os.path.getsize(out))
                 os.remove(out)
         rows = {}
         for mode in modes:
@@ -325,7 +331,8 @@ class Bench:
                    "walls_s": [t["wall_s"] for t in ts], "cpus_s": [t["cpu_s"] for t in ts],
                    "cuts": dig["cuts"], "stats": dig["streaming"],
                    "max_filtered_distance_m": dig["doc"].get("max_filtered_distance_m"),
-                   "json_sha256": dig["sha256"], "load_average_1min": os.getloadavg()[0]}
+                   "json_sha256": dig["sha256"], "json_bytes": dig["bytes"],
+                   "load_average_1min": os.getloadavg()[0]}
             if text:
                 base = [self.sbmpd, "matchpoints", path, "--memory", self.a.memory] + self.mode_flags(mode)
                 txt = os.path.join(self.scratch, "out.txt")
@@ -385,7 +392,7 @@ class Bench:
         a = self.a
         libdir = os.path.join(self.work, "library")
         os.makedirs(libdir, exist_ok=True)
-        lib = os.path.join(libdir, "day_%gh_seed%d.sbmpdlib" % (a.library_hours, a.seed))
+        lib = os.path.join(libdir, os.path.basename(day_dir) + ".sbmpdlib")
         takes = [os.path.join(day_dir, t["file"]) for t in manifest["takes"]]
         key = {"manifest": sha256_file(os.path.join(day_dir, "manifest.json")), "sbmpd": sha256_file(self.sbmpd),
                "takes": len(takes)}
@@ -487,6 +494,35 @@ def periodic_input(sbmpd, work, env, frames, seed):
     return path
 
 
+def memory_bytes(text):
+    m = re.fullmatch(r"\s*([0-9.]+)\s*([KMGT]?)i?B?\s*", text or "", re.I)
+    if not m:
+        return None
+    return float(m.group(1)) * 1024 ** " KMGT".index((m.group(2) or " ").upper())
+
+
+def preflight(runs, frames, work, memory):
+    """Why a day of `frames` frames cannot run, predicted from the largest day run so far (its cuts
+    grow at least as n^2 on these days: a day reuses its sources' frames), or None: its JSON
+    would not fit the free disk under --work, or its cuts (16 bytes each while held) not half of
+    --memory, where sbmpd refuses the run."""
+    done = [r for r in runs if r["kind"] == "day" and r.get("json_bytes")]
+    if not done:
+        return None
+    last = max(done, key=lambda r: r["frames"])
+    grow = (frames / last["frames"]) ** 2
+    cuts, size = last["cuts"] * grow, last["json_bytes"] * grow
+    free = shutil.disk_usage(work).free
+    if size > 0.9 * free:
+        return ("predicted %.3g cuts, %.1f GB of JSON (n^2 from %s) > the %.1f GB free under --work" % (
+            cuts, size / 1e9, last["name"], free / 1e9))
+    budget = memory_bytes(memory)
+    if budget and 16 * cuts > budget / 2:
+        return ("predicted %.3g cuts (n^2 from %s): %.1f GB held, over half of --memory %s (raise --memory)" % (
+            cuts, last["name"], 16 * cuts / 1e9, memory))
+    return None
+
+
 # ------------------------------------------------------------------ outputs
 CSV_FIELDS = ["name", "kind", "hours", "frames", "mode", "prune_flag", "threads", "wall_s", "cpu_s", "peak_rss_bytes",
               "cuts", "identical", "speedup", "pruned", "tiles_total", "tiles_skipped", "tiles_for_max",
@@ -579,6 +615,8 @@ def summary_md(doc):
         "## Goals", "", "| goal | measured | status |", "|---|---|---|"]
     for g in doc["goals"]:
         lines.append("| %s | %s | %s |" % (g["goal"], g["measured"], g["status"]))
+    for f in doc.get("failures", []):
+        lines.append("| %s | %s | FAIL |" % (f["name"], f["error"].replace("|", "/")))
     lines += ["", "## Runs", "",
               "Wall and CPU time (user + sys) and peak resident size of the sbmpd process; of repeated runs "
               "(%d rounds of the walk, periodic and library timings, %d of the days, the modes alternating) the "
@@ -744,13 +782,24 @@ def bench(a, argv):
     for h in sorted(set(hours) | ({lib_hours} if lib_hours > 0 else set())):
         d, man, cached = make_day(a, work, h, a.seed, sources)
         days.append({"hours": h, "dir": d, "manifest": man, "cached": cached})
+    failures = []
     for day in days:
         h = day["hours"]
         if h not in hours:
             continue
         path = os.path.join(day["dir"], "shoot_day.npy")
         dense = any(abs(h - x) < 1e-9 for x in dense_hours)
-        b.pair("day_%gh" % h, "day", path, day["manifest"]["frames"], b.env, dense, a.day_repeat)
+        name, frames = "day_%gh" % h, day["manifest"]["frames"]
+        why = preflight(b.runs, frames, work, a.memory)
+        if why:
+            log("%s: skipped: %s" % (name, why))
+            failures.append({"name": name, "error": "skipped: " + why})
+            continue
+        try:
+            b.pair(name, "day", path, frames, b.env, dense, a.day_repeat)
+        except BenchError as e:  # a long day that fails (memory, disk) ends neither the others nor the report
+            log("%s: failed: %s" % (name, e))
+            failures.append({"name": name, "error": str(e)})
     if walk_frames:
         base = synth(sbmpd, os.path.join(b.scratch, "walk_base"), b.env, "--frames", str(a.walk_base_frames),
                      "--seed", str(a.seed))
@@ -790,7 +839,7 @@ def bench(a, argv):
                         "sha256": sha256_file(s)} for s in originals],
            "days": [{"hours": d["hours"], "frames": d["manifest"]["frames"], "takes": len(d["manifest"]["takes"]),
                      "seed": d["manifest"]["seed"]} for d in days],
-           "runs": b.runs, "checks": b.checks, "library_build": build,
+           "runs": b.runs, "checks": b.checks, "failures": failures, "library_build": build,
            "goals_thresholds": {"walk_pruned_over_dense_max": WALK_SLOWER_MAX, "periodic_max_s": PERIODIC_MAX_S,
                                 "library_add_max_s": LIBRARY_ADD_MAX_S}}
     doc["goals"] = goals(doc)
@@ -802,6 +851,9 @@ def bench(a, argv):
     for g in doc["goals"]:
         log("goal: %s: %s [%s]" % (g["goal"], g["measured"], g["status"]))
     log("wrote %s" % ", ".join(os.path.join(a.out, n) for n in OUTPUTS))
+    if failures:
+        raise BenchError("%d run(s) failed or skipped (outputs written, summary.md lists them): %s" % (
+            len(failures), "; ".join("%s: %s" % (f["name"], f["error"]) for f in failures)))
     if a.publish:
         os.makedirs(a.publish, exist_ok=True)
         for n in OUTPUTS:

@@ -178,6 +178,28 @@ class BenchPruning(unittest.TestCase):
         self.assertEqual([row["pairs_share"] for row in rows if row["kind"] == "day"], ["0.5", "1.0", "0.5"])
         self.assertNotIn("no --no-prune", read(os.path.join(out, "summary.md")))
 
+    def test_a_failed_day_is_reported_and_the_rest_written(self):
+        # 64 KiB of --memory: sbmpd refuses the days' frames; both days are recorded, outputs written, exit 1.
+        out = os.path.join(self.dir, "out_fail")
+        p = bench(self.dir, "--out", out, "--sources", self.csv, "--hours", "0.01,0.02", "--dense-hours", "",
+                  "--walk-frames", "", "--periodic-frames", "0", "--library-hours", "0", "--take-seconds", "4,8",
+                  "--memory", "64K")
+        self.assertEqual(p.returncode, 1, p.stderr)
+        self.assertIn("2 run(s) failed or skipped", p.stderr.strip().splitlines()[-1])
+        doc = json.loads(read(os.path.join(out, "pruning.json")))
+        self.assertEqual([f["name"] for f in doc["failures"]], ["day_0.01h", "day_0.02h"])
+        self.assertIn("--memory", doc["failures"][0]["error"])
+        self.assertIn("| day_0.01h | ", read(os.path.join(out, "summary.md")))
+
+    def test_preflight_predicts_cuts_as_n_squared(self):
+        from sbmpd_harness.bench_pruning import preflight
+        runs = [{"kind": "day", "name": "day_1h", "frames": 1000, "cuts": 1000, "json_bytes": 100000}]
+        self.assertIsNone(preflight(runs, 2000, self.dir, "2G"))
+        why = preflight(runs, 1000000, self.dir, "2G")  # 1e9 cuts: 100 TB of JSON
+        self.assertIn("GB of JSON", why)
+        runs[0]["json_bytes"] = 1
+        self.assertIn("over half of --memory 2G", preflight(runs, 1000000, self.dir, "2G"))
+
     def test_json_comparison_ignores_streaming_and_timings_only(self):
         from sbmpd_harness.bench_pruning import json_digest
         def doc(cuts, streaming, seconds=1.0, max_m=2.0):
