@@ -71,12 +71,10 @@ struct Candidate {
   double wmin;   // smallest finite S' of the neighbourhood (kAmbiguous)
 };
 
-// A tile's bounds on S' over its interior (from the frames its S region reads).
+// What the bounds say of a tile's interior (from the frames its S region reads).
 struct TileBound {
-  double lb = 0;       // on S' (the ranking's weights)
-  double lb_gate = 0;  // on the gate's S' (its weights; when the gate computes)
-  double ub = kInf;    // on S'
-  bool complete = false;  // every frame it reads has all 25 joints (else it is always computed)
+  bool may_hold_cut = true;  // false: no entry can be a cut (the tile is skipped in the pass)
+  double ub = kInf;          // skipped tiles: an upper bound of their S' (for the maximum)
 };
 
 struct TileResult {
@@ -168,9 +166,7 @@ class Streamer {
     std::vector<uint8_t> computed(static_cast<size_t>(n), 1);
     if (prune_) {
       bounds = BoundTiles(jobs);
-      double ub_all = 0;
-      for (const TileBound& b : bounds) ub_all = std::max(ub_all, b.ub);
-      for (int64_t t = 0; t < n; ++t) computed[static_cast<size_t>(t)] = MayHoldCut(bounds[static_cast<size_t>(t)], ub_all);
+      for (int64_t t = 0; t < n; ++t) computed[static_cast<size_t>(t)] = bounds[static_cast<size_t>(t)].may_hold_cut;
     }
     std::vector<int64_t> pass;
     for (int64_t t = 0; t < n; ++t)
@@ -353,10 +349,37 @@ class Streamer {
     return out;
   }
 
-  // A tile's bounds: over the group pairs that cover the rows and columns of S its S' interior
-  // reads (FilteredRegion of the tile grown by M), the smallest lower and the largest upper bound
-  // (the taps of S' are a weighted mean of S, so S' lies between its taps' bounds).
-  TileBound BoundOf(const TileJob& job) const {
+  // An upper bound of every S' entry: the bound of the ranges over all frames (one evaluation;
+  // looser than the tiles' own, and only the threshold's test reads it).
+  double AllFramesUpperBound() const {
+    auto merged = [](const std::vector<BlockBounds>& groups) {
+      BlockBounds all;
+      all.complete = !groups.empty();
+      all.z_min.fill(kInf);
+      all.r_min.fill(kInf);
+      all.z_max.fill(-kInf);
+      all.r_max.fill(-kInf);
+      for (const BlockBounds& g : groups) {
+        all.complete = all.complete && g.complete;
+        for (int j = 0; j < kNumJoints; ++j) {
+          all.z_min[j] = std::min(all.z_min[j], g.z_min[j]);
+          all.z_max[j] = std::max(all.z_max[j], g.z_max[j]);
+          all.r_min[j] = std::min(all.r_min[j], g.r_min[j]);
+          all.r_max[j] = std::max(all.r_max[j], g.r_max[j]);
+        }
+      }
+      return all;
+    };
+    return BlockUpperBound(merged(rank_[0]), merged(rank_[self_ ? 0 : 1]), cut_options_.distance.weights);
+  }
+
+  // A tile's verdict: over the group pairs that cover the rows and columns of S its S' interior
+  // reads (FilteredRegion of the tile grown by M), the smallest lower bound decides whether it may
+  // hold a cut (the taps of S' are a weighted mean of S, so S' lies between its taps' bounds); the
+  // search stops at the first pairs that show it may (most tiles of a repetitive take). A skipped
+  // tile also gets the largest upper bound, for the maximum. A tile reading an incomplete frame
+  // has no bound: it may hold a cut.
+  TileBound BoundOf(const TileJob& job, double ub_all) const {
     const Block& blk = blocks_[static_cast<size_t>(job.block)];
     auto span = [&](int64_t lo, int64_t hi, int64_t len) {
       const int64_t e0 = std::max<int64_t>(0, lo - M_), e1 = std::min(len, hi + M_);
@@ -371,48 +394,56 @@ class Streamer {
     const std::vector<BlockBounds>& gr = gate_bounds_[0];
     const std::vector<BlockBounds>& gc = gate_bounds_[self_ ? 0 : 1];
     const JointWeights& w = cut_options_.distance.weights;
-    TileBound b;
-    b.lb = b.lb_gate = kInf;
-    b.ub = 0;
+    bool threshold_may = false, gate_may = false;
     for (int64_t g = g0; g <= g1; ++g) {
       for (int64_t h = h0; h <= h1; ++h) {
         const BlockBounds& x = rr[static_cast<size_t>(g)];
         const BlockBounds& y = rc[static_cast<size_t>(h)];
         if (!x.complete || !y.complete) return TileBound{};
-        b.lb = std::min(b.lb, BlockLowerBound(x, y, w));
-        b.ub = std::max(b.ub, BlockUpperBound(x, y, w));
-        if (gate_prunes_)
-          b.lb_gate = std::min(b.lb_gate, BlockLowerBound(gr[static_cast<size_t>(g)], gc[static_cast<size_t>(h)],
-                                                          cut_options_.gate_weights));
+        const double lb = BlockLowerBound(x, y, w);
+        threshold_may = threshold_may || ThresholdMayPass(lb, ub_all);
+        if (!gate_may) {
+          const double lb_gate = gate_prunes_ ? BlockLowerBound(gr[static_cast<size_t>(g)], gc[static_cast<size_t>(h)],
+                                                                cut_options_.gate_weights)
+                                              : 0.0;
+          gate_may = GateMayPass(lb, lb_gate);
+        }
+        if (threshold_may && gate_may) return TileBound{};
       }
     }
-    b.complete = true;
+    TileBound b;
+    b.may_hold_cut = false;
+    b.ub = 0;
+    for (int64_t g = g0; g <= g1; ++g)
+      for (int64_t h = h0; h <= h1; ++h)
+        b.ub = std::max(b.ub, BlockUpperBound(rr[static_cast<size_t>(g)], rc[static_cast<size_t>(h)], w));
     return b;
   }
 
   std::vector<TileBound> BoundTiles(const std::vector<TileJob>& jobs) const {
+    const double ub_all = AllFramesUpperBound();
     std::vector<TileBound> out(jobs.size());
     ParallelFor(0, static_cast<int64_t>(jobs.size()), [&](int64_t t) {
-      out[static_cast<size_t>(t)] = BoundOf(jobs[static_cast<size_t>(t)]);
+      out[static_cast<size_t>(t)] = BoundOf(jobs[static_cast<size_t>(t)], ub_all);
     }, 16, threads_);
     return out;
   }
 
-  // False when no entry of the tile can be a cut: its S' is too large for the gate (which does not
-  // depend on the maximum) or for the threshold against any maximum up to `ub_all` (an upper bound
-  // of the largest S'). The bounds are widened by the float kernel's margins first.
-  bool MayHoldCut(const TileBound& b, double ub_all) const {
-    if (!b.complete) return true;
-    const double lb = b.lb * (1 - kBoundRelative) - kBoundAbsolute;
+  // Whether an entry whose S' (ranking weights) is at least `lb` may pass the threshold against
+  // any maximum up to `ub_all`, and, with `lb_gate` bounding the gate's S' when the gate computes,
+  // the gate (which does not depend on the maximum). The bounds are widened by the float kernel's
+  // margins first; the gate's S' is computed in double (CutGate), which the bound's own 1e-12
+  // margin covers.
+  bool ThresholdMayPass(double lb, double ub_all) const {
+    const double low = lb * (1 - kBoundRelative) - kBoundAbsolute;
     const double max_hi = ub_all * (1 + kBoundRelative) + kBoundAbsolute;
-    if (lb > 0 && lb / max_hi >= cut_options_.threshold * (1 + 1e-9)) return false;
+    return !(low > 0 && low / max_hi >= cut_options_.threshold * (1 + 1e-9));
+  }
+  bool GateMayPass(double lb, double lb_gate) const {
     const double joint = cut_options_.max_mean_joint_distance_m;
-    if (joint > 0) {
-      // The gate's S' is computed in double (CutGate), the bound's own 1e-12 margin covers it.
-      const double g = gate_reads_score_ ? lb : b.lb_gate * (1 - 1e-9);
-      if (!PassesMeanJointDistance(g, joint)) return false;
-    }
-    return true;
+    if (joint <= 0) return true;
+    const double g = gate_reads_score_ ? lb * (1 - kBoundRelative) - kBoundAbsolute : lb_gate * (1 - 1e-9);
+    return PassesMeanJointDistance(g, joint);
   }
 
   // The maximum of S' exactly, with tiles skipped: a skipped tile can raise it only when its upper
