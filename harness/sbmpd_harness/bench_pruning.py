@@ -19,6 +19,8 @@ size (ru_maxrss); the cut count and the "streaming" stats of `matchpoints --json
            at --walk-frames, pruned and --no-prune, compared (goal: pruned at most 15 % slower);
   periodic a 30-frame cycle of `sbmpd synth --frames 30 --stand-frames 0` tiled to --periodic-frames
            frames, SBMPD_THREADS=1, pruned and --no-prune, compared (goal: pruned under 1 s);
+  sweep    with --sweep-hours H, the H-hour day pruned at every --sweep-tiles side (sbmpd --tile): the
+           tiles the bound skipped beside the tiles that hold a cut (from the cut list);
   library  `sbmpd library init`, then `sbmpd library add` of every take of the --library-hours day
            in order (one add a take: the fastest local way, docs/slurm.md), then one extra 30 s take
            (the shoot_day.npy of a 30 s make_shoot_day from another seed) added to a copy of it,
@@ -37,7 +39,8 @@ Usage: harness/bench_pruning --out DIR [--sbmpd build/sbmpd] [--work results/cac
                              [--walk-frames 20000,50000] [--periodic-frames 6000]
                              [--library-hours H (default: the largest --hours; 0 = skip)]
                              [--extra-take-seconds 30] [--take-seconds 20,120] [--jitter-mm 5] [--seed 1]
-                             [--memory 2G] [--threads N] [--repeat 3] [--day-repeat 1] [--publish DIR]
+                             [--memory 2G] [--threads N] [--repeat 3] [--day-repeat 1]
+                             [--sweep-hours H] [--sweep-tiles 32,64,128,512] [--publish DIR]
 A shoot day that fails (sbmpd's one-line error: memory, disk) or that is predicted not to fit
 (its cuts grow at least as n^2 from the largest day run: their JSON against the free disk under
 --work, 16 bytes a cut against half of --memory) is recorded and the others still run; the outputs
@@ -173,6 +176,48 @@ def json_digest(path):
     canon = json.dumps(strip_volatile(doc), sort_keys=True, separators=(",", ":")).encode()
     return {"sha256": hashlib.sha256(canon + b"\0" + cut_hash.digest()).hexdigest(), "cuts": cuts,
             "streaming": doc.get("streaming") if isinstance(doc.get("streaming"), dict) else {}, "doc": doc}
+
+
+def cut_pairs(path):
+    """The (from, to) rows of a `matchpoints --json` self-comparison's cuts, read line by line."""
+    pat = re.compile(rb'"from": ?(\d+),.*"to": ?(\d+),')
+    out = []
+    with open(path, "rb") as f:
+        for line in f:
+            m = pat.search(line)
+            if m:
+                out.append((int(m.group(1)), int(m.group(2))))
+    return out
+
+
+def tiles_holding_cuts(cuts, frames, tile):
+    """Of the tiles on and above the diagonal of a self-comparison (those the streaming search
+    computes), how many hold a cut (in either orientation): what any search that skips whole tiles
+    of this side must still compute, whatever its bound. (holding, total)."""
+    t = (frames + tile - 1) // tile
+    held = {(min(i, j) // tile, max(i, j) // tile) for i, j in cuts}
+    return len(held), t * (t + 1) // 2
+
+
+def tile_sweep(b, path, frames, tiles):
+    """Pruned `matchpoints --json --tile T` once for each T: the tiles the bound skipped against the
+    tiles that hold a cut, and the run's time."""
+    rows = []
+    out = os.path.join(b.scratch, "sweep.json")
+    for tile in tiles:
+        t = timed([b.sbmpd, "matchpoints", path, "--memory", b.a.memory, "--tile", str(tile), "--json"], b.env, out)
+        dig = json_digest(out)
+        holding, total = tiles_holding_cuts(cut_pairs(out), frames, tile)
+        os.remove(out)
+        st = dig["streaming"]
+        row = {"tile": tile, "frames": frames, "wall_s": t["wall_s"], "cpu_s": t["cpu_s"],
+               "peak_rss_bytes": t["peak_rss_bytes"], "cuts": dig["cuts"], "tiles_total": st.get("tiles_total"),
+               "tiles_skipped": st.get("tiles_skipped"), "tiles_for_max": st.get("tiles_for_max"),
+               "pairs_share": st.get("pairs_share"), "tiles_holding_cuts": holding, "tiles_counted": total}
+        log("sweep tile %-4d %8.2f s wall, %8.2f s CPU: %s of %s tiles skipped; %d of %d hold a cut" % (
+            tile, t["wall_s"], t["cpu_s"], row["tiles_skipped"], row["tiles_total"], holding, total))
+        rows.append(row)
+    return rows
 
 
 # ------------------------------------------------------------------ sources
@@ -611,7 +656,19 @@ def summary_md(doc):
         lines += ["", "The library (built with `sbmpd library add` once a take%s): %d takes in %s wall (%s CPU), "
                   "%.0f MiB on disk." % (" in an earlier run, cached" if b.get("cached") else "", b["takes"],
                                          fmt_s(b["wall_s"]), fmt_s(b["cpu_s"]), b["library_bytes"] / 2**20)]
+    if doc.get("tile_sweep"):
+        lines += ["", "## Tile side (pruned, the %g h day)" % doc["sweep_hours"], "",
+                  "The tiles the bound skipped, against the tiles that hold a cut: a search that skips whole "
+                  "tiles of that side must compute at least those, whatever its bound.", "",
+                  "| tile | wall | CPU | tiles skipped / total | tiles holding a cut | share of pairs computed |",
+                  "|---|---|---|---|---|---|"]
+        for r in doc["tile_sweep"]:
+            lines.append("| %d | %s | %s | %s / %s (%.1f %%) | %d / %d (%.1f %%) | %.1f %% |" % (
+                r["tile"], fmt_s(r["wall_s"]), fmt_s(r["cpu_s"]), r["tiles_skipped"], r["tiles_total"],
+                100.0 * r["tiles_skipped"] / max(1, r["tiles_total"]), r["tiles_holding_cuts"], r["tiles_counted"],
+                100.0 * r["tiles_holding_cuts"] / max(1, r["tiles_counted"]), 100 * r["pairs_share"]))
     lines += ["", "docs/streaming.md \"Benchmark of the pruned search\" describes the runs.", ""]
+
     return "\n".join(lines)
 
 
@@ -695,6 +752,9 @@ def parse_args(argv):
                     help="rounds of the walk, periodic and library-add timings (the modes alternating), the "
                          "fastest kept (default %(default)s: the goals' ratios and limits, cheap runs)")
     ap.add_argument("--day-repeat", type=int, default=1, help="rounds of the shoot days' timings (default 1)")
+    ap.add_argument("--sweep-hours", type=float, default=0.0,
+                    help="a day of this length run pruned at every --sweep-tiles side (default 0: skip)")
+    ap.add_argument("--sweep-tiles", default="32,64,128,512", help="tile sides of the sweep (sbmpd --tile)")
     ap.add_argument("--publish", help="also copy the outputs here (a committed clean revision only)")
     a = ap.parse_args(argv)
     if a.repeat < 1 or a.day_repeat < 1:
@@ -750,7 +810,10 @@ def bench(a, argv):
     log("sbmpd %s --no-prune (matchpoints: %s, library add: %s); %d sources" % (
         "accepts" if b.prune_flag else "does not accept", b.prune_flag, b.library_prune_flag, len(sources)))
     days = []
-    for h in sorted(set(hours) | ({lib_hours} if lib_hours > 0 else set())):
+    extra_hours = {lib_hours} if lib_hours > 0 else set()
+    if a.sweep_hours > 0:
+        extra_hours.add(a.sweep_hours)
+    for h in sorted(set(hours) | extra_hours):
         d, man, cached = make_day(a, work, h, a.seed, sources)
         days.append({"hours": h, "dir": d, "manifest": man, "cached": cached})
     failures = []
@@ -785,6 +848,11 @@ def bench(a, argv):
         path = periodic_input(sbmpd, b.scratch, b.env, a.periodic_frames, a.seed)
         b.pair("periodic_%d" % a.periodic_frames, "periodic", path, a.periodic_frames,
                dict(b.env, SBMPD_THREADS="1"), repeat=a.repeat)
+    sweep = []
+    if a.sweep_hours > 0:
+        day = next(d for d in days if d["hours"] == a.sweep_hours)
+        sweep = tile_sweep(b, os.path.join(day["dir"], "shoot_day.npy"), day["manifest"]["frames"],
+                           [int(v) for v in float_list(a.sweep_tiles, "--sweep-tiles")])
     build = None
     if lib_hours > 0:
         day = next(d for d in days if d["hours"] == lib_hours)
@@ -811,6 +879,7 @@ def bench(a, argv):
            "days": [{"hours": d["hours"], "frames": d["manifest"]["frames"], "takes": len(d["manifest"]["takes"]),
                      "seed": d["manifest"]["seed"]} for d in days],
            "runs": b.runs, "checks": b.checks, "failures": failures, "library_build": build,
+           "sweep_hours": a.sweep_hours, "tile_sweep": sweep,
            "goals_thresholds": {"walk_pruned_over_dense_max": WALK_SLOWER_MAX, "periodic_max_s": PERIODIC_MAX_S,
                                 "library_add_max_s": LIBRARY_ADD_MAX_S}}
     doc["goals"] = goals(doc)
@@ -822,12 +891,13 @@ def bench(a, argv):
     for g in doc["goals"]:
         log("goal: %s: %s [%s]" % (g["goal"], g["measured"], g["status"]))
     log("wrote %s" % ", ".join(os.path.join(a.out, n) for n in OUTPUTS))
-    if failures:
-        raise BenchError("%d run(s) failed or skipped (outputs written, summary.md lists them): %s" % (
-            len(failures), "; ".join("%s: %s" % (f["name"], f["error"]) for f in failures)))
     if a.publish:
         os.makedirs(a.publish, exist_ok=True)
         for n in OUTPUTS:
             copy_file_atomic(os.path.join(a.out, n), os.path.join(a.publish, n))
         log("published to %s" % a.publish)
+    if failures:
+        raise BenchError("%d run(s) failed or skipped (outputs written%s, summary.md lists them): %s" % (
+            len(failures), " and published" if a.publish else "",
+            "; ".join("%s: %s" % (f["name"], f["error"]) for f in failures)))
     return 0

@@ -22,6 +22,7 @@ from sbmpd_harness.provenance import git_revision  # noqa: E402
 from sbmpd_harness.testing import run_folder  # noqa: E402
 
 TINY = ["--hours", "0.01,0.02", "--dense-hours", "0.01", "--walk-frames", "600", "--walk-base-frames", "200",
+        "--sweep-hours", "0.01", "--sweep-tiles", "16,64",
         "--periodic-frames", "300", "--library-hours", "0.01", "--take-seconds", "4,8", "--extra-take-seconds", "4"]
 
 
@@ -68,6 +69,16 @@ class BenchPruning(unittest.TestCase):
                          [("library_add_0.01h", m) for m in (["pruned", "dense"] if doc["library_prune_flag"]
                                                              else ["pruned"])])
         self.assertEqual([d["hours"] for d in doc["days"]], [0.01, 0.02])
+        # The tile sweep on the 0.01 h day: the same cuts at every tile side, the tiles counted as
+        # the streaming search lays them, and at least the tiles holding a cut computed.
+        day_cuts = next(r["cuts"] for r in doc["runs"] if r["name"] == "day_0.01h")
+        self.assertEqual([r["tile"] for r in doc["tile_sweep"]], [16, 64])
+        for r in doc["tile_sweep"]:
+            self.assertEqual(r["cuts"], day_cuts)
+            self.assertEqual(r["tiles_counted"], r["tiles_total"])
+            self.assertGreater(r["tiles_holding_cuts"], 0)
+            self.assertLessEqual(r["tiles_holding_cuts"], r["tiles_total"] - r["tiles_skipped"])
+        self.assertIn("## Tile side", read(os.path.join(self.out, "summary.md")))
         self.assertEqual(doc["days"][0]["frames"], 1080)
         for r in doc["runs"]:
             self.assertGreater(r["wall_s"], 0)
