@@ -17,7 +17,7 @@ struct Options {
   explicit Options(CLI::App* sub) : config(sub) {}
   ConfigArgs config;
   std::string out;
-  int frames = 90, stand = 15;
+  int frames = 90, stand = 15, people = 1;
   double noise_px = 2.0, yaw_deg = 0.0;
   uint64_t seed = 1;
   bool distorted = false;
@@ -33,15 +33,17 @@ int Run(const Options& o) {
   RemoveStaleTemporaries(tmp.parent_path());  // a folder a killed or interrupted synth left behind
   try {
     const auto cams = MakeStudioRig(o.distorted, cameras);
-    const auto poses = MakeWalkingSkeleton(o.frames, o.stand, o.yaw_deg * 3.14159265358979323846 / 180.0);
-    WriteSyntheticCapture(tmp, cams, poses, o.noise_px, o.seed);
+    const double yaw = o.yaw_deg * 3.14159265358979323846 / 180.0;
+    if (o.people == 1) WriteSyntheticCapture(tmp, cams, MakeWalkingSkeleton(o.frames, o.stand, yaw), o.noise_px, o.seed);
+    else WriteSyntheticCrowd(tmp, cams, MakeCrowd(o.people, o.frames, o.stand, yaw), o.noise_px, o.seed);
     fs::rename(tmp, o.out);
   } catch (...) {
     std::error_code ec;
     fs::remove_all(tmp, ec);
     throw;
   }
-  std::printf("synth: %d frames x %d cameras -> %s\n", o.frames, cameras, o.out.c_str());
+  if (o.people == 1) std::printf("synth: %d frames x %d cameras -> %s\n", o.frames, cameras, o.out.c_str());
+  else std::printf("synth: %d performers x %d frames x %d cameras -> %s\n", o.people, o.frames, cameras, o.out.c_str());
   return 0;
 }
 
@@ -56,6 +58,11 @@ const CommandRegistrar reg("synth", "Write a synthetic capture (rig, walking ske
     sub->add_option("--yaw-deg", o->yaw_deg, "Start angle on the walking circle")->capture_default_str()->check(FiniteRange(-1e6, 1e6));
     sub->add_option("--seed", o->seed, "Noise seed")->capture_default_str();
     sub->add_flag("--distorted", o->distorted, "Give the cameras lens distortion");
+    sub->add_option("--people", o->people,
+                    "Performers (1-3): concentric circles of 0.8, 1.25, 1.7 m walked in alternate directions, so "
+                    "they pass 0.45 m apart; several people per view's JSON, landmarks_<k>.csv each (docs/formats.md)")
+        ->capture_default_str()
+        ->check(IntegerRange(1, 3));
     return [o] { return Run(*o); };
   });
 

@@ -24,6 +24,7 @@ struct Options {
   ConfigArgs config;
   std::string calib, keypoints, output, trc, models_file;
   std::vector<double> performer_at;  // floor x, y (metres) of the performer at first sight
+  int people = 1;                    // performers followed (issue 26)
   bool json = false, quiet = false;
 };
 
@@ -31,6 +32,20 @@ bool IsTrcPath(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext == ".trc";
+}
+
+// Performer k's file of several (issue 26): the name with "_<k>" before its extension
+// (take.csv -> take_1.csv, take_2.csv; .npy and .trc alike).
+std::string PersonPath(const std::string& path, int k) {
+  const std::filesystem::path p(path);
+  return (p.parent_path() / (p.stem().string() + "_" + std::to_string(k) + p.extension().string())).string();
+}
+
+// The skeleton file of `path`'s kind: TRC, a float32 array (.npy) or CSV.
+void WriteSkeletonFile(OutputSet& out, const std::string& path, const SkeletonSequence& skeleton, double fps) {
+  if (IsTrcPath(path)) WriteTrc(out.Stage(path), skeleton, fps, std::filesystem::path(path).filename().string());
+  else if (IsSkeletonArrayPath(path)) WriteSkeletonNpy(out.Stage(path), skeleton);  // by the name asked for
+  else WriteSkeletonCsv(out.Stage(path), skeleton);
 }
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
@@ -156,8 +171,62 @@ std::string NothingTriangulatedReason(const TriangulationSummary& s, const Trian
   return "the cameras' rays never agree (wrong calibration, or camera folders matched to the wrong cameras?)";
 }
 
+// Several performers: each one's skeleton (and TRC) file, the summary per performer with the
+// frames where they were lost and where they were acquired.
+int RunPeople(const Options& o, const StudyConfig& config, const KeypointSession& session, Progress* progress) {
+  const TriangulationConfig& t = config.triangulation;
+  const TriangulatedPeople take = TriangulateSessionPeople(session, t, o.people, o.keypoints, progress);
+  OutputSet out({o.calib, o.models_file});
+  const std::vector<long long>& numbers = session.folder.frame_numbers;
+  nlohmann::json people = nlohmann::json::array();
+  for (int k = 0; k < o.people; ++k) {
+    const SequenceTriangulation& r = take.result.people[static_cast<size_t>(k)];
+    const std::string path = PersonPath(o.output, k + 1);
+    WriteSkeletonFile(out, path, r.skeleton, t.fps);
+    if (!o.trc.empty()) WriteSkeletonFile(out, PersonPath(o.trc, k + 1), r.skeleton, t.fps);
+    const auto& found = take.result.found[static_cast<size_t>(k)];
+    const auto& acquired = take.result.acquired[static_cast<size_t>(k)];
+    nlohmann::json lost = nlohmann::json::array(), acq = nlohmann::json::array();
+    long long frames_found = 0;
+    for (size_t f = 0; f < found.size(); ++f) {
+      frames_found += found[f];
+      if (acquired[f]) acq.push_back(numbers[f]);
+      if (!found[f] && (f == 0 || found[f - 1])) lost.push_back({numbers[f], numbers[f]});
+      if (!found[f]) lost.back()[1] = numbers[f];
+    }
+    nlohmann::json pj = SummaryJson(o, config, session.folder, session.cameras, r.summary,
+                                    take.gaps[static_cast<size_t>(k)]);
+    pj["person"] = k + 1;
+    pj["output"] = path;
+    pj["frames_found"] = frames_found;
+    pj["acquired_at_frames"] = acq;
+    pj["lost_frames"] = lost;  // [first, last] frame numbers of each stretch the performer was not found
+    people.push_back(pj);
+  }
+  out.Commit();  // every performer's files or none
+  if (o.json) {
+    PrintJson({{"people", o.people}, {"calibration", o.calib}, {"keypoints", o.keypoints}, {"performers", people}});
+    return 0;
+  }
+  if (o.quiet) return 0;
+  for (const nlohmann::json& pj : people) {
+    std::printf("performer %d: found in %lld of %lld frames (acquired at frame%s", pj["person"].get<int>(),
+                pj["frames_found"].get<long long>(), pj["frames"].get<long long>(),
+                pj["acquired_at_frames"].size() == 1 ? "" : "s");
+    for (const auto& f : pj["acquired_at_frames"]) std::printf(" %lld", f.get<long long>());
+    std::printf("), %.1f%% of joints, median reprojection %.3f px -> %s\n",
+                100.0 * pj["share_triangulated"].get<double>(),
+                pj["median_reprojection_px"].is_null() ? std::nan("") : pj["median_reprojection_px"].get<double>(),
+                pj["output"].get<std::string>().c_str());
+  }
+  return 0;
+}
+
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
+  if (o.people > 1 && !o.performer_at.empty())
+    throw Error("--performer-at", "names the one performer to follow; with --people " + std::to_string(o.people) +
+                                      " every performer the views show is followed");
   const TriangulationConfig& t = config.triangulation;
   const KeypointSession session = OpenKeypointSession(o.calib, o.keypoints, t, o.models_file);
   const std::vector<Camera>& cameras = session.cameras;
@@ -176,19 +245,14 @@ int Run(const Options& o) {
                  name.c_str(), o.keypoints.c_str());
   }
   Progress progress("triangulate", static_cast<int64_t>(folder.frame_numbers.size()), "frames", !o.quiet && !o.json);
+  if (o.people > 1) return RunPeople(o, config, session, &progress);
   std::optional<Eigen::Vector2d> performer_at;
   if (!o.performer_at.empty()) performer_at = Eigen::Vector2d(o.performer_at[0], o.performer_at[1]);
   const TriangulatedTake take = TriangulateSession(session, t, performer_at, &progress);
   const SequenceTriangulation& result = take.result;
   const GapReport& gaps = take.gaps;
   OutputSet out({o.calib, o.models_file});
-  if (IsTrcPath(o.output)) {
-    WriteTrc(out.Stage(o.output), result.skeleton, t.fps, std::filesystem::path(o.output).filename().string());
-  } else if (IsSkeletonArrayPath(o.output)) {  // by the name asked for, not the staged one
-    WriteSkeletonNpy(out.Stage(o.output), result.skeleton);
-  } else {
-    WriteSkeletonCsv(out.Stage(o.output), result.skeleton);
-  }
+  WriteSkeletonFile(out, o.output, result.skeleton, t.fps);
   if (!o.trc.empty())
     WriteTrc(out.Stage(o.trc), result.skeleton, t.fps, std::filesystem::path(o.trc).filename().string());
   const nlohmann::json summary = SummaryJson(o, config, folder, cameras, result.summary, gaps);
@@ -233,6 +297,11 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
                     "With several people: the performer stands near this floor point at first sight (X,Y metres; "
                     "default: the capture volume's centre)")
         ->expected(2)->delimiter(',')->check(FiniteRange(-1e6, 1e6));
+    sub->add_option("--people", o->people,
+                    "Performers to follow (1-8): with 2 or more each is associated across views and tracked "
+                    "over frames, and -o FILE writes FILE_1, FILE_2, ... (docs/triangulation.md)")
+        ->capture_default_str()
+        ->check(IntegerRange(1, 8));
     o->config.Bind("--max-gap", "triangulation.max_gap");
     o->config.Bind("--fps", "triangulation.fps", "Frame rate written to TRC");
     sub->add_flag("--json", o->json, "Print a JSON summary instead of the table");

@@ -1,6 +1,10 @@
 #include "core/pipeline/triangulate.h"
 
+#include <algorithm>
+#include <string>
+
 #include "core/camera/calibration.h"
+#include "core/io/error.h"
 #include "core/pipeline/options.h"
 
 namespace sbmpd {
@@ -23,6 +27,27 @@ TriangulatedTake TriangulateSession(const KeypointSession& session, const Triang
   take.result = TriangulateKeypointFolder(session.cameras, session.folder, ToTriangulationOptions(config), progress,
                                           &session.model, association);
   take.gaps = FillGaps(&take.result.skeleton, config.max_gap);
+  return take;
+}
+
+TriangulatedPeople TriangulateSessionPeople(const KeypointSession& session, const TriangulationConfig& config,
+                                            int people, const std::filesystem::path& keypoints, Progress* progress) {
+  if (people < 2) throw Error("--people", "several performers means 2 or more, not " + std::to_string(people));
+  TriangulatedPeople take;
+  take.result = TriangulateKeypointFolderPeople(session.cameras, session.folder, ToTriangulationOptions(config),
+                                                people, progress, &session.model, ToAssociationOptions(config));
+  int seen = 0, first_missing = 0;
+  for (size_t k = 0; k < take.result.found.size(); ++k) {
+    const auto& f = take.result.found[k];
+    const bool any = std::find(f.begin(), f.end(), 1) != f.end();
+    seen += any;
+    if (!any && !first_missing) first_missing = static_cast<int>(k) + 1;
+  }
+  if (seen < people)
+    throw Error(keypoints.string(), std::to_string(people) + " performers asked for (--people), but " +
+                                        std::to_string(seen) + " found in the views (performer " +
+                                        std::to_string(first_missing) + " never seen)");
+  for (SequenceTriangulation& p : take.result.people) take.gaps.push_back(FillGaps(&p.skeleton, config.max_gap));
   return take;
 }
 

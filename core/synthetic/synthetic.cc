@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <utility>
 
 #include "core/camera/calibration.h"
 #include "core/io/atomic_file.h"
@@ -47,16 +49,25 @@ std::vector<Camera> MakeStudioRig(bool distorted, int num_cameras) {
 }
 
 std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames, double yaw) {
+  WalkPath path;
+  path.yaw = yaw;
+  return MakeWalkingSkeleton(frames, stand_frames, path);
+}
+
+std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames, const WalkPath& path) {
   std::vector<Pose> poses;
-  const double fps = 30.0, speed = 1.1, path_r = 0.8, stride_hz = 0.9;
+  const double fps = 30.0, speed = path.direction * 1.1, path_r = path.radius, stride_hz = 0.9;
+  const double yaw = path.yaw;
+  const bool moved = path.centre.x() != 0 || path.centre.y() != 0;
   double phase_time = 0;
   for (int f = 0; f < frames; ++f) {
     const bool walking = f >= stand_frames;
     const double t = walking ? (f - stand_frames) / fps : 0.0;
     phase_time = t;
     const double ang = speed * t / path_r + yaw;
-    const Eigen::Vector3d root(path_r * std::cos(ang), path_r * std::sin(ang), 0);
-    const Eigen::Vector3d fwd(-std::sin(ang), std::cos(ang), 0);
+    Eigen::Vector3d root(path_r * std::cos(ang), path_r * std::sin(ang), 0);
+    if (moved) root.head<2>() += path.centre;
+    const Eigen::Vector3d fwd = path.direction * Eigen::Vector3d(-std::sin(ang), std::cos(ang), 0);
     const Eigen::Vector3d up(0, 0, 1);
     const Eigen::Vector3d left = up.cross(fwd);
     const double ph = 2 * kPi * stride_hz * phase_time;
@@ -97,9 +108,30 @@ std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames, double yaw) 
     p[16] = P(0.08, 0.035, neck_h + 0.21);
     p[17] = P(0.0, -0.075, neck_h + 0.19);
     p[18] = P(0.0, 0.075, neck_h + 0.19);
+    if (path.scale != 1.0) {
+      for (auto& v : p) {
+        v.head<2>() = root.head<2>() + path.scale * (v.head<2>() - root.head<2>());
+        v.z() *= path.scale;
+      }
+    }
     poses.push_back(p);
   }
   return poses;
+}
+
+std::vector<std::vector<Pose>> MakeCrowd(int people, int frames, int stand_frames, double yaw) {
+  if (people < 1 || people > 3) throw Error("synthetic crowd", "1 to 3 performers, not " + std::to_string(people));
+  const double radius[] = {0.8, 1.25, 1.7}, direction[] = {1.0, -1.0, 1.0}, scale[] = {1.0, 0.92, 1.08};
+  std::vector<std::vector<Pose>> out;
+  for (int k = 0; k < people; ++k) {
+    WalkPath path;
+    path.radius = radius[k];
+    path.direction = direction[k];
+    path.scale = scale[k];
+    path.yaw = yaw + 2.0 * k;
+    out.push_back(MakeWalkingSkeleton(frames, stand_frames, path));
+  }
+  return out;
 }
 
 std::vector<PersonKeypoints> ProjectPose(const std::vector<Camera>& cameras, const Pose& pose,
@@ -139,6 +171,51 @@ void WriteSyntheticCapture(const std::filesystem::path& dir, const std::vector<C
   truth.poses = poses;
   for (size_t f = 0; f < poses.size(); ++f) truth.frame_numbers.push_back(static_cast<long long>(f));
   WriteSkeletonCsv(dir / "landmarks.csv", truth);
+}
+
+void WriteSyntheticCrowd(const std::filesystem::path& dir, const std::vector<Camera>& cameras,
+                         const std::vector<std::vector<Pose>>& performers, double sigma_px, uint64_t seed) {
+  namespace fs = std::filesystem;
+  if (performers.empty()) throw Error("synthetic crowd", "no performer");
+  const size_t frames = performers[0].size();
+  for (const auto& p : performers)
+    if (p.size() != frames) throw Error("synthetic crowd", "the performers' frame counts differ");
+  if (performers.size() == 1) {
+    WriteSyntheticCapture(dir, cameras, performers[0], sigma_px, seed);
+  } else {
+    fs::create_directories(dir / "keypoints");
+    WriteCalibrationToml(dir / "calibration.toml", cameras);
+    for (const auto& c : cameras) fs::create_directories(dir / "keypoints" / c.name);
+    ParallelFor(0, static_cast<int64_t>(frames), [&](int64_t f) {
+      std::vector<std::vector<PersonKeypoints>> views(performers.size());
+      for (size_t k = 0; k < performers.size(); ++k)
+        views[k] = ProjectPose(cameras, performers[k][static_cast<size_t>(f)], sigma_px, seed + 7919 * k, f);
+      for (size_t c = 0; c < cameras.size(); ++c) {
+        std::vector<PersonKeypoints> seen;
+        for (size_t k = 0; k < performers.size(); ++k) {
+          bool any = false;
+          for (const Keypoint2D& kp : views[k][c]) any = any || kp.confidence > 0;
+          if (any) seen.push_back(views[k][c]);
+        }
+        // A detector lists people in no particular order: a Fisher-Yates shuffle per view and frame.
+        SplitMix64 rng{seed ^ (c + 1) * 0x94d049bb133111ebULL ^ static_cast<uint64_t>(f) * 0xbf58476d1ce4e5b9ULL};
+        for (size_t i = seen.size(); i > 1; --i) std::swap(seen[i - 1], seen[rng.Next() % i]);
+        char name[64];
+        std::snprintf(name, sizeof name, "_%012lld_keypoints.json", static_cast<long long>(f));
+        WriteFileAtomic(dir / "keypoints" / cameras[c].name / (cameras[c].name + name), EncodeOpenPoseJson(seen));
+      }
+    }, 4);
+    SkeletonSequence first;
+    first.poses = performers[0];
+    for (size_t f = 0; f < frames; ++f) first.frame_numbers.push_back(static_cast<long long>(f));
+    WriteSkeletonCsv(dir / "landmarks.csv", first);
+  }
+  for (size_t k = 0; k < performers.size(); ++k) {
+    SkeletonSequence truth;
+    truth.poses = performers[k];
+    for (size_t f = 0; f < frames; ++f) truth.frame_numbers.push_back(static_cast<long long>(f));
+    WriteSkeletonCsv(dir / ("landmarks_" + std::to_string(k + 1) + ".csv"), truth);
+  }
 }
 
 }  // namespace sbmpd

@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "core/camera/camera.h"
 #include "core/keypoints/openpose_json.h"
 #include "core/skeleton/skeleton.h"
@@ -27,6 +29,25 @@ std::vector<Camera> MakeStudioRig(bool distorted = false, int num_cameras = 53);
 // `stand_frames` at the start; joint positions in world metres, Z up.
 std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames = 0, double yaw = 0.0);
 
+// The same walk on another path and body: a circle of `radius` about `centre`, walked
+// counter-clockwise (direction +1) or clockwise (-1) from the angle `yaw`, the body scaled by
+// `scale` about the point under the pelvis (heights from the floor). The defaults are
+// MakeWalkingSkeleton's walk, to the bit.
+struct WalkPath {
+  double radius = 0.8;
+  double direction = 1.0;
+  double yaw = 0.0;
+  double scale = 1.0;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+};
+std::vector<Pose> MakeWalkingSkeleton(int frames, int stand_frames, const WalkPath& path);
+
+// The performers of `sbmpd synth --people N` (N = 1..3): concentric circles of 0.8, 1.25 and 1.7 m
+// walked in turn counter-clockwise, clockwise, counter-clockwise (so each passes the next 0.45 m
+// apart, hip to hip, twice a lap), bodies scaled 1, 0.92 and 1.08, starting `yaw`, `yaw` + 2 and `yaw` + 4 rad
+// round. Performer 1 is MakeWalkingSkeleton's walk.
+std::vector<std::vector<Pose>> MakeCrowd(int people, int frames, int stand_frames, double yaw);
+
 // Projects a pose into every camera: confidence 0.9 inside the image, 0 (and 0,0) outside or
 // behind. Pixel noise N(0, sigma_px) from one seeded generator per camera (deterministic).
 std::vector<PersonKeypoints> ProjectPose(const std::vector<Camera>& cameras, const Pose& pose,
@@ -36,5 +57,13 @@ std::vector<PersonKeypoints> ProjectPose(const std::vector<Camera>& cameras, con
 // DIR/landmarks.csv (the true skeleton), each file atomically.
 void WriteSyntheticCapture(const std::filesystem::path& dir, const std::vector<Camera>& cameras,
                            const std::vector<Pose>& poses, double sigma_px, uint64_t seed);
+
+// Several performers in one capture (issue 26): each view's JSON lists every performer it sees
+// (any joint inside the image), in an order shuffled per view and frame as a detector's is, each
+// with its own noise; DIR/landmarks_<k>.csv is performer k's truth (k = 1..N) and DIR/landmarks.csv
+// performer 1's. One performer writes exactly WriteSyntheticCapture's files (and landmarks_1.csv).
+// No occlusion: that is the Blender export's job.
+void WriteSyntheticCrowd(const std::filesystem::path& dir, const std::vector<Camera>& cameras,
+                         const std::vector<std::vector<Pose>>& performers, double sigma_px, uint64_t seed);
 
 }  // namespace sbmpd

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 namespace sbmpd {
 namespace {
@@ -285,6 +286,158 @@ PerformerSelection SelectPerformer(const std::vector<Camera>& cameras,
     track->frames_since_seen = 0;
   } else if (track->valid && ++track->frames_since_seen > options.max_track_gap) {
     track->valid = false;
+  }
+  return out;
+}
+
+namespace {
+
+// The candidates of `people` not taken yet, and for each its index in `people`.
+std::vector<std::vector<PersonKeypoints>> FreeCandidates(const std::vector<std::vector<PersonKeypoints>>& people,
+                                                         const std::vector<std::vector<uint8_t>>& taken,
+                                                         std::vector<std::vector<int>>* index) {
+  std::vector<std::vector<PersonKeypoints>> free(people.size());
+  index->assign(people.size(), {});
+  for (size_t c = 0; c < people.size(); ++c)
+    for (size_t p = 0; p < people[c].size(); ++p)
+      if (!taken[c][p]) {
+        free[c].push_back(people[c][p]);
+        (*index)[c].push_back(static_cast<int>(p));
+      }
+  return free;
+}
+
+// A performer found with `anchors` (triangulated from the frame's candidates): the track and the
+// velocity follow (the velocity only from consecutive frames).
+void Seen(PeopleTrack* t, const std::vector<Eigen::Vector3d>& anchors) {
+  const bool consecutive = t->track.valid && t->track.frames_since_seen == 0 &&
+                           t->track.anchors_in_world.size() == anchors.size();
+  t->velocity.assign(anchors.size(), Eigen::Vector3d::Constant(std::nan("")));
+  if (consecutive)
+    for (size_t a = 0; a < anchors.size(); ++a) t->velocity[a] = anchors[a] - t->track.anchors_in_world[a];
+  t->track.valid = true;
+  t->track.anchors_in_world = anchors;
+  t->track.frames_since_seen = 0;
+}
+
+void Missed(PeopleTrack* t, const AssociationOptions& options) {
+  t->velocity.clear();
+  if (t->track.valid && ++t->track.frames_since_seen > options.max_track_gap) t->track.valid = false;
+}
+
+}  // namespace
+
+std::vector<PerformerSelection> SelectPeople(const std::vector<Camera>& cameras,
+                                             const std::vector<std::vector<PersonKeypoints>>& people,
+                                             const TriangulationOptions& triangulation,
+                                             const AssociationOptions& options, std::vector<PeopleTrack>* tracks) {
+  const size_t n = tracks->size(), nc = std::min(people.size(), cameras.size()), na = options.anchor_joints.size();
+  const double min_conf = triangulation.min_confidence;
+  std::vector<PerformerSelection> out(n);
+  std::vector<std::vector<int>> chosen(n, std::vector<int>(people.size(), -1));
+  std::vector<std::vector<uint8_t>> taken(people.size());
+  for (size_t c = 0; c < people.size(); ++c) taken[c].assign(people[c].size(), 0);
+  // 1. The performers seen in the previous frame, at their predicted anchors; per view the nearest
+  // (performer, candidate) pairs first.
+  std::vector<std::vector<Eigen::Vector3d>> predicted(n);
+  std::vector<uint8_t> live(n, 0);
+  for (size_t k = 0; k < n; ++k) {
+    const PeopleTrack& t = (*tracks)[k];
+    if (!t.track.valid || t.track.frames_since_seen != 0 || t.track.anchors_in_world.size() != na) continue;
+    live[k] = 1;
+    predicted[k] = t.track.anchors_in_world;
+    for (size_t a = 0; a < na && a < t.velocity.size(); ++a)
+      if (t.velocity[a].allFinite()) predicted[k][a] += t.velocity[a];
+  }
+  struct Pair {
+    double error;
+    size_t k;
+    int p;
+  };
+  std::vector<Pair> pairs;
+  std::vector<int> matched(n, 0);
+  for (size_t c = 0; c < nc; ++c) {
+    pairs.clear();
+    for (size_t k = 0; k < n; ++k) {
+      if (!live[k]) continue;
+      for (size_t p = 0; p < people[c].size(); ++p) {
+        const double e = AnchorError(cameras[c], people[c][p], predicted[k], options, min_conf);
+        if (e <= options.gate_px) pairs.push_back({e, k, static_cast<int>(p)});
+      }
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) {
+      return std::tie(x.error, x.k, x.p) < std::tie(y.error, y.k, y.p);
+    });
+    for (const Pair& q : pairs) {
+      if (chosen[q.k][c] >= 0 || taken[c][static_cast<size_t>(q.p)]) continue;
+      chosen[q.k][c] = q.p;
+      taken[c][static_cast<size_t>(q.p)] = 1;
+      ++matched[q.k];
+    }
+  }
+  std::vector<std::vector<Eigen::Vector3d>> anchors(n);
+  std::vector<uint8_t> found(n, 0);
+  for (size_t k = 0; k < n; ++k) {
+    if (!live[k]) continue;
+    if (matched[k] < 2) {  // not enough views: give them back for the acquisition
+      for (size_t c = 0; c < nc; ++c)
+        if (chosen[k][c] >= 0) taken[c][static_cast<size_t>(chosen[k][c])] = 0;
+      chosen[k].assign(people.size(), -1);
+      continue;
+    }
+    std::vector<Eigen::Vector3d> refined(na);
+    anchors[k] = (*tracks)[k].track.anchors_in_world;
+    if (TriangulateAnchors(cameras, people, chosen[k], triangulation, options, &refined) > 0)
+      for (size_t a = 0; a < na; ++a)
+        if (refined[a].allFinite()) anchors[k][a] = refined[a];
+    found[k] = 1;
+  }
+  // 2. The others, acquired in index order among the candidates left.
+  for (size_t k = 0; k < n; ++k) {
+    if (found[k]) continue;
+    std::vector<std::vector<int>> index;
+    const std::vector<std::vector<PersonKeypoints>> free = FreeCandidates(people, taken, &index);
+    std::vector<Eigen::Vector3d> a;
+    if (!Acquire(cameras, free, triangulation, options, (*tracks)[k].track, &a)) continue;
+    std::vector<int> pick;
+    double err = 0;
+    if (MatchViews(cameras, free, a, options, min_conf, &pick, &err) < 2) continue;
+    std::vector<Eigen::Vector3d> refined(na);
+    if (TriangulateAnchors(cameras, free, pick, triangulation, options, &refined) > 0) {
+      std::vector<int> repick;
+      if (MatchViews(cameras, free, refined, options, min_conf, &repick, &err) >= 2) {
+        pick = repick;
+        a = refined;
+        TriangulateAnchors(cameras, free, pick, triangulation, options, &refined);
+        for (size_t i = 0; i < na; ++i)
+          if (refined[i].allFinite()) a[i] = refined[i];
+      }
+    }
+    for (size_t c = 0; c < pick.size(); ++c) {
+      if (pick[c] < 0) continue;
+      chosen[k][c] = index[c][static_cast<size_t>(pick[c])];
+      taken[c][static_cast<size_t>(chosen[k][c])] = 1;
+    }
+    anchors[k] = a;
+    found[k] = 1;
+    out[k].acquired = true;
+  }
+  for (size_t k = 0; k < n; ++k) {
+    PerformerSelection& sel = out[k];
+    sel.detections.resize(people.size());
+    sel.chosen.assign(people.size(), -1);
+    int views = 0;
+    if (found[k]) {
+      for (size_t c = 0; c < people.size(); ++c) {
+        if (chosen[k][c] < 0) continue;
+        sel.chosen[c] = chosen[k][c];
+        sel.detections[c] = people[c][static_cast<size_t>(chosen[k][c])];
+        ++views;
+      }
+    }
+    sel.found = views >= 2;
+    if (sel.found) Seen(&(*tracks)[k], anchors[k]);
+    else Missed(&(*tracks)[k], options);
   }
   return out;
 }

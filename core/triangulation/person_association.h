@@ -96,4 +96,25 @@ PerformerSelection SelectPerformer(const std::vector<Camera>& cameras,
 // one person at most): the anchors present become the track.
 void UpdateTrackFromPose(const Pose& pose, const AssociationOptions& options, PerformerTrack* track);
 
+// Several performers (issue 26, `sbmpd triangulate --people N`): one track each, with the
+// anchors' velocity (metres a frame, NaN while unknown) to predict where they are next.
+struct PeopleTrack {
+  PerformerTrack track;
+  std::vector<Eigen::Vector3d> velocity;
+};
+
+// Picks every tracked performer in each view of one frame, a candidate going to one performer at
+// most. First the performers seen in the previous frame: their anchors, moved on by their
+// velocity, are projected into each view, and per view the (performer, candidate) pairs within
+// the gate are taken in increasing distance, so two performers passing each other keep their own
+// candidates in a view where they overlap. Then each performer not found (never seen, lost, or in
+// fewer than 2 views) is acquired among the candidates left, in index order, as SelectPerformer
+// acquires (while a track lives, within reacquire_radius_m of where it was last seen; a new
+// performer is the best supported hypothesis, near the volume's centre first). Selections and
+// tracks are index for index; the frame's candidates a performer took are its `chosen`.
+std::vector<PerformerSelection> SelectPeople(const std::vector<Camera>& cameras,
+                                             const std::vector<std::vector<PersonKeypoints>>& people,
+                                             const TriangulationOptions& triangulation,
+                                             const AssociationOptions& options, std::vector<PeopleTrack>* tracks);
+
 }  // namespace sbmpd

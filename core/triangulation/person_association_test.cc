@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
 #include <limits>
 
 #include "core/synthetic/synthetic.h"
@@ -248,6 +250,110 @@ TEST(PersonAssociation, NobodyAgreesIsNotFound) {
   const PerformerSelection sel = SelectPerformer(s.cams, people, TriangulationOptions(), AssociationOptions(), &track);
   EXPECT_FALSE(sel.found);
   EXPECT_FALSE(track.valid);
+}
+
+// Issue 26: several performers. Their true poses (MakeCrowd: circles walked in alternate
+// directions, passing 0.45 m apart, hip to hip), projected with pixel noise, listed per view in an
+// order that changes every frame; `hidden(k, f)` takes performer k out of every view in frame f.
+struct People {
+  std::vector<Camera> cams;
+  std::vector<std::vector<Pose>> truth;
+  People(int n, int cameras, int frames) : cams(MakeStudioRig(false, cameras)), truth(MakeCrowd(n, frames, 0, 0.3)) {}
+  template <typename Hidden>
+  std::vector<std::vector<PersonKeypoints>> Frame(size_t f, Hidden hidden) const {
+    std::vector<std::vector<PersonKeypoints>> people(cams.size());
+    for (size_t k = 0; k < truth.size(); ++k) {
+      if (hidden(k, f)) continue;
+      const auto views = ProjectPose(cams, truth[k][f], 4.0, 11 + k, static_cast<int64_t>(f));
+      for (size_t c = 0; c < cams.size(); ++c) people[c].push_back(views[c]);
+    }
+    for (size_t c = 0; c < cams.size(); ++c)
+      if ((f + c) % 2) std::reverse(people[c].begin(), people[c].end());
+    return people;
+  }
+};
+
+// Mean distance of a triangulated pose's joints to a true pose's.
+double MeanJointError(const Pose& a, const Pose& truth) {
+  double sum = 0;
+  int n = 0;
+  for (int j = 0; j < kNumJoints; ++j)
+    if (JointPresent(a, j)) sum += (a[j] - truth[j]).norm(), ++n;
+  return n ? sum / n : std::numeric_limits<double>::infinity();
+}
+
+// Each output follows one performer for the whole take: in every frame it was found its pose is
+// nearest that performer's truth (no id switch), within `max_error_m` of it. Returns the ids'
+// truths.
+std::vector<size_t> ExpectFollowed(const People& s, const PeopleSequenceTriangulation& r, double max_error_m) {
+  std::vector<size_t> owner;
+  for (size_t k = 0; k < r.people.size(); ++k) {
+    const auto& poses = r.people[k].skeleton.poses;
+    std::vector<size_t> nearest;
+    for (size_t f = 0; f < poses.size(); ++f) {
+      size_t best = 0;
+      for (size_t t = 1; t < s.truth.size(); ++t)
+        if (MeanJointError(poses[f], s.truth[t][f]) < MeanJointError(poses[f], s.truth[best][f])) best = t;
+      nearest.push_back(best);
+    }
+    owner.push_back(nearest[0]);
+    for (size_t f = 0; f < poses.size(); ++f) {
+      if (!std::isfinite(MeanJointError(poses[f], s.truth[0][f]))) continue;  // not found in this frame
+      EXPECT_EQ(nearest[f], owner.back()) << "output " << k << " switched to performer " << nearest[f] << " at frame " << f;
+      EXPECT_LT(MeanJointError(poses[f], s.truth[owner.back()][f]), max_error_m) << "output " << k << " frame " << f;
+    }
+  }
+  std::vector<size_t> sorted = owner;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_TRUE(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end()) << "two outputs follow one performer";
+  return owner;
+}
+
+PeopleSequenceTriangulation RunPeople(const People& s, int people, const std::function<bool(size_t, size_t)>& hidden) {
+  const size_t n = s.truth[0].size();
+  std::vector<long long> frames(n);
+  for (size_t f = 0; f < n; ++f) frames[f] = static_cast<long long>(f);
+  return TriangulatePeopleSequences(s.cams, frames, [&](size_t f) { return s.Frame(f, hidden); },
+                                    TriangulationOptions(), AssociationOptions(), people);
+}
+
+TEST(SeveralPeople, EachIsFollowedThroughCrossingsWithNoSwitch) {
+  // 240 frames (8 s): every pair of neighbours passes 0.45 m apart, facing opposite ways.
+  for (int cameras : {53, 12}) {
+    for (int n : {2, 3}) {
+      const People s(n, cameras, 240);
+      const PeopleSequenceTriangulation r = RunPeople(s, n, [](size_t, size_t) { return false; });
+      ASSERT_EQ(r.people.size(), static_cast<size_t>(n));
+      ExpectFollowed(s, r, 0.03);
+      for (int k = 0; k < n; ++k) {
+        EXPECT_EQ(std::count(r.found[k].begin(), r.found[k].end(), 1), 240) << k;
+        EXPECT_EQ(std::count(r.acquired[k].begin(), r.acquired[k].end(), 1), 1) << k;  // once, at first sight
+        EXPECT_TRUE(r.acquired[k][0]) << k;
+      }
+    }
+  }
+}
+
+TEST(SeveralPeople, AShortOcclusionKeepsTheId) {
+  // Performer 2 is out of every view for 6 frames while passing performer 1 (they are nearest at
+  // frame 27, 0.45 m apart): lost, then acquired
+  // again near where it was last seen, under its own id.
+  const People s(2, 16, 120);
+  const PeopleSequenceTriangulation r = RunPeople(s, 2, [](size_t k, size_t f) { return k == 1 && f >= 24 && f < 30; });
+  const std::vector<size_t> owner = ExpectFollowed(s, r, 0.03);
+  const size_t second = owner[0] == 1 ? 0 : 1;  // the output following performer 2
+  for (size_t f = 24; f < 30; ++f) EXPECT_FALSE(r.found[second][f]) << f;
+  EXPECT_TRUE(r.acquired[second][30]);
+  EXPECT_EQ(std::count(r.found[1 - second].begin(), r.found[1 - second].end(), 1), 120);
+}
+
+TEST(SeveralPeople, MorePeopleAskedForThanSeen) {
+  // Two performers in the views, three asked for: the third is never found (the caller's error).
+  const People s(2, 16, 30);
+  const PeopleSequenceTriangulation r = RunPeople(s, 3, [](size_t, size_t) { return false; });
+  ASSERT_EQ(r.found.size(), 3u);
+  EXPECT_EQ(std::count(r.found[2].begin(), r.found[2].end(), 1), 0);
+  ExpectFollowed(s, PeopleSequenceTriangulation{{r.people[0], r.people[1]}, {r.found[0], r.found[1]}, {}}, 0.03);
 }
 
 }  // namespace

@@ -220,6 +220,74 @@ SequenceTriangulation TriangulatePeopleSequence(const std::vector<Camera>& camer
   return out;
 }
 
+PeopleSequenceTriangulation TriangulatePeopleSequences(const std::vector<Camera>& cameras,
+                                                       const std::vector<long long>& frame_numbers,
+                                                       const PeopleLoader& load, const TriangulationOptions& options,
+                                                       const AssociationOptions& association, int people,
+                                                       Progress* progress) {
+  constexpr size_t kBlock = 1024;
+  const size_t n = frame_numbers.size(), nc = cameras.size(), np = static_cast<size_t>(std::max(0, people));
+  std::vector<std::vector<FrameTriangulation>> frames(np, std::vector<FrameTriangulation>(n));
+  std::vector<uint8_t> has_people(n * nc, 0);
+  std::vector<std::vector<uint8_t>> detected(np, std::vector<uint8_t>(n * nc, 0));
+  PeopleSequenceTriangulation out;
+  out.found.assign(np, std::vector<uint8_t>(n, 0));
+  out.acquired.assign(np, std::vector<uint8_t>(n, 0));
+  std::vector<PeopleTrack> tracks(np);
+  for (size_t b0 = 0; b0 < n; b0 += kBlock) {
+    const size_t bn = std::min(kBlock, n - b0);
+    std::vector<std::vector<std::vector<PersonKeypoints>>> loaded(bn);
+    ParallelFor(0, static_cast<int64_t>(bn), [&](int64_t i) {
+      const size_t f = b0 + static_cast<size_t>(i);
+      loaded[static_cast<size_t>(i)] = load(f);
+      for (size_t c = 0; c < nc && c < loaded[static_cast<size_t>(i)].size(); ++c)
+        has_people[f * nc + c] = !loaded[static_cast<size_t>(i)][c].empty();
+    }, 8);
+    // Association in frame order; then each performer's frames triangulated (parallel).
+    std::vector<std::vector<std::vector<PersonKeypoints>>> chosen(bn);
+    for (size_t i = 0; i < bn; ++i) {
+      const size_t f = b0 + i;
+      std::vector<PerformerSelection> sel = SelectPeople(cameras, loaded[i], options, association, &tracks);
+      for (size_t k = 0; k < np; ++k) {
+        out.found[k][f] = sel[k].found;
+        out.acquired[k][f] = sel[k].found && sel[k].acquired;
+        for (size_t c = 0; c < nc && c < sel[k].detections.size(); ++c)
+          detected[k][f * nc + c] = sel[k].found && AnyJoint(sel[k].detections[c]);
+        chosen[i].push_back(sel[k].found ? std::move(sel[k].detections) : std::vector<PersonKeypoints>(nc));
+      }
+      loaded[i].clear();
+    }
+    ParallelFor(0, static_cast<int64_t>(bn * np), [&](int64_t job) {
+      const size_t i = static_cast<size_t>(job) / np, k = static_cast<size_t>(job) % np;
+      frames[k][b0 + i] = TriangulateFrame(cameras, chosen[i][k], options);
+      if (progress && k == 0) progress->Add(1);
+    }, 8);
+  }
+  if (progress) progress->Finish();
+  for (size_t k = 0; k < np; ++k) {
+    out.people.push_back(Assemble(cameras, frame_numbers, frames[k], has_people, detected[k]));
+    long long lost = 0;
+    for (size_t f = 0; f < n; ++f) lost += !out.found[k][f];
+    out.people.back().summary.frames_multi_person = static_cast<long long>(n);
+    out.people.back().summary.frames_performer_lost = lost;
+  }
+  return out;
+}
+
+PeopleSequenceTriangulation TriangulateKeypointFolderPeople(const std::vector<Camera>& cameras,
+                                                            const KeypointFolder& folder,
+                                                            const TriangulationOptions& options, int people,
+                                                            Progress* progress, const KeypointModel* model,
+                                                            const AssociationOptions& association) {
+  auto load = [&](size_t pos) { return LoadFramePeople(folder, cameras.size(), pos, model); };
+  TriangulationOptions with_model = options;
+  if (model) with_model.mirror = model->body25_mirror;
+  PeopleSequenceTriangulation out =
+      TriangulatePeopleSequences(cameras, folder.frame_numbers, load, with_model, association, people, progress);
+  for (SequenceTriangulation& p : out.people) p.summary.cameras_without_folder = folder.cameras_without_folder;
+  return out;
+}
+
 SequenceTriangulation TriangulateKeypointFolder(const std::vector<Camera>& cameras, const KeypointFolder& folder,
                                                 const TriangulationOptions& options, Progress* progress,
                                                 const KeypointModel* model, const AssociationOptions& association) {

@@ -93,11 +93,34 @@ SequenceTriangulation TriangulatePeopleSequence(const std::vector<Camera>& camer
                                                 const PeopleLoader& load, const TriangulationOptions& options,
                                                 const AssociationOptions& association, Progress* progress = nullptr);
 
+// Several performers (issue 26, `sbmpd triangulate --people N`): every frame goes through
+// SelectPeople in frame order (a view holding one person says nothing of who it is), then each
+// performer's frames are triangulated from their own detections, in parallel. people[k] is
+// performer k's sequence (its summary counts the views it used); found[k][f] says whether
+// performer k was found in frame f, acquired[k][f] whether that frame acquired them (their first
+// sight, or after a loss). Frames are processed in blocks so memory stays bounded.
+struct PeopleSequenceTriangulation {
+  std::vector<SequenceTriangulation> people;
+  std::vector<std::vector<uint8_t>> found, acquired;
+};
+PeopleSequenceTriangulation TriangulatePeopleSequences(const std::vector<Camera>& cameras,
+                                                       const std::vector<long long>& frame_numbers,
+                                                       const PeopleLoader& load, const TriangulationOptions& options,
+                                                       const AssociationOptions& association, int people,
+                                                       Progress* progress = nullptr);
+
 // Convenience: load a scanned keypoint folder (keypoints of `model`, nullptr = BODY_25) and
 // triangulate it with TriangulatePeopleSequence; the view labelling uses the model's mirror pairs.
 SequenceTriangulation TriangulateKeypointFolder(const std::vector<Camera>& cameras, const KeypointFolder& folder,
                                                 const TriangulationOptions& options, Progress* progress = nullptr,
                                                 const KeypointModel* model = nullptr,
                                                 const AssociationOptions& association = AssociationOptions());
+// The same with TriangulatePeopleSequences for `people` performers.
+PeopleSequenceTriangulation TriangulateKeypointFolderPeople(const std::vector<Camera>& cameras,
+                                                            const KeypointFolder& folder,
+                                                            const TriangulationOptions& options, int people,
+                                                            Progress* progress = nullptr,
+                                                            const KeypointModel* model = nullptr,
+                                                            const AssociationOptions& association = AssociationOptions());
 
 }  // namespace sbmpd
