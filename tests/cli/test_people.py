@@ -3,7 +3,8 @@
 three performers passing 0.45 m apart, 53 and 12 cameras. Each output follows one performer for
 the whole take (no id switch) within 1.5x the single-performer error on the same walk; more
 people asked for than the views show is a one-line error and writes nothing; --people 1 is the
-single-performer path to the byte.
+single-performer path to the byte; Pose2Sim's multi-participant layout (BODY_25B, empty person
+entries) is read and followed.
 
 Usage: test_people.py SBMPD WORK_DIR"""
 
@@ -99,6 +100,58 @@ class People(unittest.TestCase):
                   os.path.join(d, "keypoints"), "-o", out, "--people", 2, "--performer-at", "0,0", check=False)
         self.assertEqual(p.returncode, 1)
         self.assertIn("--performer-at", p.stderr)
+
+    def test_pose2sim_multi_participant_layout(self):
+        # Pose2Sim's multi-person trials (its demo's S00_P01_MultiParticipants): per camera a
+        # pose/camNN_json folder of OpenPose JSON, several people each, BODY_25B keypoints, empty
+        # person entries ({} and an empty pose_keypoints_2d) as real sessions have, the session's
+        # calibration TOML. Written here from a synthetic capture of 3 performers seen by 4 cameras
+        # (the demo's count): each participant followed for the whole trial with no switch, within
+        # a few cm of the truth.
+        src = capture(3, 4)
+        root = os.path.join(WORK, "S00_Demo_Session")
+        trial = "S00_P01_T01_MultiParticipants"
+        body25b_from_body25 = [0, 16, 15, 18, 17, 5, 2, 6, 3, 7, 4, 12, 9, 13, 10, 14, 11, 1, None, 19, 20, 21, 22, 23,
+                               24]  # BODY_25B "Head" (18) has no BODY_25 joint: undetected
+        for n, cam in enumerate(sorted(os.listdir(os.path.join(src, "keypoints"))), start=1):
+            out = os.path.join(root, trial, "pose", "cam%02d_json" % n)
+            os.makedirs(out)
+            for name in sorted(os.listdir(os.path.join(src, "keypoints", cam))):
+                with open(os.path.join(src, "keypoints", cam, name)) as f:
+                    doc = json.load(f)
+                frame = int(name.split("_")[-2])
+                people = []
+                for person in doc["people"]:
+                    k = person["pose_keypoints_2d"]
+                    b = []
+                    for i in body25b_from_body25:
+                        b += [0.0, 0.0, 0.0] if i is None else k[3 * i:3 * i + 3]
+                    people.append({"person_id": [-1], "pose_keypoints_2d": b, "face_keypoints_2d": []})
+                if frame % 7 == 3:
+                    people.insert(0, {})
+                if frame % 11 == 5:
+                    people.append({"person_id": [-1], "pose_keypoints_2d": []})
+                with open(os.path.join(out, "%s_cam%02d.%05d.json" % (trial, n, frame)), "w") as f:
+                    json.dump({"version": 1.3, "people": people}, f)
+        os.makedirs(os.path.join(root, "S00_Calibration"))
+        calib = os.path.join(root, "S00_Calibration", "Calib_qualisys.toml")
+        with open(os.path.join(src, "calibration.toml")) as f, open(calib, "w") as g:
+            g.write(f.read())
+        out = os.path.join(WORK, "p2s.csv")
+        doc = json.loads(sbmpd("triangulate", "--calib", calib, "--keypoints", os.path.join(root, trial, "pose"),
+                               "--model", "body25b", "--people", 3, "-o", out, "--json").stdout)
+        self.assertEqual(doc["performers"][0]["camera_matching"], "order")
+        truth = [joints(os.path.join(src, "landmarks_%d.csv" % k)) for k in (1, 2, 3)]
+        followed = set()
+        for q in doc["performers"]:
+            self.assertEqual((q["frames_found"], q["lost_frames"]), (int(FRAMES), []))
+            got = joints(q["output"])
+            err = np.stack([np.nanmean(np.linalg.norm(got - t, axis=2), axis=1) for t in truth])
+            nearest = np.argmin(err, axis=0)
+            self.assertTrue((nearest == nearest[0]).all(), "participant %d switches" % q["person"])
+            followed.add(int(nearest[0]))
+            self.assertLess(float(np.nanmedian(np.linalg.norm(got - truth[nearest[0]], axis=2))), 0.03)
+        self.assertEqual(followed, {0, 1, 2})
 
     def test_one_person_is_the_single_performer_path(self):
         d = capture(1, 12)
