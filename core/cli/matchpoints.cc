@@ -17,6 +17,7 @@
 #include "core/io/output_set.h"
 #include "core/io/parallel.h"
 #include "core/io/error.h"
+#include "core/cli/validators.h"
 #include "core/io/json_file.h"
 #include "core/io/text.h"
 #include "core/pipeline/compare.h"
@@ -33,8 +34,24 @@ struct Options {
   ConfigArgs config;
   StreamingArgs streaming;
   std::string a, b, heatmap, clips;
+  int people = 1;  // performers of each take (issue 26): A_1 ... A_N
   bool json = false;
 };
+
+// The skeletons of a take's performers: `path` itself for one, else its PerformerSkeletonPath k
+// = 1..people; every one with performer 1's frame count.
+std::vector<SkeletonSequence> ReadPerformers(const std::string& path, int people) {
+  if (people == 1) return {ReadSkeleton(path)};
+  std::vector<SkeletonSequence> out;
+  for (int k = 1; k <= people; ++k) {
+    const std::string file = PerformerSkeletonPath(path, k);
+    out.push_back(ReadSkeleton(file));
+    if (out.back().size() != out[0].size())
+      throw Error(file, std::to_string(out.back().size()) + " frames, but performer 1 (" +
+                            PerformerSkeletonPath(path, 1) + ") has " + std::to_string(out[0].size()));
+  }
+  return out;
+}
 
 nlohmann::json FrameNumber(const SkeletonSequence& s, int64_t row) {
   return row < static_cast<int64_t>(s.frame_numbers.size()) ? nlohmann::json(s.frame_numbers[row]) : nlohmann::json();
@@ -83,11 +100,12 @@ bool WriteCutsInOrder(const StreamingResult& comparison, size_t skip_first,
 
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
-  const SkeletonSequence a = ReadSkeleton(o.a);
+  const std::vector<SkeletonSequence> as = ReadPerformers(o.a, o.people);
+  const SkeletonSequence& a = as[0];
   const bool same_clip = o.b.empty();
-  SkeletonSequence b_storage;
-  if (!same_clip) b_storage = ReadSkeleton(o.b);
-  const SkeletonSequence& b = same_clip ? a : b_storage;
+  std::vector<SkeletonSequence> bs;
+  if (!same_clip) bs = ReadPerformers(o.b, o.people);
+  const SkeletonSequence& b = same_clip ? a : bs[0];
   if (!o.clips.empty() && !same_clip) throw Error(o.clips, "--clips describes A's concatenated clips: give A only");
   ClipSet layout;
   if (!o.clips.empty()) layout = ReadClipLayout(o.clips, a.size(), o.a);
@@ -98,7 +116,14 @@ int Run(const Options& o) {
   OutputSet out({o.a, o.b, o.clips});
   const std::filesystem::path heatmap = o.heatmap.empty() ? std::filesystem::path() : out.Stage(o.heatmap);
   const CooperativeInterrupt interrupt;
-  const StreamingResult comparison = StreamCompare(a.poses, same_clip ? nullptr : &b.poses, ClipFrames(layout), config, so);
+  std::vector<std::vector<Pose>> pa, pb;
+  if (o.people > 1) {
+    for (const SkeletonSequence& s : as) pa.push_back(s.poses);
+    for (const SkeletonSequence& s : bs) pb.push_back(s.poses);
+  }
+  const StreamingResult comparison =
+      o.people > 1 ? StreamComparePerformers(pa, same_clip ? nullptr : &pb, ClipFrames(layout), config, so)
+                   : StreamCompare(a.poses, same_clip ? nullptr : &b.poses, ClipFrames(layout), config, so);
   const CutSearchResult& found = comparison.found;
   std::vector<int64_t> offset{0};
   for (const int64_t f : comparison.row_clips) offset.push_back(offset.back() + f);
@@ -158,6 +183,18 @@ int Run(const Options& o) {
                                        {"pairs_share", comparison.stats.pairs_share}}},
                         {"config", StudyConfigJson(config)},
                         {"joint_weights", JointWeightsRecord(used.distance.weights)}};
+    if (o.people > 1) {
+      nlohmann::json pa_files = nlohmann::json::array(), pb_files = nlohmann::json::array();
+      for (int k = 1; k <= o.people; ++k) {
+        pa_files.push_back(PerformerSkeletonPath(o.a, k));
+        if (!same_clip) pb_files.push_back(PerformerSkeletonPath(o.b, k));
+      }
+      j["people"] = o.people;
+      j["a_performers"] = pa_files;
+      j["b_performers"] = same_clip ? nlohmann::json() : pb_files;
+      j["pairing"] = "by id: performer k of A against performer k of B";
+      j["score"] = "joint S': the largest of the performers' S' at each frame pair; the gate on each";
+    }
     if (!o.clips.empty()) {
       nlohmann::json jl = nlohmann::json::array();
       for (size_t c = 0; c < layout.clips.size(); ++c)
@@ -221,6 +258,12 @@ const CommandRegistrar reg("matchpoints", "Candidate cuts A[i] -> B[j]: true loc
         "A against itself (B omitted): no cut with |i - j| <= 2m. --json: docs/formats.md \"Match points\".");
     sub->add_option("A", o->a, "Skeleton CSV (rows: the clip cut from)")->required();
     sub->add_option("B", o->b, "Skeleton CSV (columns: the clip cut to); A itself when omitted");
+    sub->add_option("--people", o->people,
+                    "Takes of several performers: A names A_1 ... A_N (and B likewise, as `triangulate --people N` "
+                    "writes them); a cut is where every performer can be cut, performer k to performer k, scored by "
+                    "the worst of them (docs/streaming.md)")
+        ->capture_default_str()
+        ->check(IntegerRange(1, 8));
     o->config.Bind("-m,--window", "similarity.window_m");
     o->config.Bind("-t,--threshold", "matching.threshold");
     o->config.Bind("--max-joint-m", "matching.max_mean_joint_m");

@@ -34,13 +34,6 @@ bool IsTrcPath(const std::string& path) {
   return ext == ".trc";
 }
 
-// Performer k's file of several (issue 26): the name with "_<k>" before its extension
-// (take.csv -> take_1.csv, take_2.csv; .npy and .trc alike).
-std::string PersonPath(const std::string& path, int k) {
-  const std::filesystem::path p(path);
-  return (p.parent_path() / (p.stem().string() + "_" + std::to_string(k) + p.extension().string())).string();
-}
-
 // The skeleton file of `path`'s kind: TRC, a float32 array (.npy) or CSV.
 void WriteSkeletonFile(OutputSet& out, const std::string& path, const SkeletonSequence& skeleton, double fps) {
   if (IsTrcPath(path)) WriteTrc(out.Stage(path), skeleton, fps, std::filesystem::path(path).filename().string());
@@ -181,9 +174,9 @@ int RunPeople(const Options& o, const StudyConfig& config, const KeypointSession
   nlohmann::json people = nlohmann::json::array();
   for (int k = 0; k < o.people; ++k) {
     const SequenceTriangulation& r = take.result.people[static_cast<size_t>(k)];
-    const std::string path = PersonPath(o.output, k + 1);
+    const std::string path = PerformerSkeletonPath(o.output, k + 1);
     WriteSkeletonFile(out, path, r.skeleton, t.fps);
-    if (!o.trc.empty()) WriteSkeletonFile(out, PersonPath(o.trc, k + 1), r.skeleton, t.fps);
+    if (!o.trc.empty()) WriteSkeletonFile(out, PerformerSkeletonPath(o.trc, k + 1), r.skeleton, t.fps);
     const auto& found = take.result.found[static_cast<size_t>(k)];
     const auto& acquired = take.result.acquired[static_cast<size_t>(k)];
     nlohmann::json lost = nlohmann::json::array(), acq = nlohmann::json::array();

@@ -84,7 +84,7 @@ struct TileResult {
 };
 
 struct Scratch {
-  std::vector<double> s, e, h, t, row;
+  std::vector<double> s, e, h, t, row, joint;
   std::vector<Lone> own, mirror;
   std::vector<uint8_t> mask;
   std::vector<int32_t> cand;
@@ -104,29 +104,42 @@ void Grow(std::vector<double>& v, int64_t n) {
 
 class Streamer {
  public:
-  Streamer(const std::vector<Pose>& a, const std::vector<Pose>* b, const std::vector<int64_t>& a_clips,
-           const StudyConfig& config, const StreamingOptions& options)
-      : a_(a), columns_(b ? *b : a), self_(b == nullptr), config_(config), options_(options),
-        cut_options_(options.resolved ? *options.resolved : ToCutSearchOptions(config)),
-        kernel_(a, columns_, cut_options_.distance, HaloPhase(config.similarity.window_m)),
+  // Performer k of `a` against performer k of `b` (null: `a` against itself); one performer is the
+  // plain comparison.
+  Streamer(const std::vector<const std::vector<Pose>*>& a, const std::vector<const std::vector<Pose>*>* b,
+           const std::vector<int64_t>& a_clips, const StudyConfig& config, const StreamingOptions& options)
+      : as_(a), cs_(b ? *b : a), a_(*a.at(0)), columns_(*cs_.at(0)), self_(b == nullptr), config_(config),
+        options_(options), cut_options_(options.resolved ? *options.resolved : ToCutSearchOptions(config)),
         m_(config.similarity.window_m), M_(std::max(1, m_)), w_(TemporalFilterWeights(m_)) {
     if (!a_clips.empty() && b) throw Error("a clip layout describes the rows' clips only: compare A with itself");
+    if (b && b->size() != a.size())
+      throw Error("several performers", std::to_string(a.size()) + " in A but " + std::to_string(b->size()) + " in B");
+    for (size_t k = 1; k < as_.size(); ++k)
+      if (as_[k]->size() != a_.size() || cs_[k]->size() != columns_.size())
+        throw Error("several performers", "performer " + std::to_string(k + 1) +
+                                              "'s frames differ in number from performer 1's");
+    for (size_t k = 0; k < as_.size(); ++k)
+      kernels_.push_back(std::make_unique<DistanceKernel>(*as_[k], *cs_[k], cut_options_.distance,
+                                                          HaloPhase(config.similarity.window_m)));
     result_.same_sequence = self_;
-    result_.rows = static_cast<int64_t>(a.size());
+    result_.rows = static_cast<int64_t>(a_.size());
     result_.cols = static_cast<int64_t>(columns_.size());
     result_.row_clips = a_clips.empty() ? std::vector<int64_t>{result_.rows} : a_clips;
     result_.col_clips = b ? std::vector<int64_t>{result_.cols} : result_.row_clips;
     CheckClipLayout(result_.row_clips, result_.rows, "clip layout");
-    gate_.emplace(CutGate::ForComparison(a, b, a_clips, cut_options_));
+    for (size_t k = 0; k < as_.size(); ++k)
+      gates_.push_back(CutGate::ForComparison(*as_[k], b ? cs_[k] : nullptr, a_clips, cut_options_));
     threads_ = options.threads > 0 ? options.threads : DefaultThreadCount();
-    const int64_t frames = result_.rows + (self_ ? 0 : result_.cols);
-    prune_ = options.prune && !options.sink && options.heatmap_side <= 0 && cut_options_.distance.align;
+    const int64_t frames = (result_.rows + (self_ ? 0 : result_.cols)) * static_cast<int64_t>(as_.size());
+    // One performer only: the bound of several performers' joint S' is not built yet.
+    prune_ = options.prune && !options.sink && options.heatmap_side <= 0 && cut_options_.distance.align &&
+             as_.size() == 1;
     gate_prunes_ = prune_ && !gate_reads_score_ && cut_options_.max_mean_joint_distance_m > 0;
     const int64_t summaries = prune_ ? (frames / kBoundGroup + 2) * static_cast<int64_t>(sizeof(BlockBounds)) *
                                            (gate_prunes_ ? 2 : 1)
                                      : 0;
     const int64_t fixed = frames * (static_cast<int64_t>(sizeof(Pose)) + DistanceKernel::PreparedBytesPerFrame()) +
-                          gate_->MemoryBytes() + summaries;
+                          GatesMemoryBytes() + summaries;
     if (fixed > options.memory_bytes / 4)
       throw Error("memory budget", "the " + std::to_string(frames) + " frames alone need " +
                                        std::to_string(fixed >> 10) + " KiB, more than a quarter of the budget of " +
@@ -256,8 +269,18 @@ class Streamer {
       for (double v : part) best = std::max(best, v);
       return best;
     };
-    const double ea = extent(a_), eb = self_ ? ea : extent(columns_);
+    double ea = 0, eb = 0;
+    for (size_t k = 0; k < as_.size(); ++k) {
+      ea = std::max(ea, extent(*as_[k]));
+      eb = std::max(eb, self_ ? ea : extent(*cs_[k]));
+    }
     return 2.0 * kNumJoints * (ea + eb);  // x2: the float kernel's rounding
+  }
+
+  int64_t GatesMemoryBytes() const {
+    int64_t bytes = 0;
+    for (const CutGate& g : gates_) bytes += g.MemoryBytes();
+    return bytes;
   }
 
   // max over the frames of max(2 r + |z|, the largest joint norm) (UpperBoundOfS).
@@ -507,12 +530,13 @@ class Streamer {
   // S(i, j) of the whole matrix as DistanceMatrix gives it: with a self-comparison the entries
   // below the diagonal are those above it (computed as row j).
   void FillDistances(const Block& blk, int64_t r0, int64_t r1, int64_t c0, int64_t c1, Scratch& sc,
-                     double* s, int64_t stride) const {
+                     double* s, int64_t stride, size_t performer = 0) const {
+    const DistanceKernel& kernel = *kernels_[performer];
     for (int64_t a = r0; a < r1; ++a) {
       const int64_t gi = blk.row0 + a;
       const int64_t g0 = blk.col0 + c0, g1 = blk.col0 + c1;
       const int64_t lo = self_ ? std::max(g0, gi) : g0;
-      if (lo < g1) kernel_.Row(gi, lo, g1, s + (a - r0) * stride + (lo - g0));
+      if (lo < g1) kernel.Row(gi, lo, g1, s + (a - r0) * stride + (lo - g0));
     }
     if (!self_) return;
     for (int64_t b = c0; b < c1; ++b) {
@@ -520,23 +544,37 @@ class Streamer {
       const int64_t lo = std::max(gj + 1, blk.row0 + r0), hi = blk.row0 + r1;
       if (lo >= hi) continue;
       Grow(sc.row, hi - lo);
-      kernel_.Row(gj, lo, hi, sc.row.data());
+      kernel.Row(gj, lo, hi, sc.row.data());
       for (int64_t gi = lo; gi < hi; ++gi)
         s[(gi - blk.row0 - r0) * stride + (b - c0)] = sc.row[static_cast<size_t>(gi - lo)];
     }
   }
 
-  // S' over [r0, r1) x [c0, c1) of a block into sc.e (row-major, width c1 - c0).
+  // S' over [r0, r1) x [c0, c1) of a block into sc.e (row-major, width c1 - c0). Several
+  // performers: the joint S', each entry the largest of the performers' S' (NaN when any is).
   void FilteredRegion(const Block& blk, int64_t r0, int64_t r1, int64_t c0, int64_t c1, Scratch& sc) const {
     const int64_t fr0 = std::max<int64_t>(0, r0 - m_), fr1 = std::min(blk.rows, r1 + std::max(0, m_ - 1));
     const int64_t fc0 = std::max<int64_t>(0, c0 - m_), fc1 = std::min(blk.cols, c1 + std::max(0, m_ - 1));
-    const int64_t fw = fc1 - fc0;
-    pairs_ += (fr1 - fr0) * fw;
+    const int64_t fw = fc1 - fc0, cells = (r1 - r0) * (c1 - c0);
+    pairs_ += (fr1 - fr0) * fw * static_cast<int64_t>(kernels_.size());
     Grow(sc.s, (fr1 - fr0) * fw);
-    FillDistances(blk, fr0, fr1, fc0, fc1, sc, sc.s.data(), fw);
-    Grow(sc.e, (r1 - r0) * (c1 - c0));
-    TemporalFilterRegion(FilterWindow{sc.s.data(), fr0, fc0, fw}, blk.rows, blk.cols, m_, w_, r0, r1, c0, c1,
-                         sc.e.data(), c1 - c0);
+    Grow(sc.e, cells);
+    for (size_t k = 0; k < kernels_.size(); ++k) {
+      FillDistances(blk, fr0, fr1, fc0, fc1, sc, sc.s.data(), fw, k);
+      if (k == 0) {
+        TemporalFilterRegion(FilterWindow{sc.s.data(), fr0, fc0, fw}, blk.rows, blk.cols, m_, w_, r0, r1, c0, c1,
+                             sc.e.data(), c1 - c0);
+        continue;
+      }
+      Grow(sc.joint, cells);
+      TemporalFilterRegion(FilterWindow{sc.s.data(), fr0, fc0, fw}, blk.rows, blk.cols, m_, w_, r0, r1, c0, c1,
+                           sc.joint.data(), c1 - c0);
+      for (int64_t x = 0; x < cells; ++x) {
+        const double v = sc.joint[static_cast<size_t>(x)];
+        double& e = sc.e[static_cast<size_t>(x)];
+        e = std::isnan(e) || std::isnan(v) ? std::nan("") : std::max(e, v);
+      }
+    }
   }
 
   void UpdateMax(int block, double v) {
@@ -802,7 +840,10 @@ class Streamer {
   bool GatePasses(int block, int32_t i, int32_t j, double v) const {
     if (gate_reads_score_) return true;
     const Block& blk = blocks_[static_cast<size_t>(block)];
-    return gate_->Passes(CutOf(blk.p, blk.q, Lone{i, j, v}, 0));
+    const ClipCut cut = CutOf(blk.p, blk.q, Lone{i, j, v}, 0);
+    for (const CutGate& g : gates_)
+      if (!g.Passes(cut)) return false;
+    return true;
   }
 
   // A rectangle [r0, r1) x [c0, c1) of a block.
@@ -984,7 +1025,8 @@ class Streamer {
     }
   }
 
-  const std::vector<Pose>& a_;
+  const std::vector<const std::vector<Pose>*> as_, cs_;  // per performer: rows, columns
+  const std::vector<Pose>& a_;                           // performer 1's (the frame counts, the bounds)
   const std::vector<Pose>& columns_;
   const bool self_;
   const StudyConfig& config_;
@@ -993,8 +1035,8 @@ class Streamer {
   // The cut gate; when it reads S' itself, candidates failing it are dropped in the tiles,
   // otherwise it is computed at the end for the cuts that pass the threshold.
   const bool gate_reads_score_ = GateReadsScore(cut_options_);
-  std::optional<CutGate> gate_;
-  const DistanceKernel kernel_;
+  std::vector<CutGate> gates_;  // per performer
+  std::vector<std::unique_ptr<DistanceKernel>> kernels_;  // per performer
   const int m_, M_;
   const std::vector<double> w_;
   int threads_ = 1;
@@ -1033,7 +1075,20 @@ int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m) {
 StreamingResult StreamCompare(const std::vector<Pose>& a, const std::vector<Pose>* b,
                               const std::vector<int64_t>& a_clips, const StudyConfig& config,
                               const StreamingOptions& options) {
-  Streamer s(a, b, a_clips, config, options);
+  const std::vector<const std::vector<Pose>*> rows{&a}, cols{b};
+  Streamer s(rows, b ? &cols : nullptr, a_clips, config, options);
+  return s.Run();
+}
+
+StreamingResult StreamComparePerformers(const std::vector<std::vector<Pose>>& a,
+                                        const std::vector<std::vector<Pose>>* b, const std::vector<int64_t>& a_clips,
+                                        const StudyConfig& config, const StreamingOptions& options) {
+  if (a.empty()) throw Error("several performers", "no performer");
+  std::vector<const std::vector<Pose>*> rows, cols;
+  for (const auto& p : a) rows.push_back(&p);
+  if (b)
+    for (const auto& p : *b) cols.push_back(&p);
+  Streamer s(rows, b ? &cols : nullptr, a_clips, config, options);
   return s.Run();
 }
 

@@ -105,6 +105,16 @@ StreamingResult StreamCompare(const std::vector<Pose>& a, const std::vector<Pose
                               const std::vector<int64_t>& a_clips, const StudyConfig& config,
                               const StreamingOptions& options = {});
 
+// Several performers (issue 26): takes whose performer k of A is performer k of B (paired by id:
+// the same person carries on through a cut; a best assignment would swap people at it). The joint
+// S'(i, j) is the largest of the performers' S'_k(i, j), the worst of them, and the cuts are its
+// local minima below the threshold on S' / max(S'), with the cut gate passed by every performer;
+// the cost of a cut is its joint S' over the joint maximum. One performer is StreamCompare. Every
+// performer of a take must have the take's frame count. Not pruned yet.
+StreamingResult StreamComparePerformers(const std::vector<std::vector<Pose>>& a,
+                                        const std::vector<std::vector<Pose>>* b, const std::vector<int64_t>& a_clips,
+                                        const StudyConfig& config, const StreamingOptions& options = {});
+
 // The tile side the streaming path uses for a budget, a thread count and the window m.
 int64_t StreamingTileSide(int64_t memory_bytes, int threads, int window_m);
 

@@ -8,7 +8,9 @@
 #include <random>
 
 #include "core/io/error.h"
+#include "core/matching/cut_gate.h"
 #include "core/pipeline/compare.h"
+#include "core/pipeline/options.h"
 #include "core/pipeline/test_poses.h"
 
 namespace sbmpd {
@@ -225,6 +227,95 @@ TEST(Streaming, ExactlyPeriodicInputMatchesDense) {
   o.tile = 32;
   const StreamingResult r = StreamCompare(a, nullptr, {}, TestConfig(2, "uniform", 1.0, 0.0), o);
   EXPECT_GT(r.stats.plateau_seeds, 10000);  // seeds all over: the case the shared regions are for
+}
+
+// Issue 26: several performers. The dense reference: each performer's S' (CompareSkeletons), their
+// entrywise maximum (NaN where any is), its cuts with the gate off, then those that every
+// performer's gate passes. The streamed joint search gives the same cuts, maximum and NaN count.
+// Returns the number of cuts.
+size_t ExpectJointSameAsDense(const std::vector<std::vector<Pose>>& a, const std::vector<std::vector<Pose>>* b,
+                              const std::vector<int64_t>& clips, const StudyConfig& config, int64_t tile) {
+  Comparison joint;
+  for (size_t k = 0; k < a.size(); ++k) {
+    const Comparison c = CompareSkeletons(a[k], b ? &(*b)[k] : nullptr, clips, config);
+    if (k == 0) {
+      joint = c;
+      continue;
+    }
+    for (int64_t x = 0; x < joint.filtered.size(); ++x) {
+      double& e = joint.filtered.data()[x];
+      const double v = c.filtered.data()[x];
+      e = std::isnan(e) || std::isnan(v) ? std::nan("") : std::max(e, v);
+    }
+  }
+  joint.max_filtered_m = 0;
+  joint.undefined = 0;
+  for (int64_t x = 0; x < joint.filtered.size(); ++x) {
+    const double v = joint.filtered.data()[x];
+    if (std::isnan(v)) ++joint.undefined;
+    else joint.max_filtered_m = std::max(joint.max_filtered_m, v);
+  }
+  StudyConfig no_gate = config;
+  no_gate.matching.max_mean_joint_m = 0;
+  const CutSearchResult raw = FindCuts(joint, no_gate, a[0], b ? &(*b)[0] : nullptr);
+  const CutSearchOptions options = ToCutSearchOptions(config);
+  std::vector<CutGate> gates;
+  for (size_t k = 0; k < a.size(); ++k) gates.push_back(CutGate::ForComparison(a[k], b ? &(*b)[k] : nullptr, clips, options));
+  std::vector<ClipCut> want;
+  for (const ClipCut& c : raw.cuts) {
+    bool pass = true;
+    for (const CutGate& g : gates) pass = pass && g.Passes(c);
+    if (pass) want.push_back(c);
+  }
+  StreamingOptions o;
+  o.tile = tile;
+  const StreamingResult got = StreamComparePerformers(a, b, clips, config, o);
+  EXPECT_EQ(got.max_filtered_m, joint.max_filtered_m);
+  EXPECT_EQ(got.undefined, joint.undefined);
+  EXPECT_FALSE(got.stats.pruned);
+  EXPECT_EQ(got.found.cuts.size(), want.size()) << "tile " << tile;
+  EXPECT_TRUE(got.found.cuts == want) << "tile " << tile;
+  return want.size();
+}
+
+TEST(Streaming, SeveralPerformersJointCutsMatchTheDenseReference) {
+  // Two performers walking their own paths (MakeCrowd: another circle, direction and body), with
+  // jitter, missing joints and frames, stretches held still; a take against itself, as clips, and
+  // against another take of the same two.
+  auto noisy = [](std::vector<Pose> poses, uint32_t seed, bool holes) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, 0.01);
+    for (Pose& p : poses)
+      for (auto& v : p) v += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    for (int f = 40; f + 6 < static_cast<int>(poses.size()); f += 37)  // held still: flat basins
+      for (int k = 1; k < 6; ++k) poses[static_cast<size_t>(f + k)] = poses[static_cast<size_t>(f)];
+    if (holes) {
+      for (size_t f = 3; f < poses.size(); f += 17) poses[f][static_cast<size_t>(f % kNumJoints)].setConstant(std::nan(""));
+      for (size_t f = 11; f < poses.size(); f += 53) poses[f] = MissingPose();
+    }
+    return poses;
+  };
+  const auto crowd_a = MakeCrowd(2, 180, 18, 0.4), crowd_b = MakeCrowd(2, 140, 14, 2.0);
+  const std::vector<std::vector<Pose>> a{noisy(crowd_a[0], 21, true), noisy(crowd_a[1], 22, false)};
+  const std::vector<std::vector<Pose>> b{noisy(crowd_b[0], 23, false), noisy(crowd_b[1], 24, true)};
+  size_t cuts = 0;
+  for (const char* w : {"uniform", "body-surface"})
+    for (int m : {0, 2}) {
+      for (int64_t tile : {16, 64}) {
+        cuts += ExpectJointSameAsDense(a, nullptr, {}, TestConfig(m, w, 0.3, 0.05), tile);
+        cuts += ExpectJointSameAsDense(a, nullptr, {}, TestConfig(m, w, 1.0, 0.0), tile);
+        cuts += ExpectJointSameAsDense(a, nullptr, {100, 80}, TestConfig(m, w, 0.5, 0.08), tile);
+        cuts += ExpectJointSameAsDense(a, &b, {}, TestConfig(m, w, 0.5, 0.08), tile);
+      }
+    }
+  EXPECT_GT(cuts, 0);  // the reference is not trivially empty
+  // One performer is the plain comparison.
+  const StudyConfig c = TestConfig(2, "uniform", 0.3, 0.05);
+  EXPECT_TRUE(StreamComparePerformers({a[0]}, nullptr, {}, c).found.cuts == StreamCompare(a[0], nullptr, {}, c).found.cuts);
+  // Mismatched performers are errors.
+  const std::vector<std::vector<Pose>> one{a[0]}, uneven{a[0], std::vector<Pose>(a[1].begin(), a[1].end() - 1)};
+  EXPECT_THROW(StreamComparePerformers(a, &one, {}, c), Error);
+  EXPECT_THROW(StreamComparePerformers(uneven, nullptr, {}, c), Error);
 }
 
 TEST(Streaming, FiveThousandFramesMatchDense) {

@@ -61,6 +61,10 @@ SkeletonSequence ReadSkeletonNpy(const std::filesystem::path& path);
 // Writes float32 (0.1 mm at 10 km: below any measurement here), atomically.
 void WriteSkeletonNpy(const std::filesystem::path& path, const SkeletonSequence& seq);
 bool IsSkeletonArrayPath(const std::filesystem::path& path);  // ".npy"
+// Performer k's skeleton of a take of several (docs/formats.md "Several performers"): `path` with
+// "_<k>" before its extension (take.csv -> take_1.csv, take_2.csv), k from 1. What `triangulate
+// --people N -o take.csv` writes and `matchpoints --people N take.csv` reads.
+std::string PerformerSkeletonPath(const std::string& path, int k);
 // Either format, by the extension: ".npy" an array, anything else a CSV. Every command that reads
 // or writes a skeleton goes through these.
 SkeletonSequence ReadSkeleton(const std::filesystem::path& path);

@@ -30,6 +30,11 @@ Pose CheckedPose(const double* xyz, const std::string& source, const std::string
 
 bool IsSkeletonArrayPath(const std::filesystem::path& path) { return path.extension() == ".npy"; }
 
+std::string PerformerSkeletonPath(const std::string& path, int k) {
+  const std::filesystem::path p(path);
+  return (p.parent_path() / (p.stem().string() + "_" + std::to_string(k) + p.extension().string())).string();
+}
+
 namespace {
 
 SkeletonSequence SkeletonFromArray(const NpyArray& a, const std::string& p) {

@@ -4,7 +4,7 @@ three performers passing 0.45 m apart, 53 and 12 cameras. Each output follows on
 the whole take (no id switch) within 1.5x the single-performer error on the same walk; more
 people asked for than the views show is a one-line error and writes nothing; --people 1 is the
 single-performer path to the byte; Pose2Sim's multi-participant layout (BODY_25B, empty person
-entries) is read and followed.
+entries) is read and followed; `matchpoints --people N` scores a cut by the worst performer.
 
 Usage: test_people.py SBMPD WORK_DIR"""
 
@@ -152,6 +152,35 @@ class People(unittest.TestCase):
             followed.add(int(nearest[0]))
             self.assertLess(float(np.nanmedian(np.linalg.norm(got - truth[nearest[0]], axis=2))), 0.03)
         self.assertEqual(followed, {0, 1, 2})
+
+    def test_joint_cuts_of_several_performers(self):
+        # matchpoints --people 2 on the triangulated take: every cut's S' is the larger of the two
+        # performers' S' at that frame pair (each performer's matrix from `sbmpd similarity -o`),
+        # its cost that over the joint maximum, and no cut falls in the trivial band.
+        d = capture(2, 12)
+        take = os.path.join(d, "joint.csv")
+        sbmpd("triangulate", "--calib", os.path.join(d, "calibration.toml"), "--keypoints",
+              os.path.join(d, "keypoints"), "-o", take, "--people", 2, "-q")
+        doc = json.loads(sbmpd("matchpoints", take, "--people", 2, "--json", "-q").stdout)
+        self.assertEqual((doc["people"], doc["a_performers"]), (2, [os.path.join(d, "joint_%d.csv" % k) for k in (1, 2)]))
+        s = []
+        for k in (1, 2):
+            m = os.path.join(WORK, "s_%d.npy" % k)
+            sbmpd("similarity", os.path.join(d, "joint_%d.csv" % k), "-o", m, "-q")
+            s.append(np.load(m))
+        joint = np.maximum(s[0], s[1])
+        self.assertEqual(doc["max_filtered_distance_m"], float(np.nanmax(joint)))
+        self.assertGreater(len(doc["cuts"]), 10)
+        for c in doc["cuts"]:
+            self.assertEqual(c["distance_m"], joint[c["from"], c["to"]])
+            self.assertEqual(c["cost"], c["distance_m"] / doc["max_filtered_distance_m"])
+            self.assertGreater(abs(c["from"] - c["to"]), doc["band"])
+        # A performer's file missing is a one-line error naming it.
+        os.rename(os.path.join(d, "joint_2.csv"), os.path.join(d, "moved.csv"))
+        p = sbmpd("matchpoints", take, "--people", 2, "-q", check=False)
+        os.rename(os.path.join(d, "moved.csv"), os.path.join(d, "joint_2.csv"))
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("joint_2.csv", p.stderr)
 
     def test_one_person_is_the_single_performer_path(self):
         d = capture(1, 12)
