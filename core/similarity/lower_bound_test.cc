@@ -30,6 +30,22 @@ std::vector<Pose> Noisy(std::vector<Pose> poses, unsigned seed, double sigma) {
   return poses;
 }
 
+// Calls f(i, j, S, LB, UB) for every frame pair of a and b with weights w (S the double aligned
+// distance); returns the mean of ratio(S, LB, UB) over the pairs.
+template <typename F, typename Ratio>
+double ForEveryPair(const std::vector<Pose>& a, const std::vector<Pose>& b, const JointWeights& w, F f, Ratio ratio) {
+  const auto fa = FrameBoundFeatures(a, w), fb = FrameBoundFeatures(b, w);
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    for (size_t j = 0; j < b.size(); ++j) {
+      const double s = AlignedDistance(a[i], b[j], true, kMinCommonJoints, w);
+      const double lb = DistanceLowerBound(fa[i], fb[j], w), ub = DistanceUpperBound(fa[i], fb[j], w);
+      f(i, j, s, lb, ub);
+      sum += ratio(s, lb, ub);
+    }
+  return sum / static_cast<double>(a.size() * b.size());
+}
+
 // Issue 24: LB <= S on every pair (never above it), whatever the weights; it ignores yaw and floor
 // offset as S does; and it is tight enough to matter (on a walk against a turned, moved walk).
 TEST(LowerBound, NeverAboveTheAlignedDistance) {
@@ -39,21 +55,14 @@ TEST(LowerBound, NeverAboveTheAlignedDistance) {
   for (const JointWeights& w : {UniformJointWeights(), BuiltInJointWeights("body-surface"),
                                 BuiltInJointWeights("segment-mass")}) {
     const auto fa = FrameBoundFeatures(a, w), fb = FrameBoundFeatures(b, w);
-    double ratio_sum = 0;
-    int64_t pairs = 0;
-    for (size_t i = 0; i < a.size(); ++i)
-      for (size_t j = 0; j < b.size(); ++j) {
-        const double s = AlignedDistance(a[i], b[j], true, kMinCommonJoints, w);
-        const double lb = DistanceLowerBound(fa[i], fb[j], w);
-        ASSERT_LE(lb, s) << w.name() << " " << i << " " << j;
-        ASSERT_GE(lb, 0.0);
-        ratio_sum += lb / s;
-        ++pairs;
-      }
+    const double mean = ForEveryPair(a, b, w, [&](size_t i, size_t j, double s, double lb, double) {
+      ASSERT_LE(lb, s) << w.name() << " " << i << " " << j;
+      ASSERT_GE(lb, 0.0);
+    }, [](double s, double lb, double) { return lb / s; });
     // Mean LB / S measured 0.581 (uniform), 0.550 (body-surface), 0.565 (segment-mass) on these
     // clips; asserted above 0.45 (a bound of 0 everywhere would pass the first check and prune
     // nothing).
-    EXPECT_GT(ratio_sum / pairs, 0.45) << w.name();
+    EXPECT_GT(mean, 0.45) << w.name();
     // Turning and moving a frame changes neither its features nor its bound.
     const BoundFeatures moved = FrameBoundFeatures(Moved(b[5], -2.0, 3.0, 1.0), w);
     EXPECT_NEAR(DistanceLowerBound(fa[7], moved, w), DistanceLowerBound(fa[7], fb[5], w), 1e-12);
@@ -115,19 +124,12 @@ TEST(UpperBound, NeverBelowTheAlignedDistance) {
   for (const JointWeights& w : {UniformJointWeights(), BuiltInJointWeights("body-surface"),
                                 BuiltInJointWeights("segment-mass")}) {
     const auto fa = FrameBoundFeatures(a, w), fb = FrameBoundFeatures(b, w);
-    double ratio_sum = 0;
-    int64_t pairs = 0;
-    for (size_t i = 0; i < a.size(); ++i)
-      for (size_t j = 0; j < b.size(); ++j) {
-        const double s = AlignedDistance(a[i], b[j], true, kMinCommonJoints, w);
-        const double ub = DistanceUpperBound(fa[i], fb[j], w);
-        ASSERT_GE(ub, s) << w.name() << " " << i << " " << j;
-        ratio_sum += s / ub;
-        ++pairs;
-      }
+    const double mean = ForEveryPair(a, b, w, [&](size_t i, size_t j, double s, double, double ub) {
+      ASSERT_GE(ub, s) << w.name() << " " << i << " " << j;
+    }, [](double s, double, double ub) { return s / ub; });
     // Mean S / UB measured 0.605 (uniform), 0.623 (body-surface), 0.618 (segment-mass) here; a bound
     // of +inf would pass the first check and skip nothing.
-    EXPECT_GT(ratio_sum / pairs, 0.3) << w.name();
+    EXPECT_GT(mean, 0.3) << w.name();
     for (int bi = 0; bi + 16 <= 96; bi += 16)
       for (int bj = 0; bj + 16 <= 80; bj += 16) {
         const double block = BlockUpperBound(SummariseFrames(fa, bi, bi + 16), SummariseFrames(fb, bj, bj + 16), w);

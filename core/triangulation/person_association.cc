@@ -85,6 +85,24 @@ int TriangulateAnchors(const std::vector<Camera>& cameras, const std::vector<std
   return solved;
 }
 
+// Refines `anchors` from the views `chosen` picked, then matches once more against the refined
+// anchors, keeping that when it still finds 2 views.
+void RefineAndRematch(const std::vector<Camera>& cameras, const std::vector<std::vector<PersonKeypoints>>& people,
+                      const TriangulationOptions& triangulation, const AssociationOptions& options,
+                      std::vector<int>* chosen, std::vector<Eigen::Vector3d>* anchors) {
+  std::vector<Eigen::Vector3d> refined(options.anchor_joints.size());
+  if (TriangulateAnchors(cameras, people, *chosen, triangulation, options, &refined) > 0) {
+    std::vector<int> rechosen;
+    double err = 0;
+    if (MatchViews(cameras, people, refined, options, triangulation.min_confidence, &rechosen, &err) >= 2) {
+      *chosen = rechosen;
+      *anchors = refined;
+      TriangulateAnchors(cameras, people, *chosen, triangulation, options, &refined);
+      for (size_t a = 0; a < refined.size(); ++a) if (refined[a].allFinite()) (*anchors)[a] = refined[a];
+    }
+  }
+}
+
 // Mean distance between the anchors both sets have; infinity when none.
 double AnchorDistance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
   double sum = 0;
@@ -262,16 +280,7 @@ PerformerSelection SelectPerformer(const std::vector<Camera>& cameras,
     matched = MatchViews(cameras, people, anchors, options, min_conf, &chosen, &err);
   }
   // Refine from every matched view, then match once more against the refined anchors.
-  std::vector<Eigen::Vector3d> refined(options.anchor_joints.size());
-  if (TriangulateAnchors(cameras, people, chosen, triangulation, options, &refined) > 0) {
-    std::vector<int> rechosen;
-    if (MatchViews(cameras, people, refined, options, min_conf, &rechosen, &err) >= 2) {
-      chosen = rechosen;
-      anchors = refined;
-      TriangulateAnchors(cameras, people, chosen, triangulation, options, &refined);
-      for (size_t a = 0; a < refined.size(); ++a) if (refined[a].allFinite()) anchors[a] = refined[a];
-    }
-  }
+  RefineAndRematch(cameras, people, triangulation, options, &chosen, &anchors);
   int views = 0;
   for (size_t c = 0; c < chosen.size(); ++c) {
     if (chosen[c] < 0) continue;
@@ -402,17 +411,7 @@ std::vector<PerformerSelection> SelectPeople(const std::vector<Camera>& cameras,
     std::vector<int> pick;
     double err = 0;
     if (MatchViews(cameras, free, a, options, min_conf, &pick, &err) < 2) continue;
-    std::vector<Eigen::Vector3d> refined(na);
-    if (TriangulateAnchors(cameras, free, pick, triangulation, options, &refined) > 0) {
-      std::vector<int> repick;
-      if (MatchViews(cameras, free, refined, options, min_conf, &repick, &err) >= 2) {
-        pick = repick;
-        a = refined;
-        TriangulateAnchors(cameras, free, pick, triangulation, options, &refined);
-        for (size_t i = 0; i < na; ++i)
-          if (refined[i].allFinite()) a[i] = refined[i];
-      }
-    }
+    RefineAndRematch(cameras, free, triangulation, options, &pick, &a);
     for (size_t c = 0; c < pick.size(); ++c) {
       if (pick[c] < 0) continue;
       chosen[k][c] = index[c][static_cast<size_t>(pick[c])];
