@@ -24,7 +24,7 @@ struct Options {
   ConfigArgs config;
   std::string calib, keypoints, output, trc, models_file;
   std::vector<double> performer_at;  // floor x, y (metres) of the performer at first sight
-  int people = 1;                    // performers followed (issue 26)
+  std::string people = "1";          // performers followed (issue 26): N or auto
   bool json = false, quiet = false;
 };
 
@@ -166,13 +166,27 @@ std::string NothingTriangulatedReason(const TriangulationSummary& s, const Trian
 
 // Several performers: each one's skeleton (and TRC) file, the summary per performer with the
 // frames where they were lost and where they were acquired.
-int RunPeople(const Options& o, const StudyConfig& config, const KeypointSession& session, Progress* progress) {
+// --people: 1-kMaxPeopleAuto, or auto (kPeopleAuto).
+int ParsePeople(const std::string& text) {
+  if (text == "auto") return kPeopleAuto;
+  try {
+    size_t used = 0;
+    const int n = std::stoi(text, &used);
+    if (used == text.size() && n >= 1 && n <= kMaxPeopleAuto) return n;
+  } catch (const std::exception&) {
+  }
+  throw Error("--people", "'" + text + "' is not 1-" + std::to_string(kMaxPeopleAuto) + " or auto");
+}
+
+int RunPeople(const Options& o, int people_count, const StudyConfig& config, const KeypointSession& session,
+              Progress* progress) {
   const TriangulationConfig& t = config.triangulation;
-  const TriangulatedPeople take = TriangulateSessionPeople(session, t, o.people, o.keypoints, progress);
+  const TriangulatedPeople take = TriangulateSessionPeople(session, t, people_count, o.keypoints, progress);
+  const int found = static_cast<int>(take.result.people.size());
   OutputSet out({o.calib, o.models_file});
   const std::vector<long long>& numbers = session.folder.frame_numbers;
   nlohmann::json people = nlohmann::json::array();
-  for (int k = 0; k < o.people; ++k) {
+  for (int k = 0; k < found; ++k) {
     const SequenceTriangulation& r = take.result.people[static_cast<size_t>(k)];
     const std::string path = PerformerSkeletonPath(o.output, k + 1);
     WriteSkeletonFile(out, path, r.skeleton, t.fps);
@@ -198,7 +212,8 @@ int RunPeople(const Options& o, const StudyConfig& config, const KeypointSession
   }
   out.Commit();  // every performer's files or none
   if (o.json) {
-    PrintJson({{"people", o.people}, {"calibration", o.calib}, {"keypoints", o.keypoints}, {"performers", people}});
+    PrintJson({{"people", found}, {"people_asked", o.people}, {"calibration", o.calib}, {"keypoints", o.keypoints},
+               {"performers", people}});
     return 0;
   }
   if (o.quiet) return 0;
@@ -217,8 +232,9 @@ int RunPeople(const Options& o, const StudyConfig& config, const KeypointSession
 
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
-  if (o.people > 1 && !o.performer_at.empty())
-    throw Error("--performer-at", "names the one performer to follow; with --people " + std::to_string(o.people) +
+  const int people_count = ParsePeople(o.people);
+  if (people_count != 1 && !o.performer_at.empty())
+    throw Error("--performer-at", "names the one performer to follow; with --people " + o.people +
                                       " every performer the views show is followed");
   const TriangulationConfig& t = config.triangulation;
   const KeypointSession session = OpenKeypointSession(o.calib, o.keypoints, t, o.models_file);
@@ -238,7 +254,7 @@ int Run(const Options& o) {
                  name.c_str(), o.keypoints.c_str());
   }
   Progress progress("triangulate", static_cast<int64_t>(folder.frame_numbers.size()), "frames", !o.quiet && !o.json);
-  if (o.people > 1) return RunPeople(o, config, session, &progress);
+  if (people_count != 1) return RunPeople(o, people_count, config, session, &progress);
   std::optional<Eigen::Vector2d> performer_at;
   if (!o.performer_at.empty()) performer_at = Eigen::Vector2d(o.performer_at[0], o.performer_at[1]);
   const TriangulatedTake take = TriangulateSession(session, t, performer_at, &progress);
@@ -291,10 +307,10 @@ const CommandRegistrar reg("triangulate", "Triangulate OpenPose 2D keypoints of 
                     "default: the capture volume's centre)")
         ->expected(2)->delimiter(',')->check(FiniteRange(-1e6, 1e6));
     sub->add_option("--people", o->people,
-                    "Performers to follow (1-8): with 2 or more each is associated across views and tracked "
-                    "over frames, and -o FILE writes FILE_1, FILE_2, ... (docs/triangulation.md)")
-        ->capture_default_str()
-        ->check(IntegerRange(1, 8));
+                    "Performers to follow: 1-8, or auto (everyone seen in 3 views or more, up to 8): with more "
+                    "than one each is associated across views and tracked over frames, and -o FILE writes "
+                    "FILE_1, FILE_2, ... (docs/formats.md \"Several performers\")")
+        ->capture_default_str();
     o->config.Bind("--max-gap", "triangulation.max_gap");
     o->config.Bind("--fps", "triangulation.fps", "Frame rate written to TRC");
     sub->add_flag("--json", o->json, "Print a JSON summary instead of the table");

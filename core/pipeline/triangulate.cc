@@ -32,10 +32,14 @@ TriangulatedTake TriangulateSession(const KeypointSession& session, const Triang
 
 TriangulatedPeople TriangulateSessionPeople(const KeypointSession& session, const TriangulationConfig& config,
                                             int people, const std::filesystem::path& keypoints, Progress* progress) {
-  if (people < 2) throw Error("--people", "several performers means 2 or more, not " + std::to_string(people));
+  if (people < 2 && people != kPeopleAuto)
+    throw Error("--people", "several performers means 2 or more (or auto), not " + std::to_string(people));
   TriangulatedPeople take;
   take.result = TriangulateKeypointFolderPeople(session.cameras, session.folder, ToTriangulationOptions(config),
                                                 people, progress, &session.model, ToAssociationOptions(config));
+  if (people == kPeopleAuto && take.result.people.empty())
+    throw Error(keypoints.string(), "--people auto: no performer seen in 3 views or more for " +
+                                        std::to_string(kMinAutoFrames) + " frames");
   int seen = 0, first_missing = 0;
   for (size_t k = 0; k < take.result.found.size(); ++k) {
     const auto& f = take.result.found[k];
@@ -43,7 +47,7 @@ TriangulatedPeople TriangulateSessionPeople(const KeypointSession& session, cons
     seen += any;
     if (!any && !first_missing) first_missing = static_cast<int>(k) + 1;
   }
-  if (seen < people)
+  if (people != kPeopleAuto && seen < people)
     throw Error(keypoints.string(), std::to_string(people) + " performers asked for (--people), but " +
                                         std::to_string(seen) + " found in the views (performer " +
                                         std::to_string(first_missing) + " never seen)");

@@ -45,9 +45,10 @@ TriangulatedTake TriangulateSession(const KeypointSession& session, const Triang
                                     const std::optional<Eigen::Vector2d>& performer_at = std::nullopt,
                                     Progress* progress = nullptr);
 
-// Several performers (issue 26): `people` >= 2 performers, each followed with its own track
-// (TriangulatePeopleSequences), each skeleton's gaps filled. Throws sbmpd::Error naming the
-// keypoint folder when a performer is never found (more people asked for than the views show).
+// Several performers (issue 26): `people` >= 2 performers, or kPeopleAuto (every person the views
+// show), each followed with its own track (TriangulatePeopleSequences), each skeleton's gaps
+// filled. Throws sbmpd::Error naming the keypoint folder when a performer is never found (more
+// people asked for than the views show), or auto finds nobody.
 struct TriangulatedPeople {
   PeopleSequenceTriangulation result;
   std::vector<GapReport> gaps;  // per performer

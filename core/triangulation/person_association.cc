@@ -301,6 +301,9 @@ PerformerSelection SelectPerformer(const std::vector<Camera>& cameras,
 
 namespace {
 
+// Views a performer not tracked before must be matched in (SelectPeople's max_tracks).
+constexpr int kMinNewPerformerViews = 3;
+
 // The candidates of `people` not taken yet, and for each its index in `people`.
 std::vector<std::vector<PersonKeypoints>> FreeCandidates(const std::vector<std::vector<PersonKeypoints>>& people,
                                                          const std::vector<std::vector<uint8_t>>& taken,
@@ -339,8 +342,10 @@ void Missed(PeopleTrack* t, const AssociationOptions& options) {
 std::vector<PerformerSelection> SelectPeople(const std::vector<Camera>& cameras,
                                              const std::vector<std::vector<PersonKeypoints>>& people,
                                              const TriangulationOptions& triangulation,
-                                             const AssociationOptions& options, std::vector<PeopleTrack>* tracks) {
-  const size_t n = tracks->size(), nc = std::min(people.size(), cameras.size()), na = options.anchor_joints.size();
+                                             const AssociationOptions& options, std::vector<PeopleTrack>* tracks,
+                                             int max_tracks) {
+  const size_t nc = std::min(people.size(), cameras.size()), na = options.anchor_joints.size();
+  size_t n = tracks->size();
   const double min_conf = triangulation.min_confidence;
   std::vector<PerformerSelection> out(n);
   std::vector<std::vector<int>> chosen(n, std::vector<int>(people.size(), -1));
@@ -401,16 +406,39 @@ std::vector<PerformerSelection> SelectPeople(const std::vector<Camera>& cameras,
         if (refined[a].allFinite()) anchors[k][a] = refined[a];
     found[k] = 1;
   }
-  // 2. The others, acquired in index order among the candidates left.
-  for (size_t k = 0; k < n; ++k) {
+  // 2. The others, acquired in index order among the candidates left; then, up to max_tracks, new
+  // performers seen by kMinNewPerformerViews views or more (a new track from 2 views could be two
+  // people's detections that happen to agree).
+  for (size_t k = 0; k < n || static_cast<int>(n) < max_tracks; ++k) {
+    const bool new_track = k == n;
+    if (new_track) {
+      tracks->emplace_back();
+      out.emplace_back();
+      chosen.emplace_back(people.size(), -1);
+      anchors.emplace_back();
+      found.push_back(0);
+      ++n;
+    }
     if (found[k]) continue;
     std::vector<std::vector<int>> index;
     const std::vector<std::vector<PersonKeypoints>> free = FreeCandidates(people, taken, &index);
     std::vector<Eigen::Vector3d> a;
-    if (!Acquire(cameras, free, triangulation, options, (*tracks)[k].track, &a)) continue;
     std::vector<int> pick;
     double err = 0;
-    if (MatchViews(cameras, free, a, options, min_conf, &pick, &err) < 2) continue;
+    const int need = new_track ? kMinNewPerformerViews : 2;
+    if (!Acquire(cameras, free, triangulation, options, (*tracks)[k].track, &a) ||
+        MatchViews(cameras, free, a, options, min_conf, &pick, &err) < need) {
+      if (new_track) {  // nobody new: the candidates left are no one's
+        tracks->pop_back();
+        out.pop_back();
+        chosen.pop_back();
+        anchors.pop_back();
+        found.pop_back();
+        --n;
+        break;
+      }
+      continue;
+    }
     RefineAndRematch(cameras, free, triangulation, options, &pick, &a);
     for (size_t c = 0; c < pick.size(); ++c) {
       if (pick[c] < 0) continue;

@@ -111,10 +111,14 @@ struct PeopleTrack {
 // fewer than 2 views) is acquired among the candidates left, in index order, as SelectPerformer
 // acquires (while a track lives, within reacquire_radius_m of where it was last seen; a new
 // performer is the best supported hypothesis, near the volume's centre first). Selections and
-// tracks are index for index; the frame's candidates a performer took are its `chosen`.
+// tracks are index for index; the frame's candidates a performer took are its `chosen`. With
+// `max_tracks` above the tracks' number (`--people auto`), the candidates left then make new
+// performers, each matched in 3 views or more, appended to `tracks` until none is found or there
+// are max_tracks.
 std::vector<PerformerSelection> SelectPeople(const std::vector<Camera>& cameras,
                                              const std::vector<std::vector<PersonKeypoints>>& people,
                                              const TriangulationOptions& triangulation,
-                                             const AssociationOptions& options, std::vector<PeopleTrack>* tracks);
+                                             const AssociationOptions& options, std::vector<PeopleTrack>* tracks,
+                                             int max_tracks = 0);
 
 }  // namespace sbmpd

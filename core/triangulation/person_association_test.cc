@@ -296,7 +296,9 @@ std::vector<size_t> ExpectFollowed(const People& s, const PeopleSequenceTriangul
         if (MeanJointError(poses[f], s.truth[t][f]) < MeanJointError(poses[f], s.truth[best][f])) best = t;
       nearest.push_back(best);
     }
-    owner.push_back(nearest[0]);
+    size_t first = 0;  // the first frame it was found in
+    while (first + 1 < poses.size() && !std::isfinite(MeanJointError(poses[first], s.truth[0][first]))) ++first;
+    owner.push_back(nearest[first]);
     for (size_t f = 0; f < poses.size(); ++f) {
       if (!std::isfinite(MeanJointError(poses[f], s.truth[0][f]))) continue;  // not found in this frame
       EXPECT_EQ(nearest[f], owner.back()) << "output " << k << " switched to performer " << nearest[f] << " at frame " << f;
@@ -354,6 +356,22 @@ TEST(SeveralPeople, MorePeopleAskedForThanSeen) {
   ASSERT_EQ(r.found.size(), 3u);
   EXPECT_EQ(std::count(r.found[2].begin(), r.found[2].end(), 1), 0);
   ExpectFollowed(s, PeopleSequenceTriangulation{{r.people[0], r.people[1]}, {r.found[0], r.found[1]}, {}}, 0.03);
+}
+
+TEST(SeveralPeople, AutoFollowsEveryoneInTheOrderOfFirstSight) {
+  // --people auto: 3 performers, the third entering at frame 30 (out of every view before): three
+  // performers, the third acquired at frame 30 and followed from there, none switching.
+  const People s(3, 16, 120);
+  const PeopleSequenceTriangulation r = RunPeople(s, kPeopleAuto, [](size_t k, size_t f) { return k == 2 && f < 30; });
+  ASSERT_EQ(r.people.size(), 3u);
+  const std::vector<size_t> owner = ExpectFollowed(s, r, 0.03);
+  EXPECT_EQ(owner[2], 2u);  // the late one is the third id
+  for (size_t f = 0; f < 30; ++f) EXPECT_FALSE(r.found[2][f]) << f;
+  EXPECT_TRUE(r.acquired[2][30]);
+  EXPECT_EQ(std::count(r.found[2].begin(), r.found[2].end(), 1), 90);
+  // Nobody else is made up from the detections: 2 performers give 2.
+  const People two(2, 16, 60);
+  EXPECT_EQ(RunPeople(two, kPeopleAuto, [](size_t, size_t) { return false; }).people.size(), 2u);
 }
 
 }  // namespace

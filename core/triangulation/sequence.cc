@@ -226,7 +226,9 @@ PeopleSequenceTriangulation TriangulatePeopleSequences(const std::vector<Camera>
                                                        const AssociationOptions& association, int people,
                                                        Progress* progress) {
   constexpr size_t kBlock = 1024;
-  const size_t n = frame_numbers.size(), nc = cameras.size(), np = static_cast<size_t>(std::max(0, people));
+  const bool automatic = people == kPeopleAuto;
+  const size_t n = frame_numbers.size(), nc = cameras.size();
+  size_t np = automatic ? 0 : static_cast<size_t>(std::max(0, people));
   std::vector<std::vector<FrameTriangulation>> frames(np, std::vector<FrameTriangulation>(n));
   std::vector<uint8_t> has_people(n * nc, 0);
   std::vector<std::vector<uint8_t>> detected(np, std::vector<uint8_t>(n * nc, 0));
@@ -247,7 +249,14 @@ PeopleSequenceTriangulation TriangulatePeopleSequences(const std::vector<Camera>
     std::vector<std::vector<std::vector<PersonKeypoints>>> chosen(bn);
     for (size_t i = 0; i < bn; ++i) {
       const size_t f = b0 + i;
-      std::vector<PerformerSelection> sel = SelectPeople(cameras, loaded[i], options, association, &tracks);
+      std::vector<PerformerSelection> sel =
+          SelectPeople(cameras, loaded[i], options, association, &tracks, automatic ? kMaxPeopleAuto : 0);
+      for (; np < tracks.size(); ++np) {  // new performers (auto): not seen in the frames before
+        frames.emplace_back(n);
+        detected.emplace_back(n * nc, 0);
+        out.found.emplace_back(n, 0);
+        out.acquired.emplace_back(n, 0);
+      }
       for (size_t k = 0; k < np; ++k) {
         out.found[k][f] = sel[k].found;
         out.acquired[k][f] = sel[k].found && sel[k].acquired;
@@ -257,11 +266,32 @@ PeopleSequenceTriangulation TriangulatePeopleSequences(const std::vector<Camera>
       }
       loaded[i].clear();
     }
+    for (size_t i = 0; i < bn; ++i) chosen[i].resize(np, std::vector<PersonKeypoints>(nc));
     ParallelFor(0, static_cast<int64_t>(bn * np), [&](int64_t job) {
       const size_t i = static_cast<size_t>(job) / np, k = static_cast<size_t>(job) % np;
       frames[k][b0 + i] = TriangulateFrame(cameras, chosen[i][k], options);
-      if (progress && k == 0) progress->Add(1);
     }, 8);
+    if (progress) progress->Add(static_cast<int64_t>(bn));
+  }
+  if (automatic) {
+    // Auto: a performer found in fewer than kMinAutoFrames frames is taken for a chance agreement
+    // of detections, not a person; the others keep their order of first sight.
+    size_t kept = 0;
+    for (size_t k = 0; k < np; ++k) {
+      if (std::count(out.found[k].begin(), out.found[k].end(), 1) < kMinAutoFrames) continue;
+      if (kept != k) {
+        frames[kept] = std::move(frames[k]);
+        detected[kept] = std::move(detected[k]);
+        out.found[kept] = std::move(out.found[k]);
+        out.acquired[kept] = std::move(out.acquired[k]);
+      }
+      ++kept;
+    }
+    np = kept;
+    frames.resize(np);
+    detected.resize(np);
+    out.found.resize(np);
+    out.acquired.resize(np);
   }
   if (progress) progress->Finish();
   for (size_t k = 0; k < np; ++k) {

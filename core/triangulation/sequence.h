@@ -99,6 +99,12 @@ SequenceTriangulation TriangulatePeopleSequence(const std::vector<Camera>& camer
 // performer k's sequence (its summary counts the views it used); found[k][f] says whether
 // performer k was found in frame f, acquired[k][f] whether that frame acquired them (their first
 // sight, or after a loss). Frames are processed in blocks so memory stays bounded.
+// `people` = kPeopleAuto: every person some frame shows in 3 views or more becomes a performer (up
+// to kMaxPeopleAuto), in the order of first sight; one found in fewer than kMinAutoFrames frames
+// over the take is dropped (detections of different people that agreed by chance).
+constexpr int kPeopleAuto = 0;
+constexpr int kMaxPeopleAuto = 8;
+constexpr long kMinAutoFrames = 15;  // half a second at 30 fps
 struct PeopleSequenceTriangulation {
   std::vector<SequenceTriangulation> people;
   std::vector<std::vector<uint8_t>> found, acquired;

@@ -85,6 +85,19 @@ class People(unittest.TestCase):
         for a, b in ((0, 1), (1, 2)):
             self.assertLess(np.linalg.norm(t[a] - t[b], axis=1).min(), 0.5)
 
+    def test_auto_finds_every_performer(self):
+        d = capture(3, 12)
+        out = os.path.join(WORK, "auto.csv")
+        doc = json.loads(sbmpd("triangulate", "--calib", os.path.join(d, "calibration.toml"), "--keypoints",
+                               os.path.join(d, "keypoints"), "-o", out, "--people", "auto", "--json").stdout)
+        self.assertEqual((doc["people"], doc["people_asked"]), (3, "auto"))
+        self.assertEqual(sorted(os.path.basename(q["output"]) for q in doc["performers"]),
+                         ["auto_1.csv", "auto_2.csv", "auto_3.csv"])
+        p = sbmpd("triangulate", "--calib", os.path.join(d, "calibration.toml"), "--keypoints",
+                  os.path.join(d, "keypoints"), "-o", out, "--people", "many", check=False)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("'many' is not 1-8 or auto", p.stderr)
+
     def test_more_people_than_seen_is_a_one_line_error(self):
         d = capture(2, 12)
         out = os.path.join(WORK, "three.csv")
