@@ -194,6 +194,42 @@ PYBIND11_MODULE(sbmpd, m) {
       }, py::arg("calibration"), py::arg("keypoints"), py::arg("config") = "", py::arg("overrides") = py::dict(),
       "OpenPose JSON folders + calibration -> (frames, 25, 3), as `sbmpd triangulate` (gaps filled).");
 
+  m.def("triangulate_people", [](const std::filesystem::path& calibration, const std::filesystem::path& keypoints,
+                                 int people, const std::string& config, const py::dict& overrides) {
+        const StudyConfig c = Resolve(config, overrides);
+        const KeypointSession session = OpenKeypointSession(calibration, keypoints, c.triangulation);
+        TriangulatedPeople take;
+        {
+          py::gil_scoped_release release;
+          take = TriangulateSessionPeople(session, c.triangulation, people, keypoints);
+        }
+        py::list out;
+        for (const SequenceTriangulation& p : take.result.people) out.append(PosesArray(p.skeleton.poses));
+        return out;
+      }, py::arg("calibration"), py::arg("keypoints"), py::arg("people"), py::arg("config") = "",
+      py::arg("overrides") = py::dict(),
+      "Several performers, as `sbmpd triangulate --people N`: a list of (frames, 25, 3), one per performer in "
+      "the order of acquisition; people=0 is auto.");
+
+  m.def("match_points_people", [](const std::vector<Array>& a, std::optional<std::vector<Array>> b,
+                                  const std::string& config, const py::dict& overrides, const std::string& memory) {
+        const StudyConfig c = Resolve(config, overrides);
+        const StreamingOptions so = Streaming(memory, true);
+        std::vector<std::vector<Pose>> pa, pb;
+        for (size_t k = 0; k < a.size(); ++k) pa.push_back(Poses(a[k], ("a[" + std::to_string(k) + "]").c_str()));
+        if (b)
+          for (size_t k = 0; k < b->size(); ++k) pb.push_back(Poses((*b)[k], ("b[" + std::to_string(k) + "]").c_str()));
+        StreamingResult found;
+        {
+          py::gil_scoped_release release;
+          found = StreamComparePerformers(pa, b ? &pb : nullptr, {}, c, so);
+        }
+        return CutsList(found.found);
+      }, py::arg("a"), py::arg("b") = py::none(), py::arg("config") = "", py::arg("overrides") = py::dict(),
+      py::arg("memory") = "2G",
+      "The joint cuts of takes of several performers, as `sbmpd matchpoints --people N`: `a` (and `b`) a list "
+      "of (frames, 25, 3), performer k against performer k, each cut scored by the worst of them.");
+
   m.def("similarity", [](const Array& a, std::optional<Array> b, const std::vector<int64_t>& clips,
                          const std::string& config, const py::dict& overrides) {
         const Comparison cmp = Compare(a, b, clips, Resolve(config, overrides));

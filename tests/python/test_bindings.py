@@ -55,6 +55,22 @@ class Bindings(unittest.TestCase):
         sbmpd.write_skeleton(w("copy.csv"), from_csv)
         np.testing.assert_array_equal(sbmpd.read_skeleton(w("copy.csv")), from_csv)
 
+    def test_several_performers_equal_the_commands(self):
+        # Issue 26: triangulate_people is `triangulate --people N` (the same skeletons, to the CSV's
+        # precision), auto finds the same two, and match_points_people is `matchpoints --people N`.
+        cli("synth", "-o", w("duet"), "--frames", "120", "--cameras", "12", "--people", "2")
+        calib, keypoints = w("duet", "calibration.toml"), w("duet", "keypoints")
+        got = sbmpd.triangulate_people(calib, keypoints, 2)
+        cli("triangulate", "--calib", calib, "--keypoints", keypoints, "-o", w("duet.csv"), "--people", "2", "-q")
+        self.assertEqual(len(got), 2)
+        for k, joints in enumerate(got, start=1):
+            np.testing.assert_allclose(joints, sbmpd.read_skeleton(w("duet_%d.csv" % k)), rtol=0, atol=1e-8)
+        self.assertEqual(len(sbmpd.triangulate_people(calib, keypoints, 0)), 2)
+        cuts = sbmpd.match_points_people([sbmpd.read_skeleton(w("duet_%d.csv" % k)) for k in (1, 2)])
+        ref = json.loads(cli("matchpoints", w("duet.csv"), "--people", "2", "--json", "-q"))["cuts"]
+        self.assertGreater(len(ref), 0)
+        self.assertEqual([(c["from"], c["to"], c["cost"]) for c in cuts], [(c["from"], c["to"], c["cost"]) for c in ref])
+
     def test_mirrored_views_are_labelled_back(self):
         """Five of cap_a's 12 views mirrored in every frame (left and right keypoints swapped, as a
         detector that reads the person from behind writes them): the module and the command give
