@@ -51,6 +51,7 @@ ClipSet ParseClipSet(const std::string& text, const std::string& file, const std
     throw Error(file, "expected an object with a \"clips\" array");
   double default_fps = 30.0;
   if (j.contains("fps")) default_fps = JsonNumber(j, "fps", 1e-6, 1e6, file, "");
+  const int default_people = j.contains("people") ? static_cast<int>(JsonInteger(j, "people", 1, 8, file, "")) : 1;
   ClipSet set;
   for (size_t k = 0; k < j["clips"].size(); ++k) {
     const auto& jc = j["clips"][k];
@@ -64,6 +65,8 @@ ClipSet ParseClipSet(const std::string& text, const std::string& file, const std
     if (set.Find(clip.name) >= 0) throw Error(file, what + ": duplicate name");
     clip.fps = default_fps;
     if (jc.contains("fps")) clip.fps = JsonNumber(jc, "fps", 1e-6, 1e6, file, what + ": ");
+    clip.people = jc.contains("people") ? static_cast<int>(JsonInteger(jc, "people", 1, 8, file, what + ": "))
+                                        : default_people;
     const int64_t declared = jc.contains("frames") ? JsonInteger(jc, "frames", 0, kMaxFrames, file, what + ": ") : -1;
     if (jc.contains("skeleton")) {
       if (!jc["skeleton"].is_string()) throw Error(file, what + ": \"skeleton\" must be a path string");
@@ -72,7 +75,18 @@ ClipSet ParseClipSet(const std::string& text, const std::string& file, const std
     }
     if (load_skeletons || declared < 0) {
       if (clip.skeleton_path.empty()) throw Error(file, what + ": needs \"skeleton\" (a skeleton CSV)");
-      clip.skeleton = ReadSkeleton(clip.skeleton_path);
+      if (clip.people == 1) {
+        clip.skeleton = ReadSkeleton(clip.skeleton_path);
+      } else {
+        clip.skeleton = ReadSkeleton(PerformerSkeletonPath(clip.skeleton_path.string(), 1));
+        for (int p = 2; p <= clip.people; ++p) {
+          const std::string path = PerformerSkeletonPath(clip.skeleton_path.string(), p);
+          clip.others.push_back(ReadSkeleton(path));
+          if (clip.others.back().size() != clip.skeleton.size())
+            throw Error(file, what + ": " + path + " has " + std::to_string(clip.others.back().size()) +
+                                  " frames, performer 1 " + std::to_string(clip.skeleton.size()));
+        }
+      }
       clip.frames = static_cast<int64_t>(clip.skeleton.size());
       if (declared >= 0 && declared != clip.frames)
         throw Error(file, what + ": \"frames\" is " + std::to_string(declared) + " but " +

@@ -25,6 +25,10 @@ struct Clip {
   std::string name;
   std::filesystem::path skeleton_path;  // empty for a bare layout
   SkeletonSequence skeleton;            // loaded when the set was read with skeletons
+  // Several performers (issue 26, "people": N): skeleton_path names the take, whose performer k is
+  // PerformerSkeletonPath(skeleton_path, k); `skeleton` is performer 1's, `others` 2..N's.
+  int people = 1;
+  std::vector<SkeletonSequence> others;
   int64_t frames = 0;
   double fps = 30.0;
   std::map<std::string, std::vector<FrameRange>> labels;
@@ -46,6 +50,8 @@ std::vector<int64_t> ClipFrameCounts(const ClipSet& set);
 // Reads a clip set JSON (docs/formats.md "Clip set"):
 //   {"fps": 30, "clips": [{"name": "131_01", "skeleton": "131_01.csv", "fps": 30,
 //                          "frames": 248, "labels": {"walk": [[60, 180]]}}, ...]}
+// "people": N (set-wide or per clip, 1-8) makes a clip a take of several performers, read from
+// skeleton_1 ... skeleton_N (every one with the same frame count).
 // `skeleton` paths are relative to the JSON file. With `load_skeletons` each CSV is read and its
 // row count must match `frames` when both are given; without, `frames` (or the CSV) gives the
 // count. Throws sbmpd::Error naming the file and the clip on any problem (duplicate names,

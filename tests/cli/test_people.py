@@ -195,6 +195,41 @@ class People(unittest.TestCase):
         self.assertEqual(p.returncode, 1)
         self.assertIn("joint_2.csv", p.stderr)
 
+    def test_a_clip_set_of_duets(self):
+        # graph over a clip set whose takes have 2 performers ("people": 2): its candidate cuts are
+        # matchpoints --people 2 over the takes laid end to end with the set as the layout, and
+        # its maximum theirs.
+        takes = []
+        for name, seed, yaw, frames in (("ta", 1, 0, 150), ("tb", 2, 40, 120)):
+            d = os.path.join(WORK, "duo_" + name)
+            sbmpd("synth", "-o", d, "--frames", frames, "--stand-frames", "0", "--people", 2, "--cameras", 12, "--seed",
+                  seed, "--yaw-deg", yaw)
+            sbmpd("triangulate", "--calib", os.path.join(d, "calibration.toml"), "--keypoints",
+                  os.path.join(d, "keypoints"), "-o", os.path.join(WORK, name + ".csv"), "--people", 2, "-q")
+            takes.append((name, frames))
+        clip_set = os.path.join(WORK, "duets.json")
+        with open(clip_set, "w") as f:
+            json.dump({"fps": 30, "people": 2, "clips": [{"name": n, "skeleton": n + ".csv"} for n, _ in takes]}, f)
+        graph = json.loads(sbmpd("graph", "--clips", clip_set, "--json", "-q").stdout)
+        for k in (1, 2):
+            joined = np.concatenate([joints(os.path.join(WORK, "%s_%d.csv" % (n, k))) for n, _ in takes])
+            skeleton_io.write_skeleton(os.path.join(WORK, "both_%d.csv" % k), joined)
+        layout = os.path.join(WORK, "layout.json")
+        with open(layout, "w") as f:
+            json.dump({"fps": 30, "clips": [{"name": n, "frames": fr} for n, fr in takes]}, f)
+        mp = json.loads(sbmpd("matchpoints", os.path.join(WORK, "both.csv"), "--people", 2, "--clips", layout,
+                              "--json", "-q").stdout)
+        self.assertEqual(graph["max_filtered_distance_m"], mp["max_filtered_distance_m"])
+        self.assertEqual(graph["candidate_cuts"], len(mp["cuts"]))
+        self.assertGreater(len(mp["cuts"]), 10)
+        # A take of the set with another number of performers is a one-line error naming it.
+        with open(clip_set, "w") as f:
+            json.dump({"fps": 30, "clips": [{"name": "ta", "skeleton": "ta.csv", "people": 2},
+                                            {"name": "tb", "skeleton": "tb_1.csv"}]}, f)
+        p = sbmpd("graph", "--clips", clip_set, "--json", "-q", check=False)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("must have the same performers", p.stderr)
+
     def test_one_person_is_the_single_performer_path(self):
         d = capture(1, 12)
         a, b = os.path.join(WORK, "one_a.csv"), os.path.join(WORK, "one_b.csv")
