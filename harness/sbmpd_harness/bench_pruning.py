@@ -805,7 +805,9 @@ def bench(a, argv):
         sources, kind = check_sources(a.sources), "--sources"
     else:
         sources = export_sources(a, work)
-        kind = "Blender exports' landmarks.csv: built-in motions" + (" and %s" % a.mocap if a.mocap else "")
+        # The folder as the command records it (repository-relative): no path of this machine published.
+        kind = "Blender exports' landmarks.csv: built-in motions" + (
+            " and %s" % repo_relative_command([os.path.abspath(a.mocap)]) if a.mocap else "")
     b = Bench(a, work)
     log("sbmpd %s --no-prune (matchpoints: %s, library add: %s); %d sources" % (
         "accepts" if b.prune_flag else "does not accept", b.prune_flag, b.library_prune_flag, len(sources)))
