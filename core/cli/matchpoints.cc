@@ -38,20 +38,6 @@ struct Options {
   bool json = false;
 };
 
-// The skeletons of a take's performers: `path` itself for one, else its PerformerSkeletonPath k
-// = 1..people; every one with performer 1's frame count.
-std::vector<SkeletonSequence> ReadPerformers(const std::string& path, int people) {
-  if (people == 1) return {ReadSkeleton(path)};
-  std::vector<SkeletonSequence> out;
-  for (int k = 1; k <= people; ++k) {
-    const std::string file = PerformerSkeletonPath(path, k);
-    out.push_back(ReadSkeleton(file));
-    if (out.back().size() != out[0].size())
-      throw Error(file, std::to_string(out.back().size()) + " frames, but performer 1 (" +
-                            PerformerSkeletonPath(path, 1) + ") has " + std::to_string(out[0].size()));
-  }
-  return out;
-}
 
 nlohmann::json FrameNumber(const SkeletonSequence& s, int64_t row) {
   return row < static_cast<int64_t>(s.frame_numbers.size()) ? nlohmann::json(s.frame_numbers[row]) : nlohmann::json();
@@ -100,11 +86,11 @@ bool WriteCutsInOrder(const StreamingResult& comparison, size_t skip_first,
 
 int Run(const Options& o) {
   const StudyConfig config = o.config.Resolve();
-  const std::vector<SkeletonSequence> as = ReadPerformers(o.a, o.people);
+  const std::vector<SkeletonSequence> as = ReadPerformerSkeletons(o.a, o.people);
   const SkeletonSequence& a = as[0];
   const bool same_clip = o.b.empty();
   std::vector<SkeletonSequence> bs;
-  if (!same_clip) bs = ReadPerformers(o.b, o.people);
+  if (!same_clip) bs = ReadPerformerSkeletons(o.b, o.people);
   const SkeletonSequence& b = same_clip ? a : bs[0];
   if (!o.clips.empty() && !same_clip) throw Error(o.clips, "--clips describes A's concatenated clips: give A only");
   ClipSet layout;

@@ -1,5 +1,8 @@
 #include "core/matching/clip_set.h"
 
+#include <iterator>
+#include <utility>
+
 #include <nlohmann/json.hpp>
 
 #include "core/io/atomic_file.h"
@@ -75,18 +78,9 @@ ClipSet ParseClipSet(const std::string& text, const std::string& file, const std
     }
     if (load_skeletons || declared < 0) {
       if (clip.skeleton_path.empty()) throw Error(file, what + ": needs \"skeleton\" (a skeleton CSV)");
-      if (clip.people == 1) {
-        clip.skeleton = ReadSkeleton(clip.skeleton_path);
-      } else {
-        clip.skeleton = ReadSkeleton(PerformerSkeletonPath(clip.skeleton_path.string(), 1));
-        for (int p = 2; p <= clip.people; ++p) {
-          const std::string path = PerformerSkeletonPath(clip.skeleton_path.string(), p);
-          clip.others.push_back(ReadSkeleton(path));
-          if (clip.others.back().size() != clip.skeleton.size())
-            throw Error(file, what + ": " + path + " has " + std::to_string(clip.others.back().size()) +
-                                  " frames, performer 1 " + std::to_string(clip.skeleton.size()));
-        }
-      }
+      std::vector<SkeletonSequence> performers = ReadPerformerSkeletons(clip.skeleton_path.string(), clip.people);
+      clip.skeleton = std::move(performers[0]);
+      clip.others.assign(std::make_move_iterator(performers.begin() + 1), std::make_move_iterator(performers.end()));
       clip.frames = static_cast<int64_t>(clip.skeleton.size());
       if (declared >= 0 && declared != clip.frames)
         throw Error(file, what + ": \"frames\" is " + std::to_string(declared) + " but " +

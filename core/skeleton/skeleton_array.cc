@@ -35,6 +35,19 @@ std::string PerformerSkeletonPath(const std::string& path, int k) {
   return (p.parent_path() / (p.stem().string() + "_" + std::to_string(k) + p.extension().string())).string();
 }
 
+std::vector<SkeletonSequence> ReadPerformerSkeletons(const std::string& path, int people) {
+  if (people == 1) return {ReadSkeleton(path)};
+  std::vector<SkeletonSequence> out;
+  for (int k = 1; k <= people; ++k) {
+    const std::string file = PerformerSkeletonPath(path, k);
+    out.push_back(ReadSkeleton(file));
+    if (out.back().size() != out[0].size())
+      throw Error(file, std::to_string(out.back().size()) + " frames, but performer 1 (" +
+                            PerformerSkeletonPath(path, 1) + ") has " + std::to_string(out[0].size()));
+  }
+  return out;
+}
+
 namespace {
 
 SkeletonSequence SkeletonFromArray(const NpyArray& a, const std::string& p) {
